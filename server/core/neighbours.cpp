@@ -1,0 +1,154 @@
+#include "core/neighbours.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace gouge {
+
+namespace {
+struct SpringRecord {
+    std::uint64_t key;  // (smaller id, larger id)
+    double shear;
+    bool operator<(const SpringRecord& o) const { return key < o.key; }
+};
+
+std::uint64_t pair_key(std::int32_t a, std::int32_t b) {
+    if (a > b) std::swap(a, b);
+    return (static_cast<std::uint64_t>(a) << 32) | static_cast<std::uint32_t>(b);
+}
+
+bool is_wall(GrainKind k) { return k != GrainKind::interior; }
+}  // namespace
+
+bool NeighbourBuilder::needs_rebuild(const Grains& g) const {
+    const double limit2 = 0.25 * skin_ * skin_;
+    const double inv_l = 1.0 / box_length_;
+    const int n = g.size();
+    for (int i = 0; i < n; ++i) {
+        const double dx = periodic_dx(g.x[i] - g.x_ref[i], box_length_, inv_l);
+        const double dz = g.z[i] - g.z_ref[i];
+        if (dx * dx + dz * dz > limit2) return true;
+    }
+    return false;
+}
+
+void NeighbourBuilder::rebuild(Grains& g, NeighbourList& list, const ContactLaw& law) {
+    const int n = g.size();
+    const double l = box_length_;
+    const double inv_l = 1.0 / l;
+
+    // 1. Remember the springs of the old list by permanent grain ids.
+    std::vector<SpringRecord> springs;
+    if (!list.row_start.empty()) {
+        for (int i = 0; i < n; ++i)
+            for (int k = list.row_start[i]; k < list.row_start[i + 1]; ++k)
+                if (list.shear[k] != 0.0)
+                    springs.push_back({pair_key(g.id[i], g.id[list.partner[k]]), list.shear[k]});
+        std::sort(springs.begin(), springs.end());
+    }
+
+    // 2. Cell grid: nx cells across the period, nz from the lowest to highest grain.
+    for (int i = 0; i < g.n_interior; ++i) g.x[i] -= l * std::floor(g.x[i] * inv_l);
+    const double cutoff_max = max_diameter_ + skin_;
+    const int nx = std::max(1, static_cast<int>(std::floor(l / cutoff_max)));
+    const double cell_w = l / nx;
+    double z_lo = g.z[0], z_hi = g.z[0];
+    for (int i = 0; i < n; ++i) {
+        z_lo = std::min(z_lo, g.z[i]);
+        z_hi = std::max(z_hi, g.z[i]);
+    }
+    const int nz = std::max(1, static_cast<int>(std::floor((z_hi - z_lo) / cell_w)) + 1);
+    auto cell_index = [&](double px, double pz) {
+        int cx = static_cast<int>(std::floor((px - l * std::floor(px * inv_l)) / cell_w));
+        cx = std::min(std::max(cx, 0), nx - 1);
+        int cz = static_cast<int>(std::floor((pz - z_lo) / cell_w));
+        cz = std::min(std::max(cz, 0), nz - 1);
+        return cz * nx + cx;
+    };
+
+    // 3. Re-sort interior grains by cell (counting sort keeps it stable and O(n)).
+    const int cells = nx * nz;
+    cell_of_.resize(n);
+    for (int i = 0; i < n; ++i) cell_of_[i] = cell_index(g.x[i], g.z[i]);
+    cell_start_.assign(cells + 1, 0);
+    for (int i = 0; i < g.n_interior; ++i) ++cell_start_[cell_of_[i] + 1];
+    for (int c = 0; c < cells; ++c) cell_start_[c + 1] += cell_start_[c];
+    order_.resize(g.n_interior);
+    {
+        std::vector<std::int32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
+        for (int i = 0; i < g.n_interior; ++i) order_[fill[cell_of_[i]]++] = i;
+    }
+    g.permute_prefix(order_);
+    for (int i = 0; i < n; ++i) cell_of_[i] = cell_index(g.x[i], g.z[i]);
+
+    // 4. Cell membership of every grain (walls included).
+    cell_start_.assign(cells + 1, 0);
+    for (int i = 0; i < n; ++i) ++cell_start_[cell_of_[i] + 1];
+    for (int c = 0; c < cells; ++c) cell_start_[c + 1] += cell_start_[c];
+    cell_items_.resize(n);
+    {
+        std::vector<std::int32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
+        for (int i = 0; i < n; ++i) cell_items_[fill[cell_of_[i]]++] = i;
+    }
+
+    // 5. Half list: for each i, partners j > i in the 3x3 cells around it. With
+    // fewer than 3 cells across the period a neighbour cell would repeat, so
+    // repeated cells are skipped.
+    list.row_start.assign(n + 1, 0);
+    list.partner.clear();
+    list.damping.clear();
+    std::vector<std::int32_t> row;
+    for (int i = 0; i < n; ++i) {
+        row.clear();
+        const int cx = cell_of_[i] % nx, cz = cell_of_[i] / nx;
+        int seen[3] = {-1, -1, -1};
+        for (int ox = -1; ox <= 1; ++ox) {
+            const int ccx = ((cx + ox) % nx + nx) % nx;
+            if (std::find(seen, seen + 3, ccx) != seen + 3) continue;
+            seen[ox + 1] = ccx;
+            for (int oz = -1; oz <= 1; ++oz) {
+                const int ccz = cz + oz;
+                if (ccz < 0 || ccz >= nz) continue;
+                const int c = ccz * nx + ccx;
+                for (int s = cell_start_[c]; s < cell_start_[c + 1]; ++s) {
+                    const int j = cell_items_[s];
+                    if (j <= i || (is_wall(g.kind[i]) && is_wall(g.kind[j]))) continue;
+                    const double dx = periodic_dx(g.x[i] - g.x[j], l, inv_l);
+                    const double dz = g.z[i] - g.z[j];
+                    const double reach = g.radius[i] + g.radius[j] + skin_;
+                    if (dx * dx + dz * dz < reach * reach) row.push_back(j);
+                }
+            }
+        }
+        std::sort(row.begin(), row.end());
+        for (int j : row) {
+            list.partner.push_back(j);
+            // Walls are rigid bodies far heavier than a grain: the pair's reduced
+            // mass is the interior grain's own mass.
+            const double m_ij = is_wall(g.kind[j]) ? g.mass[i]
+                                : is_wall(g.kind[i]) ? g.mass[j]
+                                : g.mass[i] * g.mass[j] / (g.mass[i] + g.mass[j]);
+            list.damping.push_back(pair_damping(law, m_ij));
+        }
+        list.row_start[i + 1] = static_cast<std::int32_t>(list.partner.size());
+    }
+
+    // 6. Carry the springs over.
+    list.shear.assign(list.partner.size(), 0.0);
+    if (!springs.empty()) {
+        for (int i = 0; i < n; ++i)
+            for (int k = list.row_start[i]; k < list.row_start[i + 1]; ++k) {
+                const SpringRecord probe{pair_key(g.id[i], g.id[list.partner[k]]), 0.0};
+                auto it = std::lower_bound(springs.begin(), springs.end(), probe);
+                if (it != springs.end() && it->key == probe.key) list.shear[k] = it->shear;
+            }
+    }
+
+    for (int i = 0; i < n; ++i) {
+        g.x_ref[i] = g.x[i];
+        g.z_ref[i] = g.z[i];
+    }
+    ++list.builds;
+}
+
+}  // namespace gouge

@@ -1,0 +1,67 @@
+#pragma once
+// Verlet neighbour list built through a cell list, periodic in x.
+//
+// A half list in CSR form: the partners of grain i (all j > i) are
+// partner[row_start[i] .. row_start[i+1]). Each pair carries its tangential
+// spring `shear` (the contact history) and its damping coefficient. The list
+// holds every pair closer than r_i + r_j + skin and stays valid until some
+// grain has moved more than skin/2 since the build. At a rebuild interior
+// grains are re-sorted by cell and every spring is carried over to its pair.
+// Pairs of two wall grains are never listed: walls are rigid.
+#include <cstdint>
+#include <vector>
+
+#include "core/contact_law.h"
+#include "core/grains.h"
+
+namespace gouge {
+
+struct NeighbourList {
+    std::vector<std::int32_t> row_start;  // size n + 1
+    std::vector<std::int32_t> partner;
+    std::vector<double> shear;            // tangential spring xi [d̄]
+    std::vector<double> damping;          // gamma_n·sqrt(k_n·m_ij)
+    long builds = 0;
+
+    int pairs() const { return static_cast<int>(partner.size()); }
+
+    // Every stored column by name: hashing, checkpoints and file I/O walk this list.
+    template <class Visitor>
+    void for_each_field(Visitor&& visit) { visit_fields(*this, visit); }
+    template <class Visitor>
+    void for_each_field(Visitor&& visit) const { visit_fields(*this, visit); }
+    template <class Self, class Visitor>
+    static void visit_fields(Self& self, Visitor& visit) {
+        visit("row_start", self.row_start); visit("partner", self.partner);
+        visit("shear", self.shear); visit("damping", self.damping);
+    }
+};
+
+class NeighbourBuilder {
+public:
+    NeighbourBuilder(double box_length, double skin, double max_diameter)
+        : box_length_(box_length), skin_(skin), max_diameter_(max_diameter) {}
+
+    // True when some grain moved more than skin/2 since the last build.
+    bool needs_rebuild(const Grains& g) const;
+
+    // Re-sorts interior grains by cell, wraps them into [0, l), rebuilds the
+    // list and carries every nonzero tangential spring over to its pair.
+    void rebuild(Grains& g, NeighbourList& list, const ContactLaw& law);
+
+    double skin() const { return skin_; }
+
+private:
+    double box_length_;
+    double skin_;
+    double max_diameter_;
+    // Scratch kept between builds to avoid reallocation.
+    std::vector<std::int32_t> cell_of_, cell_start_, cell_items_, order_;
+};
+
+// Shortest periodic image of a separation along x.
+inline double periodic_dx(double dx, double box_length, double inv_box_length) {
+    return dx - box_length * std::nearbyint(dx * inv_box_length);
+}
+
+}  // namespace gouge

@@ -1,0 +1,147 @@
+#include "core/observe.h"
+
+#include <cmath>
+
+#include "core/contacts.h"
+
+namespace gouge {
+
+namespace {
+double bottom_row_z(const Grains& g) {
+    double sum = 0.0;
+    for (int k = 0; k < g.n_bottom; ++k) sum += g.z[g.bottom_begin() + k];
+    return g.n_bottom ? sum / g.n_bottom : 0.0;
+}
+
+double top_row_z(const Grains& g) {
+    double sum = 0.0;
+    for (int k = 0; k < g.n_top; ++k) sum += g.z[g.top_begin() + k];
+    return g.n_top ? sum / g.n_top : 0.0;
+}
+}  // namespace
+
+Observables observe(const World& world) {
+    const Grains& g = world.grains();
+    const TopWall& wall = world.top_wall();
+    const Loads& loads = world.loads();
+    Observables o;
+    o.step = world.step_count();
+    o.time = world.time();
+    o.tau = loads.tau;
+    o.sigma_n = loads.sigma_n;
+    o.p_inj = loads.p_inj;
+    o.sigma_eff = loads.sigma_n - loads.p_inj;
+    o.mu = o.sigma_eff > 0 ? loads.tau / o.sigma_eff : 0.0;
+    o.velocity = wall.vx;
+    o.velocity_z = wall.vz;
+    o.slip = wall.x - world.reference_x();
+    o.dilation = wall.z - world.reference_z();
+    o.thickness = top_row_z(g) - bottom_row_z(g) - 1.0;
+    o.shear_rate = o.thickness > 0 ? o.velocity / o.thickness : 0.0;
+    double area = 0.0, ke = 0.0;
+    for (int i = 0; i < g.n_interior; ++i) {
+        area += M_PI * g.radius[i] * g.radius[i];
+        const double inertia = 0.4 * g.mass[i] * g.radius[i] * g.radius[i];
+        ke += 0.5 * g.mass[i] * (g.vx[i] * g.vx[i] + g.vz[i] * g.vz[i]) +
+              0.5 * inertia * g.omega[i] * g.omega[i];
+    }
+    ke += 0.5 * wall.mass * (wall.vx * wall.vx + wall.vz * wall.vz);
+    o.kinetic_energy = ke;
+    o.porosity = 1.0 - area / (world.box_length() * o.thickness);
+    o.wall_contact_fx = wall.contact_fx;
+    o.wall_contact_fz = wall.contact_fz;
+
+    // Coordination: touching pairs per interior grain (wall contacts count).
+    // Rattlers carry no load: an interior grain with fewer than 2 contacts cannot
+    // be in frictional force balance; removing one can make its neighbours
+    // rattlers, so removal propagates through a work queue.
+    const double l = world.box_length(), inv_l = 1.0 / l;
+    const NeighbourList& list = world.neighbours();
+    std::vector<std::pair<int, int>> touching;
+    for (int i = 0; i < g.size(); ++i)
+        for (int k = list.row_start[i]; k < list.row_start[i + 1]; ++k) {
+            const int j = list.partner[k];
+            const double dx = periodic_dx(g.x[i] - g.x[j], l, inv_l), dz = g.z[i] - g.z[j];
+            const double reach = g.radius[i] + g.radius[j];
+            if (dx * dx + dz * dz < reach * reach) touching.emplace_back(i, j);
+        }
+    std::vector<int> count(g.size(), 0), adjacency_start(g.size() + 1, 0);
+    for (const auto& [i, j] : touching) ++count[i], ++count[j];
+    for (int i = 0; i < g.size(); ++i) adjacency_start[i + 1] = adjacency_start[i] + count[i];
+    std::vector<int> adjacency(adjacency_start.back()), fill(adjacency_start.begin(), adjacency_start.end() - 1);
+    for (const auto& [i, j] : touching) adjacency[fill[i]++] = j, adjacency[fill[j]++] = i;
+    long total = 0;
+    for (int i = 0; i < g.n_interior; ++i) total += count[i];
+    o.coordination = g.n_interior ? static_cast<double>(total) / g.n_interior : 0.0;
+    std::vector<char> rattler(g.size(), 0);
+    std::vector<int> queue;
+    for (int i = 0; i < g.n_interior; ++i)
+        if (count[i] < 2) queue.push_back(i), rattler[i] = 1;
+    while (!queue.empty()) {
+        const int i = queue.back();
+        queue.pop_back();
+        for (int s = adjacency_start[i]; s < adjacency_start[i + 1]; ++s) {
+            const int j = adjacency[s];
+            --count[j];
+            if (j < g.n_interior && !rattler[j] && count[j] < 2) queue.push_back(j), rattler[j] = 1;
+        }
+    }
+    long kept = 0, kept_contacts = 0;
+    for (int i = 0; i < g.n_interior; ++i)
+        if (!rattler[i]) {
+            ++kept;
+            kept_contacts += count[i];
+        }
+    o.coordination_no_rattlers = kept ? static_cast<double>(kept_contacts) / kept : 0.0;
+    o.rattler_fraction = g.n_interior ? 1.0 - static_cast<double>(kept) / g.n_interior : 0.0;
+    return o;
+}
+
+DepthProfiles depth_profiles(const World& world, int bins) {
+    const Grains& g = world.grains();
+    const double z_face = bottom_row_z(g) + 0.5;
+    const double h = top_row_z(g) - bottom_row_z(g) - 1.0;
+    const double width = h / bins;
+    DepthProfiles p;
+    p.z.resize(bins);
+    p.velocity_x.assign(bins, 0.0);
+    p.shear_rate.assign(bins, 0.0);
+    p.porosity.assign(bins, 1.0);
+    std::vector<double> mass(bins, 0.0), area(bins, 0.0);
+    for (int i = 0; i < g.n_interior; ++i) {
+        int b = static_cast<int>(std::floor((g.z[i] - z_face) / width));
+        b = std::min(std::max(b, 0), bins - 1);
+        mass[b] += g.mass[i];
+        p.velocity_x[b] += g.mass[i] * g.vx[i];
+        area[b] += M_PI * g.radius[i] * g.radius[i];
+    }
+    for (int b = 0; b < bins; ++b) {
+        p.z[b] = (b + 0.5) * width;
+        if (mass[b] > 0) p.velocity_x[b] /= mass[b];
+        p.porosity[b] = 1.0 - area[b] / (width * world.box_length());
+    }
+    for (int b = 0; b < bins; ++b) {
+        const int lo = std::max(b - 1, 0), hi = std::min(b + 1, bins - 1);
+        if (hi > lo) p.shear_rate[b] = (p.velocity_x[hi] - p.velocity_x[lo]) / (p.z[hi] - p.z[lo]);
+    }
+    return p;
+}
+
+double elastic_energy(const World& world) {
+    const Grains& g = world.grains();
+    const NeighbourList& list = world.neighbours();
+    const ContactLaw& law = world.law();
+    const double l = world.box_length(), inv_l = 1.0 / l;
+    double energy = 0.0;
+    for (int i = 0; i < g.size(); ++i)
+        for (int k = list.row_start[i]; k < list.row_start[i + 1]; ++k) {
+            const int j = list.partner[k];
+            const double dx = periodic_dx(g.x[i] - g.x[j], l, inv_l), dz = g.z[i] - g.z[j];
+            const double overlap = g.radius[i] + g.radius[j] - std::sqrt(dx * dx + dz * dz);
+            if (overlap > 0) energy += 0.5 * law.k_n * overlap * overlap;
+            energy += 0.5 * law.k_t * list.shear[k] * list.shear[k];
+        }
+    return energy;
+}
+
+}  // namespace gouge

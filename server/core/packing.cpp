@@ -1,0 +1,111 @@
+#include "core/packing.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "core/observe.h"
+#include "core/rng.h"
+
+namespace gouge {
+
+namespace {
+double draw_diameter(Rng& rng, const GrainSpec& g) {
+    if (g.d_std == 0.0 || g.d_min == g.d_max) return std::clamp(1.0, g.d_min, g.d_max);
+    return rng.truncated_normal(1.0, g.d_std, g.d_min, g.d_max);
+}
+
+double mean_ke_per_grain(const World& world) {
+    return observe(world).kinetic_energy / std::max(1, world.grains().n_interior);
+}
+}  // namespace
+
+World lay_out_layer(const Scene& scene) {
+    const GrainSpec& spec = scene.grains;
+    Rng rng(spec.seed);
+    const double l = scene.box_length();
+    const int n_wall = scene.wall_grains_per_row();
+    const double wall_spacing = l / n_wall;
+    // Lattice spacing just above the largest diameter: no initial overlaps.
+    const double gap = 1.02 * spec.d_max;
+    const int columns = std::max(1, static_cast<int>(std::floor(l / gap)));
+    const double column_spacing = l / columns;
+    const double row_spacing = gap * std::sqrt(3.0) / 2.0;
+    const int rows = (spec.interior + columns - 1) / columns;
+    const double first_row_z = 0.5 * spec.d_max + 0.5 * gap + 0.5;
+
+    Grains g;
+    for (int r = 0, placed = 0; r < rows; ++r)
+        for (int c = 0; c < columns && placed < spec.interior; ++c, ++placed) {
+            const double px = (c + 0.25 + 0.5 * (r % 2)) * column_spacing;
+            g.add(GrainKind::interior, draw_diameter(rng, spec), px, first_row_z + r * row_spacing);
+        }
+    for (int k = 0; k < n_wall; ++k) g.add(GrainKind::bottom_wall, draw_diameter(rng, spec), (k + 0.5) * wall_spacing, 0.0);
+    const double top_z = first_row_z + (rows - 1) * row_spacing + 0.5 * gap + 0.5 * spec.d_max + 0.5;
+    TopWall wall;
+    wall.x = 0.0;
+    wall.z = top_z;
+    for (int k = 0; k < n_wall; ++k) {
+        g.add(GrainKind::top_wall, draw_diameter(rng, spec), (k + 0.5) * wall_spacing, top_z);
+        wall.grain_dx.push_back((k + 0.5) * wall_spacing);
+        wall.grain_dz.push_back(0.0);
+        wall.mass += g.mass.back();
+    }
+    // Small random velocities break the lattice's symmetry.
+    for (int i = 0; i < g.n_interior; ++i) {
+        g.vx[i] = 0.01 * rng.normal();
+        g.vz[i] = 0.01 * rng.normal();
+    }
+    return World(scene, std::move(g), std::move(wall));
+}
+
+PreparationReport compact(World& world, const std::function<void(long, double)>& progress) {
+    const PreparationSpec& prep = world.scene().preparation;
+    Loads loads = world.loads();
+    loads.tau = 0.0;
+    loads.p_inj = 0.0;
+    world.set_loads(loads);
+    const long chunk = 1000;
+    long steps = 0;
+    double ke = mean_ke_per_grain(world);
+    // Stage 1: compaction with viscous damping until the kinetic energy is tiny.
+    world.set_damping(prep.damping);
+    for (; steps < prep.max_steps; steps += chunk) {
+        world.run(chunk);
+        ke = mean_ke_per_grain(world);
+        if (progress && steps % (10 * chunk) == 0) progress(steps, ke);
+        if (steps >= 5 * chunk && ke < prep.ke_per_grain) break;
+    }
+    if (ke >= prep.ke_per_grain)
+        throw std::runtime_error("preparation: the layer is not static after " + std::to_string(steps) +
+                                 " steps (kinetic energy per grain " + std::to_string(ke) +
+                                 " E·d̄³, asked below " + std::to_string(prep.ke_per_grain) +
+                                 "); raise preparation.max_steps or preparation.ke_per_grain");
+    // Stage 2: release the damping; only the contacts' own damping remains.
+    world.set_damping(0.0);
+    world.run(2 * chunk);
+    steps += 2 * chunk;
+    ke = mean_ke_per_grain(world);
+    if (progress) progress(steps, ke);
+    const Observables o = observe(world);
+    return {steps, ke, o.porosity, o.thickness};
+}
+
+void start_experiment(World& world) {
+    const Scene& s = world.scene();
+    world.set_loads({s.load.sigma_n, s.load.tau, s.load.p_inj});
+    world.set_reference();
+    world.set_clock(0, 0.0);
+}
+
+World prepare_layer(const Scene& scene, PreparationReport* report,
+                    const std::function<void(long, double)>& progress) {
+    World world = lay_out_layer(scene);
+    const PreparationReport r = compact(world, progress);
+    if (report) *report = r;
+    start_experiment(world);
+    world.timer().reset();
+    return world;
+}
+
+}  // namespace gouge

@@ -1,0 +1,251 @@
+#include "core/scene.h"
+
+#include <cmath>
+#include <limits>
+#include <map>
+
+#include <nlohmann/json.hpp>
+
+#include "core/scene_reader.h"
+
+namespace gouge {
+
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+// Solid area fraction of a dense, sheared 2D polydisperse packing; used only to
+// size the box for a requested grain count (the real value is measured).
+constexpr double kDenseAreaFraction = 0.82;
+
+// <d²> of the truncated Gaussian diameter law, by Simpson's rule.
+double mean_d_squared(const GrainSpec& g) {
+    if (g.d_max - g.d_min < 1e-12) return g.d_min * g.d_min;
+    const int n = 400;
+    const double h = (g.d_max - g.d_min) / n;
+    double weight_sum = 0.0, moment_sum = 0.0;
+    for (int k = 0; k <= n; ++k) {
+        const double d = g.d_min + k * h;
+        const double z = g.d_std > 0 ? (d - 1.0) / g.d_std : 0.0;
+        const double w = std::exp(-0.5 * z * z) * ((k == 0 || k == n) ? 1 : (k % 2 ? 4 : 2));
+        weight_sum += w;
+        moment_sum += w * d * d;
+    }
+    return moment_sum / weight_sum;
+}
+
+double gamma_from_restitution(double e) {
+    const double log_e = std::log(e);
+    return 2.0 * (-log_e) / std::sqrt(M_PI * M_PI + log_e * log_e);
+}
+
+void check_box(const Scene& s) {
+    const double l = s.box_length();
+    const double h = l / s.grains.aspect;
+    const double cell = s.grains.d_max + s.integration.skin;
+    if (h < 2.0 * s.grains.d_max)
+        throw SceneError("grains.interior", std::to_string(s.grains.interior),
+                         "too few grains for aspect " + std::to_string(s.grains.aspect) +
+                             ": the layer would be " + std::to_string(h) +
+                             " d̄ thick, less than two grain rows (" +
+                             std::to_string(2.0 * s.grains.d_max) + " d̄)");
+    if (l < 3.0 * cell)
+        throw SceneError("grains.interior", std::to_string(s.grains.interior),
+                         "too few grains for aspect " + std::to_string(s.grains.aspect) +
+                             ": the periodic length " + std::to_string(l) +
+                             " d̄ must hold at least 3 neighbour cells of " + std::to_string(cell) +
+                             " d̄");
+}
+}  // namespace
+
+double Scene::m_min() const { return grains.d_min * grains.d_min * grains.d_min; }
+
+double Scene::dt() const { return integration.c_dt * std::sqrt(m_min() / contact.k_n); }
+
+double Scene::c_dt_limit() const {
+    // Stiffest pair: two smallest grains, m_ij = m_min/2. Velocity Verlet on a damped
+    // oscillator is stable for dt < (2/w0)(sqrt(1+z²) - z), z = gamma_n/2. The
+    // tangential spring with free rotation oscillates at w_t² = 3.5·k_t/m_ij (solid
+    // spheres, I = m d²/10), undamped: dt < 2/w_t. In units of sqrt(m_min/k_n):
+    const double zeta = 0.5 * contact.gamma_n;
+    const double normal = std::sqrt(2.0) * (std::sqrt(1.0 + zeta * zeta) - zeta);
+    const double tangential =
+        contact.kt_over_kn > 0 ? std::sqrt(2.0) / std::sqrt(3.5 * contact.kt_over_kn) : kInf;
+    return std::min(normal, tangential);
+}
+
+double Scene::box_length() const {
+    const double grain_area = grains.interior * M_PI / 4.0 * mean_d_squared(grains);
+    return std::sqrt(grain_area / kDenseAreaFraction * grains.aspect);
+}
+
+int Scene::wall_grains_per_row() const {
+    return std::max(1, static_cast<int>(std::lround(box_length())));
+}
+
+Scene parse_scene(const std::string& json_text) {
+    nlohmann::json root;
+    try {
+        root = nlohmann::json::parse(json_text);
+    } catch (const nlohmann::json::parse_error& e) {
+        throw SceneError("<scene>", "(text)", std::string("not valid JSON: ") + e.what());
+    }
+    Scene s;
+    SceneReader top(root, "");
+    s.name = top.free_text("name", s.name);
+
+    auto units = top.section("units");
+    const std::string system = units.text("system", "nondimensional", {"nondimensional", "SI"});
+    s.written_in_si = system == "SI";
+    s.units.d_mean_m = units.number("d_mean", s.units.d_mean_m, 0, kInf, true);
+    s.units.E_pa = units.number("E", s.units.E_pa, 0, kInf, true);
+    s.units.rho_s_kg_m3 = units.number("rho_s", s.units.rho_s_kg_m3, 0, kInf, true);
+    units.finish();
+    // Stresses are written in Pa in an SI scene, in units of E otherwise.
+    const double stress_scale = s.written_in_si ? s.units.E_pa : 1.0;
+    const double time_scale = s.written_in_si ? s.units.time_s() : 1.0;
+
+    auto grains = top.section("grains");
+    s.grains.interior = static_cast<int>(grains.integer("interior", s.grains.interior, 2, 20000000));
+    s.grains.aspect = grains.number("aspect", s.grains.aspect, 0.4, 4.0);
+    s.grains.d_std = grains.number("d_std", s.grains.d_std, 0.0, kInf);
+    s.grains.d_min = grains.number("d_min", s.grains.d_min, 0.1, 1.0);
+    s.grains.d_max = grains.number("d_max", s.grains.d_max, 1.0, 3.0);
+    s.grains.seed = static_cast<std::uint64_t>(grains.integer("seed", 1, 0, 1L << 62));
+    if (s.grains.d_min == s.grains.d_max && s.grains.d_min != 1.0)
+        throw SceneError("grains.d_min", std::to_string(s.grains.d_min),
+                         "d_min = d_max is only allowed for monodisperse grains of diameter 1");
+    grains.finish();
+
+    auto contact = top.section("contact");
+    s.contact.kt_over_kn = contact.number("kt_over_kn", s.contact.kt_over_kn, 0.0, 10.0);
+    s.contact.mu_g = contact.number("mu_g", s.contact.mu_g, 0.0, 10.0);
+    if (contact.has("restitution") && contact.has("gamma_n"))
+        throw SceneError("contact.restitution", "(given with gamma_n)",
+                         "give either restitution or gamma_n, not both");
+    s.contact.gamma_n = contact.number("gamma_n", s.contact.gamma_n, 0.0, 1.4);
+    if (contact.has("restitution"))
+        s.contact.gamma_n = gamma_from_restitution(contact.number("restitution", 1.0, 0.0, 1.0, true));
+    else
+        contact.accept("restitution");
+    contact.finish();
+
+    auto integration = top.section("integration");
+    s.integration.skin = integration.number("skin", s.integration.skin, 0.0, 2.0, true);
+    if (integration.has("c_dt") && integration.has("dt"))
+        throw SceneError("integration.dt", "(given with c_dt)", "give either dt or c_dt, not both");
+    const double c_limit = s.c_dt_limit();
+    const std::string limit_text = "the stability limit for this contact law is c_dt < " +
+                                   std::to_string(c_limit) + " (dt < " +
+                                   std::to_string(c_limit * std::sqrt(s.m_min())) + " t0)";
+    s.integration.c_dt = integration.number("c_dt", s.integration.c_dt, 0.0, kInf, true);
+    if (integration.has("dt")) {
+        const double dt = integration.number("dt", 0.0, 0.0, kInf, true) / time_scale;
+        s.integration.c_dt = dt / std::sqrt(s.m_min() / s.contact.k_n);
+        if (s.integration.c_dt >= c_limit)
+            throw SceneError("integration.dt", SceneReader::describe(root["integration"]["dt"]),
+                             "at or above " + limit_text);
+    } else {
+        integration.accept("dt");
+    }
+    if (s.integration.c_dt >= c_limit)
+        throw SceneError("integration.c_dt", std::to_string(s.integration.c_dt), "at or above " + limit_text);
+    integration.finish();
+
+    auto load = top.section("load");
+    s.load.sigma_n = load.number("sigma_n", s.load.sigma_n * stress_scale, 0.0, 0.1 * stress_scale, true) /
+                     stress_scale;
+    if (load.has("tau") && load.has("tau_over_sigma_n"))
+        throw SceneError("load.tau", "(given with tau_over_sigma_n)", "give either tau or tau_over_sigma_n");
+    s.load.tau = 0.2 * s.load.sigma_n;
+    if (load.has("tau"))
+        s.load.tau = load.number("tau", 0.0, -s.load.sigma_n * stress_scale, s.load.sigma_n * stress_scale) /
+                     stress_scale;
+    else
+        load.accept("tau");
+    s.load.tau = load.number("tau_over_sigma_n", s.load.tau / s.load.sigma_n, -1.0, 1.0) * s.load.sigma_n;
+    s.load.p_inj = load.number("p_inj", 0.0, 0.0, s.load.sigma_n * stress_scale) / stress_scale;
+    load.finish();
+
+    auto prep = top.section("preparation");
+    s.preparation.damping = prep.number("damping", s.preparation.damping, 0.0, 10.0);
+    s.preparation.ke_per_grain = prep.number("ke_per_grain", s.preparation.ke_per_grain, 0.0, kInf, true);
+    s.preparation.max_steps = prep.integer("max_steps", s.preparation.max_steps, 1, 1L << 40);
+    prep.finish();
+
+    if (top.has("fluid")) {
+        auto fluid = top.section("fluid");
+        s.fluid = read_fluid_spec(fluid, s.units, s.written_in_si);
+        fluid.finish();
+    } else {
+        top.accept("fluid");
+    }
+    if (s.load.p_inj != 0.0 && !s.fluid)
+        throw SceneError("load.p_inj", std::to_string(s.load.p_inj * stress_scale),
+                         "a dry scene (no 'fluid' section) has no pore pressure; use 0");
+    top.finish();
+    check_box(s);
+    return s;
+}
+
+std::string scene_to_json(const Scene& s) {
+    nlohmann::json j;
+    j["name"] = s.name;
+    j["units"] = {{"system", "nondimensional"},
+                  {"d_mean", s.units.d_mean_m},
+                  {"E", s.units.E_pa},
+                  {"rho_s", s.units.rho_s_kg_m3}};
+    j["grains"] = {{"interior", s.grains.interior}, {"aspect", s.grains.aspect},
+                   {"d_std", s.grains.d_std},       {"d_min", s.grains.d_min},
+                   {"d_max", s.grains.d_max},       {"seed", s.grains.seed}};
+    j["contact"] = {{"kt_over_kn", s.contact.kt_over_kn},
+                    {"gamma_n", s.contact.gamma_n},
+                    {"mu_g", s.contact.mu_g}};
+    j["integration"] = {{"c_dt", s.integration.c_dt}, {"skin", s.integration.skin}};
+    j["load"] = {{"sigma_n", s.load.sigma_n}, {"tau", s.load.tau}, {"p_inj", s.load.p_inj}};
+    j["preparation"] = {{"damping", s.preparation.damping},
+                        {"ke_per_grain", s.preparation.ke_per_grain},
+                        {"max_steps", s.preparation.max_steps}};
+    if (s.fluid) j["fluid"] = fluid_spec_to_json(*s.fluid);
+    return j.dump();
+}
+
+std::uint64_t preparation_hash(const Scene& s) {
+    nlohmann::json j = nlohmann::json::parse(scene_to_json(s));
+    j.erase("name");
+    j["load"].erase("tau");
+    j["load"].erase("p_inj");
+    j.erase("fluid");
+    std::uint64_t hash = 1469598103934665603ULL;  // FNV-1a
+    for (unsigned char c : j.dump()) hash = (hash ^ c) * 1099511628211ULL;
+    return hash;
+}
+
+namespace {
+std::string benchmark_scene(int interior, double tau_over_sigma_n, const std::string& name) {
+    // Contact law and time step of the LAMMPS peer benchmark (shared/peers/lammps):
+    // kt = 2/7 kn, restitution 0.7, dt = t0/25, skin 0.2.
+    nlohmann::json j = {
+        {"name", name},
+        {"grains", {{"interior", interior}, {"aspect", 1.0}, {"seed", 1}}},
+        {"contact", {{"kt_over_kn", 2.0 / 7.0}, {"restitution", 0.7}, {"mu_g", 0.5}}},
+        {"integration", {{"dt", 0.04}, {"skin", 0.2}}},
+        {"load", {{"sigma_n", 1e-3}, {"tau_over_sigma_n", tau_over_sigma_n}}}};
+    return j.dump();
+}
+}  // namespace
+
+std::optional<std::string> builtin_scene_json(const std::string& name) {
+    if (name == "default") return std::string(R"({"name": "default"})");
+    static const std::map<std::string, int> sizes = {
+        {"dry-1k", 1000}, {"dry-4k", 4000}, {"dry-16k", 16000}, {"dry-64k", 64000}};
+    for (const auto& [base, n] : sizes) {
+        if (name == base) return benchmark_scene(n, 0.2, name);
+        if (name == base + "-sliding") return benchmark_scene(n, 0.35, name);
+    }
+    return std::nullopt;
+}
+
+std::string builtin_scene_names() {
+    return "default, dry-1k, dry-4k, dry-16k, dry-64k, and each dry-* with -sliding";
+}
+
+}  // namespace gouge

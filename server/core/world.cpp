@@ -1,0 +1,196 @@
+#include "core/world.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "core/contacts.h"
+
+namespace gouge {
+
+World::World(const Scene& scene, Grains grains, TopWall wall)
+    : scene_(scene),
+      law_{scene.contact.k_n, scene.contact.kt_over_kn * scene.contact.k_n, scene.contact.gamma_n,
+           scene.contact.mu_g},
+      grains_(std::move(grains)),
+      wall_(std::move(wall)),
+      builder_(scene.box_length(), scene.integration.skin, scene.grains.d_max),
+      loads_{scene.load.sigma_n, scene.load.tau, scene.load.p_inj},
+      box_length_(scene.box_length()),
+      dt_(scene.dt()) {
+    set_reference();
+    place_top_wall_grains();
+    builder_.rebuild(grains_, list_, law_);
+    compute_contact_forces(grains_, list_, law_, box_length_, 0.0);
+    sum_top_wall_forces();
+}
+
+World::World(const Scene& scene, WorldState state)
+    : scene_(scene),
+      law_{scene.contact.k_n, scene.contact.kt_over_kn * scene.contact.k_n, scene.contact.gamma_n,
+           scene.contact.mu_g},
+      grains_(std::move(state.grains)),
+      wall_(std::move(state.wall)),
+      list_(std::move(state.neighbours)),
+      builder_(scene.box_length(), scene.integration.skin, scene.grains.d_max),
+      loads_(state.loads),
+      box_length_(scene.box_length()),
+      dt_(scene.dt()),
+      step_(state.step),
+      time_(state.time),
+      reference_x_(state.reference_x),
+      reference_z_(state.reference_z) {}
+
+WorldState World::export_state() const {
+    return {grains_, wall_, list_, loads_, step_, time_, reference_x_, reference_z_};
+}
+
+// One velocity-Verlet step; each stage is timed (gouge-bench prints the shares).
+void World::step() {
+    {
+        StageTimer::Scope t(timer_, Stage::integrate);
+        kick(0.5 * dt_);
+        drift();
+    }
+    {
+        StageTimer::Scope t(timer_, Stage::neighbours);
+        if (builder_.needs_rebuild(grains_)) builder_.rebuild(grains_, list_, law_);
+    }
+    {
+        StageTimer::Scope t(timer_, Stage::contacts);
+        compute_contact_forces(grains_, list_, law_, box_length_, dt_);
+        if (damping_rate_ > 0) apply_damping();
+    }
+    if (coupling_) {
+        StageTimer::Scope t(timer_, Stage::fluid);
+        coupling_->apply(grains_, wall_, loads_, box_length_, dt_, step_);
+    }
+    {
+        StageTimer::Scope t(timer_, Stage::walls);
+        sum_top_wall_forces();
+    }
+    {
+        StageTimer::Scope t(timer_, Stage::integrate);
+        kick(0.5 * dt_);
+    }
+    ++step_;
+    time_ += dt_;
+}
+
+void World::kick(double half_dt) {
+    const int n = grains_.n_interior;
+    double* __restrict vx = grains_.vx.data();
+    double* __restrict vz = grains_.vz.data();
+    double* __restrict omega = grains_.omega.data();
+    const double* __restrict fx = grains_.fx.data();
+    const double* __restrict fz = grains_.fz.data();
+    const double* __restrict torque = grains_.torque.data();
+    const double* __restrict inv_m = grains_.inv_mass.data();
+    const double* __restrict inv_i = grains_.inv_inertia.data();
+    for (int i = 0; i < n; ++i) {
+        vx[i] += half_dt * fx[i] * inv_m[i];
+        vz[i] += half_dt * fz[i] * inv_m[i];
+        omega[i] += half_dt * torque[i] * inv_i[i];
+    }
+    if (!wall_.held) {
+        wall_.vx += half_dt * wall_.fx / wall_.mass;
+        wall_.vz += half_dt * wall_.fz / wall_.mass;
+    }
+}
+
+void World::drift() {
+    const int n = grains_.n_interior;
+    double* __restrict x = grains_.x.data();
+    double* __restrict z = grains_.z.data();
+    double* __restrict theta = grains_.theta.data();
+    const double* __restrict vx = grains_.vx.data();
+    const double* __restrict vz = grains_.vz.data();
+    const double* __restrict omega = grains_.omega.data();
+    for (int i = 0; i < n; ++i) {
+        x[i] += dt_ * vx[i];
+        z[i] += dt_ * vz[i];
+        theta[i] += dt_ * omega[i];
+    }
+    if (!wall_.held) {
+        wall_.x += dt_ * wall_.vx;
+        wall_.z += dt_ * wall_.vz;
+    }
+    place_top_wall_grains();
+}
+
+// Top-wall grains follow the body; x is taken modulo l (pairs use the nearest image).
+void World::place_top_wall_grains() {
+    const int begin = grains_.top_begin();
+    const double x0 = wall_.x - box_length_ * std::floor(wall_.x / box_length_);
+    for (int k = 0; k < grains_.n_top; ++k) {
+        const int i = begin + k;
+        grains_.x[i] = x0 + wall_.grain_dx[k];
+        grains_.z[i] = wall_.z + wall_.grain_dz[k];
+        grains_.vx[i] = wall_.held ? 0.0 : wall_.vx;
+        grains_.vz[i] = wall_.held ? 0.0 : wall_.vz;
+    }
+}
+
+// Preparation damping acts on each grain's velocity relative to the affine
+// field of the walls (v_wall·(z − z_b)/(Z − z_b)), so it calms the packing
+// without resisting its compaction; the top wall's own velocity is damped in
+// sum_top_wall_forces, which caps its approach speed at sigma_n·l/(rate·M).
+void World::apply_damping() {
+    const double z_b = grains_.n_bottom ? grains_.z[grains_.bottom_begin()] : 0.0;
+    const double inv_span = 1.0 / std::max(wall_.z - z_b, 1.0);
+    for (int i = 0; i < grains_.n_interior; ++i) {
+        const double s = std::clamp((grains_.z[i] - z_b) * inv_span, 0.0, 1.0);
+        grains_.fx[i] -= damping_rate_ * grains_.mass[i] * (grains_.vx[i] - s * wall_.vx);
+        grains_.fz[i] -= damping_rate_ * grains_.mass[i] * (grains_.vz[i] - s * wall_.vz);
+        grains_.torque[i] -= damping_rate_ * grains_.mass[i] * grains_.radius[i] * grains_.radius[i] *
+                             0.4 * grains_.omega[i];
+    }
+}
+
+// Force on the top wall: its grains' contacts plus the applied loads (stress × l × d̄).
+void World::sum_top_wall_forces() {
+    double fx = 0.0, fz = 0.0;
+    const int begin = grains_.top_begin();
+    for (int k = 0; k < grains_.n_top; ++k) {
+        fx += grains_.fx[begin + k];
+        fz += grains_.fz[begin + k];
+    }
+    wall_.contact_fx = fx;
+    wall_.contact_fz = fz;
+    wall_.fx = fx + loads_.tau * box_length_;
+    wall_.fz = fz - loads_.sigma_n * box_length_ + wall_.fluid_fz;
+    if (damping_rate_ > 0) {
+        wall_.fx -= damping_rate_ * wall_.mass * wall_.vx;
+        wall_.fz -= damping_rate_ * wall_.mass * wall_.vz;
+    }
+}
+
+void World::hold_top_wall(bool held) {
+    wall_.held = held;
+    if (held) {
+        wall_.vx = 0.0;
+        wall_.vz = 0.0;
+    }
+    place_top_wall_grains();
+}
+
+std::uint64_t World::state_hash() const {
+    std::uint64_t hash = 1469598103934665603ULL;
+    auto mix = [&hash](const void* data, std::size_t bytes) {
+        const auto* p = static_cast<const unsigned char*>(data);
+        for (std::size_t k = 0; k < bytes; ++k) hash = (hash ^ p[k]) * 1099511628211ULL;
+    };
+    auto mix_column = [&](const char*, const auto& column) {
+        mix(column.data(), column.size() * sizeof(column[0]));
+    };
+    grains_.for_each_field(mix_column);
+    list_.for_each_field(mix_column);
+    wall_.for_each_field(mix_column);
+    const double wall_state[] = {wall_.x, wall_.z, wall_.vx, wall_.vz, wall_.fx, wall_.fz};
+    mix(wall_state, sizeof wall_state);
+    mix(&step_, sizeof step_);
+    mix(&time_, sizeof time_);
+    return hash;
+}
+
+}  // namespace gouge

@@ -1,0 +1,108 @@
+#pragma once
+// One simulated layer: grains, walls, contact history, loads and clock.
+// World::step() advances it by one velocity-Verlet step; loads may change
+// between any two steps. No I/O and no threads here.
+#include <cstdint>
+#include <memory>
+
+#include "core/contact_law.h"
+#include "core/grains.h"
+#include "core/neighbours.h"
+#include "core/scene.h"
+#include "core/stage_timer.h"
+#include "core/walls.h"
+
+namespace gouge {
+
+// Extra physics coupled into the step (the pore fluid). A dry world has none.
+class Coupling {
+public:
+    virtual ~Coupling() = default;
+    // Adds forces to grains and to the top wall (wall.fz) for the current state.
+    virtual void apply(Grains& grains, TopWall& wall, const Loads& loads, double box_length, double dt,
+                       long step) = 0;
+};
+
+// Everything that evolves, exported and restored bit for bit (checkpoints,
+// prepared packings).
+struct WorldState {
+    Grains grains;
+    TopWall wall;
+    NeighbourList neighbours;
+    Loads loads;
+    long step = 0;
+    double time = 0.0;
+    double reference_x = 0.0, reference_z = 0.0;
+};
+
+class World {
+public:
+    // A world from a laid-out (or restored) set of grains and top wall.
+    World(const Scene& scene, Grains grains, TopWall wall);
+    // A world continuing exactly from a saved state of the same scene.
+    World(const Scene& scene, WorldState state);
+    WorldState export_state() const;
+
+    void step();
+    void run(long steps) {
+        for (long k = 0; k < steps; ++k) step();
+    }
+
+    const Scene& scene() const { return scene_; }
+    const Grains& grains() const { return grains_; }
+    const TopWall& top_wall() const { return wall_; }
+    const NeighbourList& neighbours() const { return list_; }
+    const ContactLaw& law() const { return law_; }
+    const Loads& loads() const { return loads_; }
+    double box_length() const { return box_length_; }
+    double dt() const { return dt_; }
+    long step_count() const { return step_; }
+    double time() const { return time_; }
+    const StageTimer& timer() const { return timer_; }
+    StageTimer& timer() { return timer_; }
+    bool has_coupling() const { return coupling_ != nullptr; }
+    // Top-wall position that slip and dilation are measured from.
+    double reference_x() const { return reference_x_; }
+    double reference_z() const { return reference_z_; }
+    void set_reference() { reference_x_ = wall_.x; reference_z_ = wall_.z; }
+    void set_reference(double x, double z) { reference_x_ = x; reference_z_ = z; }
+
+    void set_loads(const Loads& loads) { loads_ = loads; }
+    void hold_top_wall(bool held);
+    // Viscous damping -rate·m·v on interior grains and the top wall (preparation only).
+    void set_damping(double rate) { damping_rate_ = rate; }
+    void set_coupling(std::unique_ptr<Coupling> coupling) { coupling_ = std::move(coupling); }
+    // Overwrites grain velocities (tests and preparation).
+    Grains& mutable_grains() { return grains_; }
+    TopWall& mutable_top_wall() { return wall_; }
+    void set_clock(long step, double time) { step_ = step; time_ = time; }
+    NeighbourList& mutable_neighbours() { return list_; }
+
+    // FNV-1a hash of the complete dynamic state (bit-exact comparisons).
+    std::uint64_t state_hash() const;
+
+private:
+    void kick(double half_dt);
+    void drift();
+    void place_top_wall_grains();
+    void apply_damping();
+    void sum_top_wall_forces();
+
+    Scene scene_;
+    ContactLaw law_;
+    Grains grains_;
+    TopWall wall_;
+    NeighbourList list_;
+    NeighbourBuilder builder_;
+    Loads loads_;
+    double box_length_;
+    double dt_;
+    long step_ = 0;
+    double time_ = 0.0;
+    double damping_rate_ = 0.0;
+    double reference_x_ = 0.0, reference_z_ = 0.0;
+    StageTimer timer_;
+    std::unique_ptr<Coupling> coupling_;
+};
+
+}  // namespace gouge

@@ -1,0 +1,14 @@
+file(GLOB GOUGE_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+
+if(GOUGE_IO_SOURCES)
+    add_library(gouge_io STATIC ${GOUGE_IO_SOURCES})
+    target_link_libraries(gouge_io PUBLIC gouge_core)
+else()
+    # No sources yet: keep the target usable for apps and tests.
+    add_library(gouge_io INTERFACE)
+    target_link_libraries(gouge_io INTERFACE gouge_core)
+endif()
+
+# HDF5 (to be added):
+#   find_package(HDF5 REQUIRED COMPONENTS C)
+#   target_link_libraries(gouge_io PUBLIC HDF5::HDF5)

@@ -1,0 +1,21 @@
+#pragma once
+// Prepared packings are expensive (tens of thousands of steps) and shared by
+// many experiments: they are cached on disk, keyed by everything that
+// determines them (preparation_hash), and reused.
+#include <functional>
+#include <string>
+
+#include "core/world.h"
+
+namespace gouge {
+
+// Loads the scene's prepared packing from `cache_dir`, or prepares and stores
+// it. The returned world has the scene's loads applied, step 0, and slip and
+// dilation measured from the prepared state.
+World load_or_prepare(const Scene& scene, const std::string& cache_dir,
+                      const std::function<void(const std::string&)>& log = nullptr);
+
+// Reads a scene argument: a built-in name or a path to a JSON file.
+Scene scene_from_argument(const std::string& name_or_path);
+
+}  // namespace gouge

@@ -1,0 +1,21 @@
+include(GoogleTest)
+
+file(GLOB GOUGE_TEST_SOURCES CONFIGURE_DEPENDS
+    ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp)
+
+if(GOUGE_TEST_SOURCES)
+    add_executable(gouge_core_tests ${GOUGE_TEST_SOURCES})
+    target_link_libraries(gouge_core_tests PRIVATE gouge_core gouge_io GTest::gtest_main)
+    target_compile_definitions(gouge_core_tests PRIVATE GOUGE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+    gtest_discover_tests(gouge_core_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+endif()
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/python AND NOT GOUGE_TESTS_ONLY)
+    add_test(NAME pytest
+        COMMAND ${GOUGE_PYTHON} -m pytest -q ${CMAKE_SOURCE_DIR}/tests/python
+        WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+    set_tests_properties(pytest PROPERTIES
+        ENVIRONMENT "GOUGE_BUILD_DIR=${CMAKE_BINARY_DIR}"
+        TIMEOUT 1800)
+endif()
