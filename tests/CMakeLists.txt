@@ -11,6 +11,15 @@ if(GOUGE_TEST_SOURCES)
     gtest_discover_tests(gouge_core_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endif()
 
+# Service tests need server/service, which GOUGE_TESTS_ONLY (the sanitizer build) leaves out.
+file(GLOB GOUGE_SERVICE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/service/*.cpp)
+if(GOUGE_SERVICE_TEST_SOURCES AND TARGET gouge_service)
+    add_executable(gouge_service_tests ${GOUGE_SERVICE_TEST_SOURCES})
+    target_link_libraries(gouge_service_tests PRIVATE gouge_service GTest::gtest_main)
+    target_compile_definitions(gouge_service_tests PRIVATE GOUGE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+    gtest_discover_tests(gouge_service_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endif()
+
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/python AND NOT GOUGE_TESTS_ONLY)
     add_test(NAME pytest
         COMMAND ${GOUGE_PYTHON} -m pytest -q ${CMAKE_SOURCE_DIR}/tests/python

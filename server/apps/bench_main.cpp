@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
 #include <iostream>
 #include <string>
 
@@ -11,6 +12,21 @@
 #include "io/packing_cache.h"
 
 namespace {
+// Peak resident memory of this process [bytes], from /proc (0 if unavailable).
+double peak_rss_bytes() {
+    std::ifstream status("/proc/self/status");
+    std::string key;
+    while (status >> key) {
+        if (key == "VmHWM:") {
+            double kib = 0;
+            status >> kib;
+            return kib * 1024.0;
+        }
+        status.ignore(1 << 20, '\n');
+    }
+    return 0.0;
+}
+
 void usage() {
     std::cerr << "usage: gouge-bench --scene NAME|FILE --steps N [--warmup W] [--json] [--cache DIR]\n"
                  "  built-in scenes: "
@@ -63,9 +79,9 @@ int main(int argc, char** argv) {
         if (json) {
             std::printf("{\"scene\": \"%s\", \"grains\": %d, \"interior_grains\": %d, \"steps\": %ld, "
                         "\"wall_s\": %.6f, \"grain_steps_per_s\": %.6e, \"wall_velocity_end\": %.6e, "
-                        "\"neighbour_builds\": %ld, \"stages\": {",
+                        "\"neighbour_builds\": %ld, \"peak_rss_bytes_per_grain\": %.1f, \"stages\": {",
                         scene.name.c_str(), grains, world.grains().n_interior, steps, wall_s, rate, o.velocity,
-                        world.neighbours().builds);
+                        world.neighbours().builds, peak_rss_bytes() / grains);
             for (int s = 0; s < static_cast<int>(gouge::Stage::count); ++s)
                 std::printf("%s\"%s\": %.4f", s ? ", " : "", gouge::stage_name(static_cast<gouge::Stage>(s)),
                             timer.seconds(static_cast<gouge::Stage>(s)) / wall_s);
@@ -74,6 +90,7 @@ int main(int argc, char** argv) {
             std::printf("scene %s: %d grains (%d interior), %ld steps in %.3f s\n", scene.name.c_str(), grains,
                         world.grains().n_interior, steps, wall_s);
             std::printf("  %.4g grain-steps/s, wall velocity %.4g d/t0 at the end\n", rate, o.velocity);
+            std::printf("  peak memory %.0f bytes per grain (whole process)\n", peak_rss_bytes() / grains);
             for (int s = 0; s < static_cast<int>(gouge::Stage::count); ++s)
                 std::printf("  %-11s %5.1f %%\n", gouge::stage_name(static_cast<gouge::Stage>(s)),
                             100.0 * timer.seconds(static_cast<gouge::Stage>(s)) / wall_s);

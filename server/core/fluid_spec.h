@@ -1,19 +1,23 @@
 #pragma once
 // Pore-fluid parameters of a wet scene (SPEC §4). A dry scene has none.
+// Values are nondimensional inside the core (units.h; docs/fluid.md has the
+// scales). The defaults are the reference SI values (beta = 1e-9 1/Pa,
+// eta = 1e-3 Pa·s) in the default units (d̄ = 0.01 m, E = 1e10 Pa,
+// rho_s = 2640 kg/m³); read_fluid_spec converts them with the scene's units.
 #include <string>
 
 namespace gouge {
 
 struct FluidSpec {
-    // Values are nondimensional inside the core (see docs/fluid.md for the scales).
-    double beta = 1.0e1;          // fluid compressibility [1/E]   (1e-9 1/Pa · 1e10 Pa)
-    double eta = 1.0;             // placeholder, refined by the fluid model
-    double k_c = 1.0e-3;          // permeability prefactor [d̄²]
-    std::string permeability = "carman_kozeny";
-    double spacing = 2.0;         // grid spacing Delta [d̄]
-    std::string solver = "implicit";
-    int n_f = 1;                  // fluid step every n_f DEM steps
-    double p_initial = 0.0;       // initial uniform excess pressure [E]
+    double beta = 1.0e1;     // fluid compressibility [1/E]: 1e-9 1/Pa · 1e10 Pa
+    double eta = 2.6896e-8;  // fluid viscosity [E·t0]: 1e-3 Pa·s / (1e10 Pa · 3.718e-6 s)
+    double k_c = 5.0e-9;     // permeability prefactor [d̄²] (5e-13 m²; docs/fluid.md)
+    std::string permeability = "carman_kozeny";  // a name of permeability.h's table
+    double spacing = 2.0;                        // grid spacing Delta [d̄]
+    std::string solver = "implicit";             // "implicit" or "explicit"
+    int n_f = 1;                                 // fluid step every n_f DEM steps
+    double p_initial = 0.0;      // initial uniform excess pressure [E] (scene default: load.p_inj)
+    bool allow_opening = false;  // accept P_inj ≥ sigma_n (the layer may open)
 };
 
 }  // namespace gouge

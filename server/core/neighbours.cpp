@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/integrate.h"
+
 namespace gouge {
 
 namespace {
@@ -21,15 +23,8 @@ bool is_wall(GrainKind k) { return k != GrainKind::interior; }
 }  // namespace
 
 bool NeighbourBuilder::needs_rebuild(const Grains& g) const {
-    const double limit2 = 0.25 * skin_ * skin_;
-    const double inv_l = 1.0 / box_length_;
-    const int n = g.size();
-    for (int i = 0; i < n; ++i) {
-        const double dx = periodic_dx(g.x[i] - g.x_ref[i], box_length_, inv_l);
-        const double dz = g.z[i] - g.z_ref[i];
-        if (dx * dx + dz * dz > limit2) return true;
-    }
-    return false;
+    return max_displacement_squared(g.size(), box_length_, g.x.data(), g.z.data(), g.x_ref.data(),
+                                    g.z_ref.data()) > 0.25 * skin_ * skin_;
 }
 
 void NeighbourBuilder::rebuild(Grains& g, NeighbourList& list, const ContactLaw& law) {

@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "core/observe.h"
+#include "core/pore_fluid.h"
 #include "core/rng.h"
 
 namespace gouge {
@@ -94,15 +95,23 @@ PreparationReport compact(World& world, const std::function<void(long, double)>&
 void start_experiment(World& world) {
     const Scene& s = world.scene();
     world.set_loads({s.load.sigma_n, s.load.tau, s.load.p_inj});
+    // A wet experiment starts from the scene's uniform pressure on a grid fitted to
+    // the prepared layer (a cached packing may come from another scene).
+    if (PoreFluid* fluid = world.mutable_pore_fluid()) fluid->reset(world.grains(), world.top_wall(), s.fluid->p_initial);
     world.set_reference();
     world.set_clock(0, 0.0);
 }
 
 World prepare_layer(const Scene& scene, PreparationReport* report,
                     const std::function<void(long, double)>& progress) {
-    World world = lay_out_layer(scene);
-    const PreparationReport r = compact(world, progress);
+    // Packings are prepared drained (dry): the same packing serves dry and wet
+    // scenes alike (preparation_hash ignores the fluid); the wet world takes it over.
+    Scene dry = scene;
+    dry.fluid.reset();
+    World dry_world = lay_out_layer(dry);
+    const PreparationReport r = compact(dry_world, progress);
     if (report) *report = r;
+    World world(scene, dry_world.export_state());
     start_experiment(world);
     world.timer().reset();
     return world;

@@ -1,8 +1,10 @@
 #include "core/scene.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <map>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -83,8 +85,26 @@ int Scene::wall_grains_per_row() const {
 
 Scene parse_scene(const std::string& json_text) {
     nlohmann::json root;
+    // The JSON reader refuses a number too large for a double (1e999) instead
+    // of reading it as inf; track the key path so that the error can name it.
+    std::vector<std::string> path;
+    auto track = [&path](int depth, nlohmann::json::parse_event_t event, nlohmann::json& parsed) {
+        if (event == nlohmann::json::parse_event_t::key) {
+            path.resize(static_cast<std::size_t>(std::max(depth, 1)));
+            path.back() = parsed.get<std::string>();
+        }
+        return true;
+    };
     try {
-        root = nlohmann::json::parse(json_text);
+        root = nlohmann::json::parse(json_text, track);
+    } catch (const nlohmann::json::out_of_range& e) {
+        std::string key;
+        for (const auto& part : path) key += (key.empty() ? "" : ".") + part;
+        const std::string what = e.what();
+        const auto open = what.find('\''), close = what.rfind('\'');
+        const std::string value = open < close ? what.substr(open + 1, close - open - 1) : "(number)";
+        throw SceneError(key.empty() ? "<scene>" : key, value,
+                         "expected a finite number (this one overflows a double)");
     } catch (const nlohmann::json::parse_error& e) {
         throw SceneError("<scene>", "(text)", std::string("not valid JSON: ") + e.what());
     }
@@ -104,11 +124,37 @@ Scene parse_scene(const std::string& json_text) {
     const double time_scale = s.written_in_si ? s.units.time_s() : 1.0;
 
     auto grains = top.section("grains");
-    s.grains.interior = static_cast<int>(grains.integer("interior", s.grains.interior, 2, 20000000));
-    s.grains.aspect = grains.number("aspect", s.grains.aspect, 0.4, 4.0);
     s.grains.d_std = grains.number("d_std", s.grains.d_std, 0.0, kInf);
     s.grains.d_min = grains.number("d_min", s.grains.d_min, 0.1, 1.0);
     s.grains.d_max = grains.number("d_max", s.grains.d_max, 1.0, 3.0);
+    // The layer is sized either by its grain count and l/h, or by l and h
+    // (lengths in d̄, or m in an SI scene): then the count is what fills l × h at
+    // the dense area fraction, and the prepared thickness is measured, not imposed.
+    const double length_scale = s.written_in_si ? s.units.d_mean_m : 1.0;
+    const bool by_size = grains.has("length") || grains.has("height");
+    if (by_size) {
+        if (!grains.has("length") || !grains.has("height"))
+            throw SceneError(grains.key_path(grains.has("length") ? "length" : "height"), "(alone)",
+                             "give both grains.length and grains.height, or grains.interior and grains.aspect");
+        if (grains.has("interior") || grains.has("aspect"))
+            throw SceneError(grains.key_path(grains.has("interior") ? "interior" : "aspect"), "(with length/height)",
+                             "give either interior and aspect, or length and height");
+        const double l = grains.number("length", 0.0, 0.0, kInf, true) / length_scale;
+        const double h = grains.number("height", 0.0, 0.0, kInf, true) / length_scale;
+        s.grains.aspect = l / h;
+        if (s.grains.aspect < 0.4 || s.grains.aspect > 4.0)
+            throw SceneError(grains.key_path("length"), std::to_string(l) + " d̄ with height " + std::to_string(h) + " d̄",
+                             "l/h must be from 0.4 to 4");
+        s.grains.interior = std::max(2, static_cast<int>(std::lround(l * h * kDenseAreaFraction /
+                                                                      (M_PI / 4.0 * mean_d_squared(s.grains)))));
+        grains.accept("interior");
+        grains.accept("aspect");
+    } else {
+        s.grains.interior = static_cast<int>(grains.integer("interior", s.grains.interior, 2, 20000000));
+        s.grains.aspect = grains.number("aspect", s.grains.aspect, 0.4, 4.0);
+        grains.accept("length");
+        grains.accept("height");
+    }
     s.grains.seed = static_cast<std::uint64_t>(grains.integer("seed", 1, 0, 1L << 62));
     if (s.grains.d_min == s.grains.d_max && s.grains.d_min != 1.0)
         throw SceneError("grains.d_min", std::to_string(s.grains.d_min),
@@ -162,7 +208,8 @@ Scene parse_scene(const std::string& json_text) {
     else
         load.accept("tau");
     s.load.tau = load.number("tau_over_sigma_n", s.load.tau / s.load.sigma_n, -1.0, 1.0) * s.load.sigma_n;
-    s.load.p_inj = load.number("p_inj", 0.0, 0.0, s.load.sigma_n * stress_scale) / stress_scale;
+    // Up to 10·sigma_n: P_inj >= sigma_n needs fluid.allow_opening (finish_fluid_spec).
+    s.load.p_inj = load.number("p_inj", 0.0, 0.0, 10.0 * s.load.sigma_n * stress_scale) / stress_scale;
     load.finish();
 
     auto prep = top.section("preparation");
@@ -183,6 +230,7 @@ Scene parse_scene(const std::string& json_text) {
                          "a dry scene (no 'fluid' section) has no pore pressure; use 0");
     top.finish();
     check_box(s);
+    if (s.fluid) finish_fluid_spec(s);
     return s;
 }
 
@@ -241,11 +289,26 @@ std::optional<std::string> builtin_scene_json(const std::string& name) {
         if (name == base) return benchmark_scene(n, 0.2, name);
         if (name == base + "-sliding") return benchmark_scene(n, 0.35, name);
     }
+    // Wet forms: the dry layer with the reference fluid (beta, eta defaults) and
+    // k_c = 5e-9 d̄² (5e-13 m²), for which the diffusion time is about 1% of the
+    // momentum time zeta_v (docs/fluid.md). P_inj = 0, so that the effective
+    // stress, and with it the grain dynamics, is that of the dry benchmark.
+    static const std::map<std::string, int> wet_sizes = {{"wet-1k", 1000}, {"wet-4k", 4000}, {"wet-16k", 16000}};
+    for (const auto& [base, n] : wet_sizes) {
+        for (const bool sliding : {false, true}) {
+            const std::string full = sliding ? base + "-sliding" : base;
+            if (name != full) continue;
+            nlohmann::json j = nlohmann::json::parse(benchmark_scene(n, sliding ? 0.35 : 0.2, name));
+            j["fluid"] = {{"k_c", 5.0e-9}, {"permeability", "carman_kozeny"}, {"solver", "implicit"}};
+            return j.dump();
+        }
+    }
     return std::nullopt;
 }
 
 std::string builtin_scene_names() {
-    return "default, dry-1k, dry-4k, dry-16k, dry-64k, and each dry-* with -sliding";
+    return "default, dry-1k, dry-4k, dry-16k, dry-64k, wet-1k, wet-4k, wet-16k, and each dry-*/wet-* "
+           "with -sliding";
 }
 
 }  // namespace gouge

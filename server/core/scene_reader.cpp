@@ -86,6 +86,14 @@ std::string SceneReader::free_text(const std::string& key, const std::string& fa
     return value.get<std::string>();
 }
 
+bool SceneReader::flag(const std::string& key, bool fallback) {
+    read_.insert(key);
+    if (!object_.contains(key)) return fallback;
+    const auto& value = object_.at(key);
+    if (!value.is_boolean()) throw SceneError(key_path(key), describe(value), "expected true or false");
+    return value.get<bool>();
+}
+
 SceneReader SceneReader::section(const std::string& key) {
     read_.insert(key);
     if (!object_.contains(key)) return SceneReader(empty_object(), key_path(key));

@@ -25,6 +25,7 @@ public:
     std::string text(const std::string& key, const std::string& fallback,
                      const std::set<std::string>& allowed);
     std::string free_text(const std::string& key, const std::string& fallback);
+    bool flag(const std::string& key, bool fallback);
     // Marks a key as known without reading it (read elsewhere, or an alternative).
     void accept(const std::string& key) { read_.insert(key); }
     // A nested object; absent gives an empty object.
@@ -45,5 +46,9 @@ private:
 // Fills a FluidSpec from the "fluid" section (scene units already resolved).
 FluidSpec read_fluid_spec(SceneReader& reader, const Units& units, bool si);
 nlohmann::json fluid_spec_to_json(const FluidSpec& spec);
+// Completes and checks a wet scene once all of it is read: p_initial defaults
+// to load.p_inj; P_inj and p_initial against sigma_n; the explicit scheme's
+// stability limit.
+void finish_fluid_spec(Scene& scene);
 
 }  // namespace gouge

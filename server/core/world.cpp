@@ -5,6 +5,8 @@
 #include <cstring>
 
 #include "core/contacts.h"
+#include "core/pore_fluid.h"
+#include "core/integrate.h"
 
 namespace gouge {
 
@@ -22,6 +24,11 @@ World::World(const Scene& scene, Grains grains, TopWall wall)
     place_top_wall_grains();
     builder_.rebuild(grains_, list_, law_);
     compute_contact_forces(grains_, list_, law_, box_length_, 0.0);
+    if (scene_.fluid) {  // a wet scene: the pore fluid starts at p_initial and pushes at once
+        auto fluid = std::make_unique<PoreFluid>(scene_, grains_, wall_, box_length_);
+        fluid->add_forces(grains_, wall_);
+        coupling_ = std::move(fluid);
+    }
     sum_top_wall_forces();
 }
 
@@ -39,11 +46,19 @@ World::World(const Scene& scene, WorldState state)
       step_(state.step),
       time_(state.time),
       reference_x_(state.reference_x),
-      reference_z_(state.reference_z) {}
+      reference_z_(state.reference_z) {
+    // Forces were saved with the state; the fluid continues from its own (or starts fresh).
+    if (scene_.fluid) coupling_ = std::make_unique<PoreFluid>(scene_, grains_, wall_, box_length_, state.fluid);
+}
 
 WorldState World::export_state() const {
-    return {grains_, wall_, list_, loads_, step_, time_, reference_x_, reference_z_};
+    WorldState state{grains_, wall_, list_, loads_, step_, time_, reference_x_, reference_z_, {}};
+    if (const PoreFluid* fluid = pore_fluid()) state.fluid = fluid->state();
+    return state;
 }
+
+const PoreFluid* World::pore_fluid() const { return dynamic_cast<const PoreFluid*>(coupling_.get()); }
+PoreFluid* World::mutable_pore_fluid() { return dynamic_cast<PoreFluid*>(coupling_.get()); }
 
 // One velocity-Verlet step; each stage is timed (gouge-bench prints the shares).
 void World::step() {
@@ -78,20 +93,9 @@ void World::step() {
 }
 
 void World::kick(double half_dt) {
-    const int n = grains_.n_interior;
-    double* __restrict vx = grains_.vx.data();
-    double* __restrict vz = grains_.vz.data();
-    double* __restrict omega = grains_.omega.data();
-    const double* __restrict fx = grains_.fx.data();
-    const double* __restrict fz = grains_.fz.data();
-    const double* __restrict torque = grains_.torque.data();
-    const double* __restrict inv_m = grains_.inv_mass.data();
-    const double* __restrict inv_i = grains_.inv_inertia.data();
-    for (int i = 0; i < n; ++i) {
-        vx[i] += half_dt * fx[i] * inv_m[i];
-        vz[i] += half_dt * fz[i] * inv_m[i];
-        omega[i] += half_dt * torque[i] * inv_i[i];
-    }
+    Grains& g = grains_;
+    kick_columns(g.n_interior, half_dt, g.vx.data(), g.vz.data(), g.omega.data(), g.fx.data(), g.fz.data(),
+                 g.torque.data(), g.inv_mass.data(), g.inv_inertia.data());
     if (!wall_.held) {
         wall_.vx += half_dt * wall_.fx / wall_.mass;
         wall_.vz += half_dt * wall_.fz / wall_.mass;
@@ -99,18 +103,9 @@ void World::kick(double half_dt) {
 }
 
 void World::drift() {
-    const int n = grains_.n_interior;
-    double* __restrict x = grains_.x.data();
-    double* __restrict z = grains_.z.data();
-    double* __restrict theta = grains_.theta.data();
-    const double* __restrict vx = grains_.vx.data();
-    const double* __restrict vz = grains_.vz.data();
-    const double* __restrict omega = grains_.omega.data();
-    for (int i = 0; i < n; ++i) {
-        x[i] += dt_ * vx[i];
-        z[i] += dt_ * vz[i];
-        theta[i] += dt_ * omega[i];
-    }
+    Grains& g = grains_;
+    drift_columns(g.n_interior, dt_, g.x.data(), g.z.data(), g.theta.data(), g.vx.data(), g.vz.data(),
+                  g.omega.data());
     if (!wall_.held) {
         wall_.x += dt_ * wall_.vx;
         wall_.z += dt_ * wall_.vz;
@@ -190,6 +185,12 @@ std::uint64_t World::state_hash() const {
     mix(wall_state, sizeof wall_state);
     mix(&step_, sizeof step_);
     mix(&time_, sizeof time_);
+    if (const PoreFluid* fluid = pore_fluid()) {
+        fluid->state().for_each_field(mix_column);
+        const int shape[] = {fluid->state().nx, fluid->state().nz};
+        mix(shape, sizeof shape);
+        mix(&fluid->state().height, sizeof(double));
+    }
     return hash;
 }
 

@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "core/contact_law.h"
+#include "core/fluid_state.h"
 #include "core/grains.h"
 #include "core/neighbours.h"
 #include "core/scene.h"
@@ -13,6 +14,8 @@
 #include "core/walls.h"
 
 namespace gouge {
+
+class PoreFluid;
 
 // Extra physics coupled into the step (the pore fluid). A dry world has none.
 class Coupling {
@@ -33,6 +36,7 @@ struct WorldState {
     long step = 0;
     double time = 0.0;
     double reference_x = 0.0, reference_z = 0.0;
+    FluidState fluid;  // empty for a dry world
 };
 
 class World {
@@ -61,6 +65,9 @@ public:
     const StageTimer& timer() const { return timer_; }
     StageTimer& timer() { return timer_; }
     bool has_coupling() const { return coupling_ != nullptr; }
+    // The pore fluid of a wet scene; nullptr for a dry one.
+    const PoreFluid* pore_fluid() const;
+    PoreFluid* mutable_pore_fluid();
     // Top-wall position that slip and dilation are measured from.
     double reference_x() const { return reference_x_; }
     double reference_z() const { return reference_z_; }

@@ -9,6 +9,8 @@ else()
     target_link_libraries(gouge_io INTERFACE gouge_core)
 endif()
 
-# HDF5 (to be added):
-#   find_package(HDF5 REQUIRED COMPONENTS C)
-#   target_link_libraries(gouge_io PUBLIC HDF5::HDF5)
+# The run file (run_file.cpp) is HDF5.
+find_package(HDF5 REQUIRED COMPONENTS C)
+if(TARGET gouge_io AND GOUGE_IO_SOURCES)
+    target_link_libraries(gouge_io PUBLIC HDF5::HDF5)
+endif()

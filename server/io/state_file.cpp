@@ -64,6 +64,7 @@ public:
         if (r.data.size() != sizeof(T)) fail("record '" + name + "' is not a scalar");
         std::memcpy(&v, r.data.data(), sizeof(T));
     }
+    bool has(const std::string& name) const { return records_.count(name) != 0; }
     [[noreturn]] void fail(const std::string& what) const {
         throw std::runtime_error("state file " + path_ + ": " + what);
     }
@@ -100,9 +101,19 @@ void state_records(Io& io, State& s) {
     io.scalar("reference_x", s.reference_x);
     io.scalar("reference_z", s.reference_z);
 }
+
+// Fluid records exist only for a wet world (a dry state has none to read).
+template <class Io, class State>
+void fluid_records(Io& io, State& s) {
+    s.fluid.for_each_field([&](const char* name, auto& c) { io.column(std::string("fluid.") + name, c); });
+    io.scalar("fluid.nx", s.fluid.nx);
+    io.scalar("fluid.nz", s.fluid.nz);
+    io.scalar("fluid.height", s.fluid.height);
+}
 }  // namespace
 
-void save_state(const std::string& path, const World& world) {
+void save_state(const std::string& path, const World& world,
+                const std::map<std::string, std::string>& extra) {
     const std::string temporary = path + ".tmp";
     {
         std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
@@ -113,6 +124,8 @@ void save_state(const std::string& path, const World& world) {
         writer.bytes("scene", scene.data(), 1, scene.size());
         WorldState state = world.export_state();
         state_records(writer, state);
+        if (!state.fluid.empty()) fluid_records(writer, state);
+        for (const auto& [name, bytes] : extra) writer.bytes("extra." + name, bytes.data(), 1, bytes.size());
         out.flush();
         if (!out) throw std::runtime_error("error while writing state file " + temporary);
     }
@@ -143,10 +156,16 @@ LoadedState load_state(const std::string& path) {
             throw std::runtime_error("state file " + path + ": truncated record '" + name + "'");
         records.emplace(std::move(name), std::move(r));
     }
+    std::map<std::string, std::string> extra;
+    for (const auto& [name, r] : records)
+        if (name.rfind("extra.", 0) == 0 && r.element == 1)
+            extra.emplace(name.substr(6), std::string(r.data.begin(), r.data.end()));
     RecordReader reader(std::move(records), path);
     const Record& scene_record = reader.get("scene", 1);
     LoadedState loaded{parse_scene(std::string(scene_record.data.begin(), scene_record.data.end())), {}};
     state_records(reader, loaded.state);
+    if (reader.has("fluid.pressure")) fluid_records(reader, loaded.state);
+    loaded.extra = std::move(extra);
     const std::size_t n = loaded.state.grains.x.size();
     if (loaded.state.grains.id.size() != n || loaded.state.neighbours.row_start.size() != n + 1)
         reader.fail("inconsistent array sizes");

@@ -8,17 +8,22 @@
 // named records: u32 name length, name, u32 element size, u64 count, bytes.
 // The scene's JSON text is the record "scene". docs/decisions.md says why this
 // is not HDF5.
+#include <map>
 #include <string>
 
 #include "core/world.h"
 
 namespace gouge {
 
-void save_state(const std::string& path, const World& world);
+// `extra`: named byte strings stored alongside (records "extra.<name>"), for
+// state that lives outside the World (the service's load ramps and settings).
+void save_state(const std::string& path, const World& world,
+                const std::map<std::string, std::string>& extra = {});
 
 struct LoadedState {
     Scene scene;
     WorldState state;
+    std::map<std::string, std::string> extra;
 };
 
 // Throws std::runtime_error naming the path and the problem.

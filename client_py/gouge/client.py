@@ -1,0 +1,328 @@
+"""The Gouge client: typed commands over ZeroMQ (proto/gouge.proto).
+
+Every value is nondimensional — length d̄, stress E, time t0, velocity d̄/t0 —
+unless a docstring says otherwise; ``Client.info().units`` gives their SI size.
+Each call waits at most ``timeout`` seconds for the reply and then raises
+ServerTimeout, so a dead or silent server never hangs the caller.
+"""
+from __future__ import annotations
+
+import itertools
+import os
+import time as _time
+from dataclasses import dataclass
+from typing import Dict, Iterable, Iterator, Optional, Union
+
+import numpy as np
+import zmq
+
+from gouge._protocol import PROTOCOL_VERSION, pb
+from gouge.errors import ServerError, ServerTimeout
+from gouge.types import (Event, Info, RunResult, RunStatus, State, Units, loads_dict,
+                         profiles_to_arrays)
+
+ConditionSpec = Union[str, tuple, dict]
+
+_CONDITION_KINDS = {
+    "velocity_above": pb.Condition.VELOCITY_ABOVE,
+    "velocity_below": pb.Condition.VELOCITY_BELOW,
+    "dilation_above": pb.Condition.DILATION_ABOVE,
+    "failure": pb.Condition.FAILURE,
+    "arrest": pb.Condition.ARREST,
+    "steady_state": pb.Condition.STEADY_STATE,
+}
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One diagnostics frame: ``state`` (State at ``state.step``), publisher
+    sequence number, messages dropped so far, optional depth profiles."""
+
+    seq: int
+    dropped: int
+    state: State
+    profiles: Optional[Dict[str, np.ndarray]] = None
+
+
+def condition(kind: str, threshold: float = 0.0, window: float = 0.0):
+    """A Run stop condition. kind: velocity_above / velocity_below (threshold
+    [d̄/t0]), dilation_above ([d̄]), failure, arrest (velocity threshold
+    [d̄/t0], 0 = server default), steady_state (relative tolerance). window [t0]:
+    how long it must hold (0 = the default)."""
+    if kind not in _CONDITION_KINDS:
+        raise ValueError(f"unknown condition {kind!r}; one of {', '.join(_CONDITION_KINDS)}")
+    return pb.Condition(kind=_CONDITION_KINDS[kind], threshold=threshold, window=window)
+
+
+def _to_condition(spec: ConditionSpec):
+    if isinstance(spec, pb.Condition):
+        return spec
+    if isinstance(spec, str):
+        return condition(spec)
+    if isinstance(spec, dict):
+        return condition(**spec)
+    return condition(*spec)
+
+
+class Client:
+    """Connection to one gouge-server.
+
+    endpoint: the command socket, e.g. ``tcp://127.0.0.1:5555``.
+    timeout: seconds to wait for any reply before raising ServerTimeout.
+    """
+
+    def __init__(self, endpoint: str = "tcp://127.0.0.1:5555", timeout: float = 10.0,
+                 context: Optional[zmq.Context] = None):
+        self.endpoint = endpoint
+        self.timeout = float(timeout)
+        self._context = context or zmq.Context.instance()
+        self._ids = itertools.count(int.from_bytes(os.urandom(3), "little") << 20)
+        self._socket = None
+        self._info: Optional[Info] = None
+        self._connect()
+
+    # ------------------------------------------------------------ plumbing
+    def _connect(self):
+        if self._socket is not None:
+            self._socket.close(linger=0)
+        self._socket = self._context.socket(zmq.DEALER)
+        self._socket.setsockopt(zmq.LINGER, 0)
+        self._socket.connect(self.endpoint)
+
+    def close(self):
+        """Closes the connection (the server keeps running)."""
+        if self._socket is not None:
+            self._socket.close(linger=0)
+            self._socket = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def send_raw(self, payload: bytes, timeout: Optional[float] = None):
+        """Sends raw bytes as a request; returns the parsed Reply or raises
+        ServerTimeout (for testing the server's handling of bad input)."""
+        self._socket.send_multipart([b"", payload])
+        return self._receive(None, timeout)
+
+    def _receive(self, request_id: Optional[int], timeout: Optional[float]):
+        deadline = _time.monotonic() + (self.timeout if timeout is None else timeout)
+        while True:
+            remaining = deadline - _time.monotonic()
+            if remaining <= 0 or not self._socket.poll(int(remaining * 1000) + 1):
+                # Drop whatever is queued for the dead peer; later replies to this
+                # request would be stale.
+                self._connect()
+                raise ServerTimeout(f"no reply from {self.endpoint} within "
+                                    f"{self.timeout if timeout is None else timeout:g} s")
+            frames = self._socket.recv_multipart()
+            reply = pb.Reply()
+            reply.ParseFromString(frames[-1])
+            if request_id is None or reply.request_id == request_id or reply.request_id == 0:
+                return reply
+            # A late reply to an earlier, timed-out request: ignore it.
+
+    def request(self, timeout: Optional[float] = None, **command) -> "pb.Reply":
+        """Sends one command (e.g. ``query=pb.QueryRequest()``) and returns the
+        Reply; raises ServerError if the server refused it."""
+        request_id = next(self._ids)
+        message = pb.Request(protocol=PROTOCOL_VERSION, request_id=request_id, **command)
+        self._socket.send_multipart([b"", message.SerializeToString()])
+        reply = self._receive(request_id, timeout)
+        if not reply.ok:
+            e = reply.error
+            raise ServerError(e.code, e.field, e.value, e.allowed, e.message, reply.step)
+        return reply
+
+    # ------------------------------------------------------------ commands
+    def info(self) -> Info:
+        """Versions, scene, units (nondimensional and their SI size), capabilities."""
+        r = self.request(info=pb.InfoRequest())
+        i = r.info
+        self._info = Info(i.server_version, i.protocol, i.scene_name, i.scene_json,
+                          Units.from_proto(i.units), i.dt, i.grains, i.interior_grains,
+                          i.box_length, i.wet, i.pub_endpoint, i.run_file, list(i.capabilities),
+                          loads_dict(i.loads), r.step)
+        return self._info
+
+    def set_load(self, tau: Optional[float] = None, sigma_n: Optional[float] = None,
+                 p_inj: Optional[float] = None, ramp: Optional[float] = None,
+                 allow_p_inj_at_or_above_sigma_n: bool = False) -> dict:
+        """Changes loads at the next step boundary; None keeps a load.
+
+        tau, sigma_n, p_inj [E]; ramp: duration of a linear ramp [t0] (None or
+        0: a step change). Returns {step, from, target, ramp_steps}.
+        """
+        kwargs = {k: v for k, v in (("tau", tau), ("sigma_n", sigma_n), ("p_inj", p_inj))
+                  if v is not None}
+        r = self.request(set_load=pb.SetLoadRequest(
+            ramp=ramp or 0.0, allow_p_inj_at_or_above_sigma_n=allow_p_inj_at_or_above_sigma_n,
+            **kwargs))
+        return {"step": r.step, "from": loads_dict(getattr(r.set_load, "from")),
+                "target": loads_dict(r.set_load.target), "ramp_steps": r.set_load.ramp_steps}
+
+    def start_run(self, steps: Optional[int] = None, duration: Optional[float] = None,
+                  until: Optional[Union[ConditionSpec, Iterable[ConditionSpec]]] = None,
+                  max_duration: Optional[float] = None) -> dict:
+        """Starts a run and returns at once: {run_id, start_step, max_steps}.
+
+        steps [steps] or duration [t0], and/or until: a condition or a list
+        (any one ends the run) — "failure", "arrest", "steady_state",
+        ("velocity_above", v), ("velocity_below", v), ("dilation_above", d) or
+        condition(...). max_duration [t0] caps a run given only conditions.
+        """
+        if until is None:
+            conditions = []
+        elif isinstance(until, (str, dict, pb.Condition)) or (
+                isinstance(until, tuple) and until and isinstance(until[0], str)):
+            conditions = [_to_condition(until)]
+        else:
+            conditions = [_to_condition(c) for c in until]
+        r = self.request(run=pb.RunRequest(steps=int(steps or 0), duration=float(duration or 0.0),
+                                           until=conditions, max_duration=float(max_duration or 0.0)))
+        return {"run_id": r.run.run_id, "start_step": r.run.start_step,
+                "max_steps": r.run.max_steps}
+
+    def wait(self, run_id: int, timeout: Optional[float] = None, progress: bool = False,
+             poll: float = 0.02) -> RunResult:
+        """Blocks until run `run_id` has finished (timeout [s] of wall time, None
+        = forever; each poll still times out after the client timeout)."""
+        deadline = None if timeout is None else _time.monotonic() + timeout
+        bar = None
+        start_step = None
+        try:
+            while True:
+                status = self.status()
+                if status.last_finished >= run_id:
+                    return RunResult(run_id, start_step if start_step is not None else -1,
+                                     status.last_end_step, status.last_reason)
+                if progress and bar is None and status.run_id == run_id:
+                    from tqdm import tqdm
+                    bar = tqdm(total=status.max_steps, unit="step", leave=False)
+                if bar is not None and status.run_id == run_id:
+                    bar.update(status.steps_done - bar.n)
+                if deadline is not None and _time.monotonic() > deadline:
+                    raise ServerTimeout(f"run {run_id} still going after {timeout:g} s")
+                _time.sleep(poll)
+                poll = min(poll * 1.5, 0.2)
+        finally:
+            if bar is not None:
+                bar.close()
+
+    def run(self, steps: Optional[int] = None, duration: Optional[float] = None,
+            until=None, timeout: Optional[float] = None, max_duration: Optional[float] = None,
+            progress: bool = False) -> RunResult:
+        """Runs and blocks until the run ends (see start_run for the arguments;
+        timeout [s] of wall time, None = no limit; progress: a tqdm bar)."""
+        started = self.start_run(steps, duration, until, max_duration)
+        result = self.wait(started["run_id"], timeout=timeout, progress=progress)
+        return RunResult(result.run_id, started["start_step"], result.end_step, result.reason)
+
+    def status(self) -> RunStatus:
+        """State of the current (or last) run."""
+        return RunStatus.from_proto(self.request(query=pb.QueryRequest()).query.status)
+
+    def pause(self) -> RunStatus:
+        """Holds the current run at the next step boundary."""
+        return RunStatus.from_proto(self.request(pause=pb.PauseRequest()).status)
+
+    def resume(self) -> RunStatus:
+        return RunStatus.from_proto(self.request(resume=pb.ResumeRequest()).status)
+
+    def stop(self) -> RunStatus:
+        """Ends the current run (reason "stopped")."""
+        return RunStatus.from_proto(self.request(stop=pb.StopRequest()).status)
+
+    def query(self, profile_bins: int = 0) -> State:
+        """Observables now (State, nondimensional; State.si(units) for SI).
+        profile_bins > 0 also returns depth profiles (State.profiles)."""
+        r = self.request(query=pb.QueryRequest(profile_bins=profile_bins))
+        q = r.query
+        profiles = profiles_to_arrays(q.profiles) if profile_bins > 0 else None
+        return State.from_observables(q.observables, state_hash=q.state_hash,
+                                      frames_dropped=q.frames_dropped,
+                                      status=RunStatus.from_proto(q.status), profiles=profiles)
+
+    def profiles(self, bins: int = 20) -> Dict[str, np.ndarray]:
+        """Depth profiles in `bins` z bins: z [d̄] above the bottom wall face,
+        velocity_x [d̄/t0], shear_rate [1/t0], porosity [1]."""
+        return self.query(profile_bins=bins).profiles
+
+    def snapshot(self, record: bool = False) -> Dict[str, np.ndarray]:
+        """Grain arrays ordered by grain id: id, kind (0 interior, 1 bottom wall,
+        2 top wall), x, z, radius [d̄], vx, vz [d̄/t0], theta [rad], omega
+        [rad/t0]; plus step and box_length [d̄]. record: also store it in the
+        run file."""
+        r = self.request(snapshot=pb.SnapshotRequest(record=record))
+        s = r.snapshot
+        out = {"id": np.asarray(s.id, dtype=np.int32), "kind": np.asarray(s.kind, dtype=np.int32)}
+        for name in ("x", "z", "vx", "vz", "theta", "omega", "radius"):
+            out[name] = np.asarray(getattr(s, name), dtype=float)
+        out["step"] = r.step
+        out["box_length"] = s.box_length
+        return out
+
+    def checkpoint(self, path: Union[str, os.PathLike]) -> int:
+        """Writes the whole state to `path` (server side); returns its state hash."""
+        return self.request(checkpoint=pb.CheckpointRequest(path=os.fspath(path))).checkpoint.state_hash
+
+    def restore(self, path: Union[str, os.PathLike]) -> int:
+        """Replaces the state by a checkpoint's; ends any run. Returns the state hash."""
+        return self.request(restore=pb.RestoreRequest(path=os.fspath(path))).restore.state_hash
+
+    def set_stream(self, every: Optional[int] = None, record_every: Optional[int] = None,
+                   profile_every: Optional[int] = None, profile_bins: Optional[int] = None,
+                   profiles: Optional[bool] = None, slip_velocity: Optional[float] = None) -> dict:
+        """Diagnostics cadence [steps] (every: PUB frames; record_every: run-file
+        series; profile_every: run-file profiles, -1 never), profile bins, whether
+        frames carry profiles, slip-event threshold [d̄/t0]. None = unchanged."""
+        fields = [] if profiles is None else (["observables", "profiles"] if profiles else ["observables"])
+        r = self.request(stream=pb.StreamRequest(
+            every=every or 0, record_every=record_every or 0, profile_every=profile_every or 0,
+            profile_bins=profile_bins or 0, fields=fields, slip_velocity=slip_velocity or 0.0))
+        s = r.stream
+        return {"every": s.every, "record_every": s.record_every, "profile_every": s.profile_every,
+                "profile_bins": s.profile_bins, "fields": list(s.fields),
+                "slip_velocity": s.slip_velocity}
+
+    def shutdown(self) -> int:
+        """Stops the server cleanly (run file flushed and closed); returns the last step."""
+        return self.request(shutdown=pb.ShutdownRequest()).step
+
+    # ------------------------------------------------------------ diagnostics
+    def stream(self, events: bool = False, frames: bool = True,
+               timeout: Optional[float] = -1.0) -> Iterator[Union[Frame, Event]]:
+        """Iterates over diagnostics as they are published: Frame objects and,
+        with events=True, Event objects. Raises ServerTimeout after `timeout`
+        seconds without a message (default: the client timeout; None: wait
+        forever). Frames published before the subscription took are not seen."""
+        if timeout == -1.0:
+            timeout = self.timeout
+        endpoint = (self._info or self.info()).pub_endpoint
+        socket = self._context.socket(zmq.SUB)
+        socket.setsockopt(zmq.LINGER, 0)
+        socket.setsockopt(zmq.RCVHWM, 100000)
+        if frames:
+            socket.setsockopt(zmq.SUBSCRIBE, b"frame")
+        if events:
+            socket.setsockopt(zmq.SUBSCRIBE, b"event")
+        socket.connect(endpoint)
+        try:
+            while True:
+                if not socket.poll(None if timeout is None else int(timeout * 1000) + 1):
+                    raise ServerTimeout(f"no diagnostics from {endpoint} within {timeout:g} s")
+                topic, payload = socket.recv_multipart()
+                if topic == b"frame":
+                    f = pb.Frame()
+                    f.ParseFromString(payload)
+                    profiles = profiles_to_arrays(f.profiles) if len(f.profiles.z) else None
+                    yield Frame(f.seq, f.dropped, State.from_observables(f.observables), profiles)
+                else:
+                    e = pb.Event()
+                    e.ParseFromString(payload)
+                    yield Event(e.seq, e.step, e.time, e.kind, e.detail, e.value, e.run_id,
+                                loads_dict(e.loads))
+        finally:
+            socket.close(linger=0)

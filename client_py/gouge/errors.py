@@ -1,0 +1,36 @@
+"""Exceptions raised by the Gouge client."""
+from __future__ import annotations
+
+
+class GougeError(Exception):
+    """Base class of every error raised by the client."""
+
+
+class ServerTimeout(GougeError):
+    """The server did not answer in time (dead, stopped or too busy)."""
+
+
+class ServerError(GougeError):
+    """The server refused a command; nothing was changed.
+
+    Attributes: ``code`` (bad_message, wrong_protocol, unknown_command,
+    invalid_value, io_error, state), ``field`` (e.g. ``set_load.sigma_n``),
+    ``value`` (as received, text), ``allowed`` (what would be accepted) and
+    ``step`` (the server's step count when it refused).
+    """
+
+    def __init__(self, code: str, field: str, value: str, allowed: str, message: str, step: int = 0):
+        super().__init__(message or f"{code}: {field} = {value}; allowed: {allowed}")
+        self.code = code
+        self.field = field
+        self.value = value
+        self.allowed = allowed
+        self.step = step
+
+
+class ServerExited(GougeError):
+    """The server process ended (or never started); ``log`` holds its last output."""
+
+    def __init__(self, message: str, log: str = ""):
+        super().__init__(message + ("\n--- server log ---\n" + log if log else ""))
+        self.log = log

@@ -1,0 +1,153 @@
+"""Starting and stopping a local gouge-server (tests, notebooks, scripts)."""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+from typing import Optional, Sequence, Union
+
+from gouge.client import Client
+from gouge.errors import GougeError, ServerExited
+
+
+def find_server_binary() -> Path:
+    """$GOUGE_SERVER, else $GOUGE_BUILD_DIR/bin/gouge-server, else build/bin
+    next to the source tree, else gouge-server on PATH."""
+    candidates = []
+    if os.environ.get("GOUGE_SERVER"):
+        candidates.append(Path(os.environ["GOUGE_SERVER"]))
+    if os.environ.get("GOUGE_BUILD_DIR"):
+        candidates.append(Path(os.environ["GOUGE_BUILD_DIR"]) / "bin" / "gouge-server")
+    candidates.append(Path(__file__).resolve().parents[2] / "build" / "bin" / "gouge-server")
+    on_path = shutil.which("gouge-server")
+    if on_path:
+        candidates.append(Path(on_path))
+    for c in candidates:
+        if c.is_file() and os.access(c, os.X_OK):
+            return c
+    raise GougeError("gouge-server not found: build it (cmake --build build) or set GOUGE_SERVER")
+
+
+class Server:
+    """A gouge-server on a free loopback port, as a context manager.
+
+    scene: a built-in name, a path to a scene JSON file, or a dict (written to
+    a temporary file). restore: start from a checkpoint instead. run_file: HDF5
+    run file to record. cache: directory of prepared packings (default
+    $GOUGE_CACHE or <build>/cache). ``endpoint`` and ``pub_endpoint`` are set
+    once the server is ready; ``client()`` connects to it.
+    """
+
+    def __init__(self, scene: Union[str, dict, os.PathLike, None] = None, run_file=None,
+                 restore=None, cache=None, binary=None, args: Sequence[str] = (),
+                 startup_timeout: float = 120.0, flush_seconds: Optional[float] = None):
+        if (scene is None) == (restore is None):
+            raise ValueError("give exactly one of scene and restore")
+        self._scene = scene
+        self._restore = restore
+        self.run_file = None if run_file is None else Path(run_file)
+        self._binary = Path(binary) if binary else find_server_binary()
+        default_cache = os.environ.get("GOUGE_CACHE") or str(self._binary.parent.parent / "cache")
+        self._cache = Path(cache) if cache else Path(default_cache)
+        self._args = list(args)
+        self._startup_timeout = startup_timeout
+        self._flush_seconds = flush_seconds
+        self._tmp = None
+        self.process: Optional[subprocess.Popen] = None
+        self.endpoint = ""
+        self.pub_endpoint = ""
+
+    def __enter__(self) -> "Server":
+        self.start()
+        return self
+
+    def __exit__(self, *exc):
+        self.stop()
+
+    def start(self):
+        self._tmp = tempfile.TemporaryDirectory(prefix="gouge-server-")
+        tmp = Path(self._tmp.name)
+        port_file = tmp / "ports.json"
+        command = [str(self._binary), "--bind", "tcp://127.0.0.1:0", "--port-file", str(port_file),
+                   "--cache", str(self._cache)]
+        if self._restore is not None:
+            command += ["--restore", os.fspath(self._restore)]
+        else:
+            scene = self._scene
+            if isinstance(scene, dict):
+                path = tmp / "scene.json"
+                path.write_text(json.dumps(scene))
+                scene = path
+            command += ["--scene", os.fspath(scene)]
+        if self.run_file is not None:
+            command += ["--run-file", str(self.run_file)]
+        if self._flush_seconds is not None:
+            command += ["--flush-seconds", str(self._flush_seconds)]
+        command += self._args
+        self._log_path = tmp / "server.log"
+        self._log = open(self._log_path, "wb")
+        self.process = subprocess.Popen(command, stdout=self._log, stderr=subprocess.STDOUT,
+                                        stdin=subprocess.DEVNULL)
+        deadline = time.monotonic() + self._startup_timeout
+        while not port_file.exists():
+            if self.process.poll() is not None:
+                raise ServerExited(f"gouge-server exited with status {self.process.returncode}",
+                                   self.log())
+            if time.monotonic() > deadline:
+                self.kill()
+                raise ServerExited(f"gouge-server not ready after {self._startup_timeout:g} s",
+                                   self.log())
+            time.sleep(0.02)
+        ports = json.loads(port_file.read_text())
+        self.endpoint, self.pub_endpoint = ports["command"], ports["pub"]
+        return self
+
+    def client(self, timeout: float = 10.0) -> Client:
+        return Client(self.endpoint, timeout=timeout)
+
+    def log(self) -> str:
+        """The server's output so far (last 4 kB)."""
+        try:
+            return self._log_path.read_bytes()[-4096:].decode(errors="replace")
+        except (OSError, AttributeError):
+            return ""
+
+    @property
+    def pid(self) -> int:
+        return self.process.pid
+
+    def kill(self, sig: int = signal.SIGKILL):
+        """Sends `sig` (default SIGKILL) and waits for the process."""
+        if self.process and self.process.poll() is None:
+            self.process.send_signal(sig)
+            self.process.wait(timeout=30)
+
+    def stop(self, timeout: float = 20.0):
+        """Shutdown command, then SIGTERM, then SIGKILL; returns the exit status."""
+        if self.process is None:
+            return None
+        if self.process.poll() is None:
+            try:
+                with Client(self.endpoint, timeout=min(timeout, 5.0)) as c:
+                    c.shutdown()
+            except GougeError:
+                pass
+            try:
+                self.process.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                self.process.terminate()
+                try:
+                    self.process.wait(timeout=5)
+                except subprocess.TimeoutExpired:
+                    self.process.kill()
+                    self.process.wait()
+        self._log.close()
+        if self._tmp is not None:
+            self._tmp.cleanup()
+            self._tmp = None
+        return self.process.returncode

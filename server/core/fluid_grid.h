@@ -1,0 +1,82 @@
+#pragma once
+// The pore-fluid grid (SPEC §4, docs/fluid.md): nodes on a regular lattice
+// between the two wall faces, periodic in x. Row j = 0 lies on the bottom wall
+// face, row nz−1 on the top wall face; the node count is fixed when the grid is
+// built and the rows stretch with the top wall (dz = h/(nz−1)).
+//
+// Each node owns a control area dx·dz (half of it on the two boundary rows):
+// deposits, divergences and fluxes are integrals over these areas, so sums over
+// the grid are exact balances.
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "core/grains.h"
+#include "core/walls.h"
+
+namespace gouge {
+
+struct FluidGrid {
+    int nx = 0, nz = 0;  // node counts (nz includes both boundary rows)
+    double length = 0;   // periodic length l [d̄]
+    double z0 = 0;       // bottom wall face [d̄]
+    double height = 0;   // distance from the bottom face to the top face [d̄]
+
+    // nx = round(l/spacing), nz − 1 = round(h/spacing), at least 1 and 2.
+    static FluidGrid build(double length, double z0, double height, double spacing);
+
+    int size() const { return nx * nz; }
+    int index(int i, int j) const { return j * nx + i; }
+    double dx() const { return length / nx; }
+    double dz() const { return height / (nz - 1); }
+    // Height of row j's control area (dz, half of it on the boundary rows).
+    double row_height(int j) const { return (j == 0 || j == nz - 1) ? 0.5 * dz() : dz(); }
+    double node_area(int j) const { return dx() * row_height(j); }
+    double node_z(int j) const { return z0 + j * dz(); }
+
+    // Bilinear stencil of a point: the cell's lower-left node (i0, j0) and the
+    // fractions (fx, fz) across it. z is clamped into the grid, x is periodic.
+    struct Stencil {
+        int i0, i1, j0;
+        double fx, fz;
+    };
+    // Inline: it runs for every grain at every step.
+    Stencil locate(double x, double z) const {
+        Stencil s;
+        double sx = x * (nx / length);
+        if (sx < 0 || sx >= nx) sx -= nx * std::floor(sx / nx);  // periodic: into [0, nx)
+        s.i0 = std::min(static_cast<int>(sx), nx - 1);
+        s.fx = sx - s.i0;
+        s.i1 = s.i0 + 1 == nx ? 0 : s.i0 + 1;
+        // Clamped: grain centres just outside the faces belong to the boundary rows.
+        const double sz =
+            std::clamp((z - z0) * ((nz - 1) / height), 0.0, static_cast<double>(nz - 1));
+        s.j0 = std::min(static_cast<int>(sz), nz - 2);
+        s.fz = sz - s.j0;
+        return s;
+    }
+};
+
+// Bottom face and top face of a layer, with the conventions of observe.h
+// (wall faces half a mean diameter inside the wall rows).
+double bottom_face_z(const Grains& grains);
+double top_face_z(const TopWall& wall);
+
+// What the grains put on the grid at one instant.
+struct GridDeposit {
+    std::vector<double> phi;     // mapped 3D porosity, clamped (permeability.h bounds)
+    std::vector<double> phi2;    // 2D porosity, clamped
+    std::vector<double> ux, uz;  // volume-weighted solid velocity [d̄/t0]
+    std::vector<double> q;       // ∫ div(u_s) dA over each node's control area [d̄²/t0]
+};
+
+// Bilinear grain-to-node weights of the interior grains; the wall rows are the
+// boundaries, not deposited. On the boundary rows the normal solid velocity is
+// that of the wall (impermeable faces), so the grid sum of q is l·(v_top − 0).
+// `stencils` holds grid.locate() of each interior grain.
+void deposit_grains(const FluidGrid& grid, const Grains& grains, const TopWall& wall,
+                    const std::vector<FluidGrid::Stencil>& stencils, GridDeposit& out);
+void locate_grains(const FluidGrid& grid, const Grains& grains,
+                   std::vector<FluidGrid::Stencil>& out);
+
+}  // namespace gouge

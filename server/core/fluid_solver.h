@@ -1,0 +1,83 @@
+#pragma once
+// One time step of the excess pore pressure on a FluidGrid (docs/fluid.md):
+//
+//   c_j·(P_j' − P_j)/dt = Σ_faces T_f·(P_nb' − P_j') − q_j + s_j
+//
+// with c_j = A_j·beta·phi_j (storage of node j's control area A_j), T_f the face
+// transmissibilities k_f·(face length)/(node distance)/eta, q_j = ∫div(u_s) dA and
+// s_j the grid-stretching source. Implicit (backward Euler, P' on the right) or
+// explicit (P on the right). The bottom row is either held at P_inj (drained)
+// or sealed (no flow); the top row is always sealed; x is periodic.
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+#include <vector>
+
+#include "core/fluid_grid.h"
+
+namespace gouge {
+
+enum class FluidScheme { implicit, explicit_euler };
+
+struct FluidCoefficients {
+    std::vector<double> storage;  // c_j = A_j·beta·phi_j [d̄²/E]
+    std::vector<double> k;        // node permeability [d̄²]
+    std::vector<double> q;        // ∫div(u_s) dA [d̄²/t0]
+    std::vector<double> s;        // stretching source [d̄²/t0]
+    double eta = 1.0;             // viscosity [E·t0]
+};
+
+// What one step did, in integrated form (all [d̄²/t0] per d̄ of depth).
+struct FluidBudget {
+    double storage_rate = 0;   // Σ c_j·(P_j' − P_j)/dt over the unknown nodes
+    double stretching = 0;     // Σ s_j
+    double solid_source = 0;   // Σ q_j over the unknown nodes
+    double bottom_inflow = 0;  // Darcy flow from the reservoir through the bottom face
+};
+
+class FluidSolver {
+  public:
+    // Advances `pressure` (all grid nodes) by dt. Throws std::runtime_error if the
+    // explicit scheme is asked for a step above its stability limit.
+    void step(const FluidGrid& grid, const FluidCoefficients& c, FluidScheme scheme,
+              bool bottom_drained, double p_bottom, double dt, std::vector<double>& pressure);
+
+    // Largest stable explicit step for these coefficients: min_j c_j/Σ_f T_f.
+    static double explicit_limit(const FluidGrid& grid, const FluidCoefficients& c,
+                                 bool bottom_drained);
+
+    const FluidBudget& budget() const { return budget_; }
+    long factorisations() const { return factorisations_; }
+    long iterative_solves() const { return iterative_solves_; }
+    long sweeps() const { return sweeps_; }
+    // Tests: always use the direct solver.
+    void set_direct_only(bool direct) { direct_only_ = direct; }
+    long pattern_analyses() const { return analyses_; }
+
+  private:
+    void build_transmissibilities(const FluidGrid& grid, const FluidCoefficients& c);
+    void ensure_pattern(const FluidGrid& grid, bool bottom_drained);
+    bool relax_implicit(const FluidGrid& grid, const FluidCoefficients& c, bool drained,
+                        double p_bottom, double dt, std::vector<double>& p);
+    void solve_direct(const FluidGrid& grid, const FluidCoefficients& c, bool drained,
+                      double p_bottom, double dt, std::vector<double>& p);
+
+    // Face transmissibilities: tx[k] to the right neighbour, tz[k] to the node above.
+    std::vector<double> tx_, tz_;
+    // Matrix of the unknowns (rows j_first..nz−1), its pattern fixed per grid shape.
+    Eigen::SparseMatrix<double> matrix_;
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt_;
+    // Strongly diagonally dominant systems (storage/dt ≫ transmissibilities, the
+    // usual case at DEM time steps) converge in a few Gauss–Seidel sweeps from
+    // the old pressure, far cheaper than a refactorisation.
+    std::vector<double> diagonal_, rhs_nodes_;
+    std::vector<int> diag_, right_, up_;  // value offsets of each unknown's entries
+    int pattern_nx_ = -1, pattern_nz_ = -1;
+    bool pattern_drained_ = false;
+    Eigen::VectorXd rhs_, solution_;
+    std::vector<double> old_;
+    FluidBudget budget_;
+    long factorisations_ = 0, analyses_ = 0, iterative_solves_ = 0, sweeps_ = 0;
+    bool direct_only_ = false;
+};
+
+}  // namespace gouge

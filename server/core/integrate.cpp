@@ -1,0 +1,41 @@
+#include "core/integrate.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace gouge {
+
+void kick_columns(int n, double h, double* __restrict vx, double* __restrict vz, double* __restrict omega,
+                  const double* __restrict fx, const double* __restrict fz, const double* __restrict torque,
+                  const double* __restrict inv_mass, const double* __restrict inv_inertia) {
+    for (int i = 0; i < n; ++i) {
+        vx[i] += h * fx[i] * inv_mass[i];
+        vz[i] += h * fz[i] * inv_mass[i];
+        omega[i] += h * torque[i] * inv_inertia[i];
+    }
+}
+
+void drift_columns(int n, double dt, double* __restrict x, double* __restrict z, double* __restrict theta,
+                   const double* __restrict vx, const double* __restrict vz, const double* __restrict omega) {
+    for (int i = 0; i < n; ++i) {
+        x[i] += dt * vx[i];
+        z[i] += dt * vz[i];
+        theta[i] += dt * omega[i];
+    }
+}
+
+double max_displacement_squared(int n, double box_length, const double* __restrict x,
+                                const double* __restrict z, const double* __restrict x_ref,
+                                const double* __restrict z_ref) {
+    const double inv_l = 1.0 / box_length;
+    double largest = 0.0;
+    for (int i = 0; i < n; ++i) {
+        double dx = x[i] - x_ref[i];
+        dx -= box_length * std::nearbyint(dx * inv_l);
+        const double dz = z[i] - z_ref[i];
+        largest = std::max(largest, dx * dx + dz * dz);
+    }
+    return largest;
+}
+
+}  // namespace gouge

@@ -1,0 +1,21 @@
+#pragma once
+// Velocity-Verlet updates of the interior grains, as free functions on raw
+// columns: GCC vectorises these loops, but not the same loops written as World
+// members (it cannot prove the columns do not alias the object).
+namespace gouge {
+
+// v += h·F/m and omega += h·torque/I.
+void kick_columns(int n, double h, double* __restrict vx, double* __restrict vz, double* __restrict omega,
+                  const double* __restrict fx, const double* __restrict fz, const double* __restrict torque,
+                  const double* __restrict inv_mass, const double* __restrict inv_inertia);
+
+// x += dt·v and theta += dt·omega.
+void drift_columns(int n, double dt, double* __restrict x, double* __restrict z, double* __restrict theta,
+                   const double* __restrict vx, const double* __restrict vz, const double* __restrict omega);
+
+// Largest squared displacement since the last neighbour build (x periodic).
+double max_displacement_squared(int n, double box_length, const double* __restrict x,
+                                const double* __restrict z, const double* __restrict x_ref,
+                                const double* __restrict z_ref);
+
+}  // namespace gouge

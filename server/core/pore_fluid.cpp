@@ -1,0 +1,196 @@
+#include "core/pore_fluid.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace gouge {
+
+namespace {
+// The layer cannot be thinner than this for the grid (a collapsed or opened
+// layer must not divide by zero).
+constexpr double kMinHeight = 0.5;
+
+double layer_height(const FluidGrid& grid, const TopWall& wall) {
+    return std::max(kMinHeight, top_face_z(wall) - grid.z0);
+}
+}  // namespace
+
+PoreFluid::PoreFluid(const Scene& scene, const Grains& grains, const TopWall& wall,
+                     double box_length, const FluidState& restored)
+    : spec_(*scene.fluid),
+      law_(find_permeability_law(scene.fluid->permeability)),
+      scheme_(scene.fluid->solver == "explicit" ? FluidScheme::explicit_euler
+                                                : FluidScheme::implicit) {
+    if (!law_) throw std::invalid_argument("unknown permeability law " + spec_.permeability);
+    const double z0 = bottom_face_z(grains);
+    grid_ = FluidGrid::build(box_length, z0, std::max(kMinHeight, top_face_z(wall) - z0),
+                             spec_.spacing);
+    if (!restored.empty()) {
+        // The grid shape is part of the state: the layer may have dilated since it was built.
+        grid_.nx = restored.nx;
+        grid_.nz = restored.nz;
+        if (static_cast<int>(restored.pressure.size()) != grid_.size() ||
+            restored.porosity.size() != restored.pressure.size() ||
+            restored.porosity_2d.size() != restored.pressure.size())
+            throw std::invalid_argument("restored fluid state does not match its grid shape");
+        state_ = restored;
+        grid_.height = restored.height;
+        update_coefficients(wall);
+        build_cell_table();
+    } else {
+        reset(grains, wall, spec_.p_initial);
+    }
+}
+
+void PoreFluid::reset(const Grains& grains, const TopWall& wall, double p) {
+    const double z0 = bottom_face_z(grains);
+    grid_ = FluidGrid::build(grid_.length, z0, std::max(kMinHeight, top_face_z(wall) - z0),
+                             spec_.spacing);
+    locate_grains(grid_, grains, stencils_);
+    deposit_grains(grid_, grains, wall, stencils_, deposit_);
+    stencils_fresh_ = false;
+    state_.nx = grid_.nx;
+    state_.nz = grid_.nz;
+    state_.height = grid_.height;
+    state_.pressure.assign(grid_.size(), p);
+    state_.porosity = deposit_.phi;
+    state_.porosity_2d = deposit_.phi2;
+    update_coefficients(wall);
+    build_cell_table();
+}
+
+// Storage and permeability from the node porosities (the stretching source is
+// set in advance(), where the old pressure is at hand).
+void PoreFluid::update_coefficients(const TopWall&) {
+    const int n = grid_.size();
+    coefficients_.eta = spec_.eta;
+    coefficients_.storage.resize(n);
+    coefficients_.k.resize(n);
+    for (int j = 0; j < grid_.nz; ++j) {
+        const double area = grid_.node_area(j);
+        for (int i = 0; i < grid_.nx; ++i) {
+            const int k = grid_.index(i, j);
+            coefficients_.storage[k] = area * spec_.beta * state_.porosity[k];
+            coefficients_.k[k] = law_->k(state_.porosity[k], state_.porosity_2d[k], spec_.k_c);
+        }
+    }
+}
+
+void PoreFluid::advance(const Grains& grains, const TopWall& wall, double p_bottom,
+                        double dt_fluid) {
+    grid_.height = layer_height(grid_, wall);  // the rows stretch with the top wall
+    state_.height = grid_.height;
+    locate_grains(grid_, grains, stencils_);
+    stencils_fresh_ = true;  // the grains have not moved before add_forces
+    deposit_grains(grid_, grains, wall, stencils_, deposit_);
+    state_.porosity = deposit_.phi;
+    state_.porosity_2d = deposit_.phi2;
+    update_coefficients(wall);
+    coefficients_.q = deposit_.q;
+    // Nodes move with the grid at w_j = (j/(nz−1))·v_top: the Eulerian rate is
+    // dP_j/dt − w_j·dP/dz, so c_j·w_j·dP/dz joins the right-hand side (lagged).
+    const int n = grid_.size();
+    coefficients_.s.assign(n, 0.0);
+    const double v_top = wall.held ? 0.0 : wall.vz;
+    const double dz = grid_.dz();
+    const auto& p = state_.pressure;
+    for (int j = 1; j + 1 < grid_.nz; ++j) {
+        const double w = v_top * j / (grid_.nz - 1);
+        for (int i = 0; i < grid_.nx; ++i) {
+            const int k = grid_.index(i, j);
+            coefficients_.s[k] =
+                coefficients_.storage[k] * w * (p[k + grid_.nx] - p[k - grid_.nx]) / (2 * dz);
+        }
+    }
+    solver_.step(grid_, coefficients_, scheme_, bottom_drained_, p_bottom, dt_fluid,
+                 state_.pressure);
+    ++fluid_steps_;
+    build_cell_table();
+}
+
+void PoreFluid::build_cell_table() {
+    const auto& p = state_.pressure;
+    const auto& phi = state_.porosity;
+    cells_.resize(static_cast<std::size_t>(grid_.nx) * (grid_.nz - 1));
+    const double inv_dx = 1.0 / grid_.dx(), inv_dz = 1.0 / grid_.dz();
+    for (int j = 0; j + 1 < grid_.nz; ++j)
+        for (int i = 0; i < grid_.nx; ++i) {
+            const int k00 = grid_.index(i, j), k10 = grid_.index(i + 1 == grid_.nx ? 0 : i + 1, j);
+            const int k01 = k00 + grid_.nx, k11 = k10 + grid_.nx;
+            cells_[k00] = {(p[k10] - p[k00]) * inv_dx,
+                           (p[k11] - p[k01]) * inv_dx,
+                           (p[k01] - p[k00]) * inv_dz,
+                           (p[k11] - p[k10]) * inv_dz,
+                           phi[k00],
+                           phi[k10],
+                           phi[k01],
+                           phi[k11]};
+        }
+}
+
+void PoreFluid::apply(Grains& grains, TopWall& wall, const Loads& loads, double, double dt,
+                      long step) {
+    if (step % spec_.n_f == 0) advance(grains, wall, loads.p_inj, spec_.n_f * dt);
+    add_forces(grains, wall);
+}
+
+void PoreFluid::add_forces(Grains& g, TopWall& wall) {
+    if (!stencils_fresh_) locate_grains(grid_, g, stencils_);
+    stencils_fresh_ = false;
+    const auto& p = state_.pressure;
+    for (int q = 0; q < g.n_interior; ++q) {
+        const FluidGrid::Stencil& s = stencils_[q];
+        const Cell& c = cells_[grid_.index(s.i0, s.j0)];
+        // Gradient of the bilinear interpolant of P within the cell, and porosity.
+        const double dpdx = (1 - s.fz) * c.dpdx_bottom + s.fz * c.dpdx_top;
+        const double dpdz = (1 - s.fx) * c.dpdz_left + s.fx * c.dpdz_right;
+        const double phi_at = (1 - s.fz) * ((1 - s.fx) * c.phi00 + s.fx * c.phi10) +
+                              s.fz * ((1 - s.fx) * c.phi01 + s.fx * c.phi11);
+        const double r = g.radius[q];
+        const double factor = (4.0 / 3.0) * M_PI * r * r * r / (1.0 - phi_at);
+        g.fx[q] -= factor * dpdx;
+        g.fz[q] -= factor * dpdz;
+    }
+    double top = 0.0;
+    for (int i = 0; i < grid_.nx; ++i) top += p[grid_.index(i, grid_.nz - 1)];
+    wall.fluid_fz = top * grid_.dx();  // P at the face × l × d̄ of depth
+}
+
+double PoreFluid::explicit_limit() const {
+    return FluidSolver::explicit_limit(grid_, coefficients_, bottom_drained_);
+}
+
+FluidObservables observe_fluid(const PoreFluid& f) {
+    const FluidGrid& g = f.grid();
+    const FluidState& s = f.state();
+    const auto& k = f.permeability();
+    FluidObservables o;
+    double area_sum = 0, p_sum = 0, phi_sum = 0, resistance = 0;
+    o.z.resize(g.nz);
+    o.pressure.resize(g.nz);
+    for (int j = 0; j < g.nz; ++j) {
+        double row_p = 0, row_k = 0;
+        for (int i = 0; i < g.nx; ++i) {
+            const int n = g.index(i, j);
+            row_p += s.pressure[n];
+            row_k += k[n];
+            area_sum += g.node_area(j);
+            p_sum += g.node_area(j) * s.pressure[n];
+            phi_sum += g.node_area(j) * s.porosity[n];
+        }
+        o.z[j] = j * g.dz();
+        o.pressure[j] = row_p / g.nx;
+        resistance += (g.row_height(j) / g.height) / (row_k / g.nx);
+    }
+    o.mean_pressure = p_sum / area_sum;
+    o.top_pressure = o.pressure.back();
+    o.bottom_flux = f.bottom_drained() ? f.last_budget().bottom_inflow / g.length : 0.0;
+    const double k_eff = 1.0 / resistance;
+    const double phi_mean = phi_sum / area_sum;
+    o.diffusivity = k_eff / (f.spec().eta * f.spec().beta * phi_mean);
+    o.diffusion_time = 4.0 * g.height * g.height / (M_PI * M_PI * o.diffusivity);
+    return o;
+}
+
+}  // namespace gouge

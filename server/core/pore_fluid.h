@@ -1,0 +1,90 @@
+#pragma once
+// The pore fluid of a wet scene (SPEC §4): a Coupling that, every n_f DEM
+// steps, maps the grains onto the FluidGrid and advances the excess pore
+// pressure, and at every step pushes back on the grains (−V_i/(1−phi)·grad P at
+// each centre) and on the top wall (P at its face × l × d̄). docs/fluid.md has
+// the scheme. A dry world never constructs one.
+#include <vector>
+
+#include "core/fluid_grid.h"
+#include "core/fluid_solver.h"
+#include "core/fluid_state.h"
+#include "core/permeability.h"
+#include "core/scene.h"
+#include "core/world.h"
+
+namespace gouge {
+
+class PoreFluid : public Coupling {
+  public:
+    // A fluid for the layer `grains`/`wall`; continues from `restored` when that
+    // holds a state, else starts at the scene's uniform p_initial.
+    PoreFluid(const Scene& scene, const Grains& grains, const TopWall& wall, double box_length,
+              const FluidState& restored = FluidState{});
+
+    void apply(Grains& grains, TopWall& wall, const Loads& loads, double box_length, double dt,
+               long step) override;
+
+    // One fluid step of length dt_fluid with the reservoir at p_bottom.
+    void advance(const Grains& grains, const TopWall& wall, double p_bottom, double dt_fluid);
+    // Adds the pressure-gradient forces to the interior grains and sets wall.fluid_fz.
+    void add_forces(Grains& grains, TopWall& wall);
+    // Uniform pressure p on a grid rebuilt for the current layer (start of an experiment).
+    void reset(const Grains& grains, const TopWall& wall, double p);
+
+    // Sealing the bottom too (no flow through either wall) isolates the layer:
+    // undrained and conservation checks. Not a scene option.
+    void set_bottom_sealed(bool sealed) { bottom_drained_ = !sealed; }
+    bool bottom_drained() const { return bottom_drained_; }
+
+    const FluidState& state() const { return state_; }
+    const FluidGrid& grid() const { return grid_; }
+    const FluidSpec& spec() const { return spec_; }
+    const std::vector<double>& permeability() const { return coefficients_.k; }
+    const FluidBudget& last_budget() const { return solver_.budget(); }
+    const FluidSolver& solver() const { return solver_; }
+    long fluid_steps() const { return fluid_steps_; }
+    // Largest stable explicit fluid step for the current coefficients [t0].
+    double explicit_limit() const;
+
+  private:
+    void update_coefficients(const TopWall& wall);
+    void build_cell_table();
+
+    // Per grid cell, what the force on a grain inside needs (one cache line):
+    // P differences along its four edges and the porosity at its corners.
+    struct Cell {
+        double dpdx_bottom, dpdx_top, dpdz_left, dpdz_right;
+        double phi00, phi10, phi01, phi11;
+    };
+
+    FluidSpec spec_;
+    const PermeabilityLaw* law_;
+    FluidScheme scheme_;
+    bool bottom_drained_ = true;
+    FluidGrid grid_;
+    FluidState state_;
+    GridDeposit deposit_;
+    FluidCoefficients coefficients_;
+    FluidSolver solver_;
+    long fluid_steps_ = 0;
+    std::vector<FluidGrid::Stencil> stencils_;  // of the interior grains, when fresh
+    bool stencils_fresh_ = false;
+    std::vector<Cell> cells_;
+};
+
+// Fluid observables of SPEC §5, one definition used everywhere.
+struct FluidObservables {
+    double mean_pressure = 0;      // area-weighted over the grid [E]
+    double top_pressure = 0;       // mean over the top-wall face row [E]
+    std::vector<double> z;         // row heights above the bottom face [d̄]
+    std::vector<double> pressure;  // row means of P (depth profile) [E]
+    double bottom_flux = 0;        // Darcy flux into the layer through the bottom face [d̄/t0]
+    double diffusivity = 0;        // D = k_eff/(eta·beta·phi_mean) [d̄²/t0]
+    double diffusion_time = 0;     // 4h²/(pi²·D) [t0]
+};
+
+// k_eff is the series (harmonic) mean over rows of each row's mean k.
+FluidObservables observe_fluid(const PoreFluid& fluid);
+
+}  // namespace gouge

@@ -1,0 +1,402 @@
+#include "io/run_file.h"
+
+#include <hdf5.h>
+
+#include <stdexcept>
+
+namespace gouge {
+
+namespace {
+constexpr hsize_t kChunk = 1024;  // rows per chunk: small enough for prompt flushes
+
+[[noreturn]] void fail(const std::string& what) { throw std::runtime_error("run file: " + what); }
+
+hid_t check(hid_t id, const std::string& what) {
+    if (id < 0) fail(what);
+    return id;
+}
+
+// Owns an HDF5 identifier; the closer depends on its kind.
+class Handle {
+public:
+    Handle(hid_t id, herr_t (*closer)(hid_t)) : id_(id), closer_(closer) {}
+    ~Handle() {
+        if (id_ >= 0) closer_(id_);
+    }
+    Handle(const Handle&) = delete;
+    Handle& operator=(const Handle&) = delete;
+    operator hid_t() const { return id_; }
+
+private:
+    hid_t id_;
+    herr_t (*closer_)(hid_t);
+};
+
+hid_t string_type() {
+    hid_t t = H5Tcopy(H5T_C_S1);
+    H5Tset_size(t, H5T_VARIABLE);
+    H5Tset_cset(t, H5T_CSET_UTF8);
+    return t;
+}
+
+void write_attribute(hid_t obj, const char* name, double value) {
+    Handle space(H5Screate(H5S_SCALAR), H5Sclose);
+    Handle attr(check(H5Acreate2(obj, name, H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT),
+                      std::string("attribute ") + name),
+                H5Aclose);
+    H5Awrite(attr, H5T_NATIVE_DOUBLE, &value);
+}
+
+void write_attribute(hid_t obj, const char* name, long value) {
+    Handle space(H5Screate(H5S_SCALAR), H5Sclose);
+    Handle attr(check(H5Acreate2(obj, name, H5T_NATIVE_LONG, space, H5P_DEFAULT, H5P_DEFAULT),
+                      std::string("attribute ") + name),
+                H5Aclose);
+    H5Awrite(attr, H5T_NATIVE_LONG, &value);
+}
+
+void write_attribute(hid_t obj, const char* name, const std::string& value) {
+    Handle type(string_type(), H5Tclose);
+    Handle space(H5Screate(H5S_SCALAR), H5Sclose);
+    Handle attr(check(H5Acreate2(obj, name, type, space, H5P_DEFAULT, H5P_DEFAULT),
+                      std::string("attribute ") + name),
+                H5Aclose);
+    const char* text = value.c_str();
+    H5Awrite(attr, type, &text);
+}
+
+hid_t make_group(hid_t parent, const std::string& name) {
+    return check(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                 "cannot create group " + name);
+}
+
+// A dataset of rows that grows along its first dimension; `width` 0 means 1D.
+class Extendable {
+public:
+    Extendable(hid_t parent, const std::string& name, hid_t file_type, hid_t memory_type,
+               hsize_t width = 0)
+        : memory_type_(memory_type), width_(width) {
+        const int rank = width ? 2 : 1;
+        hsize_t dims[2] = {0, width}, max_dims[2] = {H5S_UNLIMITED, width};
+        hsize_t chunk[2] = {width ? std::max<hsize_t>(1, kChunk / width) : kChunk, width};
+        Handle space(H5Screate_simple(rank, dims, max_dims), H5Sclose);
+        Handle props(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+        H5Pset_chunk(props, rank, chunk);
+        id_ = check(H5Dcreate2(parent, name.c_str(), file_type, space, H5P_DEFAULT, props,
+                               H5P_DEFAULT),
+                    "cannot create dataset " + name);
+    }
+    ~Extendable() {
+        if (id_ >= 0) H5Dclose(id_);
+    }
+    Extendable(const Extendable&) = delete;
+    Extendable& operator=(const Extendable&) = delete;
+
+    // Appends `rows` rows read from `data` (rows × width values, row-major).
+    void append(const void* data, hsize_t rows) {
+        if (rows == 0) return;
+        const int rank = width_ ? 2 : 1;
+        hsize_t new_dims[2] = {size_ + rows, width_};
+        if (H5Dset_extent(id_, new_dims) < 0) fail("cannot extend a dataset");
+        Handle file_space(H5Dget_space(id_), H5Sclose);
+        hsize_t start[2] = {size_, 0}, count[2] = {rows, width_};
+        H5Sselect_hyperslab(file_space, H5S_SELECT_SET, start, nullptr, count, nullptr);
+        Handle memory_space(H5Screate_simple(rank, count, nullptr), H5Sclose);
+        if (H5Dwrite(id_, memory_type_, memory_space, file_space, H5P_DEFAULT, data) < 0)
+            fail("cannot write a dataset");
+        size_ += rows;
+    }
+    hsize_t width() const { return width_; }
+
+private:
+    hid_t id_ = -1;
+    hid_t memory_type_;
+    hsize_t width_;
+    hsize_t size_ = 0;
+};
+
+void write_array(hid_t group, const std::string& name, hid_t type, const void* data, hsize_t n) {
+    Handle space(H5Screate_simple(1, &n, nullptr), H5Sclose);
+    Handle set(check(H5Dcreate2(group, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT,
+                                H5P_DEFAULT),
+                     "cannot create dataset " + name),
+               H5Dclose);
+    if (n) H5Dwrite(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
+}
+
+// The series columns, in the order of the Observables they come from.
+struct SeriesColumn {
+    const char* name;
+    double Observables::*member;
+};
+constexpr SeriesColumn kSeries[] = {
+    {"time", &Observables::time},
+    {"tau", &Observables::tau},
+    {"sigma_n", &Observables::sigma_n},
+    {"p_inj", &Observables::p_inj},
+    {"sigma_eff", &Observables::sigma_eff},
+    {"mu", &Observables::mu},
+    {"velocity", &Observables::velocity},
+    {"velocity_z", &Observables::velocity_z},
+    {"slip", &Observables::slip},
+    {"dilation", &Observables::dilation},
+    {"thickness", &Observables::thickness},
+    {"shear_rate", &Observables::shear_rate},
+    {"porosity", &Observables::porosity},
+    {"coordination", &Observables::coordination},
+    {"coordination_no_rattlers", &Observables::coordination_no_rattlers},
+    {"rattler_fraction", &Observables::rattler_fraction},
+    {"kinetic_energy", &Observables::kinetic_energy},
+    {"wall_contact_fx", &Observables::wall_contact_fx},
+    {"wall_contact_fz", &Observables::wall_contact_fz},
+};
+}  // namespace
+
+struct RunFile::Impl {
+    hid_t file = -1;
+    hid_t string = -1;
+    std::unique_ptr<Handle> series_group, profiles_group, snapshots_group, journal_group,
+        events_group;
+    std::unique_ptr<Extendable> series_step;
+    std::vector<std::unique_ptr<Extendable>> series;
+    struct Profiles {
+        std::unique_ptr<Handle> group;
+        std::unique_ptr<Extendable> step, time, z, velocity_x, shear_rate, porosity;
+    };
+    std::map<int, Profiles> profiles;  // by bin count
+    std::unique_ptr<Extendable> journal_step, journal_time, journal_id, journal_command,
+        journal_request;
+    std::unique_ptr<Extendable> event_step, event_time, event_kind, event_detail, event_value;
+
+    void close() {
+        series.clear();
+        series_step.reset();
+        profiles.clear();
+        journal_step.reset(), journal_time.reset(), journal_id.reset(), journal_command.reset(),
+            journal_request.reset();
+        event_step.reset(), event_time.reset(), event_kind.reset(), event_detail.reset(),
+            event_value.reset();
+        series_group.reset(), profiles_group.reset(), snapshots_group.reset(),
+            journal_group.reset(), events_group.reset();
+        if (string >= 0) H5Tclose(string);
+        if (file >= 0) H5Fclose(file);
+        file = string = -1;
+    }
+};
+
+RunFile::RunFile(const std::string& path, const RunFileHeader& header)
+    : impl_(std::make_unique<Impl>()), path_(path) {
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors are reported by exceptions
+    Impl& m = *impl_;
+    m.file = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    if (m.file < 0) fail("cannot create " + path);
+    m.string = string_type();
+    write_attribute(m.file, "format", std::string("gouge-run"));
+    write_attribute(m.file, "format_version", 1L);
+    write_attribute(m.file, "gouge_version", header.gouge_version);
+    write_attribute(m.file, "protocol_version", static_cast<long>(header.protocol_version));
+    write_attribute(m.file, "hdf5_version", std::string(H5_VERS_INFO));
+    write_attribute(m.file, "scene_name", header.scene_name);
+    write_attribute(m.file, "scene_json", header.scene_json);
+    write_attribute(m.file, "wet", static_cast<long>(header.wet));
+    write_attribute(m.file, "dt", header.dt);
+    write_attribute(m.file, "unit_length_m", header.units.length_m());
+    write_attribute(m.file, "unit_mass_kg", header.units.mass_kg());
+    write_attribute(m.file, "unit_stress_pa", header.units.stress_pa());
+    write_attribute(m.file, "unit_time_s", header.units.time_s());
+    write_attribute(m.file, "unit_velocity_m_s", header.units.velocity_m_s());
+    write_attribute(m.file, "rho_s_kg_m3", header.units.rho_s_kg_m3);
+
+    m.series_group = std::make_unique<Handle>(make_group(m.file, "series"), H5Gclose);
+    m.series_step = std::make_unique<Extendable>(*m.series_group, "step", H5T_STD_I64LE,
+                                                 H5T_NATIVE_LONG);
+    for (const SeriesColumn& c : kSeries)
+        m.series.push_back(std::make_unique<Extendable>(*m.series_group, c.name,
+                                                        H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE));
+    m.profiles_group = std::make_unique<Handle>(make_group(m.file, "profiles"), H5Gclose);
+    m.snapshots_group = std::make_unique<Handle>(make_group(m.file, "snapshots"), H5Gclose);
+
+    m.journal_group = std::make_unique<Handle>(make_group(m.file, "journal"), H5Gclose);
+    hid_t j = *m.journal_group;
+    m.journal_step = std::make_unique<Extendable>(j, "step", H5T_STD_I64LE, H5T_NATIVE_LONG);
+    m.journal_time = std::make_unique<Extendable>(j, "time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE);
+    m.journal_id =
+        std::make_unique<Extendable>(j, "request_id", H5T_STD_U64LE, H5T_NATIVE_UINT64);
+    m.journal_command = std::make_unique<Extendable>(j, "command", m.string, m.string);
+    m.journal_request = std::make_unique<Extendable>(j, "request", m.string, m.string);
+
+    m.events_group = std::make_unique<Handle>(make_group(m.file, "events"), H5Gclose);
+    hid_t e = *m.events_group;
+    m.event_step = std::make_unique<Extendable>(e, "step", H5T_STD_I64LE, H5T_NATIVE_LONG);
+    m.event_time = std::make_unique<Extendable>(e, "time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE);
+    m.event_kind = std::make_unique<Extendable>(e, "kind", m.string, m.string);
+    m.event_detail = std::make_unique<Extendable>(e, "detail", m.string, m.string);
+    m.event_value = std::make_unique<Extendable>(e, "value", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE);
+    flush();
+}
+
+RunFile::~RunFile() { close(); }
+
+void RunFile::append_series(const std::vector<Observables>& rows) {
+    if (rows.empty() || impl_->file < 0) return;
+    std::vector<long> steps;
+    std::vector<double> column(rows.size());
+    for (const Observables& o : rows) steps.push_back(o.step);
+    impl_->series_step->append(steps.data(), rows.size());
+    for (std::size_t c = 0; c < std::size(kSeries); ++c) {
+        for (std::size_t r = 0; r < rows.size(); ++r) column[r] = rows[r].*kSeries[c].member;
+        impl_->series[c]->append(column.data(), rows.size());
+    }
+}
+
+void RunFile::append_profiles(long step, double time, const DepthProfiles& p) {
+    Impl& m = *impl_;
+    if (m.file < 0 || p.z.empty()) return;
+    const int bins = static_cast<int>(p.z.size());
+    auto it = m.profiles.find(bins);
+    if (it == m.profiles.end()) {
+        Impl::Profiles n;
+        n.group = std::make_unique<Handle>(
+            make_group(*m.profiles_group, "bins_" + std::to_string(bins)), H5Gclose);
+        const hsize_t w = static_cast<hsize_t>(bins);
+        n.step = std::make_unique<Extendable>(*n.group, "step", H5T_STD_I64LE, H5T_NATIVE_LONG);
+        n.time = std::make_unique<Extendable>(*n.group, "time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE);
+        n.z = std::make_unique<Extendable>(*n.group, "z", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, w);
+        n.velocity_x = std::make_unique<Extendable>(*n.group, "velocity_x", H5T_IEEE_F64LE,
+                                                    H5T_NATIVE_DOUBLE, w);
+        n.shear_rate = std::make_unique<Extendable>(*n.group, "shear_rate", H5T_IEEE_F64LE,
+                                                    H5T_NATIVE_DOUBLE, w);
+        n.porosity = std::make_unique<Extendable>(*n.group, "porosity", H5T_IEEE_F64LE,
+                                                  H5T_NATIVE_DOUBLE, w);
+        it = m.profiles.emplace(bins, std::move(n)).first;
+    }
+    Impl::Profiles& g = it->second;
+    g.step->append(&step, 1);
+    g.time->append(&time, 1);
+    g.z->append(p.z.data(), 1);
+    g.velocity_x->append(p.velocity_x.data(), 1);
+    g.shear_rate->append(p.shear_rate.data(), 1);
+    g.porosity->append(p.porosity.data(), 1);
+}
+
+void RunFile::write_snapshot(const SnapshotColumns& s) {
+    Impl& m = *impl_;
+    if (m.file < 0) return;
+    std::string name = "step_" + std::to_string(s.step);
+    // A second snapshot at the same step gets a suffix rather than failing.
+    for (int k = 1; H5Lexists(*m.snapshots_group, name.c_str(), H5P_DEFAULT) > 0; ++k)
+        name = "step_" + std::to_string(s.step) + "_" + std::to_string(k);
+    Handle group(make_group(*m.snapshots_group, name), H5Gclose);
+    write_attribute(group, "step", s.step);
+    write_attribute(group, "time", s.time);
+    write_array(group, "id", H5T_NATIVE_INT32, s.id.data(), s.id.size());
+    write_array(group, "kind", H5T_NATIVE_INT32, s.kind.data(), s.kind.size());
+    for (const auto& [column, values] : s.columns)
+        write_array(group, column, H5T_NATIVE_DOUBLE, values.data(), values.size());
+}
+
+void RunFile::append_journal(const std::vector<JournalRow>& rows) {
+    Impl& m = *impl_;
+    if (rows.empty() || m.file < 0) return;
+    std::vector<long> steps;
+    std::vector<double> times;
+    std::vector<std::uint64_t> ids;
+    std::vector<const char*> commands, requests;
+    for (const JournalRow& r : rows) {
+        steps.push_back(r.step);
+        times.push_back(r.time);
+        ids.push_back(r.request_id);
+        commands.push_back(r.command.c_str());
+        requests.push_back(r.request.c_str());
+    }
+    m.journal_step->append(steps.data(), rows.size());
+    m.journal_time->append(times.data(), rows.size());
+    m.journal_id->append(ids.data(), rows.size());
+    m.journal_command->append(commands.data(), rows.size());
+    m.journal_request->append(requests.data(), rows.size());
+}
+
+void RunFile::append_events(const std::vector<EventRow>& rows) {
+    Impl& m = *impl_;
+    if (rows.empty() || m.file < 0) return;
+    std::vector<long> steps;
+    std::vector<double> times, values;
+    std::vector<const char*> kinds, details;
+    for (const EventRow& r : rows) {
+        steps.push_back(r.step);
+        times.push_back(r.time);
+        values.push_back(r.value);
+        kinds.push_back(r.kind.c_str());
+        details.push_back(r.detail.c_str());
+    }
+    m.event_step->append(steps.data(), rows.size());
+    m.event_time->append(times.data(), rows.size());
+    m.event_kind->append(kinds.data(), rows.size());
+    m.event_detail->append(details.data(), rows.size());
+    m.event_value->append(values.data(), rows.size());
+}
+
+void RunFile::flush() {
+    if (impl_->file >= 0 && H5Fflush(impl_->file, H5F_SCOPE_GLOBAL) < 0)
+        fail("cannot flush " + path_);
+}
+
+void RunFile::close() {
+    if (impl_) impl_->close();
+}
+
+namespace {
+std::vector<long> read_longs(hid_t group, const char* name, hsize_t& n) {
+    Handle set(check(H5Dopen2(group, name, H5P_DEFAULT), std::string("no dataset ") + name),
+               H5Dclose);
+    Handle space(H5Dget_space(set), H5Sclose);
+    H5Sget_simple_extent_dims(space, &n, nullptr);
+    std::vector<long> v(n);
+    if (n) H5Dread(set, H5T_NATIVE_LONG, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+    return v;
+}
+
+template <class T>
+std::vector<T> read_column(hid_t group, const char* name, hid_t type, hsize_t n) {
+    Handle set(check(H5Dopen2(group, name, H5P_DEFAULT), std::string("no dataset ") + name),
+               H5Dclose);
+    std::vector<T> v(n);
+    if (n) H5Dread(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+    return v;
+}
+
+std::vector<std::string> read_strings(hid_t group, const char* name, hsize_t n) {
+    Handle set(check(H5Dopen2(group, name, H5P_DEFAULT), std::string("no dataset ") + name),
+               H5Dclose);
+    Handle type(string_type(), H5Tclose);
+    std::vector<char*> raw(n, nullptr);
+    std::vector<std::string> out;
+    if (n) {
+        H5Dread(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, raw.data());
+        for (char* s : raw) out.emplace_back(s ? s : "");
+        Handle space(H5Dget_space(set), H5Sclose);
+        H5Dvlen_reclaim(type, space, H5P_DEFAULT, raw.data());
+    }
+    return out;
+}
+}  // namespace
+
+std::vector<JournalRow> read_journal(const std::string& path) {
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    Handle file(check(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "cannot open " + path),
+                H5Fclose);
+    Handle group(check(H5Gopen2(file, "journal", H5P_DEFAULT), path + " has no journal"),
+                 H5Gclose);
+    hsize_t n = 0;
+    const std::vector<long> steps = read_longs(group, "step", n);
+    const auto times = read_column<double>(group, "time", H5T_NATIVE_DOUBLE, n);
+    const auto ids = read_column<std::uint64_t>(group, "request_id", H5T_NATIVE_UINT64, n);
+    const auto commands = read_strings(group, "command", n);
+    const auto requests = read_strings(group, "request", n);
+    std::vector<JournalRow> rows(n);
+    for (hsize_t k = 0; k < n; ++k)
+        rows[k] = {steps[k], times[k], ids[k], commands[k], requests[k]};
+    return rows;
+}
+
+}  // namespace gouge

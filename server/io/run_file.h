@@ -1,0 +1,81 @@
+#pragma once
+// The run file: one HDF5 file per server run holding what happened, for
+// analysis after the fact (layout: docs/run-file.md). Time series, depth
+// profiles, the command journal and events are extendable chunked datasets
+// that grow by appending; snapshots are groups written on request.
+//
+// Not thread-safe: one thread owns a RunFile (the service's recorder). The
+// caller decides when to flush(); after a flush a killed process leaves a file
+// that opens with everything written up to that flush.
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/observe.h"
+#include "core/units.h"
+
+namespace gouge {
+
+struct RunFileHeader {
+    std::string scene_name;
+    std::string scene_json;  // nondimensional (scene_to_json)
+    Units units;
+    double dt = 0;           // [t0]
+    std::string gouge_version;
+    int protocol_version = 0;
+    bool wet = false;
+};
+
+struct JournalRow {
+    long step = 0;           // step at which the command took effect
+    double time = 0;         // [t0]
+    std::uint64_t request_id = 0;
+    std::string command;     // e.g. "set_load"
+    std::string request;     // the whole request as JSON (protobuf JSON mapping)
+};
+
+struct EventRow {
+    long step = 0;
+    double time = 0;
+    std::string kind;
+    std::string detail;
+    double value = 0;
+};
+
+struct SnapshotColumns {
+    long step = 0;
+    double time = 0;
+    std::vector<std::int32_t> id, kind;
+    std::map<std::string, std::vector<double>> columns;  // x, z, vx, ... [d̄, d̄/t0, rad]
+};
+
+class RunFile {
+public:
+    // Creates (truncates) `path` and writes the header attributes.
+    // Throws std::runtime_error naming the path.
+    RunFile(const std::string& path, const RunFileHeader& header);
+    ~RunFile();
+    RunFile(const RunFile&) = delete;
+    RunFile& operator=(const RunFile&) = delete;
+
+    void append_series(const std::vector<Observables>& rows);
+    void append_profiles(long step, double time, const DepthProfiles& profiles);
+    void write_snapshot(const SnapshotColumns& snapshot);
+    void append_journal(const std::vector<JournalRow>& rows);
+    void append_events(const std::vector<EventRow>& rows);
+    void flush();
+    void close();
+    const std::string& path() const { return path_; }
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+    std::string path_;
+};
+
+// Reads the journal back (replay, tests). Throws std::runtime_error.
+std::vector<JournalRow> read_journal(const std::string& path);
+
+}  // namespace gouge

@@ -1,0 +1,95 @@
+#include "service/command_server.h"
+
+#include <vector>
+
+#include "service/endpoint.h"
+#include "service/protocol.h"
+#include "service/simulation_thread.h"
+
+namespace gouge::service {
+
+namespace {
+// ZeroMQ itself drops (and disconnects) anything far larger than our limit,
+// so a hostile peer cannot make us buffer gigabytes.
+constexpr std::int64_t kHardMessageLimit = 64 * static_cast<std::int64_t>(kMaxRequestBytes);
+}  // namespace
+
+CommandServer::CommandServer(zmq::context_t& context, const std::string& endpoint)
+    : router_(context, zmq::socket_type::router), replies_(context, zmq::socket_type::pair) {
+    router_.set(zmq::sockopt::maxmsgsize, kHardMessageLimit);
+    router_.set(zmq::sockopt::linger, 1000);
+    router_.set(zmq::sockopt::sndhwm, 10000);
+    endpoint_ = bind_socket(router_, endpoint);
+    reply_endpoint_ = "inproc://gouge-replies";
+    replies_.bind(reply_endpoint_);
+}
+
+void CommandServer::serve(SimulationThread& simulation, const std::atomic<bool>& stop) {
+    zmq::pollitem_t items[] = {{router_.handle(), 0, ZMQ_POLLIN, 0},
+                               {replies_.handle(), 0, ZMQ_POLLIN, 0}};
+    while (!stop.load()) {
+        try {
+            zmq::poll(items, 2, std::chrono::milliseconds(100));
+        } catch (const zmq::error_t& e) {
+            if (e.num() == EINTR) continue;  // a signal: the loop condition decides
+            throw;
+        }
+        if (items[1].revents & ZMQ_POLLIN) forward_reply();
+        if (items[0].revents & ZMQ_POLLIN) on_request(simulation);
+        if (simulation.finished()) {
+            // Shutdown executed: pass on the replies still in the pipe.
+            while (replies_.get(zmq::sockopt::events) & ZMQ_POLLIN) forward_reply();
+            return;
+        }
+    }
+}
+
+void CommandServer::forward_reply() {
+    for (;;) {
+        zmq::message_t part;
+        if (!replies_.recv(part, zmq::recv_flags::dontwait)) return;
+        const bool more = part.more();
+        // Unroutable (the client is gone): ROUTER drops it, which is what we want.
+        router_.send(part, more ? zmq::send_flags::sndmore : zmq::send_flags::dontwait);
+        if (!more) return;
+    }
+}
+
+void CommandServer::on_request(SimulationThread& simulation) {
+    std::vector<zmq::message_t> parts;
+    for (;;) {
+        zmq::message_t part;
+        if (!router_.recv(part, zmq::recv_flags::dontwait)) break;
+        const bool more = part.more();
+        parts.push_back(std::move(part));
+        if (!more) break;
+    }
+    if (parts.size() < 2) return;  // no identity and payload: nothing to answer
+    // [identity, (empty delimiter from REQ), payload]: the route is all but the last.
+    std::vector<zmq::message_t> route;
+    route.push_back(std::move(parts[0]));
+    std::size_t payload_index = 1;
+    if (parts.size() >= 3 && parts[1].size() == 0) {
+        route.push_back(std::move(parts[1]));
+        payload_index = 2;
+    }
+    v1::Reply error;
+    std::optional<v1::Request> request;
+    if (parts.size() != payload_index + 1) {
+        error = error_reply(0, make_error("bad_message", "<message>",
+                                          std::to_string(parts.size()) + " frames",
+                                          "one payload frame (after an optional empty delimiter)"));
+    } else {
+        const zmq::message_t& payload = parts[payload_index];
+        request = parse_request(payload.data(), payload.size(), error);
+    }
+    if (request) {
+        simulation.submit({std::move(route), std::move(*request)});
+        return;
+    }
+    const std::string bytes = error.SerializeAsString();
+    for (zmq::message_t& part : route) router_.send(part, zmq::send_flags::sndmore);
+    router_.send(zmq::buffer(bytes), zmq::send_flags::dontwait);
+}
+
+}  // namespace gouge::service

@@ -1,0 +1,36 @@
+#pragma once
+// The I/O thread: a ROUTER socket for any number of clients. Malformed
+// requests are refused here, without disturbing the simulation; valid ones go
+// to the simulation thread, and its replies come back over an inproc PAIR and
+// are routed to whoever asked. A client that vanished is simply not answered.
+#include <atomic>
+#include <functional>
+#include <memory>
+#include <string>
+#include <zmq.hpp>
+
+namespace gouge::service {
+
+class SimulationThread;
+
+class CommandServer {
+public:
+    CommandServer(zmq::context_t& context, const std::string& endpoint);
+    const std::string& endpoint() const { return endpoint_; }
+    const std::string& reply_endpoint() const { return reply_endpoint_; }
+
+    // Serves until the simulation thread has executed Shutdown or `stop`
+    // becomes true (signals).
+    void serve(SimulationThread& simulation, const std::atomic<bool>& stop);
+
+private:
+    void on_request(SimulationThread& simulation);
+    void forward_reply();
+
+    zmq::socket_t router_;
+    zmq::socket_t replies_;
+    std::string endpoint_;
+    std::string reply_endpoint_;
+};
+
+}  // namespace gouge::service

@@ -1,0 +1,26 @@
+#pragma once
+// Where the simulation thread sends what it produces. The server fans these
+// out to the publisher (PUB socket) and the recorder (run file); tests and
+// journal replay use the do-nothing base. Implementations must return quickly:
+// they run between steps.
+#include <cstdint>
+
+#include "core/observe.h"
+#include "gouge.pb.h"
+#include "io/run_file.h"
+
+namespace gouge::service {
+
+class Outputs {
+public:
+    virtual ~Outputs() = default;
+    virtual void frame(v1::Frame&&) {}
+    virtual void event(v1::Event&&) {}
+    virtual void journal(JournalRow&&) {}
+    virtual void series(const Observables&) {}
+    virtual void profiles(long /*step*/, double /*time*/, const DepthProfiles&) {}
+    virtual void snapshot(SnapshotColumns&&) {}
+    virtual std::uint64_t frames_dropped() const { return 0; }
+};
+
+}  // namespace gouge::service

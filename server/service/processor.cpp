@@ -1,0 +1,355 @@
+#include "service/processor.h"
+
+#include <google/protobuf/util/json_util.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "core/observe.h"
+#include "service/convert.h"
+#include "service/protocol.h"
+#include "service/validate.h"
+
+namespace gouge::service {
+
+namespace {
+// A run given only stop conditions is capped at this simulated time [t0].
+constexpr double kDefaultMaxDuration = 1e6;
+
+long steps_for(double duration, double dt) {
+    return std::max(1L, static_cast<long>(std::ceil(duration / dt - 1e-9)));
+}
+}  // namespace
+
+Processor::Processor(World world, Outputs& outputs, ServiceInfo info)
+    : world_(std::make_unique<World>(std::move(world))),
+      out_(outputs),
+      info_(std::move(info)),
+      schedule_(world_->loads()),
+      watch_(world_->dt(), thresholds_) {}
+
+v1::Reply Processor::ok_reply(const v1::Request& request) const {
+    v1::Reply reply;
+    reply.set_protocol(v1::PROTOCOL_VERSION);
+    reply.set_request_id(request.request_id());
+    reply.set_ok(true);
+    reply.set_step(world_->step_count());
+    reply.set_time(world_->time());
+    return reply;
+}
+
+v1::Reply Processor::handle(const v1::Request& request) {
+    v1::Reply reply = ok_reply(request);
+    // Journal before executing so that the row carries the step at which the
+    // command took effect and, for a restore, precedes the state it brings.
+    const long step = world_->step_count();
+    const double time = world_->time();
+    if (auto error = execute(request, reply)) {
+        v1::Reply refused = error_reply(request.request_id(), *error);
+        refused.set_step(step);
+        refused.set_time(time);
+        return refused;
+    }
+    JournalRow row{step, time, request.request_id(), command_name(request), {}};
+    google::protobuf::util::JsonPrintOptions options;
+    options.preserve_proto_field_names = true;
+    (void)google::protobuf::util::MessageToJsonString(request, &row.request, options);
+    out_.journal(std::move(row));
+    return reply;
+}
+
+std::optional<v1::Error> Processor::execute(const v1::Request& request, v1::Reply& reply) {
+    switch (request.command_case()) {
+        case v1::Request::kInfo:
+            info(reply);
+            return std::nullopt;
+        case v1::Request::kSetLoad:
+            return set_load(request.set_load(), reply);
+        case v1::Request::kRun:
+            return start_run(request.run(), reply);
+        case v1::Request::kPause:
+            paused_ = true;
+            fill_status(reply.mutable_status());
+            return std::nullopt;
+        case v1::Request::kResume:
+            paused_ = false;
+            fill_status(reply.mutable_status());
+            return std::nullopt;
+        case v1::Request::kStop:
+            if (run_.active) finish_run("stopped");
+            fill_status(reply.mutable_status());
+            return std::nullopt;
+        case v1::Request::kQuery:
+            if (auto e = validate_query(request.query())) return e;
+            query(request.query(), reply);
+            return std::nullopt;
+        case v1::Request::kSnapshot:
+            snapshot(request.snapshot(), reply);
+            return std::nullopt;
+        case v1::Request::kCheckpoint: {
+            const std::string& path = request.checkpoint().path();
+            if (auto e = validate_path("checkpoint.path", path)) return e;
+            try {
+                save_checkpoint(path);
+            } catch (const std::exception& e) {
+                return make_error("io_error", "checkpoint.path", path,
+                                  std::string("a writable path (") + e.what() + ")");
+            }
+            reply.mutable_checkpoint()->set_path(path);
+            reply.mutable_checkpoint()->set_state_hash(world_->state_hash());
+            return std::nullopt;
+        }
+        case v1::Request::kRestore: {
+            const std::string& path = request.restore().path();
+            if (auto e = validate_path("restore.path", path)) return e;
+            try {
+                restore_checkpoint(path);
+            } catch (const std::exception& e) {
+                return make_error("io_error", "restore.path", path,
+                                  std::string("a readable checkpoint written by Checkpoint (") +
+                                      e.what() + ")");
+            }
+            reply.set_step(world_->step_count());
+            reply.set_time(world_->time());
+            reply.mutable_restore()->set_path(path);
+            reply.mutable_restore()->set_state_hash(world_->state_hash());
+            reply.mutable_restore()->set_scene_name(world_->scene().name);
+            return std::nullopt;
+        }
+        case v1::Request::kStream:
+            return stream(request.stream(), reply);
+        case v1::Request::kShutdown:
+            if (run_.active) finish_run("shutdown");
+            shutdown_ = true;
+            fill_status(reply.mutable_status());
+            return std::nullopt;
+        case v1::Request::COMMAND_NOT_SET:
+            break;
+    }
+    return make_error("unknown_command", "command", std::to_string(request.command_case()),
+                      "a command of gouge.proto");
+}
+
+void Processor::info(v1::Reply& reply) const {
+    const Scene& s = world_->scene();
+    v1::InfoReply* i = reply.mutable_info();
+    i->set_server_version(server_version());
+    i->set_protocol(v1::PROTOCOL_VERSION);
+    i->set_scene_name(s.name);
+    i->set_scene_json(scene_to_json(s));
+    i->set_scene_written_in_si(s.written_in_si);
+    to_proto(s.units, i->mutable_units());
+    i->set_dt(world_->dt());
+    i->set_grains(world_->grains().size());
+    i->set_interior_grains(world_->grains().n_interior);
+    i->set_box_length(world_->box_length());
+    i->set_wet(s.fluid.has_value());
+    i->set_pub_endpoint(info_.pub_endpoint);
+    i->set_run_file(info_.run_file);
+    for (const char* c : {"ramp", "until.velocity_above", "until.velocity_below",
+                          "until.dilation_above", "until.failure", "until.arrest",
+                          "until.steady_state", "profiles", "snapshot", "checkpoint", "pause"})
+        i->add_capabilities(c);
+    to_proto(world_->loads(), i->mutable_loads());
+}
+
+std::optional<v1::Error> Processor::set_load(const v1::SetLoadRequest& r, v1::Reply& reply) {
+    const long step = world_->step_count();
+    const ValidationContext context{schedule_.target(), world_->scene().fluid.has_value(),
+                                    world_->dt()};
+    if (auto e = validate_set_load(r, context)) return e;
+    const long ramp_steps = r.ramp() > 0 ? steps_for(r.ramp(), world_->dt()) : 0;
+    const Loads from = schedule_.at(step);
+    const double tau = r.tau(), sigma_n = r.sigma_n(), p_inj = r.p_inj();
+    schedule_.change(step, r.has_tau() ? &tau : nullptr, r.has_sigma_n() ? &sigma_n : nullptr,
+                     r.has_p_inj() ? &p_inj : nullptr, ramp_steps);
+    world_->set_loads(schedule_.at(step));
+    v1::SetLoadReply* out = reply.mutable_set_load();
+    to_proto(from, out->mutable_from());
+    to_proto(schedule_.target(), out->mutable_target());
+    out->set_ramp_steps(ramp_steps);
+    emit("load_changed", ramp_steps ? "ramp over " + std::to_string(ramp_steps) + " steps" : "step");
+    return std::nullopt;
+}
+
+std::optional<v1::Error> Processor::start_run(const v1::RunRequest& r, v1::Reply& reply) {
+    const ValidationContext context{schedule_.target(), world_->scene().fluid.has_value(),
+                                    world_->dt()};
+    if (auto e = validate_run(r, context)) return e;
+    if (run_.active) finish_run("superseded");
+    Run run;
+    run.active = true;
+    run.id = next_run_id_++;
+    run.start_step = world_->step_count();
+    if (r.steps() > 0) {
+        run.max_steps = r.steps();
+        run.bound_reason = "steps";
+    } else if (r.duration() > 0) {
+        run.max_steps = steps_for(r.duration(), world_->dt());
+        run.bound_reason = "duration";
+    } else {
+        const double cap = r.max_duration() > 0 ? r.max_duration() : kDefaultMaxDuration;
+        run.max_steps = std::min(kMaxSteps, steps_for(cap, world_->dt()));
+        run.bound_reason = "max_duration";
+    }
+    for (const v1::Condition& c : r.until()) run.until.emplace_back(c, world_->dt(), thresholds_);
+    run_ = std::move(run);
+    reply.mutable_run()->set_run_id(run_.id);
+    reply.mutable_run()->set_start_step(run_.start_step);
+    reply.mutable_run()->set_max_steps(run_.max_steps);
+    emit("run_started", std::to_string(run_.max_steps) + " steps at most");
+    return std::nullopt;
+}
+
+void Processor::fill_status(v1::RunStatus* s) const {
+    s->set_state(run_.active ? (paused_ ? v1::RunStatus::PAUSED : v1::RunStatus::RUNNING)
+                             : v1::RunStatus::IDLE);
+    s->set_run_id(run_.id);
+    s->set_steps_done(run_.done);
+    s->set_max_steps(run_.max_steps);
+    s->set_last_finished(last_finished_);
+    s->set_last_reason(last_reason_);
+    s->set_last_end_step(last_end_step_);
+}
+
+void Processor::query(const v1::QueryRequest& r, v1::Reply& reply) const {
+    v1::QueryReply* q = reply.mutable_query();
+    to_proto(observe(*world_), q->mutable_observables());
+    fill_status(q->mutable_status());
+    if (r.profile_bins() > 0) to_proto(depth_profiles(*world_, r.profile_bins()), q->mutable_profiles());
+    // The pressure grid stays empty until the fluid coupling exposes it.
+    q->set_state_hash(world_->state_hash());
+    q->set_frames_dropped(out_.frames_dropped());
+}
+
+void Processor::snapshot(const v1::SnapshotRequest& r, v1::Reply& reply) {
+    const Grains& g = world_->grains();
+    std::vector<int> order(g.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::sort(order.begin(), order.end(), [&](int a, int b) { return g.id[a] < g.id[b]; });
+    SnapshotColumns columns;
+    columns.step = world_->step_count();
+    columns.time = world_->time();
+    const std::pair<const char*, const std::vector<double>*> named[] = {
+        {"x", &g.x},         {"z", &g.z},         {"vx", &g.vx},         {"vz", &g.vz},
+        {"theta", &g.theta}, {"omega", &g.omega}, {"radius", &g.radius}};
+    for (const auto& [name, column] : named) {
+        std::vector<double>& c = columns.columns[name];
+        for (int i : order) c.push_back((*column)[i]);
+    }
+    for (int i : order) {
+        columns.id.push_back(g.id[i]);
+        columns.kind.push_back(static_cast<int>(g.kind[i]));
+    }
+    v1::SnapshotReply* s = reply.mutable_snapshot();
+    *s->mutable_id() = {columns.id.begin(), columns.id.end()};
+    *s->mutable_kind() = {columns.kind.begin(), columns.kind.end()};
+    auto copy = [&](const char* name, google::protobuf::RepeatedField<double>* out) {
+        const auto& c = columns.columns[name];
+        *out = {c.begin(), c.end()};
+    };
+    copy("x", s->mutable_x());
+    copy("z", s->mutable_z());
+    copy("vx", s->mutable_vx());
+    copy("vz", s->mutable_vz());
+    copy("theta", s->mutable_theta());
+    copy("omega", s->mutable_omega());
+    copy("radius", s->mutable_radius());
+    s->set_box_length(world_->box_length());
+    if (r.record()) out_.snapshot(std::move(columns));
+}
+
+std::optional<v1::Error> Processor::stream(const v1::StreamRequest& r, v1::Reply& reply) {
+    if (auto e = validate_stream(r)) return e;
+    if (r.every() > 0) stream_.every = r.every();
+    if (r.record_every() > 0) stream_.record_every = r.record_every();
+    if (r.profile_every() != 0) stream_.profile_every = r.profile_every();
+    if (r.profile_bins() > 0) stream_.profile_bins = r.profile_bins();
+    if (r.fields_size() > 0)
+        stream_.frame_profiles =
+            std::find(r.fields().begin(), r.fields().end(), "profiles") != r.fields().end();
+    if (r.slip_velocity() > 0) watch_.set_slip_velocity(r.slip_velocity());
+    v1::StreamReply* s = reply.mutable_stream();
+    s->set_every(stream_.every);
+    s->set_record_every(stream_.record_every);
+    s->set_profile_every(stream_.profile_every);
+    s->set_profile_bins(stream_.profile_bins);
+    s->add_fields("observables");
+    if (stream_.frame_profiles) s->add_fields("profiles");
+    s->set_slip_velocity(watch_.slip_velocity());
+    return std::nullopt;
+}
+
+void Processor::advance() {
+    world_->set_loads(schedule_.at(world_->step_count()));
+    world_->step();
+    // Between steps the world shows the loads of the coming step, so a Query
+    // reports what is in force now.
+    world_->set_loads(schedule_.at(world_->step_count()));
+    after_step();
+}
+
+void Processor::step() {
+    advance();
+    ++run_.done;
+    const MotionSample sample{world_->step_count(), world_->time(), world_->top_wall().vx, 0,
+                              world_->top_wall().z - world_->reference_z()};
+    for (std::size_t k = 0; k < run_.until.size(); ++k)
+        if (run_.until[k].update(sample)) {
+            finish_run("condition:" + run_.until[k].name());
+            return;
+        }
+    if (run_.done >= run_.max_steps) finish_run(run_.bound_reason);
+}
+
+// Outputs due at this step, and the motion events.
+void Processor::after_step() {
+    const long step = world_->step_count();
+    const TopWall& wall = world_->top_wall();
+    std::vector<MotionEvent> events;
+    watch_.update({step, world_->time(), wall.vx, wall.x - world_->reference_x(),
+                   wall.z - world_->reference_z()},
+                  events);
+    for (const MotionEvent& e : events) emit(e.kind, e.detail, e.value);
+
+    const bool frame_due = step % stream_.every == 0;
+    const bool record_due = step % stream_.record_every == 0;
+    const bool profiles_due = stream_.profile_every > 0 && step % stream_.profile_every == 0;
+    if (!frame_due && !record_due && !profiles_due) return;
+    const Observables o = observe(*world_);
+    std::optional<DepthProfiles> profiles;
+    if (profiles_due || (frame_due && stream_.frame_profiles))
+        profiles = depth_profiles(*world_, stream_.profile_bins);
+    if (record_due) out_.series(o);
+    if (profiles_due) out_.profiles(step, o.time, *profiles);
+    if (frame_due) {
+        v1::Frame frame;
+        to_proto(o, frame.mutable_observables());
+        if (stream_.frame_profiles) to_proto(*profiles, frame.mutable_profiles());
+        out_.frame(std::move(frame));
+    }
+}
+
+void Processor::finish_run(const std::string& reason) {
+    last_finished_ = run_.id;
+    last_reason_ = reason;
+    last_end_step_ = world_->step_count();
+    run_.active = false;
+    run_.until.clear();
+    emit("run_finished", reason);
+}
+
+void Processor::emit(const std::string& kind, const std::string& detail, double value) {
+    v1::Event e;
+    e.set_step(world_->step_count());
+    e.set_time(world_->time());
+    e.set_kind(kind);
+    e.set_detail(detail);
+    e.set_value(value);
+    e.set_run_id(run_.id);
+    to_proto(world_->loads(), e.mutable_loads());
+    out_.event(std::move(e));
+}
+
+}  // namespace gouge::service

@@ -1,0 +1,95 @@
+#pragma once
+// The command processor: owns the World between steps, executes commands at
+// step boundaries and advances runs. Single-threaded and socket-free, so the
+// same code serves the server's simulation thread, tests and journal replay.
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/world.h"
+#include "gouge.pb.h"
+#include "service/conditions.h"
+#include "service/load_schedule.h"
+#include "service/outputs.h"
+
+namespace gouge::service {
+
+struct ServiceInfo {
+    std::string pub_endpoint;  // reported by Info
+    std::string run_file;      // reported by Info ("" if none)
+};
+
+// Diagnostics and recording cadence (StreamRequest in gouge.proto).
+struct StreamSettings {
+    long every = 100;          // PUB frame every this many steps
+    long record_every = 100;   // run-file series row every this many steps
+    long profile_every = -1;   // run-file depth profiles; -1 = never
+    int profile_bins = 20;
+    bool frame_profiles = false;
+};
+
+class Processor {
+public:
+    Processor(World world, Outputs& outputs, ServiceInfo info = {});
+
+    // Executes one command at the current step boundary. A refused command
+    // changes nothing; an accepted one is journaled.
+    v1::Reply handle(const v1::Request& request);
+
+    // True while a run is in progress and not paused: the caller should step().
+    bool wants_to_step() const { return run_.active && !paused_; }
+    // One step of the current run, then its stop conditions and outputs.
+    void step();
+    // One step outside any run (journal replay): loads, physics, outputs.
+    void advance();
+
+    bool shutdown_requested() const { return shutdown_; }
+    const World& world() const { return *world_; }
+    const LoadSchedule& schedule() const { return schedule_; }
+    const StreamSettings& stream_settings() const { return stream_; }
+
+    // Checkpoint I/O, also used by the server at start (--restore) and exit.
+    void save_checkpoint(const std::string& path) const;
+    void restore_checkpoint(const std::string& path);  // throws; state untouched on failure
+
+private:
+    struct Run {
+        bool active = false;
+        std::uint64_t id = 0;
+        long start_step = 0, max_steps = 0, done = 0;
+        std::vector<StopCondition> until;
+        std::string bound_reason;  // why the run ends at max_steps
+    };
+
+    v1::Reply ok_reply(const v1::Request& request) const;
+    std::optional<v1::Error> execute(const v1::Request& request, v1::Reply& reply);
+    std::optional<v1::Error> set_load(const v1::SetLoadRequest& r, v1::Reply& reply);
+    std::optional<v1::Error> start_run(const v1::RunRequest& r, v1::Reply& reply);
+    void query(const v1::QueryRequest& r, v1::Reply& reply) const;
+    void snapshot(const v1::SnapshotRequest& r, v1::Reply& reply);
+    std::optional<v1::Error> stream(const v1::StreamRequest& r, v1::Reply& reply);
+    void info(v1::Reply& reply) const;
+    void fill_status(v1::RunStatus* status) const;
+    void finish_run(const std::string& reason);
+    void after_step();
+    void emit(const std::string& kind, const std::string& detail, double value = 0);
+    void journal(const v1::Request& request);
+
+    std::unique_ptr<World> world_;
+    Outputs& out_;
+    ServiceInfo info_;
+    LoadSchedule schedule_;
+    StreamSettings stream_;
+    MotionThresholds thresholds_;
+    MotionWatch watch_;
+    Run run_;
+    std::uint64_t next_run_id_ = 1;
+    std::uint64_t last_finished_ = 0;
+    std::string last_reason_;
+    long last_end_step_ = 0;
+    bool paused_ = false;
+    bool shutdown_ = false;
+};
+
+}  // namespace gouge::service

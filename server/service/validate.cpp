@@ -1,0 +1,130 @@
+#include "service/validate.h"
+
+#include <cmath>
+
+#include "service/protocol.h"
+
+namespace gouge::service {
+
+namespace {
+constexpr double kMaxStress = 0.1;      // [E]; as the scene parser allows for sigma_n
+constexpr double kMaxDuration = 1e12;   // [t0]
+
+std::optional<v1::Error> invalid(const std::string& field, const std::string& value,
+                                 const std::string& allowed) {
+    return make_error("invalid_value", field, value, allowed);
+}
+
+std::optional<v1::Error> finite(const std::string& field, double v) {
+    if (!std::isfinite(v)) return invalid(field, number_text(v), "a finite number");
+    return std::nullopt;
+}
+}  // namespace
+
+std::optional<v1::Error> validate_set_load(const v1::SetLoadRequest& r, const ValidationContext& c) {
+    if (!r.has_tau() && !r.has_sigma_n() && !r.has_p_inj())
+        return invalid("set_load", "(no load given)", "at least one of tau, sigma_n, p_inj");
+    if (r.has_tau())
+        if (auto e = finite("set_load.tau", r.tau())) return e;
+    if (r.has_sigma_n())
+        if (auto e = finite("set_load.sigma_n", r.sigma_n())) return e;
+    if (r.has_p_inj())
+        if (auto e = finite("set_load.p_inj", r.p_inj())) return e;
+    if (auto e = finite("set_load.ramp", r.ramp())) return e;
+    if (r.ramp() < 0 || r.ramp() > kMaxDuration)
+        return invalid("set_load.ramp", number_text(r.ramp()), "0 ≤ ramp ≤ 1e12 t0");
+
+    const double sigma_n = r.has_sigma_n() ? r.sigma_n() : c.target.sigma_n;
+    const double tau = r.has_tau() ? r.tau() : c.target.tau;
+    const double p_inj = r.has_p_inj() ? r.p_inj() : c.target.p_inj;
+    if (r.has_sigma_n() && (sigma_n <= 0 || sigma_n > kMaxStress))
+        return invalid("set_load.sigma_n", number_text(sigma_n), "0 < sigma_n ≤ 0.1 E");
+    if (std::abs(tau) > sigma_n)
+        return invalid(r.has_tau() ? "set_load.tau" : "set_load.sigma_n",
+                       number_text(r.has_tau() ? tau : sigma_n),
+                       "|tau| ≤ sigma_n (tau " + number_text(tau) + ", sigma_n " +
+                           number_text(sigma_n) + " E)");
+    if (r.has_p_inj() && !c.wet && p_inj != 0)
+        return invalid("set_load.p_inj", number_text(p_inj),
+                       "0: this scene is dry (no pore fluid)");
+    if (r.has_p_inj() && p_inj < 0)
+        return invalid("set_load.p_inj", number_text(p_inj), "p_inj ≥ 0");
+    if (c.wet && p_inj >= sigma_n && !r.allow_p_inj_at_or_above_sigma_n())
+        return invalid(r.has_p_inj() ? "set_load.p_inj" : "set_load.sigma_n",
+                       number_text(r.has_p_inj() ? p_inj : sigma_n),
+                       "p_inj < sigma_n (p_inj " + number_text(p_inj) + ", sigma_n " +
+                           number_text(sigma_n) +
+                           " E), unless allow_p_inj_at_or_above_sigma_n is set");
+    return std::nullopt;
+}
+
+std::optional<v1::Error> validate_run(const v1::RunRequest& r, const ValidationContext& c) {
+    if (r.steps() < 0 || r.steps() > kMaxSteps)
+        return invalid("run.steps", std::to_string(r.steps()), "0 ≤ steps ≤ 2^40");
+    if (auto e = finite("run.duration", r.duration())) return e;
+    if (r.duration() < 0 || r.duration() > kMaxDuration)
+        return invalid("run.duration", number_text(r.duration()), "0 ≤ duration ≤ 1e12 t0");
+    if (auto e = finite("run.max_duration", r.max_duration())) return e;
+    if (r.max_duration() < 0 || r.max_duration() > kMaxDuration)
+        return invalid("run.max_duration", number_text(r.max_duration()),
+                       "0 ≤ max_duration ≤ 1e12 t0");
+    if (r.steps() > 0 && r.duration() > 0)
+        return invalid("run.duration", number_text(r.duration()), "not together with steps");
+    if (r.steps() == 0 && r.duration() == 0 && r.until_size() == 0)
+        return invalid("run", "(nothing given)", "steps > 0, duration > 0 or an until condition");
+    if (r.duration() > 0 && r.duration() / c.dt > static_cast<double>(kMaxSteps))
+        return invalid("run.duration", number_text(r.duration()), "at most 2^40 steps");
+    for (int k = 0; k < r.until_size(); ++k) {
+        const v1::Condition& cond = r.until(k);
+        const std::string field = "run.until[" + std::to_string(k) + "]";
+        if (cond.kind() == v1::Condition::KIND_UNSPECIFIED || !v1::Condition::Kind_IsValid(cond.kind()))
+            return invalid(field + ".kind", std::to_string(cond.kind()),
+                           "velocity_above, velocity_below, dilation_above, failure, arrest, "
+                           "steady_state");
+        if (auto e = finite(field + ".threshold", cond.threshold())) return e;
+        if (auto e = finite(field + ".window", cond.window())) return e;
+        if (cond.window() < 0 || cond.window() > kMaxDuration)
+            return invalid(field + ".window", number_text(cond.window()), "0 ≤ window ≤ 1e12 t0");
+        if (cond.kind() == v1::Condition::STEADY_STATE && cond.threshold() < 0)
+            return invalid(field + ".threshold", number_text(cond.threshold()),
+                           "a relative tolerance ≥ 0");
+    }
+    return std::nullopt;
+}
+
+std::optional<v1::Error> validate_query(const v1::QueryRequest& r) {
+    if (r.profile_bins() < 0 || r.profile_bins() > kMaxProfileBins)
+        return invalid("query.profile_bins", std::to_string(r.profile_bins()), "0 to 10000");
+    return std::nullopt;
+}
+
+std::optional<v1::Error> validate_stream(const v1::StreamRequest& r) {
+    if (r.every() < 0 || r.every() > kMaxSteps)
+        return invalid("stream.every", std::to_string(r.every()), "0 (unchanged) or 1 to 2^40 steps");
+    if (r.record_every() < 0 || r.record_every() > kMaxSteps)
+        return invalid("stream.record_every", std::to_string(r.record_every()),
+                       "0 (unchanged) or 1 to 2^40 steps");
+    if (r.profile_every() < -1 || r.profile_every() > kMaxSteps)
+        return invalid("stream.profile_every", std::to_string(r.profile_every()),
+                       "-1 (never), 0 (unchanged) or 1 to 2^40 steps");
+    if (r.profile_bins() < 0 || r.profile_bins() > kMaxProfileBins)
+        return invalid("stream.profile_bins", std::to_string(r.profile_bins()), "0 to 10000");
+    for (int k = 0; k < r.fields_size(); ++k)
+        if (r.fields(k) != "observables" && r.fields(k) != "profiles")
+            return invalid("stream.fields[" + std::to_string(k) + "]", r.fields(k),
+                           "observables, profiles");
+    if (auto e = finite("stream.slip_velocity", r.slip_velocity())) return e;
+    if (r.slip_velocity() < 0)
+        return invalid("stream.slip_velocity", number_text(r.slip_velocity()), "≥ 0 d̄/t0");
+    return std::nullopt;
+}
+
+std::optional<v1::Error> validate_path(const std::string& field, const std::string& path) {
+    if (path.empty()) return invalid(field, "\"\"", "a file path");
+    if (path.find('\0') != std::string::npos || path.size() > 4096)
+        return invalid(field, "(" + std::to_string(path.size()) + " bytes)",
+                       "a file path without NUL, at most 4096 bytes");
+    return std::nullopt;
+}
+
+}  // namespace gouge::service

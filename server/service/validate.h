@@ -1,0 +1,28 @@
+#pragma once
+// Checks of command arguments against what the running world allows. Pure
+// functions: a refused command changes nothing. Each error names the field,
+// the value received and what is allowed.
+#include <optional>
+
+#include "core/walls.h"
+#include "gouge.pb.h"
+
+namespace gouge::service {
+
+struct ValidationContext {
+    Loads target;       // loads after any ramp in progress [E]
+    bool wet = false;   // the scene has a pore fluid
+    double dt = 0;      // [t0]
+};
+
+std::optional<v1::Error> validate_set_load(const v1::SetLoadRequest& r, const ValidationContext& c);
+std::optional<v1::Error> validate_run(const v1::RunRequest& r, const ValidationContext& c);
+std::optional<v1::Error> validate_query(const v1::QueryRequest& r);
+std::optional<v1::Error> validate_stream(const v1::StreamRequest& r);
+std::optional<v1::Error> validate_path(const std::string& field, const std::string& path);
+
+// Upper bound on a run's length and on cadences [steps].
+constexpr long kMaxSteps = 1L << 40;
+constexpr int kMaxProfileBins = 10000;
+
+}  // namespace gouge::service

@@ -1,0 +1,111 @@
+// Bit-for-bit reproducibility: the same scene and seed give the same state,
+// and a saved and restored state continues exactly as an uninterrupted run.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include "core/packing.h"
+#include "io/packing_cache.h"
+#include "io/state_file.h"
+#include "test_support.h"
+
+namespace gouge {
+namespace {
+
+// The loose layout compacting under sigma_n and sheared by tau: walls move,
+// grains collide and the neighbour list is rebuilt many times.
+std::uint64_t hash_after(const Scene& scene, long steps) {
+    World world = lay_out_layer(scene);
+    world.run(steps);
+    EXPECT_GT(world.neighbours().builds, 5);
+    return world.state_hash();
+}
+
+long run_length() { return test::sanitizer_build() ? 2000 : 10000; }
+
+// Per process: ctest may run tests in parallel.
+std::string temporary_path(const std::string& name) {
+    return (std::filesystem::temp_directory_path() / (name + "-" + std::to_string(::getpid())))
+        .string();
+}
+
+TEST(Determinism, SameSceneSameSeedSameHash) {
+    const Scene scene = test::small_scene();
+    const std::uint64_t first = hash_after(scene, run_length());
+    const std::uint64_t second = hash_after(scene, run_length());
+    EXPECT_EQ(first, second);
+    // The hash must see the state: another seed, or the same run one step
+    // shorter, gives another hash.
+    EXPECT_NE(first, hash_after(test::small_scene("{}", 300, 8), run_length()));
+    EXPECT_NE(first, hash_after(scene, run_length() - 1));
+}
+
+TEST(Determinism, HashSeesEveryBit) {
+    World world = lay_out_layer(test::small_scene());
+    world.run(100);
+    const std::uint64_t before = world.state_hash();
+    // One ulp on one velocity of one grain.
+    double& v = world.mutable_grains().vx[17];
+    v = std::nextafter(v, 1.0);
+    EXPECT_NE(world.state_hash(), before);
+}
+
+TEST(Determinism, SaveLoadRoundTripContinuesIdentically) {
+    const Scene scene = test::small_scene();
+    World world = lay_out_layer(scene);
+    const long before = run_length() / 2, after = run_length() / 2;
+    world.run(before);
+    const std::string path = temporary_path("gouge-roundtrip");
+    save_state(path, world);
+    const std::uint64_t saved_hash = world.state_hash();
+    world.run(after);
+    const std::uint64_t uninterrupted = world.state_hash();
+
+    LoadedState loaded = load_state(path);
+    std::filesystem::remove(path);
+    EXPECT_EQ(scene_to_json(loaded.scene), scene_to_json(scene));
+    World restored(loaded.scene, std::move(loaded.state));
+    EXPECT_EQ(restored.state_hash(), saved_hash);
+    EXPECT_EQ(restored.step_count(), before);
+    restored.run(after);
+    EXPECT_EQ(restored.state_hash(), uninterrupted);
+    // Slip and dilation are measured from the same reference after a restore.
+    EXPECT_EQ(restored.reference_x(), world.reference_x());
+    EXPECT_EQ(restored.reference_z(), world.reference_z());
+}
+
+TEST(Determinism, ExportedStateContinuesIdentically) {
+    // The in-memory path used by checkpoints: World(scene, export_state()).
+    const Scene scene = test::small_scene();
+    World world = lay_out_layer(scene);
+    world.run(1000);
+    World copy(scene, world.export_state());
+    world.run(1000);
+    copy.run(1000);
+    EXPECT_EQ(copy.state_hash(), world.state_hash());
+}
+
+TEST(Determinism, CachedPackingEqualsFreshPreparation) {
+    // The packing cache must hand back the prepared packing bit for bit.
+    const Scene scene = test::small_scene();
+    const std::filesystem::path dir = temporary_path("gouge-cache");
+    std::filesystem::remove_all(dir);
+    std::string log;
+    World fresh =
+        load_or_prepare(scene, dir.string(), [&](const std::string& line) { log += line + "\n"; });
+    World cached =
+        load_or_prepare(scene, dir.string(), [&](const std::string& line) { log += line + "\n"; });
+    std::filesystem::remove_all(dir);
+    EXPECT_NE(log.find("packing loaded"), std::string::npos) << log;
+    EXPECT_EQ(cached.state_hash(), fresh.state_hash());
+    fresh.run(1000);
+    cached.run(1000);
+    EXPECT_EQ(cached.state_hash(), fresh.state_hash());
+}
+
+}  // namespace
+}  // namespace gouge

@@ -1,0 +1,49 @@
+#pragma once
+// A small prepared layer shared by the service tests (prepared once per
+// process: ~0.1 s for 200 grains).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+
+#include "core/packing.h"
+#include "core/scene.h"
+#include "gouge.pb.h"
+#include "service/processor.h"
+
+namespace gouge::service::testing {
+
+inline const Scene& small_scene() {
+    static const Scene scene = parse_scene(
+        R"({"name": "service-test", "grains": {"interior": 200, "aspect": 2.0, "seed": 5},
+            "integration": {"c_dt": 0.2}})");
+    return scene;
+}
+
+inline World small_world() {
+    static const WorldState prepared = prepare_layer(small_scene()).export_state();
+    return World(small_scene(), prepared);
+}
+
+inline v1::Request request(std::uint64_t id = 1) {
+    v1::Request r;
+    r.set_protocol(v1::PROTOCOL_VERSION);
+    r.set_request_id(id);
+    return r;
+}
+
+inline v1::Reply run_steps(Processor& p, long steps) {
+    v1::Request r = request();
+    r.mutable_run()->set_steps(steps);
+    v1::Reply reply = p.handle(r);
+    while (p.wants_to_step()) p.step();
+    return reply;
+}
+
+inline std::string temp_path(const std::string& name) {
+    const auto dir = std::filesystem::temp_directory_path() / "gouge-service-tests";
+    std::filesystem::create_directories(dir);
+    return (dir / (std::to_string(::getpid()) + "-" + name)).string();
+}
+
+}  // namespace gouge::service::testing
