@@ -53,15 +53,24 @@ Options parse(int argc, char** argv) {
             }
             return argv[++k];
         };
-        if (a == "--scene") o.scene = value();
-        else if (a == "--restore") o.restore = value();
-        else if (a == "--bind") o.bind = value();
-        else if (a == "--pub-bind") o.pub_bind = value();
-        else if (a == "--port-file") o.port_file = value();
-        else if (a == "--run-file") o.run_file = value();
-        else if (a == "--cache") o.cache = value();
-        else if (a == "--flush-seconds") o.flush_seconds = std::atof(value().c_str());
-        else if (a == "--allow-remote") o.allow_remote = true;
+        if (a == "--scene")
+            o.scene = value();
+        else if (a == "--restore")
+            o.restore = value();
+        else if (a == "--bind")
+            o.bind = value();
+        else if (a == "--pub-bind")
+            o.pub_bind = value();
+        else if (a == "--port-file")
+            o.port_file = value();
+        else if (a == "--run-file")
+            o.run_file = value();
+        else if (a == "--cache")
+            o.cache = value();
+        else if (a == "--flush-seconds")
+            o.flush_seconds = std::atof(value().c_str());
+        else if (a == "--allow-remote")
+            o.allow_remote = true;
         else if (a == "-h" || a == "--help") {
             std::cout << kUsage;
             std::exit(0);
@@ -121,9 +130,12 @@ int main(int argc, char** argv) {
 
         std::unique_ptr<Recorder> recorder;
         if (!options.run_file.empty()) {
-            gouge::RunFileHeader header{world.scene().name,  gouge::scene_to_json(world.scene()),
-                                        world.scene().units, world.dt(),
-                                        server_version(),    gouge::v1::PROTOCOL_VERSION,
+            gouge::RunFileHeader header{world.scene().name,
+                                        gouge::scene_to_json(world.scene()),
+                                        world.scene().units,
+                                        world.dt(),
+                                        server_version(),
+                                        gouge::v1::PROTOCOL_VERSION,
                                         world.scene().fluid.has_value()};
             recorder = std::make_unique<Recorder>(
                 std::make_unique<gouge::RunFile>(options.run_file, header),

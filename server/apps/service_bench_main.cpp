@@ -30,16 +30,22 @@ double median(std::vector<double> v) {
 
 int main(int argc, char** argv) {
     using namespace gouge::service;
+    namespace v1 = gouge::v1;
     std::string scene_arg = "dry-1k", cache = "build/cache";
     long steps = 20000, every = 100;
     int repeats = 5;
     for (int k = 1; k + 1 < argc; k += 2) {
         const std::string a = argv[k], v = argv[k + 1];
-        if (a == "--scene") scene_arg = v;
-        else if (a == "--steps") steps = std::atol(v.c_str());
-        else if (a == "--every") every = std::atol(v.c_str());
-        else if (a == "--repeats") repeats = std::atoi(v.c_str());
-        else if (a == "--cache") cache = v;
+        if (a == "--scene")
+            scene_arg = v;
+        else if (a == "--steps")
+            steps = std::atol(v.c_str());
+        else if (a == "--every")
+            every = std::atol(v.c_str());
+        else if (a == "--repeats")
+            repeats = std::atoi(v.c_str());
+        else if (a == "--cache")
+            cache = v;
         else {
             std::cerr << "usage: gouge-service-bench [--scene S] [--steps N] [--every K] "
                          "[--repeats R] [--cache DIR]\n";

@@ -7,6 +7,65 @@
 
 namespace gouge {
 
+namespace {
+// Four doubles added as one (GCC/Clang vector extension): a grain's volume,
+// area and volume-weighted velocity go to each of its four nodes in one
+// vector add instead of four scalar read-modify-writes.
+typedef double Quad __attribute__((vector_size(32)));
+
+// Free functions on raw columns (see integrate.h): GCC vectorises them.
+void locate_columns(int n, int nx, int nz, double x_scale, double z0, double z_scale,
+                    const double* __restrict x, const double* __restrict z,
+                    const double* __restrict radius, int* __restrict k00, int* __restrict k10,
+                    double* __restrict fx, double* __restrict fz, double* __restrict volume) {
+    const double cols = nx, inv_cols = 1.0 / nx, top = nz - 1;
+    for (int p = 0; p < n; ++p) {
+        // Periodic: into [0, nx]. floor() does not vectorise (GCC 12), so the
+        // turn count is truncated and corrected for negative x. Grains are
+        // wrapped at every neighbour build, so it is a small integer.
+        double sx = x[p] * x_scale;
+        const double turns = sx * inv_cols;
+        int w = static_cast<int>(turns);
+        w -= turns < w;
+        sx -= cols * w;
+        sx = std::max(sx, 0.0);  // (rounding of the product above)
+        const int i = std::min(static_cast<int>(sx), nx - 1);
+        const double sz = std::clamp((z[p] - z0) * z_scale, 0.0, top);
+        const int j = std::min(static_cast<int>(sz), nz - 2);
+        fx[p] = sx - i;
+        fz[p] = sz - j;
+        k00[p] = j * nx + i;
+        k10[p] = j * nx + i + 1 - (i + 1 == nx) * nx;  // periodic right neighbour
+        const double r = radius[p];
+        volume[p] = (4.0 / 3.0) * M_PI * r * r * r;  // sphere volume pi·d³/6
+    }
+}
+
+// Bilinear scatter: not vectorisable across grains (neighbours share nodes),
+// so each node's four sums are one vector. Consecutive grains (sorted in space
+// by the neighbour build) mostly hit the same nodes; round-robin over
+// kDepositCopies copies of the sums (stride `stride`) keeps their
+// read-modify-writes from waiting on each other.
+constexpr int kDepositCopies = 4;
+
+void deposit_columns(int n, int nx, int stride, const int* __restrict k00,
+                     const int* __restrict k10, const double* __restrict fx,
+                     const double* __restrict fz, const double* __restrict volume,
+                     const double* __restrict radius, const double* __restrict vx,
+                     const double* __restrict vz, Quad* __restrict all_sums) {
+    for (int p = 0; p < n; ++p) {
+        Quad* __restrict sums = all_sums + (p % kDepositCopies) * stride;
+        const double v = volume[p], r = radius[p], gx = fx[p], gz = fz[p];
+        const Quad q = {v, M_PI * r * r, v * vx[p], v * vz[p]};  // area: disc in the plane
+        const Quad lower = (1 - gz) * q, upper = gz * q;
+        sums[k00[p]] += (1 - gx) * lower;
+        sums[k10[p]] += gx * lower;
+        sums[k00[p] + nx] += (1 - gx) * upper;
+        sums[k10[p] + nx] += gx * upper;
+    }
+}
+}  // namespace
+
 FluidGrid FluidGrid::build(double length, double z0, double height, double spacing) {
     FluidGrid g;
     g.nx = std::max(1, static_cast<int>(std::lround(length / spacing)));
@@ -15,11 +74,6 @@ FluidGrid FluidGrid::build(double length, double z0, double height, double spaci
     g.z0 = z0;
     g.height = height;
     return g;
-}
-
-void locate_grains(const FluidGrid& grid, const Grains& g, std::vector<FluidGrid::Stencil>& out) {
-    out.resize(g.n_interior);
-    for (int p = 0; p < g.n_interior; ++p) out[p] = grid.locate(g.x[p], g.z[p]);
 }
 
 double bottom_face_z(const Grains& g) {
@@ -34,33 +88,25 @@ double top_face_z(const TopWall& wall) {
     return wall.z + (wall.grain_dz.empty() ? 0.0 : sum / wall.grain_dz.size()) - 0.5;
 }
 
+void locate_grains(const FluidGrid& grid, const Grains& g, GrainStencils& out) {
+    const int n = g.n_interior;
+    out.k00.resize(n);
+    out.k10.resize(n);
+    out.fx.resize(n);
+    out.fz.resize(n);
+    out.volume.resize(n);
+    locate_columns(n, grid.nx, grid.nz, grid.nx / grid.length, grid.z0,
+                   (grid.nz - 1) / grid.height, g.x.data(), g.z.data(), g.radius.data(),
+                   out.k00.data(), out.k10.data(), out.fx.data(), out.fz.data(), out.volume.data());
+}
+
 void deposit_grains(const FluidGrid& grid, const Grains& g, const TopWall& wall,
-                    const std::vector<FluidGrid::Stencil>& stencils, GridDeposit& out) {
+                    const GrainStencils& s, GridDeposit& out) {
     const int n = grid.size();
-    // Interleaved accumulators: one grain touches 4 nodes × 32 bytes, not 16 arrays.
-    struct Sum {
-        double volume, area, mvx, mvz;
-    };
-    static thread_local std::vector<Sum> sums;
-    sums.assign(n, Sum{0, 0, 0, 0});
-    for (int p = 0; p < g.n_interior; ++p) {
-        const FluidGrid::Stencil& s = stencils[p];
-        const double r = g.radius[p];
-        const double v = (4.0 / 3.0) * M_PI * r * r * r;  // sphere volume pi·d³/6
-        const double a = M_PI * r * r;                    // disc area in the plane
-        const double vvx = v * g.vx[p], vvz = v * g.vz[p];
-        const int k00 = grid.index(s.i0, s.j0), k10 = grid.index(s.i1, s.j0);
-        const int k[4] = {k00, k10, k00 + grid.nx, k10 + grid.nx};
-        const double w[4] = {(1 - s.fx) * (1 - s.fz), s.fx * (1 - s.fz), (1 - s.fx) * s.fz,
-                             s.fx * s.fz};
-        for (int c = 0; c < 4; ++c) {
-            Sum& t = sums[k[c]];
-            t.volume += w[c] * v;
-            t.area += w[c] * a;
-            t.mvx += w[c] * vvx;
-            t.mvz += w[c] * vvz;
-        }
-    }
+    static thread_local std::vector<Quad> sums;
+    sums.assign(static_cast<std::size_t>(kDepositCopies) * n, Quad{0, 0, 0, 0});
+    deposit_columns(g.n_interior, grid.nx, n, s.k00.data(), s.k10.data(), s.fx.data(), s.fz.data(),
+                    s.volume.data(), g.radius.data(), g.vx.data(), g.vz.data(), sums.data());
     out.phi.resize(n);
     out.phi2.resize(n);
     out.ux.resize(n);
@@ -69,12 +115,13 @@ void deposit_grains(const FluidGrid& grid, const Grains& g, const TopWall& wall,
         const double inv_cell = 1.0 / grid.node_area(j);  // × d̄ of depth for volumes
         for (int i = 0; i < grid.nx; ++i) {
             const int k = grid.index(i, j);
-            const Sum& t = sums[k];
-            const double inv_v = t.volume > 0 ? 1.0 / t.volume : 0.0;
-            out.ux[k] = t.mvx * inv_v;
-            out.uz[k] = t.mvz * inv_v;
-            out.phi[k] = std::clamp(1.0 - t.volume * inv_cell, kPhiMin, kPhiMax);
-            out.phi2[k] = std::clamp(1.0 - t.area * inv_cell, kPhi2Min, kPhi2Max);
+            Quad t = sums[k];  // volume, area, volume·vx, volume·vz
+            for (int copy = 1; copy < kDepositCopies; ++copy) t += sums[copy * n + k];
+            const double inv_v = t[0] > 0 ? 1.0 / t[0] : 0.0;
+            out.ux[k] = t[2] * inv_v;
+            out.uz[k] = t[3] * inv_v;
+            out.phi[k] = std::clamp(1.0 - t[0] * inv_cell, kPhiMin, kPhiMax);
+            out.phi2[k] = std::clamp(1.0 - t[1] * inv_cell, kPhi2Min, kPhi2Max);
         }
     }
     // Impermeable wall faces: the solid's normal velocity there is the wall's.

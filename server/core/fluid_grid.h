@@ -7,8 +7,6 @@
 // Each node owns a control area dx·dz (half of it on the two boundary rows):
 // deposits, divergences and fluxes are integrals over these areas, so sums over
 // the grid are exact balances.
-#include <algorithm>
-#include <cmath>
 #include <vector>
 
 #include "core/grains.h"
@@ -33,34 +31,24 @@ struct FluidGrid {
     double row_height(int j) const { return (j == 0 || j == nz - 1) ? 0.5 * dz() : dz(); }
     double node_area(int j) const { return dx() * row_height(j); }
     double node_z(int j) const { return z0 + j * dz(); }
-
-    // Bilinear stencil of a point: the cell's lower-left node (i0, j0) and the
-    // fractions (fx, fz) across it. z is clamped into the grid, x is periodic.
-    struct Stencil {
-        int i0, i1, j0;
-        double fx, fz;
-    };
-    // Inline: it runs for every grain at every step.
-    Stencil locate(double x, double z) const {
-        Stencil s;
-        double sx = x * (nx / length);
-        if (sx < 0 || sx >= nx) sx -= nx * std::floor(sx / nx);  // periodic: into [0, nx)
-        s.i0 = std::min(static_cast<int>(sx), nx - 1);
-        s.fx = sx - s.i0;
-        s.i1 = s.i0 + 1 == nx ? 0 : s.i0 + 1;
-        // Clamped: grain centres just outside the faces belong to the boundary rows.
-        const double sz =
-            std::clamp((z - z0) * ((nz - 1) / height), 0.0, static_cast<double>(nz - 1));
-        s.j0 = std::min(static_cast<int>(sz), nz - 2);
-        s.fz = sz - s.j0;
-        return s;
-    }
 };
 
 // Bottom face and top face of a layer, with the conventions of observe.h
 // (wall faces half a mean diameter inside the wall rows).
 double bottom_face_z(const Grains& grains);
 double top_face_z(const TopWall& wall);
+
+// Where each interior grain sits on the grid, as columns (one entry per
+// interior grain, in grain order) so that the per-grain passes vectorise:
+// its cell's lower-left node k00 and lower-right node k10 (periodic in x; the
+// upper nodes are k00 + nx and k10 + nx), the bilinear fractions (fx, fz)
+// across the cell, and its volume pi·d³/6 (what the deposit and the force
+// weigh it by). z is clamped into the grid: centres just outside the faces
+// belong to the boundary rows.
+struct GrainStencils {
+    std::vector<int> k00, k10;
+    std::vector<double> fx, fz, volume;
+};
 
 // What the grains put on the grid at one instant.
 struct GridDeposit {
@@ -73,10 +61,9 @@ struct GridDeposit {
 // Bilinear grain-to-node weights of the interior grains; the wall rows are the
 // boundaries, not deposited. On the boundary rows the normal solid velocity is
 // that of the wall (impermeable faces), so the grid sum of q is l·(v_top − 0).
-// `stencils` holds grid.locate() of each interior grain.
+// `stencils` holds locate_grains() of the grains at this instant.
 void deposit_grains(const FluidGrid& grid, const Grains& grains, const TopWall& wall,
-                    const std::vector<FluidGrid::Stencil>& stencils, GridDeposit& out);
-void locate_grains(const FluidGrid& grid, const Grains& grains,
-                   std::vector<FluidGrid::Stencil>& out);
+                    const GrainStencils& stencils, GridDeposit& out);
+void locate_grains(const FluidGrid& grid, const Grains& grains, GrainStencils& out);
 
 }  // namespace gouge

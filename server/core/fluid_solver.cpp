@@ -11,30 +11,129 @@
 namespace gouge {
 
 namespace {
-// Below this diagonal dominance the matrix-free path is used: each Gauss–Seidel
-// sweep shrinks the error at least by this factor.
+// Below this diagonal dominance the matrix-free path is used: each Jacobi
+// sweep shrinks the error (max norm) at least by this factor.
 constexpr double kIterativeDominance = 0.5;
-// Stop when a sweep changes no node by more than this fraction of max |P|
-// (near the rounding of the storage term); else fall back to the direct solver.
-constexpr double kIterativeTolerance = 1e-14;
+// Stop when the error bound of the iterate is below kIncrementTolerance of
+// the step's pressure increment (the part the DEM forcing drives), but never
+// ask for less than kRoundingTolerance·max|P| (the rounding of P itself).
+// docs/fluid.md: why these values.
+constexpr double kIncrementTolerance = 1e-12;
+constexpr double kRoundingTolerance = 1e-16;
 constexpr int kMaxSweeps = 60;
+
+// Free functions on raw columns (see integrate.h): GCC vectorises them.
+
+// Harmonic-mean face transmissibilities t[k] = face_k(a[k], b[k])·scale.
+void face_columns(int n, double scale, const double* __restrict a, const double* __restrict b,
+                  double* __restrict t) {
+    for (int k = 0; k < n; ++k) t[k] = face_permeability(a[k], b[k]) * scale;
+}
+
+// Jacobi form of node k's equation for the increment d = P' − P,
+// d_k = b_k + Σ_f a_f·d_nb, without the old pressure's flows (added by
+// add_flow_columns), and its dominance Σ_f a_f (the max over nodes is the
+// max-norm contraction factor of a sweep).
+void scaled_stencil_columns(int n, double inv_dt, const double* __restrict storage,
+                              const double* __restrict q,
+                              const double* __restrict s, const double* __restrict tx,
+                              const double* __restrict txl, const double* __restrict tz,
+                              const double* __restrict tzd, double* __restrict b,
+                              double* __restrict ae, double* __restrict aw,
+                              double* __restrict an, double* __restrict as,
+                              double* __restrict ratio) {
+    for (int k = 0; k < n; ++k) {
+        const double t = tx[k] + txl[k] + tz[k] + tzd[k];
+        const double c = storage[k] * inv_dt;
+        const double inv = 1.0 / (c + t);
+        b[k] = (s[k] - q[k]) * inv;
+        ae[k] = tx[k] * inv;
+        aw[k] = txl[k] * inv;
+        an[k] = tz[k] * inv;
+        as[k] = tzd[k] * inv;
+        ratio[k] = t * inv;
+    }
+}
+
+// b_k += Σ_f a_f·(P_nb − P_k): the flows of the old pressure. Differences
+// first, so no term of the size of P is rounded. p is padded (p[-nx..n+nx)
+// readable); the flat ±1 neighbours are wrong at the row ends, which the
+// caller redoes.
+void add_flow_columns(int n, int nx, const double* __restrict ae, const double* __restrict aw,
+                      const double* __restrict an, const double* __restrict as,
+                      const double* __restrict p, double* __restrict b) {
+    for (int k = 0; k < n; ++k)
+        b[k] += ae[k] * (p[k + 1] - p[k]) + aw[k] * (p[k - 1] - p[k]) +
+                an[k] * (p[k + nx] - p[k]) + as[k] * (p[k - nx] - p[k]);
+}
+
+// One Jacobi sweep over n nodes from p (padded as above; the caller redoes
+// the row ends).
+void jacobi_columns(int n, int nx, const double* __restrict b, const double* __restrict ae,
+                    const double* __restrict aw, const double* __restrict an,
+                    const double* __restrict as, const double* __restrict p,
+                    double* __restrict next) {
+    for (int k = 0; k < n; ++k)
+        next[k] = b[k] + ae[k] * p[k + 1] + aw[k] * p[k - 1] + an[k] * p[k + nx] +
+                  as[k] * p[k - nx];
+}
+
+// Max reductions in eight independent lanes: a single running max is a chain
+// of dependent instructions (GCC does not vectorise FP max reductions).
+constexpr int kLanes = 8;
+
+double max_abs_difference(int n, const double* __restrict a, const double* __restrict b) {
+    double lane[kLanes] = {};
+    int k = 0;
+    for (; k + kLanes <= n; k += kLanes)
+        for (int l = 0; l < kLanes; ++l)
+            lane[l] = std::max(lane[l], std::abs(a[k + l] - b[k + l]));
+    double m = 0.0;
+    for (; k < n; ++k) m = std::max(m, std::abs(a[k] - b[k]));
+    for (double v : lane) m = std::max(m, v);
+    return m;
+}
+
+double max_abs(int n, const double* __restrict a) {
+    double lane[kLanes] = {};
+    int k = 0;
+    for (; k + kLanes <= n; k += kLanes)
+        for (int l = 0; l < kLanes; ++l) lane[l] = std::max(lane[l], std::abs(a[k + l]));
+    double m = 0.0;
+    for (; k < n; ++k) m = std::max(m, std::abs(a[k]));
+    for (double v : lane) m = std::max(m, v);
+    return m;
+}
 }  // namespace
 
+// tx[k]: to the right neighbour (periodic), tz[k]: to the node above; txl and
+// tzd are the same faces seen from the other node (left, below), so the
+// per-node loops need no index arithmetic.
 void FluidSolver::build_transmissibilities(const FluidGrid& g, const FluidCoefficients& c) {
-    const int n = g.size();
+    const int n = g.size(), nx = g.nx;
     tx_.assign(n, 0.0);
     tz_.assign(n, 0.0);
+    txl_.resize(n);
+    tzd_.resize(n);
     const double dx = g.dx(), dz = g.dz();
-    for (int j = 0; j < g.nz; ++j)
-        for (int i = 0; i < g.nx; ++i) {
-            const int k = g.index(i, j);
-            // x faces have the row's control height; with nx = 1 there is no x flow.
-            if (g.nx > 1) {
-                const int r = g.index(i + 1 == g.nx ? 0 : i + 1, j);
-                tx_[k] = face_permeability(c.k[k], c.k[r]) * g.row_height(j) / dx / c.eta;
-            }
-            if (j + 1 < g.nz) tz_[k] = face_permeability(c.k[k], c.k[k + g.nx]) * dx / dz / c.eta;
+    const double* k = c.k.data();
+    if (nx > 1) {  // x faces have the row's control height; with nx = 1 there is no x flow
+        face_columns(n - 1, 1.0, k, k + 1, tx_.data());
+        for (int j = 0; j < g.nz; ++j) {
+            const int end = g.index(nx - 1, j);
+            tx_[end] = face_permeability(k[end], k[g.index(0, j)]);
+            const double scale = g.row_height(j) / dx / c.eta;
+            for (int i = 0; i < nx; ++i) tx_[end - i] *= scale;
         }
+    }
+    face_columns(n - nx, dx / dz / c.eta, k, k + nx, tz_.data());
+    for (int j = 0; j < g.nz; ++j) {
+        const int row = g.index(0, j);
+        txl_[row] = tx_[row + nx - 1];
+        std::copy(tx_.begin() + row, tx_.begin() + row + nx - 1, txl_.begin() + row + 1);
+    }
+    std::fill(tzd_.begin(), tzd_.begin() + nx, 0.0);
+    std::copy(tz_.begin(), tz_.end() - nx, tzd_.begin() + nx);
 }
 
 double FluidSolver::explicit_limit(const FluidGrid& g, const FluidCoefficients& c,
@@ -101,58 +200,70 @@ void FluidSolver::ensure_pattern(const FluidGrid& g, bool drained) {
     solution_.resize(n);
 }
 
-// Backward Euler by Gauss–Seidel sweeps on the stencil, from the old pressure.
-// Returns false (p unspecified) when the system is not dominant enough or the
-// sweeps did not converge.
+// Backward Euler by Jacobi sweeps on the stencil, from the old pressure.
+// Jacobi rather than Gauss–Seidel: every node of a sweep is independent, so the
+// sweep vectorises, and its max-norm contraction factor is exactly the
+// dominance rho, which bounds the remaining error by rho/(1 − rho)·(last
+// change) without a confirming sweep. Returns false (p unspecified) when the
+// system is not dominant enough or the sweeps did not converge.
 bool FluidSolver::relax_implicit(const FluidGrid& g, const FluidCoefficients& c, bool drained,
                                  double p_bottom, double dt, std::vector<double>& p) {
-    const int j_first = drained ? 1 : 0;
-    const int n = g.size();
-    diagonal_.assign(n, 0.0);
-    rhs_nodes_.assign(n, 0.0);
-    double dominance = 0.0, scale = 0.0;
-    for (int j = j_first; j < g.nz; ++j)
-        for (int i = 0; i < g.nx; ++i) {
-            const int k = g.index(i, j);
-            const int left = g.index(i == 0 ? g.nx - 1 : i - 1, j);
-            double t = tx_[k] + tx_[left];
-            if (j + 1 < g.nz) t += tz_[k];
-            if (j > 0) t += tz_[k - g.nx];  // includes the Dirichlet face below row 1
-            const double storage = c.storage[k] / dt;
-            diagonal_[k] = storage + t;
-            rhs_nodes_[k] = storage * old_[k] - c.q[k] + c.s[k];
-            dominance = std::max(dominance, t / diagonal_[k]);
-            scale = std::max(scale, std::abs(old_[k]));
-        }
-    if (!(dominance < kIterativeDominance)) return false;
-    // Scaled stencil: p_k = b_k + Σ a_f·p_nb, with a_f = T_f/diagonal.
-    for (int k = 0; k < n; ++k) {
-        if (diagonal_[k] == 0) continue;
-        const double inv = 1.0 / diagonal_[k];
-        rhs_nodes_[k] *= inv;
-        scale = std::max(scale, std::abs(rhs_nodes_[k]));
+    const int nx = g.nx, first = drained ? nx : 0, n = g.size(), m = n - first;
+    for (auto* v : {&b_, &ae_, &aw_, &an_, &as_}) v->resize(n);
+    // Padded by nx zeros on both sides (the flat stencil's out-of-grid
+    // neighbours have zero coefficients): the old pressure and two iterates of
+    // the increment (0 on a Dirichlet row).
+    for (auto* v : {&padded_old_, &iterate_, &next_}) v->assign(n + 2 * nx, 0.0);
+    double* ratio = next_.data();  // scratch until the sweeps start
+    scaled_stencil_columns(m, 1.0 / dt, c.storage.data() + first, c.q.data() + first,
+                           c.s.data() + first, tx_.data() + first, txl_.data() + first,
+                           tz_.data() + first, tzd_.data() + first, b_.data() + first,
+                           ae_.data() + first, aw_.data() + first, an_.data() + first,
+                           as_.data() + first, ratio);
+    const double rho = max_abs(m, ratio);
+    if (!(rho < kIterativeDominance)) return false;
+    std::fill(next_.begin(), next_.end(), 0.0);
+    std::copy(old_.begin(), old_.end(), padded_old_.begin() + nx);
+    const double* old = padded_old_.data() + nx;
+    double* cur = iterate_.data() + nx;
+    double* nxt = next_.data() + nx;
+    // At the row ends (periodic neighbours): node k's stencil sum Σ_f a_f·v_nb,
+    // and the flow Σ_f a_f·(v_nb − v_k).
+    auto neighbours = [&](int k, int row) {
+        return std::pair<int, int>{k == row ? row + nx - 1 : k - 1,
+                                   k == row + nx - 1 ? row : k + 1};
+    };
+    auto periodic_sum = [&](int k, int row, const double* v) {
+        const auto [left, right] = neighbours(k, row);
+        return ae_[k] * v[right] + aw_[k] * v[left] + an_[k] * v[k + nx] + as_[k] * v[k - nx];
+    };
+    auto periodic_flow = [&](int k, int row, const double* v) {
+        const auto [left, right] = neighbours(k, row);
+        return ae_[k] * (v[right] - v[k]) + aw_[k] * (v[left] - v[k]) +
+               an_[k] * (v[k + nx] - v[k]) + as_[k] * (v[k - nx] - v[k]);
+    };
+    row_ends_.clear();
+    for (int row = first; row < n; row += nx) row_ends_.push_back({b_[row], b_[row + nx - 1]});
+    add_flow_columns(m, nx, ae_.data() + first, aw_.data() + first, an_.data() + first,
+                     as_.data() + first, old + first, b_.data() + first);
+    for (int row = first, r = 0; row < n; row += nx, ++r) {
+        b_[row] = row_ends_[r].first + periodic_flow(row, row, old);
+        b_[row + nx - 1] = row_ends_[r].second + periodic_flow(row + nx - 1, row, old);
     }
-    scale = std::max(scale, std::abs(p_bottom));
-    const double tolerance = kIterativeTolerance * scale;
-    const int nx = g.nx;
+    const double scale = std::max(std::abs(p_bottom), max_abs(m, old + first));
+    const double bound_factor = rho / (1.0 - rho);
+    double tolerance = kRoundingTolerance * scale;
     for (int sweep = 0; sweep < kMaxSweeps; ++sweep) {
-        double change = 0.0;
-        for (int j = j_first; j < g.nz; ++j) {
-            const int row = j * nx;
-            const bool has_up = j + 1 < g.nz, has_down = j > 0;
-            for (int i = 0; i < nx; ++i) {
-                const int k = row + i;
-                const int left = row + (i == 0 ? nx - 1 : i - 1);
-                const int right = row + (i + 1 == nx ? 0 : i + 1);
-                double sum = diagonal_[k] * rhs_nodes_[k] + tx_[k] * p[right] + tx_[left] * p[left];
-                if (has_up) sum += tz_[k] * p[k + nx];
-                if (has_down) sum += tz_[k - nx] * p[k - nx];
-                const double next = sum / diagonal_[k];
-                change = std::max(change, std::abs(next - p[k]));
-                p[k] = next;
-            }
-        }
-        if (change <= tolerance) {
+        jacobi_columns(m, nx, b_.data() + first, ae_.data() + first, aw_.data() + first,
+                       an_.data() + first, as_.data() + first, cur + first, nxt + first);
+        for (int row = first; row < n; row += nx)
+            for (int k : {row, row + nx - 1}) nxt[k] = b_[k] + periodic_sum(k, row, cur);
+        const double change = max_abs_difference(m, nxt + first, cur + first);
+        std::swap(cur, nxt);
+        // The first sweep gives the step's increment to within rho.
+        if (sweep == 0) tolerance = std::max(tolerance, kIncrementTolerance * change);
+        if (bound_factor * change <= tolerance) {
+            for (int k = first; k < n; ++k) p[k] = old[k] + cur[k];  // P' rounded once
             ++iterative_solves_;
             sweeps_ += sweep + 1;
             return true;

@@ -10,6 +10,7 @@
 // or sealed (no flow); the top row is always sealed; x is periodic.
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
+#include <utility>
 #include <vector>
 
 #include "core/fluid_grid.h"
@@ -61,15 +62,18 @@ class FluidSolver {
     void solve_direct(const FluidGrid& grid, const FluidCoefficients& c, bool drained,
                       double p_bottom, double dt, std::vector<double>& p);
 
-    // Face transmissibilities: tx[k] to the right neighbour, tz[k] to the node above.
-    std::vector<double> tx_, tz_;
+    // Face transmissibilities: tx[k] to the right neighbour, tz[k] to the node
+    // above; txl[k] = tx[left of k], tzd[k] = tz[below k] (0 on row 0).
+    std::vector<double> tx_, tz_, txl_, tzd_;
     // Matrix of the unknowns (rows j_first..nz−1), its pattern fixed per grid shape.
     Eigen::SparseMatrix<double> matrix_;
     Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt_;
     // Strongly diagonally dominant systems (storage/dt ≫ transmissibilities, the
-    // usual case at DEM time steps) converge in a few Gauss–Seidel sweeps from
-    // the old pressure, far cheaper than a refactorisation.
-    std::vector<double> diagonal_, rhs_nodes_;
+    // usual case at DEM time steps) converge in a few Jacobi sweeps for the
+    // increment, far cheaper than a refactorisation: d_k = b_k + Σ a·d_nb
+    // (east, west, north, south); the padded old pressure and two iterates.
+    std::vector<double> b_, ae_, aw_, an_, as_, padded_old_, iterate_, next_;
+    std::vector<std::pair<double, double>> row_ends_;  // b at each row's two ends
     std::vector<int> diag_, right_, up_;  // value offsets of each unknown's entries
     int pattern_nx_ = -1, pattern_nz_ = -1;
     bool pattern_drained_ = false;

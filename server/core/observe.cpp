@@ -53,38 +53,51 @@ Observables observe(const World& world) {
 
     // Coordination: touching pairs per interior grain (wall contacts count).
     // Rattlers carry no load: an interior grain with fewer than 2 contacts cannot
-    // be in frictional force balance; removing one can make its neighbours
-    // rattlers, so removal propagates through a work queue.
+    // be in frictional force balance. Removing one can make its neighbours
+    // rattlers, so removal sweeps the touching pairs until nothing changes
+    // (two or three sweeps in practice). Buffers are reused: the service calls
+    // this at its streaming cadence.
     const double l = world.box_length(), inv_l = 1.0 / l;
     const NeighbourList& list = world.neighbours();
-    std::vector<std::pair<int, int>> touching;
+    thread_local std::vector<std::pair<int, int>> touching_buffer;
+    thread_local std::vector<int> count_buffer;
+    thread_local std::vector<char> rattler_buffer;
+    auto& touching = touching_buffer;  // one thread-local lookup, not one per access
+    auto& count = count_buffer;
+    auto& rattler = rattler_buffer;
+    touching.clear();
+    count.assign(g.size(), 0);
     for (int i = 0; i < g.size(); ++i)
         for (int k = list.row_start[i]; k < list.row_start[i + 1]; ++k) {
             const int j = list.partner[k];
             const double dx = periodic_dx(g.x[i] - g.x[j], l, inv_l), dz = g.z[i] - g.z[j];
             const double reach = g.radius[i] + g.radius[j];
-            if (dx * dx + dz * dz < reach * reach) touching.emplace_back(i, j);
+            if (dx * dx + dz * dz < reach * reach) {
+                touching.emplace_back(i, j);
+                ++count[i];
+                ++count[j];
+            }
         }
-    std::vector<int> count(g.size(), 0), adjacency_start(g.size() + 1, 0);
-    for (const auto& [i, j] : touching) ++count[i], ++count[j];
-    for (int i = 0; i < g.size(); ++i) adjacency_start[i + 1] = adjacency_start[i] + count[i];
-    std::vector<int> adjacency(adjacency_start.back()), fill(adjacency_start.begin(), adjacency_start.end() - 1);
-    for (const auto& [i, j] : touching) adjacency[fill[i]++] = j, adjacency[fill[j]++] = i;
     long total = 0;
     for (int i = 0; i < g.n_interior; ++i) total += count[i];
     o.coordination = g.n_interior ? static_cast<double>(total) / g.n_interior : 0.0;
-    std::vector<char> rattler(g.size(), 0);
-    std::vector<int> queue;
-    for (int i = 0; i < g.n_interior; ++i)
-        if (count[i] < 2) queue.push_back(i), rattler[i] = 1;
-    while (!queue.empty()) {
-        const int i = queue.back();
-        queue.pop_back();
-        for (int s = adjacency_start[i]; s < adjacency_start[i + 1]; ++s) {
-            const int j = adjacency[s];
-            --count[j];
-            if (j < g.n_interior && !rattler[j] && count[j] < 2) queue.push_back(j), rattler[j] = 1;
+    rattler.assign(g.size(), 0);
+    for (bool changed = true; changed;) {
+        changed = false;
+        for (int i = 0; i < g.n_interior; ++i)
+            if (!rattler[i] && count[i] < 2) rattler[i] = 1, changed = true;
+        if (!changed) break;
+        // Drop every pair with a rattler end from its partner's count, once.
+        std::size_t kept_pairs = 0;
+        for (const auto& [i, j] : touching) {
+            if (rattler[i] || rattler[j]) {
+                if (!rattler[i]) --count[i];
+                if (!rattler[j]) --count[j];
+            } else {
+                touching[kept_pairs++] = {i, j};
+            }
         }
+        touching.resize(kept_pairs);
     }
     long kept = 0, kept_contacts = 0;
     for (int i = 0; i < g.n_interior; ++i)

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 #include "core/observe.h"
@@ -16,8 +17,39 @@ double draw_diameter(Rng& rng, const GrainSpec& g) {
     return rng.truncated_normal(1.0, g.d_std, g.d_min, g.d_max);
 }
 
+std::string scientific(double value) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.3e", value);
+    return text;
+}
+
 double mean_ke_per_grain(const World& world) {
     return observe(world).kinetic_energy / std::max(1, world.grains().n_interior);
+}
+void grow_grains(World& world, long steps_per_increment, int increments) {
+    Grains& g = world.mutable_grains();
+    // Interior grains carry the ids 0 .. n_interior − 1 (they are laid out first).
+    std::vector<double> start(g.n_interior);
+    bool shrunk = false;
+    for (int i = 0; i < g.n_interior; ++i) {
+        start[g.id[i]] = g.radius[i];
+        shrunk |= g.radius[i] < 0.5 * std::cbrt(g.mass[i]) * (1 - 1e-12);
+    }
+    if (!shrunk) return;
+    const bool was_held = world.top_wall().held;
+    world.hold_top_wall(true);
+    for (int k = 1; k <= increments; ++k) {
+        // Grains are re-sorted at rebuilds, so the start radius is recovered by id.
+        Grains& grains = world.mutable_grains();
+        for (int i = 0; i < grains.n_interior; ++i) {
+            const double full = 0.5 * std::cbrt(grains.mass[i]);
+            const double initial = start[grains.id[i]];
+            grains.radius[i] = initial + (full - initial) * k / increments;
+        }
+        world.rebuild_neighbours();
+        world.run(steps_per_increment);
+    }
+    world.hold_top_wall(was_held);
 }
 }  // namespace
 
@@ -27,8 +59,15 @@ World lay_out_layer(const Scene& scene) {
     const double l = scene.box_length();
     const int n_wall = scene.wall_grains_per_row();
     const double wall_spacing = l / n_wall;
-    // Lattice spacing just above the largest diameter: no initial overlaps.
-    const double gap = 1.02 * spec.d_max;
+    // Hexagonal lattice at an area fraction near the dense one, so that compaction
+    // needs only local rearrangement, not transport over a fraction of h (which
+    // made preparation cost grow as N^1.5). To fit, grains start shrunk so that
+    // the largest just clears its neighbours; compact() grows them back.
+    const double layout_fraction = 0.78;
+    const double mean_area = 0.25 * M_PI * scene.mean_d_squared();
+    const double spacing = std::sqrt(mean_area / (layout_fraction * std::sqrt(3.0) / 2.0));
+    const double shrink = std::min(1.0, 0.98 * spacing / spec.d_max);
+    const double gap = spacing;
     const int columns = std::max(1, static_cast<int>(std::floor(l / gap)));
     const double column_spacing = l / columns;
     const double row_spacing = gap * std::sqrt(3.0) / 2.0;
@@ -54,6 +93,7 @@ World lay_out_layer(const Scene& scene) {
     }
     // Small random velocities break the lattice's symmetry.
     for (int i = 0; i < g.n_interior; ++i) {
+        g.radius[i] *= shrink;
         g.vx[i] = 0.01 * rng.normal();
         g.vz[i] = 0.01 * rng.normal();
     }
@@ -69,8 +109,13 @@ PreparationReport compact(World& world, const std::function<void(long, double)>&
     const long chunk = 1000;
     long steps = 0;
     double ke = mean_ke_per_grain(world);
-    // Stage 1: compaction with viscous damping until the kinetic energy is tiny.
+    // Stage 0: grow the grains back to their size (r = m^(1/3)/2, as m = d³)
+    // between held walls, with damping, rebuilding the list after each increment
+    // since a grown radius may reach past the skin.
     world.set_damping(prep.damping);
+    grow_grains(world, chunk / 4, 20);
+    steps += 20 * chunk / 4;
+    // Stage 1: compaction under sigma_n with damping until the kinetic energy is tiny.
     for (; steps < prep.max_steps; steps += chunk) {
         world.run(chunk);
         ke = mean_ke_per_grain(world);
@@ -79,8 +124,8 @@ PreparationReport compact(World& world, const std::function<void(long, double)>&
     }
     if (ke >= prep.ke_per_grain)
         throw std::runtime_error("preparation: the layer is not static after " + std::to_string(steps) +
-                                 " steps (kinetic energy per grain " + std::to_string(ke) +
-                                 " E·d̄³, asked below " + std::to_string(prep.ke_per_grain) +
+                                 " steps (kinetic energy per grain " + scientific(ke) + " E·d̄³, asked below " +
+                                 scientific(prep.ke_per_grain) +
                                  "); raise preparation.max_steps or preparation.ke_per_grain");
     // Stage 2: release the damping; only the contacts' own damping remains.
     world.set_damping(0.0);

@@ -16,6 +16,27 @@ double layer_height(const FluidGrid& grid, const TopWall& wall) {
 }
 }  // namespace
 
+// −V/(1 − phi)·grad P at each interior grain, from its cell's row of the table
+// (gradient of the bilinear interpolant of P, bilinear phi). A free function on
+// raw columns so that GCC vectorises it (gathers from the table).
+void PoreFluid::grain_force_columns(int n, const Cell* __restrict cells,
+                                    const int* __restrict cell, const double* __restrict fx,
+                                    const double* __restrict fz,
+                                    const double* __restrict volume, double* __restrict gfx,
+                                    double* __restrict gfz) {
+    for (int q = 0; q < n; ++q) {
+        const Cell& c = cells[cell[q]];
+        const double sx = fx[q], sz = fz[q];
+        const double dpdx = (1 - sz) * c.dpdx_bottom + sz * c.dpdx_top;
+        const double dpdz = (1 - sx) * c.dpdz_left + sx * c.dpdz_right;
+        const double phi_at = (1 - sz) * ((1 - sx) * c.phi00 + sx * c.phi10) +
+                              sz * ((1 - sx) * c.phi01 + sx * c.phi11);
+        const double factor = volume[q] / (1.0 - phi_at);
+        gfx[q] -= factor * dpdx;
+        gfz[q] -= factor * dpdz;
+    }
+}
+
 PoreFluid::PoreFluid(const Scene& scene, const Grains& grains, const TopWall& wall,
                      double box_length, const FluidState& restored)
     : spec_(*scene.fluid),
@@ -138,20 +159,9 @@ void PoreFluid::apply(Grains& grains, TopWall& wall, const Loads& loads, double,
 void PoreFluid::add_forces(Grains& g, TopWall& wall) {
     if (!stencils_fresh_) locate_grains(grid_, g, stencils_);
     stencils_fresh_ = false;
+    grain_force_columns(g.n_interior, cells_.data(), stencils_.k00.data(), stencils_.fx.data(),
+                        stencils_.fz.data(), stencils_.volume.data(), g.fx.data(), g.fz.data());
     const auto& p = state_.pressure;
-    for (int q = 0; q < g.n_interior; ++q) {
-        const FluidGrid::Stencil& s = stencils_[q];
-        const Cell& c = cells_[grid_.index(s.i0, s.j0)];
-        // Gradient of the bilinear interpolant of P within the cell, and porosity.
-        const double dpdx = (1 - s.fz) * c.dpdx_bottom + s.fz * c.dpdx_top;
-        const double dpdz = (1 - s.fx) * c.dpdz_left + s.fx * c.dpdz_right;
-        const double phi_at = (1 - s.fz) * ((1 - s.fx) * c.phi00 + s.fx * c.phi10) +
-                              s.fz * ((1 - s.fx) * c.phi01 + s.fx * c.phi11);
-        const double r = g.radius[q];
-        const double factor = (4.0 / 3.0) * M_PI * r * r * r / (1.0 - phi_at);
-        g.fx[q] -= factor * dpdx;
-        g.fz[q] -= factor * dpdz;
-    }
     double top = 0.0;
     for (int i = 0; i < grid_.nx; ++i) top += p[grid_.index(i, grid_.nz - 1)];
     wall.fluid_fz = top * grid_.dx();  // P at the face × l × d̄ of depth

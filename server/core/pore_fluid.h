@@ -58,6 +58,11 @@ class PoreFluid : public Coupling {
         double phi00, phi10, phi01, phi11;
     };
 
+    static void grain_force_columns(int n, const Cell* __restrict cells,
+                                    const int* __restrict cell, const double* __restrict fx,
+                                    const double* __restrict fz, const double* __restrict volume,
+                                    double* __restrict gfx, double* __restrict gfz);
+
     FluidSpec spec_;
     const PermeabilityLaw* law_;
     FluidScheme scheme_;
@@ -68,7 +73,7 @@ class PoreFluid : public Coupling {
     FluidCoefficients coefficients_;
     FluidSolver solver_;
     long fluid_steps_ = 0;
-    std::vector<FluidGrid::Stencil> stencils_;  // of the interior grains, when fresh
+    GrainStencils stencils_;  // of the interior grains, when fresh
     bool stencils_fresh_ = false;
     std::vector<Cell> cells_;
 };

@@ -74,8 +74,10 @@ double Scene::c_dt_limit() const {
     return std::min(normal, tangential);
 }
 
+double Scene::mean_d_squared() const { return gouge::mean_d_squared(grains); }
+
 double Scene::box_length() const {
-    const double grain_area = grains.interior * M_PI / 4.0 * mean_d_squared(grains);
+    const double grain_area = grains.interior * M_PI / 4.0 * mean_d_squared();
     return std::sqrt(grain_area / kDenseAreaFraction * grains.aspect);
 }
 
@@ -262,6 +264,7 @@ std::uint64_t preparation_hash(const Scene& s) {
     j["load"].erase("tau");
     j["load"].erase("p_inj");
     j.erase("fluid");
+    j["preparation"]["algorithm"] = 2;  // bump when lay_out_layer or compact change
     std::uint64_t hash = 1469598103934665603ULL;  // FNV-1a
     for (unsigned char c : j.dump()) hash = (hash ^ c) * 1099511628211ULL;
     return hash;
@@ -283,6 +286,18 @@ std::string benchmark_scene(int interior, double tau_over_sigma_n, const std::st
 
 std::optional<std::string> builtin_scene_json(const std::string& name) {
     if (name == "default") return std::string(R"({"name": "default"})");
+    // The demo's wet layer (python -m gouge demo, docs/results.md): SPEC defaults
+    // except 600 interior grains (l/h = 1, about 24 d̄ on a side), so that a
+    // setup-B loop fits in 10 minutes on two shared cores, and the reference
+    // fluid (beta = 1e-9 1/Pa, eta = 1e-3 Pa·s, the defaults). k_c = 1e-6 d̄²
+    // (1e-10 m²) makes pore-pressure diffusion fast against momentum: the ratio
+    // of the diffusion time 4h²/(pi² D) to zeta_v = 4 rho_s nu h²/(pi² sigma_n'
+    // lambda) is D_m/D with D_m = sigma_n' lambda/(rho_s nu) (independent of h).
+    // With D = k/(beta eta phi) ≈ 2.5 d̄²/t0 (Carman–Kozeny at phi2 = 0.18) and
+    // lambda = 81–233 t0 (the reference's dry and wet fits), nu = 0.82,
+    // sigma_n' ≤ 1e-3 E, the ratio is 0.02–0.06.
+    if (name == "default-wet")
+        return std::string(R"({"name": "default-wet", "grains": {"interior": 600}, "fluid": {"k_c": 1e-6}})");
     static const std::map<std::string, int> sizes = {
         {"dry-1k", 1000}, {"dry-4k", 4000}, {"dry-16k", 16000}, {"dry-64k", 64000}};
     for (const auto& [base, n] : sizes) {
@@ -307,7 +322,7 @@ std::optional<std::string> builtin_scene_json(const std::string& name) {
 }
 
 std::string builtin_scene_names() {
-    return "default, dry-1k, dry-4k, dry-16k, dry-64k, wet-1k, wet-4k, wet-16k, and each dry-*/wet-* "
+    return "default, default-wet, dry-1k, dry-4k, dry-16k, dry-64k, wet-1k, wet-4k, wet-16k, and each dry-*/wet-* "
            "with -sliding";
 }
 

@@ -76,6 +76,7 @@ struct Scene {
     double dt() const;               // time step [t0]
     double c_dt_limit() const;       // stability limit of c_dt for this contact law
     double box_length() const;       // l [d̄], from the grain count and aspect
+    double mean_d_squared() const;   // <d²> of the diameter law [d̄²]
     int wall_grains_per_row() const;
 };
 

@@ -160,6 +160,8 @@ void World::sum_top_wall_forces() {
     }
 }
 
+void World::rebuild_neighbours() { builder_.rebuild(grains_, list_, law_); }
+
 void World::hold_top_wall(bool held) {
     wall_.held = held;
     if (held) {

@@ -76,6 +76,8 @@ public:
 
     void set_loads(const Loads& loads) { loads_ = loads; }
     void hold_top_wall(bool held);
+    // Rebuilds the neighbour list now (after grain sizes were changed).
+    void rebuild_neighbours();
     // Viscous damping -rate·m·v on interior grains and the top wall (preparation only).
     void set_damping(double rate) { damping_rate_ = rate; }
     void set_coupling(std::unique_ptr<Coupling> coupling) { coupling_ = std::move(coupling); }

@@ -18,7 +18,7 @@ hid_t check(hid_t id, const std::string& what) {
 
 // Owns an HDF5 identifier; the closer depends on its kind.
 class Handle {
-public:
+  public:
     Handle(hid_t id, herr_t (*closer)(hid_t)) : id_(id), closer_(closer) {}
     ~Handle() {
         if (id_ >= 0) closer_(id_);
@@ -27,7 +27,7 @@ public:
     Handle& operator=(const Handle&) = delete;
     operator hid_t() const { return id_; }
 
-private:
+  private:
     hid_t id_;
     herr_t (*closer_)(hid_t);
 };
@@ -72,7 +72,7 @@ hid_t make_group(hid_t parent, const std::string& name) {
 
 // A dataset of rows that grows along its first dimension; `width` 0 means 1D.
 class Extendable {
-public:
+  public:
     Extendable(hid_t parent, const std::string& name, hid_t file_type, hid_t memory_type,
                hsize_t width = 0)
         : memory_type_(memory_type), width_(width) {
@@ -82,9 +82,9 @@ public:
         Handle space(H5Screate_simple(rank, dims, max_dims), H5Sclose);
         Handle props(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
         H5Pset_chunk(props, rank, chunk);
-        id_ = check(H5Dcreate2(parent, name.c_str(), file_type, space, H5P_DEFAULT, props,
-                               H5P_DEFAULT),
-                    "cannot create dataset " + name);
+        id_ = check(
+            H5Dcreate2(parent, name.c_str(), file_type, space, H5P_DEFAULT, props, H5P_DEFAULT),
+            "cannot create dataset " + name);
     }
     ~Extendable() {
         if (id_ >= 0) H5Dclose(id_);
@@ -108,7 +108,7 @@ public:
     }
     hsize_t width() const { return width_; }
 
-private:
+  private:
     hid_t id_ = -1;
     hid_t memory_type_;
     hsize_t width_;
@@ -117,10 +117,10 @@ private:
 
 void write_array(hid_t group, const std::string& name, hid_t type, const void* data, hsize_t n) {
     Handle space(H5Screate_simple(1, &n, nullptr), H5Sclose);
-    Handle set(check(H5Dcreate2(group, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT,
-                                H5P_DEFAULT),
-                     "cannot create dataset " + name),
-               H5Dclose);
+    Handle set(
+        check(H5Dcreate2(group, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+              "cannot create dataset " + name),
+        H5Dclose);
     if (n) H5Dwrite(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
 }
 
@@ -208,11 +208,11 @@ RunFile::RunFile(const std::string& path, const RunFileHeader& header)
     write_attribute(m.file, "rho_s_kg_m3", header.units.rho_s_kg_m3);
 
     m.series_group = std::make_unique<Handle>(make_group(m.file, "series"), H5Gclose);
-    m.series_step = std::make_unique<Extendable>(*m.series_group, "step", H5T_STD_I64LE,
-                                                 H5T_NATIVE_LONG);
+    m.series_step =
+        std::make_unique<Extendable>(*m.series_group, "step", H5T_STD_I64LE, H5T_NATIVE_LONG);
     for (const SeriesColumn& c : kSeries)
-        m.series.push_back(std::make_unique<Extendable>(*m.series_group, c.name,
-                                                        H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE));
+        m.series.push_back(std::make_unique<Extendable>(*m.series_group, c.name, H5T_IEEE_F64LE,
+                                                        H5T_NATIVE_DOUBLE));
     m.profiles_group = std::make_unique<Handle>(make_group(m.file, "profiles"), H5Gclose);
     m.snapshots_group = std::make_unique<Handle>(make_group(m.file, "snapshots"), H5Gclose);
 
@@ -220,8 +220,7 @@ RunFile::RunFile(const std::string& path, const RunFileHeader& header)
     hid_t j = *m.journal_group;
     m.journal_step = std::make_unique<Extendable>(j, "step", H5T_STD_I64LE, H5T_NATIVE_LONG);
     m.journal_time = std::make_unique<Extendable>(j, "time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE);
-    m.journal_id =
-        std::make_unique<Extendable>(j, "request_id", H5T_STD_U64LE, H5T_NATIVE_UINT64);
+    m.journal_id = std::make_unique<Extendable>(j, "request_id", H5T_STD_U64LE, H5T_NATIVE_UINT64);
     m.journal_command = std::make_unique<Extendable>(j, "command", m.string, m.string);
     m.journal_request = std::make_unique<Extendable>(j, "request", m.string, m.string);
 
@@ -385,8 +384,7 @@ std::vector<JournalRow> read_journal(const std::string& path) {
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
     Handle file(check(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "cannot open " + path),
                 H5Fclose);
-    Handle group(check(H5Gopen2(file, "journal", H5P_DEFAULT), path + " has no journal"),
-                 H5Gclose);
+    Handle group(check(H5Gopen2(file, "journal", H5P_DEFAULT), path + " has no journal"), H5Gclose);
     hsize_t n = 0;
     const std::vector<long> steps = read_longs(group, "step", n);
     const auto times = read_column<double>(group, "time", H5T_NATIVE_DOUBLE, n);

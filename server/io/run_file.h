@@ -22,18 +22,18 @@ struct RunFileHeader {
     std::string scene_name;
     std::string scene_json;  // nondimensional (scene_to_json)
     Units units;
-    double dt = 0;           // [t0]
+    double dt = 0;  // [t0]
     std::string gouge_version;
     int protocol_version = 0;
     bool wet = false;
 };
 
 struct JournalRow {
-    long step = 0;           // step at which the command took effect
-    double time = 0;         // [t0]
+    long step = 0;    // step at which the command took effect
+    double time = 0;  // [t0]
     std::uint64_t request_id = 0;
-    std::string command;     // e.g. "set_load"
-    std::string request;     // the whole request as JSON (protobuf JSON mapping)
+    std::string command;  // e.g. "set_load"
+    std::string request;  // the whole request as JSON (protobuf JSON mapping)
 };
 
 struct EventRow {
@@ -52,7 +52,7 @@ struct SnapshotColumns {
 };
 
 class RunFile {
-public:
+  public:
     // Creates (truncates) `path` and writes the header attributes.
     // Throws std::runtime_error naming the path.
     RunFile(const std::string& path, const RunFileHeader& header);
@@ -69,7 +69,7 @@ public:
     void close();
     const std::string& path() const { return path_; }
 
-private:
+  private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
     std::string path_;

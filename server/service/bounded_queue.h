@@ -1,7 +1,11 @@
 #pragma once
 // A bounded multi-producer queue whose push never blocks: when full the item
 // is dropped and counted. The simulation thread pushes, so a slow consumer
-// can cost it nothing more than a lock and a failed push.
+// can cost it nothing more than a lock and a failed push. Push does not wake
+// the consumer: the consumer polls (pop with a short timeout) and drains in
+// batches, so the producer never pays for a thread wake-up per item — on a
+// two-core machine those context switches cost the simulation more than the
+// frames themselves.
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -14,7 +18,7 @@ namespace gouge::service {
 
 template <class T>
 class BoundedQueue {
-public:
+  public:
     explicit BoundedQueue(std::size_t capacity) : capacity_(capacity) {}
 
     bool push(T&& item) {
@@ -26,11 +30,11 @@ public:
             }
             items_.push_back(std::move(item));
         }
-        ready_.notify_one();
         return true;
     }
 
-    // Waits up to `timeout` for an item.
+    // Returns an item at once if there is one, else waits up to `timeout`
+    // (woken early only by close()).
     std::optional<T> pop(std::chrono::milliseconds timeout) {
         std::unique_lock<std::mutex> lock(mutex_);
         if (!ready_.wait_for(lock, timeout, [&] { return !items_.empty() || closed_; }))
@@ -54,7 +58,7 @@ public:
     }
     std::uint64_t dropped() const { return dropped_.load(std::memory_order_relaxed); }
 
-private:
+  private:
     const std::size_t capacity_;
     mutable std::mutex mutex_;
     std::condition_variable ready_;

@@ -23,7 +23,8 @@ v1::StreamRequest settings_message(const StreamSettings& s, double slip_velocity
 void Processor::save_checkpoint(const std::string& path) const {
     save_state(path, *world_,
                {{"service.load_schedule", schedule_.serialize()},
-                {"service.stream", settings_message(stream_, watch_.slip_velocity()).SerializeAsString()}});
+                {"service.stream",
+                 settings_message(stream_, watch_.slip_velocity()).SerializeAsString()}});
 }
 
 void Processor::restore_checkpoint(const std::string& path) {

@@ -76,9 +76,9 @@ void CommandServer::on_request(SimulationThread& simulation) {
     v1::Reply error;
     std::optional<v1::Request> request;
     if (parts.size() != payload_index + 1) {
-        error = error_reply(0, make_error("bad_message", "<message>",
-                                          std::to_string(parts.size()) + " frames",
-                                          "one payload frame (after an optional empty delimiter)"));
+        error = error_reply(
+            0, make_error("bad_message", "<message>", std::to_string(parts.size()) + " frames",
+                          "one payload frame (after an optional empty delimiter)"));
     } else {
         const zmq::message_t& payload = parts[payload_index];
         request = parse_request(payload.data(), payload.size(), error);

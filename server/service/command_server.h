@@ -14,7 +14,7 @@ namespace gouge::service {
 class SimulationThread;
 
 class CommandServer {
-public:
+  public:
     CommandServer(zmq::context_t& context, const std::string& endpoint);
     const std::string& endpoint() const { return endpoint_; }
     const std::string& reply_endpoint() const { return reply_endpoint_; }
@@ -23,7 +23,7 @@ public:
     // becomes true (signals).
     void serve(SimulationThread& simulation, const std::atomic<bool>& stop);
 
-private:
+  private:
     void on_request(SimulationThread& simulation);
     void forward_reply();
 

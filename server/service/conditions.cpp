@@ -60,9 +60,8 @@ bool StopCondition::update(const MotionSample& s) {
             sum_ += s.velocity;
             if (++count_ < window_steps_) return false;
             const double mean = sum_ / static_cast<double>(window_steps_);
-            const bool steady =
-                have_previous_ && std::abs(mean - previous_mean_) <=
-                                      threshold_ * std::max(std::abs(mean), 1e-7);
+            const bool steady = have_previous_ && std::abs(mean - previous_mean_) <=
+                                                      threshold_ * std::max(std::abs(mean), 1e-7);
             previous_mean_ = mean;
             have_previous_ = true;
             sum_ = 0;

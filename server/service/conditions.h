@@ -30,12 +30,12 @@ struct MotionThresholds {
 
 // One Run stop condition; update() is called after every step.
 class StopCondition {
-public:
+  public:
     StopCondition(const v1::Condition& c, double dt, const MotionThresholds& defaults);
     bool update(const MotionSample& s);
     std::string name() const;
 
-private:
+  private:
     v1::Condition::Kind kind_;
     double threshold_;
     long window_steps_;
@@ -54,14 +54,14 @@ struct MotionEvent {
 // Slip events (velocity above slip_velocity and back below half of it),
 // failure (sustained sliding) and arrest (sustained rest after failure).
 class MotionWatch {
-public:
+  public:
     MotionWatch(double dt, const MotionThresholds& t);
     void set_slip_velocity(double v) { t_.slip_velocity = v; }
     double slip_velocity() const { return t_.slip_velocity; }
     // Appends the events of this step to `out`.
     void update(const MotionSample& s, std::vector<MotionEvent>& out);
 
-private:
+  private:
     MotionThresholds t_;
     long failure_steps_, arrest_steps_;
     bool slipping_ = false, sliding_ = false;

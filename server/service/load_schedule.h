@@ -20,7 +20,7 @@ struct Ramp {
 };
 
 class LoadSchedule {
-public:
+  public:
     explicit LoadSchedule(const Loads& loads);
 
     // Starts ramps of the given components (nullptr: unchanged) at `step`,
@@ -36,7 +36,7 @@ public:
     std::string serialize() const;
     static LoadSchedule deserialize(const std::string& text);
 
-private:
+  private:
     LoadSchedule() = default;
     Ramp tau_, sigma_n_, p_inj_;
 };

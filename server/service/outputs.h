@@ -12,7 +12,7 @@
 namespace gouge::service {
 
 class Outputs {
-public:
+  public:
     virtual ~Outputs() = default;
     virtual void frame(v1::Frame&&) {}
     virtual void event(v1::Event&&) {}

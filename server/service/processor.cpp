@@ -106,9 +106,9 @@ std::optional<v1::Error> Processor::execute(const v1::Request& request, v1::Repl
             try {
                 restore_checkpoint(path);
             } catch (const std::exception& e) {
-                return make_error("io_error", "restore.path", path,
-                                  std::string("a readable checkpoint written by Checkpoint (") +
-                                      e.what() + ")");
+                return make_error(
+                    "io_error", "restore.path", path,
+                    std::string("a readable checkpoint written by Checkpoint (") + e.what() + ")");
             }
             reply.set_step(world_->step_count());
             reply.set_time(world_->time());
@@ -169,7 +169,8 @@ std::optional<v1::Error> Processor::set_load(const v1::SetLoadRequest& r, v1::Re
     to_proto(from, out->mutable_from());
     to_proto(schedule_.target(), out->mutable_target());
     out->set_ramp_steps(ramp_steps);
-    emit("load_changed", ramp_steps ? "ramp over " + std::to_string(ramp_steps) + " steps" : "step");
+    emit("load_changed",
+         ramp_steps ? "ramp over " + std::to_string(ramp_steps) + " steps" : "step");
     return std::nullopt;
 }
 
@@ -217,7 +218,8 @@ void Processor::query(const v1::QueryRequest& r, v1::Reply& reply) const {
     v1::QueryReply* q = reply.mutable_query();
     to_proto(observe(*world_), q->mutable_observables());
     fill_status(q->mutable_status());
-    if (r.profile_bins() > 0) to_proto(depth_profiles(*world_, r.profile_bins()), q->mutable_profiles());
+    if (r.profile_bins() > 0)
+        to_proto(depth_profiles(*world_, r.profile_bins()), q->mutable_profiles());
     // The pressure grid stays empty until the fluid coupling exposes it.
     q->set_state_hash(world_->state_hash());
     q->set_frames_dropped(out_.frames_dropped());
@@ -232,7 +234,7 @@ void Processor::snapshot(const v1::SnapshotRequest& r, v1::Reply& reply) {
     columns.step = world_->step_count();
     columns.time = world_->time();
     const std::pair<const char*, const std::vector<double>*> named[] = {
-        {"x", &g.x},         {"z", &g.z},         {"vx", &g.vx},         {"vz", &g.vz},
+        {"x", &g.x},         {"z", &g.z},         {"vx", &g.vx},        {"vz", &g.vz},
         {"theta", &g.theta}, {"omega", &g.omega}, {"radius", &g.radius}};
     for (const auto& [name, column] : named) {
         std::vector<double>& c = columns.columns[name];

@@ -22,15 +22,15 @@ struct ServiceInfo {
 
 // Diagnostics and recording cadence (StreamRequest in gouge.proto).
 struct StreamSettings {
-    long every = 100;          // PUB frame every this many steps
-    long record_every = 100;   // run-file series row every this many steps
-    long profile_every = -1;   // run-file depth profiles; -1 = never
+    long every = 100;         // PUB frame every this many steps
+    long record_every = 100;  // run-file series row every this many steps
+    long profile_every = -1;  // run-file depth profiles; -1 = never
     int profile_bins = 20;
     bool frame_profiles = false;
 };
 
 class Processor {
-public:
+  public:
     Processor(World world, Outputs& outputs, ServiceInfo info = {});
 
     // Executes one command at the current step boundary. A refused command
@@ -53,7 +53,7 @@ public:
     void save_checkpoint(const std::string& path) const;
     void restore_checkpoint(const std::string& path);  // throws; state untouched on failure
 
-private:
+  private:
     struct Run {
         bool active = false;
         std::uint64_t id = 0;

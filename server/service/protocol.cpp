@@ -36,20 +36,22 @@ v1::Reply error_reply(std::uint64_t request_id, const v1::Error& error) {
 
 std::optional<v1::Request> parse_request(const void* data, std::size_t size, v1::Reply& error) {
     if (size > kMaxRequestBytes) {
-        error = error_reply(0, make_error("bad_message", "<message>", std::to_string(size) + " bytes",
-                                          "at most " + std::to_string(kMaxRequestBytes) + " bytes"));
+        error =
+            error_reply(0, make_error("bad_message", "<message>", std::to_string(size) + " bytes",
+                                      "at most " + std::to_string(kMaxRequestBytes) + " bytes"));
         return std::nullopt;
     }
     v1::Request request;
     if (!request.ParseFromArray(data, static_cast<int>(size))) {
-        error = error_reply(0, make_error("bad_message", "<message>", std::to_string(size) + " bytes",
-                                          "a serialized gouge.v1.Request"));
+        error =
+            error_reply(0, make_error("bad_message", "<message>", std::to_string(size) + " bytes",
+                                      "a serialized gouge.v1.Request"));
         return std::nullopt;
     }
     if (request.protocol() != v1::PROTOCOL_VERSION) {
-        error = error_reply(request.request_id(),
-                            make_error("wrong_protocol", "protocol", std::to_string(request.protocol()),
-                                       std::to_string(v1::PROTOCOL_VERSION)));
+        error = error_reply(request.request_id(), make_error("wrong_protocol", "protocol",
+                                                             std::to_string(request.protocol()),
+                                                             std::to_string(v1::PROTOCOL_VERSION)));
         return std::nullopt;
     }
     if (request.command_case() == v1::Request::COMMAND_NOT_SET) {

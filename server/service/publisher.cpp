@@ -40,7 +40,8 @@ void Publisher::stop() {
 // Sequence numbers and drop counts are stamped here, in publishing order.
 void Publisher::loop() {
     for (;;) {
-        auto m = queue_.pop(std::chrono::milliseconds(100));
+        // Polling every few ms bounds the stream's latency and batches frames.
+        auto m = queue_.pop(std::chrono::milliseconds(5));
         if (!m) {
             if (queue_.closed()) break;
             continue;
@@ -58,8 +59,8 @@ void Publisher::loop() {
             topic = "frame";
         }
         // PUB never blocks: at the high-water mark ZeroMQ drops for that subscriber.
-        socket_.send(zmq::buffer(std::string_view(topic)), zmq::send_flags::sndmore |
-                                                                zmq::send_flags::dontwait);
+        socket_.send(zmq::buffer(std::string_view(topic)),
+                     zmq::send_flags::sndmore | zmq::send_flags::dontwait);
         socket_.send(zmq::buffer(payload), zmq::send_flags::dontwait);
     }
     socket_.close();

@@ -13,7 +13,7 @@
 namespace gouge::service {
 
 class Publisher {
-public:
+  public:
     // Binds `endpoint` (a tcp port 0 picks a free one; see endpoint()).
     Publisher(zmq::context_t& context, const std::string& endpoint);
     ~Publisher();
@@ -26,7 +26,7 @@ public:
     std::uint64_t dropped() const { return queue_.dropped(); }
     void stop();  // sends what is queued, then closes the socket
 
-private:
+  private:
     struct Message {
         bool is_event = false;
         v1::Frame frame;

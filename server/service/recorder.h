@@ -16,7 +16,7 @@
 namespace gouge::service {
 
 class Recorder {
-public:
+  public:
     Recorder(std::unique_ptr<RunFile> file, std::chrono::milliseconds flush_period);
     ~Recorder();
     Recorder(const Recorder&) = delete;
@@ -31,7 +31,7 @@ public:
     void stop();
     std::uint64_t rows_dropped() const;
 
-private:
+  private:
     struct ProfileRow {
         long step;
         double time;

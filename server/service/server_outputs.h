@@ -8,7 +8,7 @@
 namespace gouge::service {
 
 class ServerOutputs : public Outputs {
-public:
+  public:
     ServerOutputs(Publisher* publisher, Recorder* recorder)
         : publisher_(publisher), recorder_(recorder) {}
 
@@ -31,11 +31,9 @@ public:
     void snapshot(SnapshotColumns&& s) override {
         if (recorder_) recorder_->snapshot(std::move(s));
     }
-    std::uint64_t frames_dropped() const override {
-        return publisher_ ? publisher_->dropped() : 0;
-    }
+    std::uint64_t frames_dropped() const override { return publisher_ ? publisher_->dropped() : 0; }
 
-private:
+  private:
     Publisher* publisher_;
     Recorder* recorder_;
 };

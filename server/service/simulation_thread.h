@@ -22,7 +22,7 @@ struct PendingCommand {
 };
 
 class SimulationThread {
-public:
+  public:
     // `reply_endpoint`: an inproc endpoint already bound by the I/O thread.
     SimulationThread(Processor& processor, zmq::context_t& context,
                      const std::string& reply_endpoint);
@@ -33,7 +33,7 @@ public:
     // True once a Shutdown command was executed and its reply sent.
     bool finished() const { return finished_.load(); }
 
-private:
+  private:
     void loop();
     void execute(std::deque<PendingCommand>& batch);
 

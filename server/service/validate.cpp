@@ -7,8 +7,8 @@
 namespace gouge::service {
 
 namespace {
-constexpr double kMaxStress = 0.1;      // [E]; as the scene parser allows for sigma_n
-constexpr double kMaxDuration = 1e12;   // [t0]
+constexpr double kMaxStress = 0.1;     // [E]; as the scene parser allows for sigma_n
+constexpr double kMaxDuration = 1e12;  // [t0]
 
 std::optional<v1::Error> invalid(const std::string& field, const std::string& value,
                                  const std::string& allowed) {
@@ -21,7 +21,8 @@ std::optional<v1::Error> finite(const std::string& field, double v) {
 }
 }  // namespace
 
-std::optional<v1::Error> validate_set_load(const v1::SetLoadRequest& r, const ValidationContext& c) {
+std::optional<v1::Error> validate_set_load(const v1::SetLoadRequest& r,
+                                           const ValidationContext& c) {
     if (!r.has_tau() && !r.has_sigma_n() && !r.has_p_inj())
         return invalid("set_load", "(no load given)", "at least one of tau, sigma_n, p_inj");
     if (r.has_tau())
@@ -77,7 +78,8 @@ std::optional<v1::Error> validate_run(const v1::RunRequest& r, const ValidationC
     for (int k = 0; k < r.until_size(); ++k) {
         const v1::Condition& cond = r.until(k);
         const std::string field = "run.until[" + std::to_string(k) + "]";
-        if (cond.kind() == v1::Condition::KIND_UNSPECIFIED || !v1::Condition::Kind_IsValid(cond.kind()))
+        if (cond.kind() == v1::Condition::KIND_UNSPECIFIED ||
+            !v1::Condition::Kind_IsValid(cond.kind()))
             return invalid(field + ".kind", std::to_string(cond.kind()),
                            "velocity_above, velocity_below, dilation_above, failure, arrest, "
                            "steady_state");
@@ -100,7 +102,8 @@ std::optional<v1::Error> validate_query(const v1::QueryRequest& r) {
 
 std::optional<v1::Error> validate_stream(const v1::StreamRequest& r) {
     if (r.every() < 0 || r.every() > kMaxSteps)
-        return invalid("stream.every", std::to_string(r.every()), "0 (unchanged) or 1 to 2^40 steps");
+        return invalid("stream.every", std::to_string(r.every()),
+                       "0 (unchanged) or 1 to 2^40 steps");
     if (r.record_every() < 0 || r.record_every() > kMaxSteps)
         return invalid("stream.record_every", std::to_string(r.record_every()),
                        "0 (unchanged) or 1 to 2^40 steps");

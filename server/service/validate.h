@@ -10,9 +10,9 @@
 namespace gouge::service {
 
 struct ValidationContext {
-    Loads target;       // loads after any ramp in progress [E]
-    bool wet = false;   // the scene has a pore fluid
-    double dt = 0;      // [t0]
+    Loads target;      // loads after any ramp in progress [E]
+    bool wet = false;  // the scene has a pore fluid
+    double dt = 0;     // [t0]
 };
 
 std::optional<v1::Error> validate_set_load(const v1::SetLoadRequest& r, const ValidationContext& c);

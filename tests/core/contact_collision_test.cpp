@@ -121,9 +121,9 @@ void check_against_closed_form(double gamma_n, bool onto_wall) {
     const std::string tag = std::string(onto_wall ? "wall" : "pair") +
                             " gamma_n=" + std::to_string(gamma_n).substr(0, 3);
     // Velocity Verlet with the dashpot fed the half-step velocity is first
-    // order in dt for a damped contact: at dt = t*/50 the systematic error is
-    // O(ζ·w0·dt) <= 1%, so the phase-averaged values must be within 2% (e)
-    // and 1.5% (t*).
+    // order in dt for a damped contact: its systematic error is a fraction of
+    // ζ·w0·dt (2% at gamma_n = 0.8, dt = t*/50), so the phase-averaged values
+    // must be within 2% (e) and 1.5% (t*).
     test::report((tag + " e, mean rel. error").c_str(), std::abs(r.e_mean), 0.02);
     test::report((tag + " t*, mean rel. error").c_str(), std::abs(r.t_mean), 0.015);
     EXPECT_LT(std::abs(r.e_mean), 0.02);

@@ -100,8 +100,8 @@ TEST(NeighbourList, ForcedRebuildKeepsEverySpring) {
     int moved = 0;
     for (int i = 0; i < state.grains.n_interior; ++i)
         moved += state.grains.id[i] != grains_before.id[i];
-    std::printf("[ measured ] forced rebuild re-sorted %d of %d interior grains; %zu springs\n", moved,
-                state.grains.n_interior, before.size());
+    std::printf("[ measured ] forced rebuild re-sorted %d of %d interior grains; %zu springs\n",
+                moved, state.grains.n_interior, before.size());
     EXPECT_GT(moved, state.grains.n_interior / 2);
     // Every spring is carried over to its pair bit for bit, and none is invented.
     EXPECT_EQ(after.size(), before.size());

@@ -1,5 +1,6 @@
 #pragma once
 // Small helpers shared by the physics tests.
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <string>

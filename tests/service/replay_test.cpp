@@ -1,9 +1,10 @@
 // Replaying a run file's journal on its scene reproduces the run bit for bit,
 // including runs that ended on a condition and load ramps.
+#include "service/replay.h"
+
 #include <vector>
 
 #include "io/run_file.h"
-#include "service/replay.h"
 #include "service_fixture.h"
 
 namespace gouge::service {
@@ -12,12 +13,12 @@ using testing::request;
 
 // Journal and events straight into a run file, as the server's recorder does.
 class FileOutputs : public Outputs {
-public:
+  public:
     explicit FileOutputs(RunFile& file) : file_(file) {}
     void journal(JournalRow&& row) override { file_.append_journal({row}); }
     void series(const Observables& o) override { file_.append_series({o}); }
 
-private:
+  private:
     RunFile& file_;
 };
 
@@ -27,8 +28,8 @@ TEST(Replay, JournalReproducesTheRun) {
     std::uint64_t live_hash = 0;
     long final_step = 0;
     {
-        RunFile file(path, {scene.name, scene_to_json(scene), scene.units, scene.dt(), "test", 1,
-                            false});
+        RunFile file(path,
+                     {scene.name, scene_to_json(scene), scene.units, scene.dt(), "test", 1, false});
         FileOutputs outputs(file);
         Processor live(testing::small_world(), outputs);
         auto send = [&](const v1::Request& r) {
