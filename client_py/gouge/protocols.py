@@ -30,7 +30,7 @@ from .analysis import BRANCH_FAILURE, BRANCH_SLIDING, BRANCH_STATIC, field
 
 #: Quantities sampled from query() into each time series (units: time t0,
 #: stresses E, velocity d̄/t0, dilation and thickness d̄, others dimensionless).
-SERIES_KEYS = ("step", "time", "tau", "sigma_n", "p_inj", "mu", "velocity", "dilation",
+SERIES_KEYS = ("step", "time", "tau", "sigma_n", "p_inj", "mu", "velocity", "slip", "dilation",
                "porosity", "coordination", "thickness")
 
 
@@ -156,13 +156,37 @@ def _hold(client: Any, s: HoldSettings, sliding_velocity: float) -> tuple[str, _
             return "timeout", series
 
 
+def window_mean_velocity(t: np.ndarray, v: np.ndarray, slip: np.ndarray | None,
+                         t_from: float, t_to: float) -> float:
+    """Mean top-wall velocity [d̄/t0] over [t_from, t_to] [t0]: the slip [d̄]
+    gained over the window divided by its length when slip is sampled, else
+    the trapezoidal mean of v. Unlike the instantaneous V it is blind to the
+    elastic ringing of the top wall (±2e-4 d̄/t0 after sliding at low load)."""
+    sel = (t >= t_from - 1e-12) & (t <= t_to + 1e-12)
+    if np.count_nonzero(sel) < 2:
+        return float(v[sel][-1]) if np.any(sel) else float("nan")
+    ts = t[sel]
+    if ts[-1] <= ts[0]:
+        return float(v[sel][-1])
+    if slip is not None and np.all(np.isfinite(slip[sel])):
+        return float((slip[sel][-1] - slip[sel][0]) / (ts[-1] - ts[0]))
+    return float(np.trapz(v[sel], ts) / (ts[-1] - ts[0]))
+
+
 def _hold_state(series: _Series, s: HoldSettings, sliding_velocity: float) -> str | None:
+    """"relaxed" when the mean velocity over the last window is below
+    arrest_velocity; "sliding" when the layer moves (every sample above
+    ``sliding_velocity`` for failure on the way up, the window mean above it
+    on the way down, where the wall rings) and is steady; else None."""
     a = series.arrays()
     t, v = a["time"], a["velocity"]
     last = v[t >= t[-1] - s.window]
-    if np.all(np.abs(last) < s.arrest_velocity):
+    mean = window_mean_velocity(t, v, a["slip"], t[-1] - s.window, t[-1])
+    if abs(mean) < s.arrest_velocity:
         return "relaxed"
-    if np.all(last > sliding_velocity):
+    moving = (np.all(last > sliding_velocity) if sliding_velocity > s.arrest_velocity
+              else mean > sliding_velocity)
+    if moving:
         ss = analysis.steady_state(t, v, window=s.window, rel_tol=s.rel_tol)
         if ss.steady:
             return "sliding"
@@ -259,7 +283,7 @@ def hysteresis_loop(client: Any, drive: str = "tau", start: float | None = None,
 
     Each step is held at least ``hold`` [t0] and at most ``max_hold`` [t0],
     sampled every ``sample_every`` [t0] (default hold/20), until relaxed
-    (V < ``arrest_velocity`` [d̄/t0] over ``window``) or steadily sliding
+    (mean V over ``window`` below ``arrest_velocity`` [d̄/t0]) or steadily sliding
     (V > ``failure_velocity`` [d̄/t0] and steady within ``rel_tol``). A step
     on the way up that ends sliding is the failure (branch 2); steps on the
     way down that still slide are branch 3; the step that arrests is static
@@ -354,13 +378,14 @@ def _trigger_hit(q: Any, trigger: Mapping[str, float]) -> bool:
 
 
 def _arrest_time(t: np.ndarray, v: np.ndarray, after: float, arrest_velocity: float,
-                 window: float) -> float:
-    """First time [t0] ≥ ``after`` from which |v| stays below arrest_velocity
-    for ``window`` [t0]; NaN if never."""
-    below = np.abs(v) < arrest_velocity
-    for i in np.nonzero((t >= after) & below)[0]:
-        run = (t >= t[i]) & (t <= t[i] + window)
-        if t[-1] >= t[i] + window and np.all(below[run]):
+                 window: float, slip: np.ndarray | None = None) -> float:
+    """First time [t0] ≥ ``after`` from which the mean velocity over the next
+    ``window`` [t0] (window_mean_velocity) is below arrest_velocity [d̄/t0];
+    NaN if never."""
+    for i in np.nonzero(t >= after)[0]:
+        if t[-1] < t[i] + window:
+            break
+        if abs(window_mean_velocity(t, v, slip, t[i], t[i] + window)) < arrest_velocity:
             return float(t[i])
     return float("nan")
 
@@ -374,8 +399,8 @@ def shut_in(client: Any, background: float, trigger: Mapping[str, float],
     ``hold`` [t0], until the trigger fires ({"velocity_above": V [d̄/t0]} or
     {"dilation_above": d [d̄]}, checked every ``sample_every`` [t0], default
     hold/20); then return p_inj to ``background`` and run up to ``max_after``
-    [t0] to see whether slip stops (|V| < ``arrest_velocity`` for
-    ``arrest_window`` [t0], default hold/2)."""
+    [t0] to see whether slip stops (mean V over ``arrest_window`` [t0],
+    default hold/2, below ``arrest_velocity`` [d̄/t0])."""
     if not trigger or not set(trigger) <= {"velocity_above", "dilation_above"}:
         raise ValueError("trigger must be {'velocity_above': v} and/or {'dilation_above': d}")
     dt = hold / 20.0 if sample_every is None else sample_every
@@ -411,7 +436,8 @@ def shut_in(client: Any, background: float, trigger: Mapping[str, float],
             q = _advance(client, dt, timeout)
             series.add(q)
             a = series.arrays()
-            arrest_t = _arrest_time(a["time"], a["velocity"], t_trig, arrest_velocity, win)
+            arrest_t = _arrest_time(a["time"], a["velocity"], t_trig, arrest_velocity, win,
+                                    a["slip"])
             if math.isfinite(arrest_t) or float(field(q, "time")) - t_trig >= max_after:
                 break
     a = series.arrays()
@@ -551,5 +577,5 @@ def events_of_step(record: StepRecord | Mapping[str, Any], threshold: float,
 __all__: Sequence[str] = (
     "StepRecord", "HysteresisResult", "hysteresis_loop", "setup_a", "setup_b",
     "ShutInResult", "shut_in", "ControlledRun", "run_controlled", "SlipRateCeiling",
-    "TrafficLight", "events_of_step", "SERIES_KEYS",
+    "TrafficLight", "events_of_step", "SERIES_KEYS", "window_mean_velocity",
 )

@@ -95,9 +95,9 @@ void locate_grains(const FluidGrid& grid, const Grains& g, GrainStencils& out) {
     out.fx.resize(n);
     out.fz.resize(n);
     out.volume.resize(n);
-    locate_columns(n, grid.nx, grid.nz, grid.nx / grid.length, grid.z0,
-                   (grid.nz - 1) / grid.height, g.x.data(), g.z.data(), g.radius.data(),
-                   out.k00.data(), out.k10.data(), out.fx.data(), out.fz.data(), out.volume.data());
+    locate_columns(n, grid.nx, grid.nz, grid.nx / grid.length, grid.z0, (grid.nz - 1) / grid.height,
+                   g.x.data(), g.z.data(), g.radius.data(), out.k00.data(), out.k10.data(),
+                   out.fx.data(), out.fz.data(), out.volume.data());
 }
 
 void deposit_grains(const FluidGrid& grid, const Grains& g, const TopWall& wall,

@@ -18,7 +18,7 @@ constexpr double kIterativeDominance = 0.5;
 // the step's pressure increment (the part the DEM forcing drives), but never
 // ask for less than kRoundingTolerance·max|P| (the rounding of P itself).
 // docs/fluid.md: why these values.
-constexpr double kIncrementTolerance = 1e-12;
+constexpr double kIncrementTolerance = 1e-13;
 constexpr double kRoundingTolerance = 1e-16;
 constexpr int kMaxSweeps = 60;
 
@@ -35,13 +35,12 @@ void face_columns(int n, double scale, const double* __restrict a, const double*
 // add_flow_columns), and its dominance Σ_f a_f (the max over nodes is the
 // max-norm contraction factor of a sweep).
 void scaled_stencil_columns(int n, double inv_dt, const double* __restrict storage,
-                              const double* __restrict q,
-                              const double* __restrict s, const double* __restrict tx,
-                              const double* __restrict txl, const double* __restrict tz,
-                              const double* __restrict tzd, double* __restrict b,
-                              double* __restrict ae, double* __restrict aw,
-                              double* __restrict an, double* __restrict as,
-                              double* __restrict ratio) {
+                            const double* __restrict q, const double* __restrict s,
+                            const double* __restrict tx, const double* __restrict txl,
+                            const double* __restrict tz, const double* __restrict tzd,
+                            double* __restrict b, double* __restrict ae, double* __restrict aw,
+                            double* __restrict an, double* __restrict as,
+                            double* __restrict ratio) {
     for (int k = 0; k < n; ++k) {
         const double t = tx[k] + txl[k] + tz[k] + tzd[k];
         const double c = storage[k] * inv_dt;
@@ -63,8 +62,8 @@ void add_flow_columns(int n, int nx, const double* __restrict ae, const double* 
                       const double* __restrict an, const double* __restrict as,
                       const double* __restrict p, double* __restrict b) {
     for (int k = 0; k < n; ++k)
-        b[k] += ae[k] * (p[k + 1] - p[k]) + aw[k] * (p[k - 1] - p[k]) +
-                an[k] * (p[k + nx] - p[k]) + as[k] * (p[k - nx] - p[k]);
+        b[k] += ae[k] * (p[k + 1] - p[k]) + aw[k] * (p[k - 1] - p[k]) + an[k] * (p[k + nx] - p[k]) +
+                as[k] * (p[k - nx] - p[k]);
 }
 
 // One Jacobi sweep over n nodes from p (padded as above; the caller redoes
@@ -74,8 +73,8 @@ void jacobi_columns(int n, int nx, const double* __restrict b, const double* __r
                     const double* __restrict as, const double* __restrict p,
                     double* __restrict next) {
     for (int k = 0; k < n; ++k)
-        next[k] = b[k] + ae[k] * p[k + 1] + aw[k] * p[k - 1] + an[k] * p[k + nx] +
-                  as[k] * p[k - nx];
+        next[k] =
+            b[k] + ae[k] * p[k + 1] + aw[k] * p[k - 1] + an[k] * p[k + nx] + as[k] * p[k - nx];
 }
 
 // Max reductions in eight independent lanes: a single running max is a chain
@@ -86,8 +85,7 @@ double max_abs_difference(int n, const double* __restrict a, const double* __res
     double lane[kLanes] = {};
     int k = 0;
     for (; k + kLanes <= n; k += kLanes)
-        for (int l = 0; l < kLanes; ++l)
-            lane[l] = std::max(lane[l], std::abs(a[k + l] - b[k + l]));
+        for (int l = 0; l < kLanes; ++l) lane[l] = std::max(lane[l], std::abs(a[k + l] - b[k + l]));
     double m = 0.0;
     for (; k < n; ++k) m = std::max(m, std::abs(a[k] - b[k]));
     for (double v : lane) m = std::max(m, v);

@@ -74,7 +74,7 @@ class FluidSolver {
     // (east, west, north, south); the padded old pressure and two iterates.
     std::vector<double> b_, ae_, aw_, an_, as_, padded_old_, iterate_, next_;
     std::vector<std::pair<double, double>> row_ends_;  // b at each row's two ends
-    std::vector<int> diag_, right_, up_;  // value offsets of each unknown's entries
+    std::vector<int> diag_, right_, up_;               // value offsets of each unknown's entries
     int pattern_nx_ = -1, pattern_nz_ = -1;
     bool pattern_drained_ = false;
     Eigen::VectorXd rhs_, solution_;

@@ -19,9 +19,8 @@ double layer_height(const FluidGrid& grid, const TopWall& wall) {
 // −V/(1 − phi)·grad P at each interior grain, from its cell's row of the table
 // (gradient of the bilinear interpolant of P, bilinear phi). A free function on
 // raw columns so that GCC vectorises it (gathers from the table).
-void PoreFluid::grain_force_columns(int n, const Cell* __restrict cells,
-                                    const int* __restrict cell, const double* __restrict fx,
-                                    const double* __restrict fz,
+void PoreFluid::grain_force_columns(int n, const Cell* __restrict cells, const int* __restrict cell,
+                                    const double* __restrict fx, const double* __restrict fz,
                                     const double* __restrict volume, double* __restrict gfx,
                                     double* __restrict gfz) {
     for (int q = 0; q < n; ++q) {

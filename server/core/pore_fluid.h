@@ -58,10 +58,10 @@ class PoreFluid : public Coupling {
         double phi00, phi10, phi01, phi11;
     };
 
-    static void grain_force_columns(int n, const Cell* __restrict cells,
-                                    const int* __restrict cell, const double* __restrict fx,
-                                    const double* __restrict fz, const double* __restrict volume,
-                                    double* __restrict gfx, double* __restrict gfz);
+    static void grain_force_columns(int n, const Cell* __restrict cells, const int* __restrict cell,
+                                    const double* __restrict fx, const double* __restrict fz,
+                                    const double* __restrict volume, double* __restrict gfx,
+                                    double* __restrict gfz);
 
     FluidSpec spec_;
     const PermeabilityLaw* law_;

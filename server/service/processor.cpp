@@ -154,10 +154,15 @@ void Processor::info(v1::Reply& reply) const {
     to_proto(world_->loads(), i->mutable_loads());
 }
 
+ValidationContext Processor::validation_context() const {
+    const Scene& scene = world_->scene();
+    return {schedule_.target(), scene.fluid.has_value(), world_->dt(),
+            scene.fluid.has_value() && scene.fluid->allow_opening};
+}
+
 std::optional<v1::Error> Processor::set_load(const v1::SetLoadRequest& r, v1::Reply& reply) {
     const long step = world_->step_count();
-    const ValidationContext context{schedule_.target(), world_->scene().fluid.has_value(),
-                                    world_->dt()};
+    const ValidationContext context = validation_context();
     if (auto e = validate_set_load(r, context)) return e;
     const long ramp_steps = r.ramp() > 0 ? steps_for(r.ramp(), world_->dt()) : 0;
     const Loads from = schedule_.at(step);
@@ -175,8 +180,7 @@ std::optional<v1::Error> Processor::set_load(const v1::SetLoadRequest& r, v1::Re
 }
 
 std::optional<v1::Error> Processor::start_run(const v1::RunRequest& r, v1::Reply& reply) {
-    const ValidationContext context{schedule_.target(), world_->scene().fluid.has_value(),
-                                    world_->dt()};
+    const ValidationContext context = validation_context();
     if (auto e = validate_run(r, context)) return e;
     if (run_.active) finish_run("superseded");
     Run run;

@@ -12,6 +12,7 @@
 #include "service/conditions.h"
 #include "service/load_schedule.h"
 #include "service/outputs.h"
+#include "service/validate.h"
 
 namespace gouge::service {
 
@@ -64,6 +65,7 @@ class Processor {
 
     v1::Reply ok_reply(const v1::Request& request) const;
     std::optional<v1::Error> execute(const v1::Request& request, v1::Reply& reply);
+    ValidationContext validation_context() const;
     std::optional<v1::Error> set_load(const v1::SetLoadRequest& r, v1::Reply& reply);
     std::optional<v1::Error> start_run(const v1::RunRequest& r, v1::Reply& reply);
     void query(const v1::QueryRequest& r, v1::Reply& reply) const;

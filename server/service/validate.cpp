@@ -50,12 +50,15 @@ std::optional<v1::Error> validate_set_load(const v1::SetLoadRequest& r,
                        "0: this scene is dry (no pore fluid)");
     if (r.has_p_inj() && p_inj < 0)
         return invalid("set_load.p_inj", number_text(p_inj), "p_inj ≥ 0");
-    if (c.wet && p_inj >= sigma_n && !r.allow_p_inj_at_or_above_sigma_n())
+    // The layer may open only where the scene allows it; the request flag
+    // confirms that the caller means it.
+    if (c.wet && p_inj >= sigma_n && !(c.allow_opening && r.allow_p_inj_at_or_above_sigma_n()))
         return invalid(r.has_p_inj() ? "set_load.p_inj" : "set_load.sigma_n",
                        number_text(r.has_p_inj() ? p_inj : sigma_n),
                        "p_inj < sigma_n (p_inj " + number_text(p_inj) + ", sigma_n " +
                            number_text(sigma_n) +
-                           " E), unless allow_p_inj_at_or_above_sigma_n is set");
+                           " E), unless the scene sets fluid.allow_opening and the request sets "
+                           "allow_p_inj_at_or_above_sigma_n");
     return std::nullopt;
 }
 

@@ -13,6 +13,7 @@ struct ValidationContext {
     Loads target;      // loads after any ramp in progress [E]
     bool wet = false;  // the scene has a pore fluid
     double dt = 0;     // [t0]
+    bool allow_opening = false;  // the scene accepts p_inj ≥ sigma_n (fluid.allow_opening)
 };
 
 std::optional<v1::Error> validate_set_load(const v1::SetLoadRequest& r, const ValidationContext& c);

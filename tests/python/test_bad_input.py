@@ -108,7 +108,10 @@ def test_p_inj_at_or_above_sigma_n(wet_scene_file, cache_dir):
         assert e.value.field == "set_load.p_inj"
         c.set_load(p_inj=0.5e-3)
         assert c.query().p_inj == 0.5e-3
-        c.set_load(p_inj=1e-3, allow_p_inj_at_or_above_sigma_n=True)
+        # The scene does not set fluid.allow_opening, so the request flag alone is refused.
+        with pytest.raises(ServerError) as e:
+            c.set_load(p_inj=1e-3, allow_p_inj_at_or_above_sigma_n=True)
+        assert "fluid.allow_opening" in e.value.allowed
 
 
 def test_unreadable_checkpoint(client, tmp_path):

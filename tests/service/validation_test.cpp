@@ -73,6 +73,7 @@ TEST(Envelope, MissingOrUnknownCommand) {
 
 ValidationContext dry() { return {Loads{1e-3, 2e-4, 0}, false, 0.1}; }
 ValidationContext wet() { return {Loads{1e-3, 2e-4, 1e-4}, true, 0.1}; }
+ValidationContext wet_may_open() { return {Loads{1e-3, 2e-4, 1e-4}, true, 0.1, true}; }
 
 TEST(SetLoad, NonFiniteValuesNameTheField) {
     for (double bad : {kNaN, kInf, -kInf}) {
@@ -114,7 +115,9 @@ TEST(SetLoad, OutOfRangeLoads) {
     EXPECT_EQ(e->field(), "set_load.p_inj");
     EXPECT_NE(e->allowed().find("p_inj < sigma_n"), std::string::npos);
     unloaded.set_allow_p_inj_at_or_above_sigma_n(true);
-    EXPECT_FALSE(validate_set_load(unloaded, wet()));
+    // The request flag alone is not enough: the scene must allow opening too.
+    EXPECT_TRUE(validate_set_load(unloaded, wet()));
+    EXPECT_FALSE(validate_set_load(unloaded, wet_may_open()));
 
     // Lowering sigma_n below the pressure in force is refused on sigma_n.
     v1::SetLoadRequest low_sigma;

@@ -1,0 +1,599 @@
+"""The experiments layer: hysteresis loops (setups A and B) on a server, their
+analysis, ``results.json`` and the figures (used by ``python -m gouge demo``,
+``loop`` and ``plot``).
+
+Units are nondimensional (length d̄, stress E, time t0, velocity d̄/t0, shear
+rate 1/t0, lambda t0); every key of results.json names its unit
+(``_E``, ``_t0``, ``_d``, ``_d_per_t0``, ``_per_t0``, ``_s``; no suffix:
+dimensionless), and ``units_si`` gives the SI size of the units.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import time
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from . import analysis, protocols
+from .analysis import BRANCH_FAILURE, BRANCH_SLIDING, BRANCH_STATIC, field
+
+#: Small wet layer for tests and ``demo --quick`` (300 grains, l/h = 2, the
+#: demo's fluid); prepared in about a second.
+QUICK_WET_SCENE = {"name": "quick-wet", "grains": {"interior": 300, "aspect": 2.0, "seed": 3},
+                   "integration": {"c_dt": 0.2}, "fluid": {"k_c": 1e-6}}
+
+
+@dataclasses.dataclass
+class LoopSettings:
+    """How a loop is driven. setup "A" (tau stepped, dry) or "B" (p_inj
+    stepped at tau = 0.2·sigma_n); step_fraction: load step / sigma_n [-];
+    hold, max_hold, sample_every, window [t0] (see protocols.hysteresis_loop);
+    failure_velocity, arrest_velocity (window-mean), event_velocity (slip-event
+    threshold) [d̄/t0]; settle_max: longest settling at the starting loads
+    before the first step [t0], reached over preload_ramp [t0]; profile_every [steps] and profile_bins for the run
+    file's depth profiles; record_every [steps] for its series."""
+    setup: str = "B"
+    step_fraction: float = 0.01
+    cycles: int = 1
+    hold: float = 1500.0
+    max_hold: float = 6000.0
+    sample_every: float = 50.0
+    window: float = 500.0
+    failure_velocity: float = 1e-3
+    arrest_velocity: float = 2e-5
+    event_velocity: float = 5e-4
+    settle_max: float = 10000.0
+    preload_ramp: float = 500.0
+    profile_every: int = 700
+    profile_bins: int = 16
+    record_every: int = 50
+
+    def to_json(self) -> dict:
+        """The settings with their units in the keys."""
+        return {"setup": self.setup, "step_fraction_of_sigma_n": self.step_fraction,
+                "cycles": self.cycles, "hold_t0": self.hold, "max_hold_t0": self.max_hold,
+                "sample_every_t0": self.sample_every, "window_t0": self.window,
+                "failure_velocity_d_per_t0": self.failure_velocity,
+                "arrest_velocity_d_per_t0": self.arrest_velocity,
+                "event_velocity_d_per_t0": self.event_velocity,
+                "settle_max_t0": self.settle_max, "preload_ramp_t0": self.preload_ramp,
+                "profile_every_steps": self.profile_every, "profile_bins": self.profile_bins,
+                "record_every_steps": self.record_every}
+
+
+#: The demo's loop on the default-wet scene: two cycles, steps of 0.01·sigma_n held
+#: 3000–9000 t0 (about one to three momentum times zeta_v of a 24 d̄ layer),
+#: 3–5 minutes of wall time on one core (docs/results.md).
+DEMO_SETTINGS = LoopSettings(cycles=2, hold=3000.0, max_hold=9000.0, window=1000.0)
+#: A coarse loop on QUICK_WET_SCENE, for tests (< 1 minute).
+QUICK_SETTINGS = LoopSettings(step_fraction=0.04, hold=300.0, max_hold=1200.0,
+                              sample_every=25.0, window=150.0, settle_max=3000.0,
+                              preload_ramp=150.0, profile_every=400)
+
+
+# ---------------------------------------------------------------- running
+
+class ProgressClient:
+    """Wraps a Client and prints one line per load change: wall time [s],
+    simulated time [t0], the window-mean V [d̄/t0] of the step just held and
+    the new load [E]. Everything else is passed through."""
+
+    def __init__(self, client: Any, printer: Callable[[str], None] = print,
+                 window: float = 500.0):
+        self._client, self._print, self._window = client, printer, window
+        self._t_wall = time.monotonic()
+        self._samples: list[tuple[float, float]] = []
+        self._n = 0
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._client, name)
+
+    def query(self, *args, **kwargs):
+        q = self._client.query(*args, **kwargs)
+        self._samples.append((q.time, q.slip))
+        return q
+
+    def set_load(self, **loads):
+        loads_text = ", ".join(f"{k} = {v:.6g} E" for k, v in loads.items()
+                               if v is not None and k != "ramp")
+        self._print(f"[{time.monotonic() - self._t_wall:7.1f} s] t = {self._t():9.0f} t0  "
+                    f"mean V (last {self._window:g} t0) = {self._mean_v():+.2e} d̄/t0  "
+                    f"-> load step {self._n}: {loads_text}")
+        self._n += 1
+        return self._client.set_load(**loads)
+
+    def _t(self) -> float:
+        return self._samples[-1][0] if self._samples else 0.0
+
+    def _mean_v(self) -> float:
+        if len(self._samples) < 2:
+            return 0.0
+        t, s = np.array(self._samples).T
+        return protocols.window_mean_velocity(t, np.zeros_like(t), s, t[-1] - self._window, t[-1])
+
+
+def settle(client: Any, settings: LoopSettings) -> dict:
+    """Brings the loads to the loop's starting point (setup A: as they are;
+    B: tau = 0.2·sigma_n and p_inj = 0.2·sigma_n, ramped over preload_ramp
+    [t0]) and runs until the window-mean velocity is below arrest_velocity
+    (at most settle_max [t0]): a freshly prepared layer creeps for a few d̄
+    under its first load, which would otherwise pass for failure at the first
+    step. Returns the settling time [t0], the slip [d̄] and whether it settled."""
+    q = client.query()
+    if settings.setup.upper() == "B":
+        client.set_load(tau=0.2 * q.sigma_n, p_inj=0.2 * q.sigma_n, ramp=settings.preload_ramp)
+    t0, s0 = q.time, q.slip
+    t, sl = [q.time], [q.slip]
+    while True:
+        client.run(duration=settings.sample_every, timeout=None)
+        q = client.query()
+        t.append(q.time)
+        sl.append(q.slip)
+        elapsed = q.time - t0
+        if elapsed >= max(settings.window, settings.preload_ramp) + settings.window:
+            ta, sa = np.asarray(t), np.asarray(sl)
+            v = protocols.window_mean_velocity(ta, np.zeros_like(ta), sa, ta[-1] - settings.window, ta[-1])
+            if abs(v) < settings.arrest_velocity:
+                return {"settled": True, "settle_time_t0": elapsed, "settle_slip_d": q.slip - s0}
+        if elapsed >= settings.settle_max:
+            return {"settled": False, "settle_time_t0": elapsed, "settle_slip_d": q.slip - s0}
+
+
+def run_loop(client: Any, settings: LoopSettings) -> protocols.HysteresisResult:
+    """Runs setup A or B on ``client`` (records depth profiles to the run file
+    as it goes) and returns the protocol's result."""
+    client.set_stream(record_every=settings.record_every, profile_every=settings.profile_every,
+                      profile_bins=settings.profile_bins)
+    kwargs = dict(step_fraction=settings.step_fraction, cycles=settings.cycles,
+                  hold=settings.hold, max_hold=settings.max_hold,
+                  sample_every=settings.sample_every, window=settings.window,
+                  failure_velocity=settings.failure_velocity,
+                  arrest_velocity=settings.arrest_velocity)
+    if settings.setup.upper() == "A":
+        return protocols.setup_a(client, **kwargs)
+    if settings.setup.upper() == "B":
+        return protocols.setup_b(client, **kwargs)
+    raise ValueError(f"setup must be 'A' or 'B', got {settings.setup!r}")
+
+
+# ---------------------------------------------------------------- analysis
+
+def _finite(x: Any) -> float | None:
+    """x as a float, or None when it is not a finite number (JSON null)."""
+    try:
+        x = float(x)
+    except (TypeError, ValueError):
+        return None
+    return x if math.isfinite(x) else None
+
+
+def step_table(records: Sequence[Any]) -> list[dict]:
+    """One row per load step, without the time series, units in the keys."""
+    rows = []
+    for r in records:
+        rows.append({"cycle": int(field(r, "cycle", 0)), "phase": field(r, "phase"),
+                     "branch": int(field(r, "branch")), "state": field(r, "state"),
+                     "load_E": _finite(field(r, "load")), "tau_E": _finite(field(r, "tau")),
+                     "sigma_n_E": _finite(field(r, "sigma_n")),
+                     "p_inj_E": _finite(field(r, "p_inj")), "mu": _finite(field(r, "mu")),
+                     "velocity_d_per_t0": _finite(field(r, "velocity")),
+                     "velocity_err_d_per_t0": _finite(field(r, "velocity_err")),
+                     "shear_rate_per_t0": _finite(field(r, "shear_rate")),
+                     "porosity": _finite(field(r, "porosity")),
+                     "coordination": _finite(field(r, "coordination")),
+                     "dilation_d": _finite(field(r, "dilation")),
+                     "thickness_d": _finite(field(r, "thickness")),
+                     "t_start_t0": _finite(field(r, "t_start")),
+                     "duration_t0": _finite(field(r, "duration"))})
+    return rows
+
+
+def _series(r: Any) -> dict[str, np.ndarray]:
+    return {k: np.asarray(v, dtype=float) for k, v in (field(r, "series") or {}).items()}
+
+
+def _failure_record(records: Sequence[Any], cycle: int = 0) -> Any | None:
+    for r in records:
+        if int(field(r, "cycle", 0)) == cycle and int(field(r, "branch")) == BRANCH_FAILURE:
+            return r
+    return None
+
+
+def _lambda_of_fit(fit: analysis.TransientFit, r: Any) -> dict:
+    """lambda [t0] from a transient's zeta_v with the step's h, sigma_n', nu."""
+    h = float(field(r, "thickness"))
+    sigma_eff = float(field(r, "sigma_n")) - float(field(r, "p_inj") or 0.0)
+    nu = analysis.solid_fraction(float(field(r, "porosity")))
+    lam, err = analysis.lambda_from_zeta(fit.zeta_v, h, sigma_eff, nu, zeta_v_err=fit.zeta_v_err)
+    return {"v_ss_d_per_t0": _finite(fit.v_ss), "b1_d_per_t0": _finite(fit.b1),
+            "zeta_v_t0": _finite(fit.zeta_v), "zeta_v_err_t0": _finite(fit.zeta_v_err),
+            "t_start_t0": _finite(fit.t_start), "rms_d_per_t0": _finite(fit.rms),
+            "lambda_t0": _finite(lam), "lambda_err_t0": _finite(err),
+            "h_d": h, "sigma_eff_E": sigma_eff, "nu_solid_fraction_monolayer": _finite(nu)}
+
+
+def _fit_step(r: Any, t_start: float | None, sample_every: float
+              ) -> tuple[analysis.TransientFit | None, dict | None]:
+    """Transient fit of one step from ``t_start`` [t0]; ``resolved`` is False
+    when zeta_v [t0] is below two samples, beyond the fitted span, or less
+    certain than its own value (then its lambda means nothing)."""
+    s = _series(r)
+    try:
+        fit = analysis.fit_transient(s["time"], s["velocity"], t_start)
+    except (RuntimeError, ValueError):
+        return None, None
+    js = _lambda_of_fit(fit, r)
+    span = float(s["time"][-1]) - fit.t_start
+    js["resolved"] = bool(2 * sample_every < fit.zeta_v < span and fit.zeta_v_err < fit.zeta_v)
+    return fit, js
+
+
+def transient_fits(records: Sequence[Any], settings: LoopSettings) -> list[tuple[str, Any, Any, dict]]:
+    """Fits of v(t) = V_ss + B1·exp(−t/zeta_v): the failure step (from the
+    onset of sustained sliding) and the first step down (from the step).
+    Returns (label, record, TransientFit, json dict) for each fit that worked."""
+    out = []
+    fail = _failure_record(records)
+    if fail is not None:
+        s = _series(fail)
+        fd = analysis.failure_delay(s["time"], s["velocity"], float(s["time"][0]),
+                                    settings.failure_velocity, settings.window)
+        fit, js = _fit_step(fail, fd.onset if fd.failed else None, settings.sample_every)
+        if fit is not None:
+            out.append(("failure (branch 2)", fail, fit, js))
+    downs = [r for r in records if field(r, "phase") == "down"
+             and int(field(r, "branch")) == BRANCH_SLIDING and int(field(r, "cycle", 0)) == 0]
+    if downs:
+        fit, js = _fit_step(downs[0], None, settings.sample_every)
+        if fit is not None:
+            out.append(("first step down (branch 3)", downs[0], fit, js))
+    return out
+
+
+def up_phase_series(records: Sequence[Any], cycle: int = 0) -> dict[str, np.ndarray]:
+    """The series of all steps of the way up of ``cycle`` (to the end of the
+    failure step), concatenated in time."""
+    parts = [_series(r) for r in records
+             if int(field(r, "cycle", 0)) == cycle and field(r, "phase") == "up"]
+    if not parts:
+        return {}
+    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+
+
+def failure_analysis(records: Sequence[Any], settings: LoopSettings) -> dict:
+    """Failure delay [t0] after the critical load step, the arrested slip
+    events before it (over the whole way up and within the delay), and the
+    dilation [d̄] accumulated before failure (from the loop start and within
+    the delay)."""
+    fail = _failure_record(records)
+    if fail is None:
+        return {"failed": False}
+    s = _series(fail)
+    fd = analysis.failure_delay(s["time"], s["velocity"], float(s["time"][0]),
+                                settings.failure_velocity, settings.window,
+                                event_velocity=settings.event_velocity,
+                                dilation=s["dilation"])
+    up = up_phase_series(records)
+    stop = fd.onset if fd.failed else float(up["time"][-1])
+    before = up["time"] <= stop
+    cat = analysis.slip_events(up["time"][before], up["velocity"][before],
+                               settings.event_velocity, dilation=up["dilation"][before])
+    events = [{"onset_t0": e.onset, "duration_t0": e.duration, "slip_d": e.slip,
+               "peak_velocity_d_per_t0": e.peak_velocity, "dilation_d": _finite(e.dilation)}
+              for e in cat.events]
+    return {"failed": bool(fd.failed), "failure_step_load_E": _finite(field(fail, "load")),
+            "failure_delay_t0": _finite(fd.delay), "failure_onset_t0": _finite(fd.onset),
+            "failure_step_start_t0": _finite(fd.t_step),
+            "events_in_delay": len(fd.events),
+            "dilation_in_delay_d": _finite(fd.dilation_before),
+            "dilation_before_failure_from_loop_start_d":
+                _finite(float(up["dilation"][before][-1] - up["dilation"][0])),
+            "slip_events_before_failure": events,
+            "slip_before_failure_in_events_d": cat.total_slip}
+
+
+def analyse(result: Any, settings: LoopSettings, info: Any | None = None) -> dict:
+    """The results.json content (everything but wall time and file names)."""
+    records = field(result, "records")
+    amp = analysis.hysteresis_amplitude(records)
+    out: dict[str, Any] = {"settings": settings.to_json()}
+    if info is not None:
+        out["scene"] = {"name": info.scene_name, "grains": info.grains,
+                        "interior_grains": info.interior_grains, "box_length_d": info.box_length,
+                        "dt_t0": info.dt, "wet": info.wet, "scene_json": json.loads(info.scene_json)}
+        out["units_si"] = dataclasses.asdict(info.units)
+    h = [float(field(r, "thickness")) for r in records if _finite(field(r, "thickness"))]
+    if h and info is not None:
+        out["scene"]["l_over_h"] = info.box_length / float(np.mean(h))
+    out["failed"] = list(field(result, "failed"))
+    out["arrested"] = list(field(result, "arrested"))
+    out["mu_static"] = [_finite(x) for x in amp.mu_static]
+    out["mu_kinetic"] = [_finite(x) for x in amp.mu_kinetic]
+    out["delta_mu"] = [_finite(x) for x in amp.delta_mu]
+    out["branch3_fit"] = _branch3_fit(records)
+    out["transients"] = [dict(js, label=label) for label, _, _, js in transient_fits(records, settings)]
+    out["failure"] = failure_analysis(records, settings)
+    out["steps"] = step_table(records)
+    out["simulated_time_t0"] = _finite(sum(float(field(r, "duration")) for r in records))
+    return out
+
+
+def _branch3_fit(records: Sequence[Any]) -> dict | None:
+    """mu = mu_kinetic + lambda·shear_rate on branch 3 of cycle 0 (≥ 3 points)."""
+    b3 = [r for r in records if int(field(r, "branch")) == BRANCH_SLIDING
+          and int(field(r, "cycle", 0)) == 0]
+    if len(b3) < 3:
+        return {"n": len(b3), "note": "fewer than 3 branch-3 steps: no fit"}
+    fit = analysis.fit_branch3(b3)
+    return {"mu_kinetic": fit.mu_kinetic, "mu_kinetic_err": _finite(fit.mu_kinetic_err),
+            "lambda_t0": fit.lam, "lambda_err_t0": _finite(fit.lam_err), "n": fit.n,
+            "rms": fit.rms}
+
+
+# ---------------------------------------------------------------- figures
+
+def contact_pairs(snap: dict, k_n: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Touching pairs (i, j) of a snapshot and their elastic normal force
+    k_n·overlap [E·d̄²] (k_n [E·d̄]; the dashpot part is left out), found from
+    the positions and radii with periodic x. Wall–wall pairs are dropped."""
+    from scipy.spatial import cKDTree
+
+    x, z, r = (np.asarray(snap[k], float) for k in ("x", "z", "radius"))
+    length = float(snap["box_length"])
+    zz = z - z.min()
+    tree = cKDTree(np.column_stack([np.mod(x, length), zz]),
+                   boxsize=[length, zz.max() + 10.0 * r.max() + 1.0])
+    pairs = tree.query_pairs(2.0 * float(r.max()), output_type="ndarray")
+    i, j = pairs[:, 0], pairs[:, 1]
+    dx = x[j] - x[i]
+    dx -= length * np.round(dx / length)
+    overlap = r[i] + r[j] - np.hypot(dx, z[j] - z[i])
+    kind = np.asarray(snap["kind"])
+    keep = (overlap > 0) & ((kind[i] == 0) | (kind[j] == 0))
+    return i[keep], j[keep], k_n * overlap[keep]
+
+
+def _space_time_from_run(run_file: Path) -> tuple | None:
+    """(t [t0], z [d̄], shear rate (z × t) [1/t0]) from the run file's profiles."""
+    import h5py
+
+    with h5py.File(run_file, "r") as f:
+        groups = [g for g in f.get("profiles", {}).values() if len(g["time"]) > 1]
+        if not groups:
+            return None
+        g = groups[0]
+        return g["time"][:], np.mean(g["z"][:], axis=0), g["shear_rate"][:].T
+
+
+def _last_snapshot(run_file: Path) -> dict | None:
+    import h5py
+
+    with h5py.File(run_file, "r") as f:
+        snaps = f.get("snapshots")
+        if not snaps or not len(snaps):
+            return None
+        g = snaps[sorted(snaps, key=lambda n: int(n.split("_")[1]))[-1]]
+        box = json.loads(f.attrs["scene_json"]) if "scene_json" in f.attrs else {}
+        out = {k: g[k][:] for k in g}
+        out["box_length"] = float(f.attrs.get("box_length", 0.0)) or _box_length_of(out, box)
+        return out
+
+
+def _box_length_of(snap: dict, scene: dict) -> float:
+    """Periodic length [d̄] when the run file does not store it: the wall row
+    spacing times the wall grains per row."""
+    bottom = np.sort(np.asarray(snap["x"])[np.asarray(snap["kind"]) == 1])
+    return float(bottom.size * np.median(np.diff(bottom))) if bottom.size > 1 else 0.0
+
+
+def write_figures(records: Sequence[Any], results: dict, out: Path, settings: LoopSettings,
+                  run_file: Path | None = None, snapshot: dict | None = None) -> list[str]:
+    """All figures of a loop as PNG files in ``out``; returns the paths.
+    The space–time section and the layer picture come from the run file
+    (profiles, last snapshot) or ``snapshot`` (Client.snapshot())."""
+    from . import figures
+
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    fit = None
+    b3 = [r for r in records if int(field(r, "branch")) == BRANCH_SLIDING]
+    if len(b3) >= 3:
+        fit = analysis.fit_branch3(b3)
+    setup = results.get("settings", {}).get("setup", settings.setup)
+    paths.append(figures.hysteresis(records, out / "hysteresis.png", fit=fit,
+                                    title=f"setup {setup}: mu vs V"))
+    if setup.upper() == "B":
+        paths.append(figures.velocity_vs_pinj(records, out / "velocity_vs_pinj.png"))
+    paths.append(figures.state_loops(records, out / "porosity_z_loops.png"))
+    fits = transient_fits(records, settings)
+    if fits:
+        ser = []
+        for _, r, f, _ in fits:
+            s = _series(r)
+            keep = s["time"] >= f.t_start  # the fit holds from its start only
+            ser.append((s["time"][keep], s["velocity"][keep]))
+        paths.append(figures.transients(ser, out / "transients.png", fits=[f for _, _, f, _ in fits],
+                                        labels=[label for label, *_ in fits]))
+    up = up_phase_series(records)
+    if up:
+        fail = results.get("failure", {})
+        ev = [{"onset": e["onset_t0"]} for e in fail.get("slip_events_before_failure", [])]
+        paths.append(figures.dilation_before_failure(
+            up["time"], up["dilation"] - up["dilation"][0], up["velocity"],
+            out / "dilation_before_failure.png", t_failure=fail.get("failure_onset_t0"),
+            events=ev))
+    st = _space_time_from_run(run_file) if run_file is not None and run_file.exists() else None
+    if st is not None:
+        paths.append(figures.space_time(*st, out / "space_time.png"))
+    snap = snapshot or (_last_snapshot(run_file) if run_file is not None and run_file.exists() else None)
+    if snap is not None:
+        i, j, f = contact_pairs(snap)
+        paths.append(figures.layer(snap["x"], snap["z"], snap["radius"], snap["vx"],
+                                   out / "layer.png", i=i, j=j, force=f,
+                                   box_length=float(snap["box_length"])))
+    return paths
+
+
+# ---------------------------------------------------------------- run-file records
+
+def records_from_run(run_file: Path, settings: LoopSettings) -> list[dict]:
+    """Step records rebuilt from a run file's series: one per constant value
+    of the driven load (p_inj if it changes, else tau); branches by the
+    protocol's rules (way up until the first step sliding at its end, then
+    way down; arrested when the window-mean V is below arrest_velocity)."""
+    import h5py
+
+    with h5py.File(run_file, "r") as f:
+        s = {k: f["series"][k][:].astype(float) for k in f["series"]}
+    drive = "p_inj" if np.ptp(s["p_inj"]) > 0 else "tau"
+    cuts = np.concatenate([[0], np.nonzero(np.diff(s[drive]) != 0)[0] + 1, [s["time"].size]])
+    records, cycle, phase = [], 0, "up"
+    for a, b in zip(cuts[:-1], cuts[1:]):
+        if b - a < 4:
+            continue
+        seg = {k: v[a:b] for k, v in s.items()}
+        rec = _segment_record(seg, cycle, phase, drive, settings)
+        records.append(rec)
+        if phase == "up" and rec["branch"] == BRANCH_FAILURE:
+            phase = "down"
+        elif phase == "down" and rec["branch"] == BRANCH_STATIC:
+            phase, cycle = "up", cycle + 1
+    return records
+
+
+def _segment_record(seg: dict, cycle: int, phase: str, drive: str, settings: LoopSettings) -> dict:
+    t, v = seg["time"], seg["velocity"]
+    last = t >= t[-1] - settings.window
+    mean_v = protocols.window_mean_velocity(t, v, seg["slip"], t[-1] - settings.window, t[-1])
+    if phase == "up":
+        branch = BRANCH_FAILURE if np.all(v[last] > settings.failure_velocity) else BRANCH_STATIC
+    else:
+        branch = BRANCH_STATIC if abs(mean_v) < settings.arrest_velocity else BRANCH_SLIDING
+    h = float(np.mean(seg["thickness"][last]))
+    return {"cycle": cycle, "phase": phase, "branch": branch, "state": "from run file",
+            "load": float(seg[drive][0]), "tau": float(seg["tau"][-1]),
+            "sigma_n": float(seg["sigma_n"][-1]), "p_inj": float(seg["p_inj"][-1]),
+            "mu": float(np.mean(seg["mu"][last])), "velocity": mean_v,
+            "velocity_err": float("nan"), "shear_rate": mean_v / h,
+            "porosity": float(np.mean(seg["porosity"][last])),
+            "coordination": float(np.mean(seg["coordination"][last])),
+            "dilation": float(seg["dilation"][-1]), "thickness": h,
+            "t_start": float(t[0]), "duration": float(t[-1] - t[0]),
+            "series": {k: seg[k] for k in protocols.SERIES_KEYS if k in seg}}
+
+
+# ---------------------------------------------------------------- reporting
+
+def write_results(results: dict, out: Path) -> Path:
+    """results.json (NaN and inf as null)."""
+    path = out / "results.json"
+    path.write_text(json.dumps(analysis._jsonable(results), indent=2))
+    return path
+
+
+def summary(results: dict) -> str:
+    """Human-readable summary: mu_static, mu_kinetic, lambda with error,
+    failure delay, dilation before failure, wall time."""
+    def num(x, fmt=".4f"):
+        return "n/a" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, fmt)
+
+    fit = results.get("branch3_fit") or {}
+    fail = results.get("failure", {})
+    lines = [f"Gouge {results.get('command', 'loop')}: setup {results['settings']['setup']} "
+             f"on {results.get('scene', {}).get('name', '?')} "
+             f"({results.get('scene', {}).get('interior_grains', '?')} interior grains)",
+             f"  mu_static            {', '.join(num(m) for m in results['mu_static'])}",
+             f"  mu_kinetic           {', '.join(num(m) for m in results['mu_kinetic'])}  "
+             f"(lowest sliding step on the way down)",
+             f"  delta_mu             {', '.join(num(m) for m in results['delta_mu'])}"]
+    if "lambda_t0" in fit:
+        lines.append(f"  branch-3 fit         mu_k = {num(fit['mu_kinetic'])} ± {num(fit['mu_kinetic_err'])}, "
+                     f"lambda = {num(fit['lambda_t0'], '.1f')} ± {num(fit['lambda_err_t0'], '.1f')} t0 "
+                     f"({fit['n']} steps)")
+    else:
+        lines.append(f"  branch-3 fit         {fit.get('note', 'n/a')}")
+    for tr in results.get("transients", []):
+        lines.append(f"  transient ({tr['label']}): zeta_v = {num(tr['zeta_v_t0'], '.0f')} ± "
+                     f"{num(tr['zeta_v_err_t0'], '.0f')} t0 -> lambda = {num(tr['lambda_t0'], '.1f')} ± "
+                     f"{num(tr['lambda_err_t0'], '.1f')} t0"
+                     + ("" if tr.get("resolved", True) else "  (not resolved)"))
+    lines.append(f"  failure delay        {num(fail.get('failure_delay_t0'), '.0f')} t0 after the "
+                 f"critical step, {fail.get('events_in_delay', 0)} arrested events in the delay, "
+                 f"{len(fail.get('slip_events_before_failure', []))} on the way up")
+    lines.append(f"  dilation before failure {num(fail.get('dilation_before_failure_from_loop_start_d'))} d̄ "
+                 f"(from loop start), {num(fail.get('dilation_in_delay_d'))} d̄ within the delay")
+    lines.append(f"  simulated            {num(results.get('simulated_time_t0'), '.0f')} t0")
+    if "wall_time_s" in results:
+        lines.append(f"  wall time            {results['wall_time_s']:.1f} s")
+    return "\n".join(lines)
+
+
+def run_experiment(scene: Any, settings: LoopSettings, out: Path, command: str = "loop",
+                   printer: Callable[[str], None] = print, cache: Any = None) -> dict:
+    """Starts a server on ``scene`` with run file out/run.h5, runs the loop
+    with progress lines, records a final snapshot, writes results.json and
+    the figures, and returns the results dict."""
+    from .server import Server
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    run_file = out / "run.h5"
+    if run_file.exists():
+        run_file.unlink()
+    t_wall = time.monotonic()
+    with Server(scene=scene, run_file=run_file, cache=cache, startup_timeout=600) as srv:
+        printer(f"server ready after {time.monotonic() - t_wall:.1f} s (scene {scene})")
+        with srv.client(timeout=60) as c:
+            info = c.info()
+            printer(f"{info.interior_grains} interior grains, l = {info.box_length:.1f} d̄, "
+                    f"dt = {info.dt:.4f} t0, wet = {info.wet}")
+            c.set_stream(record_every=settings.record_every, profile_every=settings.profile_every,
+                         profile_bins=settings.profile_bins)
+            settled = settle(c, settings)
+            printer(f"settled at the starting loads: {settled}")
+            result = run_loop(ProgressClient(c, printer, settings.window), settings)
+            snap = c.snapshot(record=True)
+    results = analyse(result, settings, info)
+    results["command"] = command
+    results["settling"] = settled
+    results["figures"] = [os.path.basename(p) for p in
+                          write_figures(result.records, results, out, settings, run_file, snap)]
+    results["run_file"] = str(run_file)
+    results["wall_time_s"] = time.monotonic() - t_wall
+    write_results(results, out)
+    return results
+
+
+def _scene_of_run(run_file: Path) -> dict:
+    """Scene name, grain count and dt [t0] from a run file's root attributes."""
+    import h5py
+
+    with h5py.File(run_file, "r") as f:
+        scene = json.loads(f.attrs["scene_json"]) if "scene_json" in f.attrs else {}
+        return {"name": str(f.attrs.get("scene_name", scene.get("name", "?"))),
+                "interior_grains": scene.get("grains", {}).get("interior", "?"),
+                "dt_t0": _finite(f.attrs.get("dt")), "scene_json": scene}
+
+
+def plot_run(run_file: Path, out: Path, settings: LoopSettings) -> dict:
+    """Figures and results.json from a run file alone (records rebuilt from
+    its series)."""
+    records = records_from_run(Path(run_file), settings)
+    p_inj = [r["p_inj"] for r in records]
+    settings = dataclasses.replace(settings, setup="B" if p_inj and np.ptp(p_inj) > 0 else "A")
+    result = {"records": records,
+              "failed": [any(r["branch"] == BRANCH_FAILURE for r in records)],
+              "arrested": [bool(records) and records[-1]["phase"] == "down"
+                           and records[-1]["branch"] == BRANCH_STATIC]}
+    results = analyse(result, settings)
+    results["scene"] = _scene_of_run(Path(run_file))
+    results["command"] = "plot"
+    results["figures"] = [os.path.basename(p) for p in
+                          write_figures(records, results, Path(out), settings, Path(run_file))]
+    write_results(results, Path(out))
+    return results

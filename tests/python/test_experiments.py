@@ -1,0 +1,97 @@
+"""The experiments layer against a real server: setup-B loop, shut-in, and
+the demo's output files (quick mode, well under a minute)."""
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from gouge import Server, experiments, protocols
+
+ROOT = Path(__file__).resolve().parents[2]
+SETTINGS = experiments.QUICK_SETTINGS
+
+
+@pytest.fixture
+def wet_client(cache_dir, tmp_path):
+    with Server(scene=experiments.QUICK_WET_SCENE, cache=cache_dir,
+                run_file=tmp_path / "run.h5") as s:
+        with s.client(timeout=30) as c:
+            yield c
+
+
+def test_setup_b_loop_fails_and_arrests_with_branches(wet_client):
+    experiments.settle(wet_client, SETTINGS)
+    res = experiments.run_loop(wet_client, SETTINGS)
+    assert res.failed == [True] and res.arrested == [True]
+    ups = [r for r in res.records if r.phase == "up"]
+    downs = [r for r in res.records if r.phase == "down"]
+    assert [r.branch for r in ups[:-1]] == [1] * (len(ups) - 1) and ups[-1].branch == 2
+    assert downs and downs[-1].branch == 1 and downs[-1].arrested
+    assert all(r.branch == 3 for r in downs[:-1])
+    # p_inj is the driven load, starting at 0.2·sigma_n with tau at 0.2·sigma_n.
+    assert ups[0].p_inj == pytest.approx(0.2 * ups[0].sigma_n)
+    assert all(r.tau == pytest.approx(0.2 * r.sigma_n) for r in res.records)
+    amp = res.amplitude
+    assert amp.mu_static[0] > 0.25
+    results = experiments.analyse(res, SETTINGS, wet_client.info())
+    json.dumps(results)  # JSON-serialisable as written to results.json
+    assert results["failure"]["failed"]
+
+
+def test_shut_in_reports(wet_client):
+    experiments.settle(wet_client, SETTINGS)
+    sigma_n = wet_client.query().sigma_n
+    res = protocols.shut_in(wet_client, background=0.2 * sigma_n,
+                            trigger={"velocity_above": 1e-3}, step=0.04 * sigma_n, hold=300.0,
+                            sample_every=25.0, arrest_velocity=SETTINGS.arrest_velocity,
+                            arrest_window=150.0, max_after=3000.0)
+    assert res.triggered and res.trigger_p_inj > 0.2 * sigma_n
+    assert res.steps[0] == pytest.approx(0.2 * sigma_n)
+    assert res.arrested == (res.arrest_delay == res.arrest_delay)  # finite delay iff arrested
+    assert wet_client.query().p_inj == pytest.approx(0.2 * sigma_n)
+    json.dumps(res.to_dict())
+
+
+def test_demo_quick_writes_its_files(tmp_path, cache_dir):
+    import h5py
+    import matplotlib.image as mpimg
+
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "client_py"))
+    out = tmp_path / "demo"
+    p = subprocess.run([sys.executable, "-m", "gouge", "demo", "--quick", "--out", str(out),
+                        "--cache", str(cache_dir)], capture_output=True, text=True, env=env,
+                       timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert "mu_static" in p.stdout and "load step" in p.stdout and "wall time" in p.stdout
+    results = json.loads((out / "results.json").read_text())
+    assert results["failed"] == [True] and results["wall_time_s"] > 0
+    assert results["settings"]["hold_t0"] == SETTINGS.hold
+    with h5py.File(out / "run.h5", "r") as f:
+        assert f["series/time"].size > 10 and len(f["snapshots"]) == 1
+    for name in ("hysteresis", "velocity_vs_pinj", "porosity_z_loops", "dilation_before_failure",
+                 "space_time", "layer"):
+        png = out / f"{name}.png"
+        assert png.stat().st_size > 1000, name
+        assert mpimg.imread(png).shape[0] > 100
+    # plot rebuilds the same loop from the run file alone.
+    p = subprocess.run([sys.executable, "-m", "gouge", "plot", str(out / "run.h5"), "--out",
+                        str(tmp_path / "plot"), "--window", str(SETTINGS.window)],
+                       capture_output=True, text=True, env=env, timeout=120)
+    assert p.returncode == 0, p.stderr
+    again = json.loads((tmp_path / "plot" / "results.json").read_text())
+    assert again["mu_static"][0] == pytest.approx(results["mu_static"][0], abs=1e-9)
+    assert (tmp_path / "plot" / "hysteresis.png").stat().st_size > 1000
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("setup,scene", [("B", "default-wet"), ("A", "default")])
+def test_reproduction_loop(setup, scene, tmp_path):
+    """A full loop (docs/results.md); minutes."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "client_py"))
+    p = subprocess.run([sys.executable, "-m", "gouge", "loop", "--scene", scene, "--setup", setup,
+                        "--out", str(tmp_path)], capture_output=True, text=True, env=env)
+    assert p.returncode == 0, p.stderr
+    assert json.loads((tmp_path / "results.json").read_text())["failed"] == [True]
