@@ -316,6 +316,8 @@ def analyse(result: Any, settings: LoopSettings, info: Any | None = None) -> dic
     out["mu_kinetic"] = [_finite(x) for x in amp.mu_kinetic]
     out["delta_mu"] = [_finite(x) for x in amp.delta_mu]
     out["branch3_fit"] = _branch3_fit(records)
+    out["branch3_fit_per_cycle"] = [_branch3_fit(records, c) for c in analysis.cycles_of(records)]
+    out["failure_delay_per_cycle"] = delays_per_cycle(records, settings)
     out["transients"] = [dict(js, label=label) for label, _, _, js in transient_fits(records, settings)]
     out["failure"] = failure_analysis(records, settings)
     out["steps"] = step_table(records)
@@ -323,10 +325,29 @@ def analyse(result: Any, settings: LoopSettings, info: Any | None = None) -> dic
     return out
 
 
-def _branch3_fit(records: Sequence[Any]) -> dict | None:
-    """mu = mu_kinetic + lambda·shear_rate on branch 3 of cycle 0 (≥ 3 points)."""
+def delays_per_cycle(records: Sequence[Any], settings: LoopSettings) -> list[dict]:
+    """Per cycle: failure delay [t0] after the critical step and the dilation
+    [d̄] accumulated within it (the reference saw the delay in the first
+    cycle only)."""
+    out = []
+    for c in analysis.cycles_of(records):
+        fail = _failure_record(records, c)
+        if fail is None:
+            continue
+        s = _series(fail)
+        fd = analysis.failure_delay(s["time"], s["velocity"], float(s["time"][0]),
+                                    settings.failure_velocity, settings.window,
+                                    event_velocity=settings.event_velocity, dilation=s["dilation"])
+        out.append({"cycle": c, "failure_delay_t0": _finite(fd.delay),
+                    "events_in_delay": len(fd.events),
+                    "dilation_in_delay_d": _finite(fd.dilation_before)})
+    return out
+
+
+def _branch3_fit(records: Sequence[Any], cycle: int = 0) -> dict | None:
+    """mu = mu_kinetic + lambda·shear_rate on branch 3 of ``cycle`` (≥ 3 points)."""
     b3 = [r for r in records if int(field(r, "branch")) == BRANCH_SLIDING
-          and int(field(r, "cycle", 0)) == 0]
+          and int(field(r, "cycle", 0)) == cycle]
     if len(b3) < 3:
         return {"n": len(b3), "note": "fewer than 3 branch-3 steps: no fit"}
     fit = analysis.fit_branch3(b3)
@@ -430,6 +451,11 @@ def write_figures(records: Sequence[Any], results: dict, out: Path, settings: Lo
     st = _space_time_from_run(run_file) if run_file is not None and run_file.exists() else None
     if st is not None:
         paths.append(figures.space_time(*st, out / "space_time.png"))
+        onset = results.get("failure", {}).get("failure_onset_t0")
+        near = (st[0] >= onset - 4000.0) & (st[0] <= onset + 2000.0) if onset else None
+        if near is not None and np.count_nonzero(near) > 2:
+            paths.append(figures.space_time(st[0][near], st[1], st[2][:, near],
+                                            out / "space_time_failure.png"))
     snap = snapshot or (_last_snapshot(run_file) if run_file is not None and run_file.exists() else None)
     if snap is not None:
         i, j, f = contact_pairs(snap)
@@ -525,6 +551,10 @@ def summary(results: dict) -> str:
     lines.append(f"  failure delay        {num(fail.get('failure_delay_t0'), '.0f')} t0 after the "
                  f"critical step, {fail.get('events_in_delay', 0)} arrested events in the delay, "
                  f"{len(fail.get('slip_events_before_failure', []))} on the way up")
+    per = results.get("failure_delay_per_cycle", [])
+    if len(per) > 1:
+        lines.append("  delay per cycle      " + ", ".join(
+            f"{num(d['failure_delay_t0'], '.0f')} t0" for d in per))
     lines.append(f"  dilation before failure {num(fail.get('dilation_before_failure_from_loop_start_d'))} d̄ "
                  f"(from loop start), {num(fail.get('dilation_in_delay_d'))} d̄ within the delay")
     lines.append(f"  simulated            {num(results.get('simulated_time_t0'), '.0f')} t0")

@@ -11,7 +11,7 @@ namespace gouge {
 struct FluidSpec {
     double beta = 1.0e1;     // fluid compressibility [1/E]: 1e-9 1/Pa · 1e10 Pa
     double eta = 2.6896e-8;  // fluid viscosity [E·t0]: 1e-3 Pa·s / (1e10 Pa · 3.718e-6 s)
-    double k_c = 5.0e-9;     // permeability prefactor [d̄²] (5e-13 m²; docs/fluid.md)
+    double k_c = 3.0e-6;     // permeability prefactor [d̄²] (3e-10 m²; docs/fluid.md)
     std::string permeability = "carman_kozeny";  // a name of permeability.h's table
     double spacing = 2.0;                        // grid spacing Delta [d̄]
     std::string solver = "implicit";             // "implicit" or "explicit"

@@ -305,16 +305,17 @@ std::optional<std::string> builtin_scene_json(const std::string& name) {
         if (name == base + "-sliding") return benchmark_scene(n, 0.35, name);
     }
     // Wet forms: the dry layer with the reference fluid (beta, eta defaults) and
-    // k_c = 5e-9 d̄² (5e-13 m²), for which the diffusion time is about 1% of the
-    // momentum time zeta_v (docs/fluid.md). P_inj = 0, so that the effective
-    // stress, and with it the grain dynamics, is that of the dry benchmark.
+    // the default k_c = 3e-6 d̄² (3e-10 m²), for which the diffusion time is about
+    // 1% of the momentum time zeta_v (docs/fluid.md, with lambda ≈ 110 t0 measured
+    // on dry-4k-sliding). P_inj = 0, so that the effective stress, and with it the
+    // grain dynamics, is that of the dry benchmark.
     static const std::map<std::string, int> wet_sizes = {{"wet-1k", 1000}, {"wet-4k", 4000}, {"wet-16k", 16000}};
     for (const auto& [base, n] : wet_sizes) {
         for (const bool sliding : {false, true}) {
             const std::string full = sliding ? base + "-sliding" : base;
             if (name != full) continue;
             nlohmann::json j = nlohmann::json::parse(benchmark_scene(n, sliding ? 0.35 : 0.2, name));
-            j["fluid"] = {{"k_c", 5.0e-9}, {"permeability", "carman_kozeny"}, {"solver", "implicit"}};
+            j["fluid"] = {{"k_c", 3.0e-6}, {"permeability", "carman_kozeny"}, {"solver", "implicit"}};
             return j.dump();
         }
     }
