@@ -315,6 +315,7 @@ def analyse(result: Any, settings: LoopSettings, info: Any | None = None) -> dic
     out["mu_static"] = [_finite(x) for x in amp.mu_static]
     out["mu_kinetic"] = [_finite(x) for x in amp.mu_kinetic]
     out["delta_mu"] = [_finite(x) for x in amp.delta_mu]
+    out["mu_arrest"] = mu_arrest(records)
     out["branch3_fit"] = _branch3_fit(records)
     out["branch3_fit_per_cycle"] = [_branch3_fit(records, c) for c in analysis.cycles_of(records)]
     out["failure_delay_per_cycle"] = delays_per_cycle(records, settings)
@@ -322,6 +323,18 @@ def analyse(result: Any, settings: LoopSettings, info: Any | None = None) -> dic
     out["failure"] = failure_analysis(records, settings)
     out["steps"] = step_table(records)
     out["simulated_time_t0"] = _finite(sum(float(field(r, "duration")) for r in records))
+    return out
+
+
+def mu_arrest(records: Sequence[Any]) -> list[float | None]:
+    """Per cycle, mu [-] of the step at which the layer arrested on the way
+    down (None if it did not): mu_kinetic lies between it and the last
+    sliding step, or between it and mu_static when it arrests at once."""
+    out = []
+    for c in analysis.cycles_of(records):
+        arrested = [r for r in records if int(field(r, "cycle", 0)) == c
+                    and field(r, "phase") == "down" and int(field(r, "branch")) == BRANCH_STATIC]
+        out.append(_finite(field(arrested[-1], "mu")) if arrested else None)
     return out
 
 
@@ -536,6 +549,7 @@ def summary(results: dict) -> str:
              f"  mu_static            {', '.join(num(m) for m in results['mu_static'])}",
              f"  mu_kinetic           {', '.join(num(m) for m in results['mu_kinetic'])}  "
              f"(lowest sliding step on the way down)",
+             f"  mu at arrest         {', '.join(num(m) for m in results.get('mu_arrest', []))}",
              f"  delta_mu             {', '.join(num(m) for m in results['delta_mu'])}"]
     if "lambda_t0" in fit:
         lines.append(f"  branch-3 fit         mu_k = {num(fit['mu_kinetic'])} ± {num(fit['mu_kinetic_err'])}, "

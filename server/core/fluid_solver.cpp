@@ -18,7 +18,7 @@ constexpr double kIterativeDominance = 0.5;
 // the step's pressure increment (the part the DEM forcing drives), but never
 // ask for less than kRoundingTolerance·max|P| (the rounding of P itself).
 // docs/fluid.md: why these values.
-constexpr double kIncrementTolerance = 1e-13;
+constexpr double kIncrementTolerance = 1e-8;
 constexpr double kRoundingTolerance = 1e-16;
 constexpr int kMaxSweeps = 60;
 
@@ -261,6 +261,7 @@ bool FluidSolver::relax_implicit(const FluidGrid& g, const FluidCoefficients& c,
         // The first sweep gives the step's increment to within rho.
         if (sweep == 0) tolerance = std::max(tolerance, kIncrementTolerance * change);
         if (bound_factor * change <= tolerance) {
+            conserve_mass(g, c, drained, p_bottom, dt, old, cur);
             for (int k = first; k < n; ++k) p[k] = old[k] + cur[k];  // P' rounded once
             ++iterative_solves_;
             sweeps_ += sweep + 1;
@@ -268,6 +269,32 @@ bool FluidSolver::relax_implicit(const FluidGrid& g, const FluidCoefficients& c,
         }
     }
     return false;
+}
+
+// The sweeps stop at a tolerance; what they leave is a residual whose sum over
+// the grid is a fluid-mass error. Internal fluxes cancel in that sum and do not
+// see a uniform shift of the increment, so one shift makes the global budget
+// (storage = sources + bottom inflow) exact to rounding, whatever the
+// tolerance. It also removes the uniform error mode, which Jacobi damps slowest
+// in a sealed layer.
+void FluidSolver::conserve_mass(const FluidGrid& g, const FluidCoefficients& c, bool drained,
+                                double p_bottom, double dt, const double* old, double* increment) const {
+    const int nx = g.nx, first = drained ? nx : 0, n = g.size();
+    double stored = 0.0, sources = 0.0, capacity = 0.0;
+    for (int k = first; k < n; ++k) {
+        stored += c.storage[k] / dt * increment[k];
+        sources += c.s[k] - c.q[k];
+        capacity += c.storage[k] / dt;
+    }
+    if (drained)
+        for (int i = 0; i < nx; ++i) {
+            const int k = nx + i;  // first free row; tz_[i] is its face to the Dirichlet row
+            sources += tz_[i] * (p_bottom - (old[k] + increment[k]));
+            capacity += tz_[i];
+        }
+    if (!(capacity > 0)) return;
+    const double shift = (sources - stored) / capacity;
+    for (int k = first; k < n; ++k) increment[k] += shift;
 }
 
 // Backward Euler by sparse LDLT: the pattern is analysed once per grid shape,

@@ -57,6 +57,8 @@ class FluidSolver {
   private:
     void build_transmissibilities(const FluidGrid& grid, const FluidCoefficients& c);
     void ensure_pattern(const FluidGrid& grid, bool bottom_drained);
+    void conserve_mass(const FluidGrid& g, const FluidCoefficients& c, bool drained, double p_bottom,
+                       double dt, const double* old, double* increment) const;
     bool relax_implicit(const FluidGrid& grid, const FluidCoefficients& c, bool drained,
                         double p_bottom, double dt, std::vector<double>& p);
     void solve_direct(const FluidGrid& grid, const FluidCoefficients& c, bool drained,
