@@ -18,7 +18,7 @@ constexpr double kIterativeDominance = 0.5;
 // the step's pressure increment (the part the DEM forcing drives), but never
 // ask for less than kRoundingTolerance·max|P| (the rounding of P itself).
 // docs/fluid.md: why these values.
-constexpr double kIncrementTolerance = 1e-8;
+constexpr double kIncrementTolerance = 1e-5;
 constexpr double kRoundingTolerance = 1e-16;
 constexpr int kMaxSweeps = 60;
 
@@ -367,13 +367,18 @@ void FluidSolver::step(const FluidGrid& g, const FluidCoefficients& c, FluidSche
     for (int j = j_first; j < g.nz; ++j)
         for (int i = 0; i < g.nx; ++i) {
             const int k = g.index(i, j);
-            budget_.storage_rate += c.storage[k] * (p[k] - old_[k]) / dt;
+            const double stored = c.storage[k] * (p[k] - old_[k]) / dt;
+            budget_.storage_rate += stored;
             budget_.solid_source += c.q[k];
             budget_.stretching += c.s[k];
+            budget_.magnitude += std::abs(stored) + std::abs(c.q[k]) + std::abs(c.s[k]);
         }
     if (drained)
-        for (int i = 0; i < g.nx; ++i)
-            budget_.bottom_inflow += tz_[i] * (p_bottom - p[g.index(i, 1)]);
+        for (int i = 0; i < g.nx; ++i) {
+            const double inflow = tz_[i] * (p_bottom - p[g.index(i, 1)]);
+            budget_.bottom_inflow += inflow;
+            budget_.magnitude += std::abs(inflow);
+        }
 }
 
 }  // namespace gouge

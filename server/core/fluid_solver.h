@@ -33,6 +33,9 @@ struct FluidBudget {
     double stretching = 0;     // Σ s_j
     double solid_source = 0;   // Σ q_j over the unknown nodes
     double bottom_inflow = 0;  // Darcy flow from the reservoir through the bottom face
+    // Σ of the absolute values of every node's terms: the scale of the sums'
+    // rounding error, which can dwarf the sums themselves when they cancel.
+    double magnitude = 0;
 };
 
 class FluidSolver {

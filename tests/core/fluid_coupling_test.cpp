@@ -113,7 +113,10 @@ TEST(FluidCoupling, ContactsCarryEffectiveStress) {
 
 // Conservation with no flow through either wall: at every fluid step the grid
 // sum of beta·phi·dP/dt (Eulerian: stretching removed) equals −Σ div(u_s), to
-// the solver's tolerance (relative 1e-9 of the terms' size).
+// rounding: 1e-12 of the summed magnitudes of the per-node terms, the scale of
+// the sums' rounding error (the signed sums themselves nearly cancel whenever
+// the top wall's velocity crosses zero). The solver's global mass correction
+// makes this independent of its sweep tolerance.
 TEST(FluidCoupling, SealedLayerConservesFluidMass) {
     nlohmann::json j = small_scene(0.45);
     j["fluid"] = {{"k_c", 5e-9}};
@@ -126,12 +129,11 @@ TEST(FluidCoupling, SealedLayerConservesFluidMass) {
     for (long s = 0; s < steps; ++s) {
         world.step();
         const FluidBudget& b = fluid->last_budget();
-        const double size =
-            std::abs(b.storage_rate) + std::abs(b.solid_source) + std::abs(b.stretching) + 1e-30;
+        const double size = b.magnitude + 1e-300;
         const double imbalance = std::abs(b.storage_rate - b.stretching + b.solid_source);
         worst = std::max(worst, imbalance / size);
         largest = std::max(largest, std::abs(b.solid_source));
-        ASSERT_LT(imbalance, 1e-9 * size) << "fluid step " << s;
+        ASSERT_LT(imbalance, 1e-12 * size) << "fluid step " << s;
     }
     std::printf(
         "conservation over %ld steps: worst relative imbalance %.3g (largest |sum div u_s| %.3g), "
