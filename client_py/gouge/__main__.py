@@ -233,7 +233,8 @@ def cmd_loop(args):
 
 @command("plot", "figures and results.json from a run file",
          [arg("run_file", help="RUN.h5"), arg("--out", help="output directory (default: next to it)"),
-          arg("--window", type=float, help="steady/arrest window [t0]")], server=False)
+          arg("--window", type=float, help="steady/arrest window [t0] of the loop"),
+          arg("--sample-every", type=float, help="query interval [t0] of the loop")], server=False)
 def cmd_plot(args):
     from pathlib import Path
 

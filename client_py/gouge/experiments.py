@@ -34,7 +34,8 @@ class LoopSettings:
     stepped at tau = 0.2·sigma_n); step_fraction: load step / sigma_n [-];
     hold, max_hold, sample_every, window [t0] (see protocols.hysteresis_loop);
     failure_velocity, arrest_velocity (window-mean), event_velocity (slip-event
-    threshold) [d̄/t0]; settle_max: longest settling at the starting loads
+    threshold) [d̄/t0]; failure_hold: minimum hold of the failure step [t0]
+    (so that its acceleration is seen to the end); settle_max: longest settling at the starting loads
     before the first step [t0], reached over preload_ramp [t0]; profile_every [steps] and profile_bins for the run
     file's depth profiles; record_every [steps] for its series."""
     setup: str = "B"
@@ -47,6 +48,7 @@ class LoopSettings:
     failure_velocity: float = 1e-3
     arrest_velocity: float = 2e-5
     event_velocity: float = 5e-4
+    failure_hold: float = 0.0
     settle_max: float = 10000.0
     preload_ramp: float = 500.0
     profile_every: int = 700
@@ -61,18 +63,21 @@ class LoopSettings:
                 "failure_velocity_d_per_t0": self.failure_velocity,
                 "arrest_velocity_d_per_t0": self.arrest_velocity,
                 "event_velocity_d_per_t0": self.event_velocity,
-                "settle_max_t0": self.settle_max, "preload_ramp_t0": self.preload_ramp,
+                "failure_hold_t0": self.failure_hold, "settle_max_t0": self.settle_max, "preload_ramp_t0": self.preload_ramp,
                 "profile_every_steps": self.profile_every, "profile_bins": self.profile_bins,
                 "record_every_steps": self.record_every}
 
 
 #: The demo's loop on the default-wet scene: two cycles, steps of 0.01·sigma_n held
-#: 3000–9000 t0 (about one to three momentum times zeta_v of a 24 d̄ layer),
-#: 3–5 minutes of wall time on one core (docs/results.md).
-DEMO_SETTINGS = LoopSettings(cycles=2, hold=3000.0, max_hold=9000.0, window=1000.0)
+#: 3000–9000 t0 (about one to three momentum times zeta_v of a 24 d̄ layer), the
+#: failure step at least 9000 t0; 3–5 minutes of wall time on one core
+#: (docs/results.md).
+DEMO_SETTINGS = LoopSettings(cycles=2, hold=3000.0, max_hold=9000.0, window=1000.0,
+                             failure_hold=9000.0)
 #: A coarse loop on QUICK_WET_SCENE, for tests (< 1 minute).
 QUICK_SETTINGS = LoopSettings(step_fraction=0.04, hold=300.0, max_hold=1200.0,
-                              sample_every=25.0, window=150.0, settle_max=3000.0,
+                              sample_every=25.0, window=150.0, failure_hold=600.0,
+                              settle_max=3000.0,
                               preload_ramp=150.0, profile_every=400)
 
 
@@ -153,7 +158,7 @@ def run_loop(client: Any, settings: LoopSettings) -> protocols.HysteresisResult:
                   hold=settings.hold, max_hold=settings.max_hold,
                   sample_every=settings.sample_every, window=settings.window,
                   failure_velocity=settings.failure_velocity,
-                  arrest_velocity=settings.arrest_velocity)
+                  arrest_velocity=settings.arrest_velocity, failure_hold=settings.failure_hold)
     if settings.setup.upper() == "A":
         return protocols.setup_a(client, **kwargs)
     if settings.setup.upper() == "B":
@@ -480,11 +485,29 @@ def write_figures(records: Sequence[Any], results: dict, out: Path, settings: Lo
 
 # ---------------------------------------------------------------- run-file records
 
-def records_from_run(run_file: Path, settings: LoopSettings) -> list[dict]:
+def _apply_labels(records: list[dict], labels: Sequence[dict] | None, tolerance: float) -> None:
+    """Takes cycle, phase, branch and state from the loop's own step table
+    (results.json "steps") for the records whose start matches one within
+    ``tolerance`` [t0]."""
+    if not labels:
+        return
+    starts = np.array([lab["t_start_t0"] for lab in labels], dtype=float)
+    for r in records:
+        k = int(np.argmin(np.abs(starts - r["t_start"])))
+        if abs(starts[k] - r["t_start"]) <= tolerance:
+            r.update(cycle=labels[k]["cycle"], phase=labels[k]["phase"],
+                     branch=labels[k]["branch"], state=labels[k]["state"])
+
+
+def records_from_run(run_file: Path, settings: LoopSettings,
+                     labels: Sequence[dict] | None = None) -> list[dict]:
     """Step records rebuilt from a run file's series: one per constant value
-    of the driven load (p_inj if it changes, else tau); branches by the
-    protocol's rules (way up until the first step sliding at its end, then
-    way down; arrested when the window-mean V is below arrest_velocity)."""
+    of the driven load (p_inj if it changes, else tau). Branches come from
+    ``labels`` (the loop's results.json "steps") when given, else from the
+    protocol's rules applied to the series (way up until the first step
+    sliding at its end, then way down; arrested when the window-mean V is
+    below arrest_velocity), which may differ by a step when V hovers at a
+    threshold."""
     import h5py
 
     with h5py.File(run_file, "r") as f:
@@ -502,7 +525,16 @@ def records_from_run(run_file: Path, settings: LoopSettings) -> list[dict]:
             phase = "down"
         elif phase == "down" and rec["branch"] == BRANCH_STATIC:
             phase, cycle = "up", cycle + 1
+    _apply_labels(records, labels, 2.0 * settings.sample_every)
     return records
+
+
+def _at_sampling(t: np.ndarray, every: float) -> np.ndarray:
+    """Indices of the rows nearest to t[0] + k·every [t0]: the instants at
+    which the protocol queried, so that the run file's finer series is judged
+    on the same samples."""
+    targets = np.arange(t[0], t[-1] + 1e-9, every)
+    return np.unique(np.clip(np.searchsorted(t, targets), 0, t.size - 1))
 
 
 def _segment_record(seg: dict, cycle: int, phase: str, drive: str, settings: LoopSettings) -> dict:
@@ -510,7 +542,9 @@ def _segment_record(seg: dict, cycle: int, phase: str, drive: str, settings: Loo
     last = t >= t[-1] - settings.window
     mean_v = protocols.window_mean_velocity(t, v, seg["slip"], t[-1] - settings.window, t[-1])
     if phase == "up":
-        branch = BRANCH_FAILURE if np.all(v[last] > settings.failure_velocity) else BRANCH_STATIC
+        k = _at_sampling(t, settings.sample_every)
+        sampled = v[k][t[k] >= t[-1] - settings.window]
+        branch = BRANCH_FAILURE if np.all(sampled > settings.failure_velocity) else BRANCH_STATIC
     else:
         branch = BRANCH_STATIC if abs(mean_v) < settings.arrest_velocity else BRANCH_SLIDING
     h = float(np.mean(seg["thickness"][last]))
@@ -625,9 +659,12 @@ def _scene_of_run(run_file: Path) -> dict:
 
 
 def plot_run(run_file: Path, out: Path, settings: LoopSettings) -> dict:
-    """Figures and results.json from a run file alone (records rebuilt from
-    its series)."""
-    records = records_from_run(Path(run_file), settings)
+    """Figures and results.json from a run file (records rebuilt from its
+    series; branch labels from the results.json next to it when there is
+    one)."""
+    beside = Path(run_file).parent / "results.json"
+    labels = json.loads(beside.read_text()).get("steps") if beside.exists() else None
+    records = records_from_run(Path(run_file), settings, labels)
     p_inj = [r["p_inj"] for r in records]
     settings = dataclasses.replace(settings, setup="B" if p_inj and np.ptp(p_inj) > 0 else "A")
     result = {"records": records,

@@ -121,7 +121,8 @@ class HysteresisResult(analysis._ToDict):
 class HoldSettings:
     """How each load step is held. hold: minimum hold [t0]; max_hold: cap [t0];
     sample_every: chunk between queries [t0]; window: steady-state window [t0]
-    (default hold/2); failure_velocity, arrest_velocity [d̄/t0]; rel_tol [-]."""
+    (default hold/2); failure_velocity, arrest_velocity [d̄/t0]; rel_tol [-];
+    failure_hold: minimum hold [t0] of a step that looks like failure (0: hold)."""
     hold: float
     max_hold: float
     sample_every: float
@@ -130,6 +131,7 @@ class HoldSettings:
     arrest_velocity: float
     rel_tol: float
     timeout: float | None
+    failure_hold: float = 0.0
 
 
 def _hold(client: Any, s: HoldSettings, sliding_velocity: float) -> tuple[str, _Series]:
@@ -193,6 +195,25 @@ def _hold_state(series: _Series, s: HoldSettings, sliding_velocity: float) -> st
     return None
 
 
+def _confirm_failure(client: Any, s: HoldSettings, series: _Series) -> str:
+    """Keeps holding a step that looks like failure until ``failure_hold`` [t0]
+    after its start, then until it slides steadily, arrests, or another
+    ``max_hold`` [t0] has passed. A layer can sit on a plateau of slow sliding
+    before it accelerates, or arrest after a long slip event; this tells them
+    from failure and lets the acceleration be fitted. Returns the new state."""
+    t_start = series.cols["time"][0]
+    while True:
+        q = _advance(client, s.sample_every, s.timeout)
+        series.add(q)
+        elapsed = float(field(q, "time")) - t_start
+        if elapsed + 1e-12 >= s.failure_hold:
+            state = _hold_state(series, s, s.failure_velocity)
+            if state is not None:
+                return state
+        if elapsed + 1e-12 >= s.failure_hold + s.max_hold:
+            return "timeout"
+
+
 def _sustained(series: _Series, s: HoldSettings) -> bool:
     """V > failure_velocity over the whole last window: sustained sliding.
     A single fast sample at the time cap may be an elastic transient."""
@@ -245,6 +266,9 @@ def _cycle_up(client, cycle, drive, start, step, max_load, s, ramp, records) -> 
         _set_drive(client, drive, load, ramp)
         state, series = _hold(client, s, s.failure_velocity)
         failed = state == "sliding" or (state == "timeout" and _sustained(series, s))
+        if failed and s.failure_hold > series.cols["time"][-1] - series.cols["time"][0]:
+            state = _confirm_failure(client, s, series)
+            failed = state == "sliding" or (state == "timeout" and _sustained(series, s))
         branch = BRANCH_FAILURE if failed else BRANCH_STATIC
         records.append(_record(cycle, len(records), "up", load, branch, state, series, s))
         if failed:
@@ -275,8 +299,8 @@ def hysteresis_loop(client: Any, drive: str = "tau", start: float | None = None,
                     window: float | None = None, failure_velocity: float = 1e-3,
                     arrest_velocity: float = 1e-5, rel_tol: float = 0.02,
                     max_load: float | None = None, min_load: float = 0.0,
-                    ramp: float | None = None, timeout: float | None = None
-                    ) -> HysteresisResult:
+                    ramp: float | None = None, timeout: float | None = None,
+                    failure_hold: float = 0.0) -> HysteresisResult:
     """Step ``drive`` ("tau" or "p_inj") [E] up by ``step`` [E] from ``start``
     [E] (default: its current value) until the layer fails, then down until it
     arrests; repeat ``cycles`` times, each cycle restarting from ``start``.
@@ -293,7 +317,8 @@ def hysteresis_loop(client: Any, drive: str = "tau", start: float | None = None,
 
     A step is held at least ``hold`` even when it looks relaxed, so ``hold``
     must exceed the expected failure delay of a wet layer; otherwise a delayed
-    failure is credited to a later, higher step.
+    failure is credited to a later, higher step. A step that looks like
+    failure is held at least ``failure_hold`` [t0] (see _confirm_failure).
     """
     if drive not in ("tau", "p_inj"):
         raise ValueError(f"drive must be 'tau' or 'p_inj', got {drive!r}")
@@ -308,7 +333,7 @@ def hysteresis_loop(client: Any, drive: str = "tau", start: float | None = None,
                 else float(max_load))
     s = HoldSettings(hold, max_hold, hold / 20.0 if sample_every is None else sample_every,
                      hold / 2.0 if window is None else window, failure_velocity,
-                     arrest_velocity, rel_tol, timeout)
+                     arrest_velocity, rel_tol, timeout, failure_hold)
     records: list[StepRecord] = []
     failed: list[bool] = []
     arrested: list[bool] = []

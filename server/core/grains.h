@@ -12,11 +12,13 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/fields.h"
+
 namespace gouge {
 
 enum class GrainKind : std::uint8_t { interior = 0, bottom_wall = 1, top_wall = 2 };
 
-struct Grains {
+struct Grains : Fields<Grains> {
     // Kinematics (x along the fault, z across it; omega about the normal of the plane).
     std::vector<double> x, z, vx, vz, theta, omega;
     // Forces and torques of the current step.
@@ -42,11 +44,7 @@ struct Grains {
     // Applies `order` (new index -> old index) to the first order.size() grains.
     void permute_prefix(const std::vector<std::int32_t>& order);
 
-    // Every stored column by name: hashing, checkpoints and file I/O walk this list.
-    template <class Visitor>
-    void for_each_field(Visitor&& visit) { visit_fields(*this, visit); }
-    template <class Visitor>
-    void for_each_field(Visitor&& visit) const { visit_fields(*this, visit); }
+    // Every stored column by name (core/fields.h).
     template <class Self, class Visitor>
     static void visit_fields(Self& self, Visitor& visit) {
         visit("x", self.x); visit("z", self.z); visit("vx", self.vx); visit("vz", self.vz);

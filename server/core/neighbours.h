@@ -11,12 +11,14 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/fields.h"
+
 #include "core/contact_law.h"
 #include "core/grains.h"
 
 namespace gouge {
 
-struct NeighbourList {
+struct NeighbourList : Fields<NeighbourList> {
     std::vector<std::int32_t> row_start;  // size n + 1
     std::vector<std::int32_t> partner;
     std::vector<double> shear;            // tangential spring xi [d̄]
@@ -25,11 +27,7 @@ struct NeighbourList {
 
     int pairs() const { return static_cast<int>(partner.size()); }
 
-    // Every stored column by name: hashing, checkpoints and file I/O walk this list.
-    template <class Visitor>
-    void for_each_field(Visitor&& visit) { visit_fields(*this, visit); }
-    template <class Visitor>
-    void for_each_field(Visitor&& visit) const { visit_fields(*this, visit); }
+    // Every stored column by name (core/fields.h).
     template <class Self, class Visitor>
     static void visit_fields(Self& self, Visitor& visit) {
         visit("row_start", self.row_start); visit("partner", self.partner);

@@ -4,6 +4,8 @@
 // carries the applied loads sigma_n and tau as forces stress × l × d̄.
 #include <vector>
 
+#include "core/fields.h"
+
 namespace gouge {
 
 struct Loads {
@@ -12,7 +14,7 @@ struct Loads {
     double p_inj = 0.0;     // reservoir excess pore pressure at the bottom wall [E]
 };
 
-struct TopWall {
+struct TopWall : Fields<TopWall> {
     double x = 0.0, z = 0.0;     // body position (x unwrapped: it accumulates slip)
     double vx = 0.0, vz = 0.0;   // body velocity [d̄/t0]
     double mass = 0.0;           // sum of its grains' masses [m̄]
@@ -22,11 +24,7 @@ struct TopWall {
     bool held = false;           // when true the wall does not move (tests, preparation)
     std::vector<double> grain_dx, grain_dz;     // offsets of its grains from (x, z)
 
-    // Every stored column by name: hashing, checkpoints and file I/O walk this list.
-    template <class Visitor>
-    void for_each_field(Visitor&& visit) { visit_fields(*this, visit); }
-    template <class Visitor>
-    void for_each_field(Visitor&& visit) const { visit_fields(*this, visit); }
+    // Every stored column by name (core/fields.h).
     template <class Self, class Visitor>
     static void visit_fields(Self& self, Visitor& visit) {
         visit("grain_dx", self.grain_dx);

@@ -1,38 +1,11 @@
 """Tests of gouge.analysis on synthetic series with known answers (no server)."""
 
-import importlib
 import json
-import pathlib
-import sys
-import types
 
 import numpy as np
 import pytest
 
-
-def _gouge_module(name):
-    """Import gouge.<name>; fall back to the repository's client_py, and to a
-    bare package when the package __init__ needs the client's own dependencies
-    (these analysis modules need only numpy/scipy/matplotlib)."""
-    try:
-        return importlib.import_module(f"gouge.{name}")
-    except ImportError:
-        pass
-    root = pathlib.Path(__file__).resolve().parents[2] / "client_py"
-    if str(root) not in sys.path:
-        sys.path.insert(0, str(root))
-    sys.modules.pop("gouge", None)
-    try:
-        return importlib.import_module(f"gouge.{name}")
-    except ImportError:
-        pkg = types.ModuleType("gouge")
-        pkg.__path__ = [str(root / "gouge")]
-        sys.modules["gouge"] = pkg
-        return importlib.import_module(f"gouge.{name}")
-
-
-analysis = _gouge_module("analysis")
-
+from gouge import analysis  # importable via conftest.py
 
 # ---------------------------------------------------------------- transients
 

@@ -78,7 +78,8 @@ def test_demo_quick_writes_its_files(tmp_path, cache_dir):
         assert mpimg.imread(png).shape[0] > 100
     # plot rebuilds the same loop from the run file alone.
     p = subprocess.run([sys.executable, "-m", "gouge", "plot", str(out / "run.h5"), "--out",
-                        str(tmp_path / "plot"), "--window", str(SETTINGS.window)],
+                        str(tmp_path / "plot"), "--window", str(SETTINGS.window),
+                        "--sample-every", str(SETTINGS.sample_every)],
                        capture_output=True, text=True, env=env, timeout=120)
     assert p.returncode == 0, p.stderr
     again = json.loads((tmp_path / "plot" / "results.json").read_text())

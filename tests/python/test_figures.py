@@ -1,36 +1,11 @@
 """Each figure function writes a non-empty PNG of the requested pixel size."""
 
-import importlib
 import pathlib
-import sys
-import types
 
 import numpy as np
 import pytest
 
-
-def _gouge_module(name):
-    """Import gouge.<name>, falling back to the repository's client_py (and to a
-    bare package if the package __init__ needs the client's dependencies)."""
-    try:
-        return importlib.import_module(f"gouge.{name}")
-    except ImportError:
-        pass
-    root = pathlib.Path(__file__).resolve().parents[2] / "client_py"
-    if str(root) not in sys.path:
-        sys.path.insert(0, str(root))
-    sys.modules.pop("gouge", None)
-    try:
-        return importlib.import_module(f"gouge.{name}")
-    except ImportError:
-        pkg = types.ModuleType("gouge")
-        pkg.__path__ = [str(root / "gouge")]
-        sys.modules["gouge"] = pkg
-        return importlib.import_module(f"gouge.{name}")
-
-
-analysis = _gouge_module("analysis")
-figures = _gouge_module("figures")
+from gouge import analysis, figures  # importable via conftest.py
 
 import matplotlib.image as mpimg  # noqa: E402  (after figures has chosen Agg)
 

@@ -7,39 +7,14 @@ is 0 and V has decayed. Hence mu_s > mu_k gives a hysteresis loop with known
 answers.
 """
 
-import importlib
 import json
 import math
-import pathlib
-import sys
 import types
 
 import numpy as np
 import pytest
 
-
-def _gouge_module(name):
-    """Import gouge.<name>, falling back to the repository's client_py (and to a
-    bare package if the package __init__ needs the client's dependencies)."""
-    try:
-        return importlib.import_module(f"gouge.{name}")
-    except ImportError:
-        pass
-    root = pathlib.Path(__file__).resolve().parents[2] / "client_py"
-    if str(root) not in sys.path:
-        sys.path.insert(0, str(root))
-    sys.modules.pop("gouge", None)
-    try:
-        return importlib.import_module(f"gouge.{name}")
-    except ImportError:
-        pkg = types.ModuleType("gouge")
-        pkg.__path__ = [str(root / "gouge")]
-        sys.modules["gouge"] = pkg
-        return importlib.import_module(f"gouge.{name}")
-
-
-analysis = _gouge_module("analysis")
-protocols = _gouge_module("protocols")
+from gouge import analysis, protocols  # importable via conftest.py
 
 SIGMA_N = 1e-3  # 10 MPa in units of E = 10 GPa
 
