@@ -68,12 +68,12 @@ class LoopSettings:
                 "record_every_steps": self.record_every}
 
 
-#: The demo's loop on the default-wet scene: two cycles, steps of 0.01·sigma_n held
-#: 3000–9000 t0 (about one to three momentum times zeta_v of a 24 d̄ layer), the
-#: failure step at least 9000 t0; 3–5 minutes of wall time on one core
-#: (docs/results.md).
-DEMO_SETTINGS = LoopSettings(cycles=2, hold=3000.0, max_hold=9000.0, window=1000.0,
-                             failure_hold=9000.0)
+#: The demo's loop on the default-wet scene: two cycles, steps of 0.01·sigma_n
+#: held 4000–12000 t0 and the failure step at least 25000 t0, about three
+#: momentum times zeta_v ≈ 8000 t0 of a 24 d̄ layer (lambda ≈ 50 t0); 4–6
+#: minutes of wall time on one core (docs/results.md).
+DEMO_SETTINGS = LoopSettings(cycles=2, hold=4000.0, max_hold=12000.0, window=1500.0,
+                             failure_hold=25000.0)
 #: A coarse loop on QUICK_WET_SCENE, for tests (< 1 minute).
 QUICK_SETTINGS = LoopSettings(step_fraction=0.04, hold=300.0, max_hold=1200.0,
                               sample_every=25.0, window=150.0, failure_hold=600.0,
