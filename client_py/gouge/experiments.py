@@ -35,8 +35,9 @@ class LoopSettings:
     hold, max_hold, sample_every, window [t0] (see protocols.hysteresis_loop);
     failure_velocity, arrest_velocity (window-mean), event_velocity (slip-event
     threshold) [d̄/t0]; failure_hold: minimum hold of the failure step [t0]
-    (so that its acceleration is seen to the end); settle_max: longest settling at the starting loads
-    before the first step [t0], reached over preload_ramp [t0]; profile_every [steps] and profile_bins for the run
+    (so that its acceleration is seen to the end); settle_max: longest
+    settling at the starting loads before the first step [t0], reached over
+    preload_ramp [t0]; profile_every [steps] and profile_bins for the run
     file's depth profiles; record_every [steps] for its series."""
     setup: str = "B"
     step_fraction: float = 0.01
@@ -63,7 +64,8 @@ class LoopSettings:
                 "failure_velocity_d_per_t0": self.failure_velocity,
                 "arrest_velocity_d_per_t0": self.arrest_velocity,
                 "event_velocity_d_per_t0": self.event_velocity,
-                "failure_hold_t0": self.failure_hold, "settle_max_t0": self.settle_max, "preload_ramp_t0": self.preload_ramp,
+                "failure_hold_t0": self.failure_hold, "settle_max_t0": self.settle_max,
+                "preload_ramp_t0": self.preload_ramp,
                 "profile_every_steps": self.profile_every, "profile_bins": self.profile_bins,
                 "record_every_steps": self.record_every}
 
@@ -77,8 +79,7 @@ DEMO_SETTINGS = LoopSettings(cycles=2, hold=4000.0, max_hold=12000.0, window=150
 #: A coarse loop on QUICK_WET_SCENE, for tests (< 1 minute).
 QUICK_SETTINGS = LoopSettings(step_fraction=0.04, hold=300.0, max_hold=1200.0,
                               sample_every=25.0, window=150.0, failure_hold=600.0,
-                              settle_max=3000.0,
-                              preload_ramp=150.0, profile_every=400)
+                              settle_max=3000.0, preload_ramp=150.0, profile_every=400)
 
 
 # ---------------------------------------------------------------- running

@@ -88,9 +88,10 @@ def test_demo_quick_writes_its_files(tmp_path, cache_dir):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("setup,scene", [("B", "default-wet"), ("A", "default")])
+@pytest.mark.parametrize("setup,scene", [("B", "default-wet"),
+                                         ("A", str(ROOT / "scenes" / "dry-600-lh1.json"))])
 def test_reproduction_loop(setup, scene, tmp_path):
-    """A full loop (docs/results.md); minutes."""
+    """A full loop of docs/results.md (2–4 minutes each)."""
     env = dict(os.environ, PYTHONPATH=str(ROOT / "client_py"))
     p = subprocess.run([sys.executable, "-m", "gouge", "loop", "--scene", scene, "--setup", setup,
                         "--out", str(tmp_path)], capture_output=True, text=True, env=env)
