@@ -11,7 +11,7 @@ import itertools
 import os
 import time as _time
 from dataclasses import dataclass
-from typing import Dict, Iterable, Iterator, Optional, Union
+from typing import Any, Dict, Iterable, Iterator, Optional, Union
 
 import numpy as np
 import zmq
@@ -247,8 +247,20 @@ class Client:
 
     def profiles(self, bins: int = 20) -> Dict[str, np.ndarray]:
         """Depth profiles in `bins` z bins: z [d̄] above the bottom wall face,
-        velocity_x [d̄/t0], shear_rate [1/t0], porosity [1]."""
+        velocity_x [d̄/t0], shear_rate [1/t0], porosity [1]; in a wet scene
+        also pressure [E] (excess pore pressure at the bin centres)."""
         return self.query(profile_bins=bins).profiles
+
+    def pressure_grid(self) -> Optional[Dict[str, Any]]:
+        """The pore-pressure grid of a wet scene, or None for a dry one:
+        pressure [E] as an (nz, nx) array, row 0 at the bottom wall face,
+        and the node spacings dx, dz [d̄]."""
+        q = self.request(query=pb.QueryRequest(pressure=True)).query
+        if not q.HasField("pressure") or not q.pressure.nx:
+            return None
+        g = q.pressure
+        return {"pressure": np.asarray(g.pressure, dtype=float).reshape(g.nz, g.nx),
+                "dx": g.spacing, "dz": g.spacing_z, "step": q.observables.step}
 
     def snapshot(self, record: bool = False) -> Dict[str, np.ndarray]:
         """Grain arrays ordered by grain id: id, kind (0 interior, 1 bottom wall,

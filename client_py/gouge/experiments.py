@@ -399,7 +399,8 @@ def contact_pairs(snap: dict, k_n: float = 1.0) -> tuple[np.ndarray, np.ndarray,
 
 
 def _space_time_from_run(run_file: Path) -> tuple | None:
-    """(t [t0], z [d̄], shear rate (z × t) [1/t0]) from the run file's profiles."""
+    """(t [t0], z [d̄], shear rate (z × t) [1/t0], pore pressure (z × t) [E] or
+    None) from the run file's profiles."""
     import h5py
 
     with h5py.File(run_file, "r") as f:
@@ -407,7 +408,8 @@ def _space_time_from_run(run_file: Path) -> tuple | None:
         if not groups:
             return None
         g = groups[0]
-        return g["time"][:], np.mean(g["z"][:], axis=0), g["shear_rate"][:].T
+        pressure = g["pressure"][:].T if "pressure" in g else None
+        return g["time"][:], np.mean(g["z"][:], axis=0), g["shear_rate"][:].T, pressure
 
 
 def _last_snapshot(run_file: Path) -> dict | None:
@@ -469,12 +471,13 @@ def write_figures(records: Sequence[Any], results: dict, out: Path, settings: Lo
             events=ev))
     st = _space_time_from_run(run_file) if run_file is not None and run_file.exists() else None
     if st is not None:
-        paths.append(figures.space_time(*st, out / "space_time.png"))
+        paths.append(figures.space_time(*st[:3], out / "space_time.png", pressure=st[3]))
         onset = results.get("failure", {}).get("failure_onset_t0")
         near = (st[0] >= onset - 4000.0) & (st[0] <= onset + 2000.0) if onset else None
         if near is not None and np.count_nonzero(near) > 2:
-            paths.append(figures.space_time(st[0][near], st[1], st[2][:, near],
-                                            out / "space_time_failure.png"))
+            paths.append(figures.space_time(
+                st[0][near], st[1], st[2][:, near], out / "space_time_failure.png",
+                pressure=None if st[3] is None else st[3][:, near]))
     snap = snapshot or (_last_snapshot(run_file) if run_file is not None and run_file.exists() else None)
     if snap is not None:
         i, j, f = contact_pairs(snap)

@@ -68,7 +68,8 @@ class RunStatus:
 
 _OBSERVABLES = ("sigma_eff", "mu", "velocity", "velocity_z", "slip", "dilation", "thickness",
                 "shear_rate", "porosity", "coordination", "coordination_no_rattlers",
-                "rattler_fraction", "kinetic_energy", "wall_contact_fx", "wall_contact_fz")
+                "rattler_fraction", "kinetic_energy", "wall_contact_fx", "wall_contact_fz",
+                "mean_pressure", "top_pressure", "bottom_flux", "diffusivity", "diffusion_time")
 
 
 @dataclass(frozen=True)
@@ -101,6 +102,11 @@ class State:
     kinetic_energy: float
     wall_contact_fx: float
     wall_contact_fz: float
+    mean_pressure: float = 0.0   # [E]; the five pore-fluid fields are 0 in a dry scene
+    top_pressure: float = 0.0    # [E]
+    bottom_flux: float = 0.0     # [d̄/t0]
+    diffusivity: float = 0.0     # [d̄²/t0]
+    diffusion_time: float = 0.0  # [t0]
     state_hash: int = 0
     frames_dropped: int = 0
     status: Optional[RunStatus] = None
@@ -153,9 +159,13 @@ class Event:
 
 
 def profiles_to_arrays(p) -> Dict[str, np.ndarray]:
-    """z [d̄], velocity_x [d̄/t0], shear_rate [1/t0], porosity [1]."""
-    return {name: np.asarray(getattr(p, name), dtype=float)
-            for name in ("z", "velocity_x", "shear_rate", "porosity")}
+    """z [d̄], velocity_x [d̄/t0], shear_rate [1/t0], porosity [1]; pressure [E]
+    (excess pore pressure, wet scenes only)."""
+    out = {name: np.asarray(getattr(p, name), dtype=float)
+           for name in ("z", "velocity_x", "shear_rate", "porosity")}
+    if len(p.pressure):
+        out["pressure"] = np.asarray(p.pressure, dtype=float)
+    return out
 
 
 def loads_dict(l) -> Dict[str, float]:

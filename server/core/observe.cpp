@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "core/contacts.h"
+#include "core/pore_fluid.h"
 
 namespace gouge {
 
@@ -50,6 +51,14 @@ Observables observe(const World& world) {
     o.porosity = 1.0 - area / (world.box_length() * o.thickness);
     o.wall_contact_fx = wall.contact_fx;
     o.wall_contact_fz = wall.contact_fz;
+    if (const PoreFluid* fluid = world.pore_fluid()) {
+        const FluidObservables f = observe_fluid(*fluid);
+        o.mean_pressure = f.mean_pressure;
+        o.top_pressure = f.top_pressure;
+        o.bottom_flux = f.bottom_flux;
+        o.diffusivity = f.diffusivity;
+        o.diffusion_time = f.diffusion_time;
+    }
 
     // Coordination: touching pairs per interior grain (wall contacts count).
     // Rattlers carry no load: an interior grain with fewer than 2 contacts cannot
@@ -136,6 +145,21 @@ DepthProfiles depth_profiles(const World& world, int bins) {
     for (int b = 0; b < bins; ++b) {
         const int lo = std::max(b - 1, 0), hi = std::min(b + 1, bins - 1);
         if (hi > lo) p.shear_rate[b] = (p.velocity_x[hi] - p.velocity_x[lo]) / (p.z[hi] - p.z[lo]);
+    }
+    // Pore pressure: the fluid grid's row means, linearly interpolated to the
+    // bin centres (both measured from the bottom wall face).
+    if (const PoreFluid* fluid = world.pore_fluid()) {
+        const FluidObservables f = observe_fluid(*fluid);
+        p.pressure.resize(bins);
+        for (int b = 0; b < bins; ++b) {
+            const double zb = p.z[b];
+            std::size_t r = 0;
+            while (r + 2 < f.z.size() && f.z[r + 1] < zb) ++r;
+            const double span = f.z.size() > 1 ? f.z[r + 1] - f.z[r] : 0.0;
+            const double s = span > 0 ? std::clamp((zb - f.z[r]) / span, 0.0, 1.0) : 0.0;
+            p.pressure[b] = f.pressure.size() > 1 ? (1 - s) * f.pressure[r] + s * f.pressure[r + 1]
+                                                  : (f.pressure.empty() ? 0.0 : f.pressure[0]);
+        }
     }
     return p;
 }

@@ -28,6 +28,12 @@ struct Observables {
     double rattler_fraction = 0;
     double kinetic_energy = 0;    // interior grains (translation + rotation) + top wall [E·d̄³]
     double wall_contact_fx = 0, wall_contact_fz = 0;  // contact force on the top wall [E·d̄²]
+    // Pore fluid (wet scenes; all zero for a dry one).
+    double mean_pressure = 0;     // area-weighted excess pore pressure [E]
+    double top_pressure = 0;      // excess pore pressure at the top wall face [E]
+    double bottom_flux = 0;       // Darcy flux into the layer through the bottom [d̄/t0]
+    double diffusivity = 0;       // hydraulic diffusivity of the current state [d̄²/t0]
+    double diffusion_time = 0;    // 4h²/(pi²·D) [t0]
 };
 
 Observables observe(const World& world);
@@ -37,6 +43,7 @@ struct DepthProfiles {
     std::vector<double> velocity_x;  // mass-weighted mean v_x of grains centred in the bin [d̄/t0]
     std::vector<double> shear_rate;  // d v_x / dz by central differences [1/t0]
     std::vector<double> porosity;    // 1 − area of grains centred in the bin / bin area
+    std::vector<double> pressure;    // excess pore pressure at the bin centre [E]; empty when dry
 };
 
 DepthProfiles depth_profiles(const World& world, int bins);

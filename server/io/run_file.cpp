@@ -149,6 +149,11 @@ constexpr SeriesColumn kSeries[] = {
     {"kinetic_energy", &Observables::kinetic_energy},
     {"wall_contact_fx", &Observables::wall_contact_fx},
     {"wall_contact_fz", &Observables::wall_contact_fz},
+    {"mean_pressure", &Observables::mean_pressure},
+    {"top_pressure", &Observables::top_pressure},
+    {"bottom_flux", &Observables::bottom_flux},
+    {"diffusivity", &Observables::diffusivity},
+    {"diffusion_time", &Observables::diffusion_time},
 };
 }  // namespace
 
@@ -162,6 +167,7 @@ struct RunFile::Impl {
     struct Profiles {
         std::unique_ptr<Handle> group;
         std::unique_ptr<Extendable> step, time, z, velocity_x, shear_rate, porosity;
+        std::unique_ptr<Extendable> pressure;  // wet scenes only
     };
     std::map<int, Profiles> profiles;  // by bin count
     std::unique_ptr<Extendable> journal_step, journal_time, journal_id, journal_command,
@@ -267,6 +273,9 @@ void RunFile::append_profiles(long step, double time, const DepthProfiles& p) {
                                                     H5T_NATIVE_DOUBLE, w);
         n.porosity = std::make_unique<Extendable>(*n.group, "porosity", H5T_IEEE_F64LE,
                                                   H5T_NATIVE_DOUBLE, w);
+        if (p.pressure.size() == p.z.size())
+            n.pressure = std::make_unique<Extendable>(*n.group, "pressure", H5T_IEEE_F64LE,
+                                                      H5T_NATIVE_DOUBLE, w);
         it = m.profiles.emplace(bins, std::move(n)).first;
     }
     Impl::Profiles& g = it->second;
@@ -276,6 +285,7 @@ void RunFile::append_profiles(long step, double time, const DepthProfiles& p) {
     g.velocity_x->append(p.velocity_x.data(), 1);
     g.shear_rate->append(p.shear_rate.data(), 1);
     g.porosity->append(p.porosity.data(), 1);
+    if (g.pressure && p.pressure.size() == p.z.size()) g.pressure->append(p.pressure.data(), 1);
 }
 
 void RunFile::write_snapshot(const SnapshotColumns& s) {

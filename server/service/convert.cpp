@@ -27,6 +27,11 @@ void to_proto(const Observables& o, v1::Observables* out) {
     out->set_kinetic_energy(o.kinetic_energy);
     out->set_wall_contact_fx(o.wall_contact_fx);
     out->set_wall_contact_fz(o.wall_contact_fz);
+    out->set_mean_pressure(o.mean_pressure);
+    out->set_top_pressure(o.top_pressure);
+    out->set_bottom_flux(o.bottom_flux);
+    out->set_diffusivity(o.diffusivity);
+    out->set_diffusion_time(o.diffusion_time);
 }
 
 void to_proto(const DepthProfiles& p, v1::DepthProfiles* out) {
@@ -34,6 +39,7 @@ void to_proto(const DepthProfiles& p, v1::DepthProfiles* out) {
     *out->mutable_velocity_x() = {p.velocity_x.begin(), p.velocity_x.end()};
     *out->mutable_shear_rate() = {p.shear_rate.begin(), p.shear_rate.end()};
     *out->mutable_porosity() = {p.porosity.begin(), p.porosity.end()};
+    *out->mutable_pressure() = {p.pressure.begin(), p.pressure.end()};
 }
 
 void to_proto(const Units& u, v1::Units* out) {

@@ -7,6 +7,7 @@
 #include <numeric>
 
 #include "core/observe.h"
+#include "core/pore_fluid.h"
 #include "service/convert.h"
 #include "service/protocol.h"
 #include "service/validate.h"
@@ -224,7 +225,16 @@ void Processor::query(const v1::QueryRequest& r, v1::Reply& reply) const {
     fill_status(q->mutable_status());
     if (r.profile_bins() > 0)
         to_proto(depth_profiles(*world_, r.profile_bins()), q->mutable_profiles());
-    // The pressure grid stays empty until the fluid coupling exposes it.
+    if (r.pressure())
+        if (const PoreFluid* fluid = world_->pore_fluid()) {
+            v1::PressureGrid* grid = q->mutable_pressure();
+            grid->set_nx(fluid->grid().nx);
+            grid->set_nz(fluid->grid().nz);
+            grid->set_spacing(fluid->grid().dx());
+            grid->set_spacing_z(fluid->grid().dz());
+            const auto& p = fluid->state().pressure;
+            *grid->mutable_pressure() = {p.begin(), p.end()};
+        }
     q->set_state_hash(world_->state_hash());
     q->set_frames_dropped(out_.frames_dropped());
 }

@@ -1,0 +1,39 @@
+"""Pore pressure reaches the client and the run file of a wet scene."""
+import h5py
+import numpy as np
+
+from gouge import Server
+
+
+def test_pressure_in_query_profiles_grid_and_run_file(wet_scene_file, cache_dir, tmp_path):
+    run_file = tmp_path / "wet.h5"
+    with Server(scene=wet_scene_file, cache=cache_dir, run_file=run_file) as s, s.client() as c:
+        c.set_stream(record_every=50, profile_every=100, profile_bins=8)
+        p_inj = 0.4e-3
+        c.set_load(p_inj=p_inj)
+        c.run(duration=300.0)
+        state = c.query(profile_bins=8)
+        # The reservoir pressure has had time to diffuse through the thin layer:
+        # mean and top pressure are positive and not above the reservoir's (no
+        # source can push P above P_inj in a layer that is barely deforming, beyond
+        # a small dilatancy/compaction excursion, hence the 20 % margin).
+        assert 0.0 < state.mean_pressure <= 1.2 * p_inj
+        assert 0.0 < state.top_pressure <= 1.2 * p_inj
+        assert state.diffusivity > 0 and state.diffusion_time > 0
+        profile = state.profiles["pressure"]
+        assert profile.shape == (8,) and np.all(np.isfinite(profile))
+        grid = c.pressure_grid()
+        assert grid is not None and grid["pressure"].ndim == 2
+        # Row 0 of the grid is the bottom wall face, held at P_inj.
+        assert np.allclose(grid["pressure"][0], p_inj, rtol=1e-12)
+        assert grid["dx"] > 0 and grid["dz"] > 0
+    with h5py.File(run_file, "r") as f:
+        group = next(iter(f["profiles"].values()))
+        assert group["pressure"].shape[1] == 8 and group["pressure"].shape[0] >= 2
+        assert "mean_pressure" in f["series"]
+
+
+def test_dry_scene_has_no_pressure(client):
+    assert client.pressure_grid() is None
+    state = client.query(profile_bins=4)
+    assert state.mean_pressure == 0.0 and "pressure" not in state.profiles
