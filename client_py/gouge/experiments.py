@@ -287,10 +287,13 @@ def failure_analysis(records: Sequence[Any], settings: LoopSettings) -> dict:
     up = up_phase_series(records)
     stop = fd.onset if fd.failed else float(up["time"][-1])
     before = up["time"] <= stop
+    pressure = up.get("top_pressure")
     cat = analysis.slip_events(up["time"][before], up["velocity"][before],
-                               settings.event_velocity, dilation=up["dilation"][before])
+                               settings.event_velocity, dilation=up["dilation"][before],
+                               pressure=None if pressure is None else pressure[before])
     events = [{"onset_t0": e.onset, "duration_t0": e.duration, "slip_d": e.slip,
-               "peak_velocity_d_per_t0": e.peak_velocity, "dilation_d": _finite(e.dilation)}
+               "peak_velocity_d_per_t0": e.peak_velocity, "dilation_d": _finite(e.dilation),
+               "top_pressure_drop_E": _finite(e.pressure_drop)}
               for e in cat.events]
     return {"failed": bool(fd.failed), "failure_step_load_E": _finite(field(fail, "load")),
             "failure_delay_t0": _finite(fd.delay), "failure_onset_t0": _finite(fd.onset),

@@ -29,9 +29,10 @@ from . import analysis
 from .analysis import BRANCH_FAILURE, BRANCH_SLIDING, BRANCH_STATIC, field
 
 #: Quantities sampled from query() into each time series (units: time t0,
-#: stresses E, velocity d̄/t0, dilation and thickness d̄, others dimensionless).
+#: stresses and pore pressures E, velocity d̄/t0, dilation and thickness d̄,
+#: others dimensionless; the pressures are 0 in a dry scene).
 SERIES_KEYS = ("step", "time", "tau", "sigma_n", "p_inj", "mu", "velocity", "slip", "dilation",
-               "porosity", "coordination", "thickness")
+               "porosity", "coordination", "thickness", "mean_pressure", "top_pressure")
 
 
 # ---------------------------------------------------------------- sampling
