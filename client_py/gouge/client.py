@@ -265,8 +265,10 @@ class Client:
     def snapshot(self, record: bool = False) -> Dict[str, np.ndarray]:
         """Grain arrays ordered by grain id: id, kind (0 interior, 1 bottom wall,
         2 top wall), x, z, radius [d̄], vx, vz [d̄/t0], theta [rad], omega
-        [rad/t0]; plus step and box_length [d̄]. record: also store it in the
-        run file."""
+        [rad/t0]; plus step and box_length [d̄]; and the touching pairs:
+        contact_i, contact_j (grain ids, i.e. positions in these arrays),
+        contact_normal_force, contact_tangential_force [E·d̄²]. record: also
+        store the grain arrays in the run file."""
         r = self.request(snapshot=pb.SnapshotRequest(record=record))
         s = r.snapshot
         out = {"id": np.asarray(s.id, dtype=np.int32), "kind": np.asarray(s.kind, dtype=np.int32)}
@@ -274,6 +276,10 @@ class Client:
             out[name] = np.asarray(getattr(s, name), dtype=float)
         out["step"] = r.step
         out["box_length"] = s.box_length
+        out["contact_i"] = np.asarray(s.contact_i, dtype=np.int32)
+        out["contact_j"] = np.asarray(s.contact_j, dtype=np.int32)
+        out["contact_normal_force"] = np.asarray(s.contact_normal_force, dtype=float)
+        out["contact_tangential_force"] = np.asarray(s.contact_tangential_force, dtype=float)
         return out
 
     def checkpoint(self, path: Union[str, os.PathLike]) -> int:

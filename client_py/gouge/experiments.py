@@ -383,7 +383,12 @@ def _branch3_fit(records: Sequence[Any], cycle: int = 0) -> dict | None:
 def contact_pairs(snap: dict, k_n: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Touching pairs (i, j) of a snapshot and their elastic normal force
     k_n·overlap [E·d̄²] (k_n [E·d̄]; the dashpot part is left out), found from
-    the positions and radii with periodic x. Wall–wall pairs are dropped."""
+    the positions and radii with periodic x. Wall–wall pairs are dropped.
+    A snapshot from the server carries the pairs with their full normal force
+    (elastic + dashpot); those are used when present."""
+    if "contact_i" in snap and len(snap["contact_i"]):
+        return (np.asarray(snap["contact_i"]), np.asarray(snap["contact_j"]),
+                np.asarray(snap["contact_normal_force"], float))
     from scipy.spatial import cKDTree
 
     x, z, r = (np.asarray(snap[k], float) for k in ("x", "z", "radius"))

@@ -69,6 +69,26 @@ void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& la
     }
 }
 
+std::vector<ContactForce> contact_forces(const Grains& g, const NeighbourList& list, const ContactLaw& law,
+                                         double box_length) {
+    std::vector<ContactForce> out;
+    const double inv_l = 1.0 / box_length;
+    for (int i = 0; i < g.size(); ++i)
+        for (int k = list.row_start[i]; k < list.row_start[i + 1]; ++k) {
+            const int j = list.partner[k];
+            const double dx = periodic_dx(g.x[i] - g.x[j], box_length, inv_l), dz = g.z[i] - g.z[j];
+            const double reach = g.radius[i] + g.radius[j];
+            const double r2 = dx * dx + dz * dz;
+            if (r2 >= reach * reach) continue;
+            const double r = std::sqrt(r2);
+            const double nx = dx / r, nz = dz / r;
+            const double v_n = (g.vx[i] - g.vx[j]) * nx + (g.vz[i] - g.vz[j]) * nz;
+            out.push_back({g.id[i], g.id[j], normal_force(law.k_n, list.damping[k], reach - r, v_n),
+                           -law.k_t * list.shear[k]});
+        }
+    return out;
+}
+
 std::vector<int> contacts_per_grain(const Grains& g, const NeighbourList& list, double box_length) {
     std::vector<int> count(g.size(), 0);
     const double inv_l = 1.0 / box_length;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "core/contacts.h"
 #include "core/observe.h"
 #include "core/pore_fluid.h"
 #include "service/convert.h"
@@ -273,6 +274,13 @@ void Processor::snapshot(const v1::SnapshotRequest& r, v1::Reply& reply) {
     copy("omega", s->mutable_omega());
     copy("radius", s->mutable_radius());
     s->set_box_length(world_->box_length());
+    for (const ContactForce& c :
+         contact_forces(g, world_->neighbours(), world_->law(), world_->box_length())) {
+        s->add_contact_i(c.id_i);
+        s->add_contact_j(c.id_j);
+        s->add_contact_normal_force(c.normal);
+        s->add_contact_tangential_force(c.tangential);
+    }
     if (r.record()) out_.snapshot(std::move(columns));
 }
 

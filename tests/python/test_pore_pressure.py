@@ -51,3 +51,28 @@ def test_wet_checkpoint_restores_bit_for_bit(wet_scene_file, cache_dir, tmp_path
         c.restore(tmp_path / "wet.state")
         c.run(steps=400)
         assert c.query().state_hash == straight
+
+
+def test_snapshot_carries_contact_forces(client):
+    """The snapshot's pairs are touching pairs, and their forces carry the
+    applied normal load: the z force of all pairs on the top wall, averaged
+    over a few snapshots of a layer at rest, is sigma_n·l within 2 % (the
+    layer still rings slightly; the exact balance is tested in C++)."""
+    client.run(duration=2000.0)  # let the creep after the initial tau die out
+    ratios = []
+    for _ in range(5):
+        client.run(duration=50.0)
+        s = client.snapshot()
+        i, j = s["contact_i"], s["contact_j"]
+        fn, ft = s["contact_normal_force"], s["contact_tangential_force"]
+        assert len(i) > 0 and np.all(fn >= 0)
+        dx = s["x"][i] - s["x"][j]
+        dx -= s["box_length"] * np.round(dx / s["box_length"])
+        dz = s["z"][i] - s["z"][j]
+        r = np.hypot(dx, dz)
+        assert np.all(r < s["radius"][i] + s["radius"][j])
+        nx, nz = dx / r, dz / r  # unit normal from j to i; tangent (-nz, nx)
+        force_z_on_i = fn * nz + ft * nx
+        on_top = s["kind"][j] == 2  # wall grains are always the second of a pair
+        ratios.append(-np.sum(force_z_on_i[on_top]) / (client.query().sigma_n * s["box_length"]))
+    assert abs(np.mean(ratios) - 1.0) < 0.02, ratios
