@@ -14,6 +14,18 @@
 namespace gouge {
 namespace {
 
+// Random velocities of order 1e-3 d̄/t0 (and spins, if asked), so that the
+// packing has energy to conserve or to lose.
+void stir(World& world, bool spin) {
+    Rng rng(11);
+    Grains& g = world.mutable_grains();
+    for (int i = 0; i < g.n_interior; ++i) {
+        g.vx[i] = 1e-3 * rng.normal();
+        g.vz[i] = 1e-3 * rng.normal();
+        if (spin) g.omega[i] = 1e-3 * rng.normal();
+    }
+}
+
 TEST(EnergyConservation, UndampedFrictionlessPackingWithFixedWalls) {
     const Scene prepared_scene = test::small_scene(R"({"gamma_n": 0, "mu_g": 0})");
     const World prepared = prepare_layer(prepared_scene);
@@ -29,12 +41,7 @@ TEST(EnergyConservation, UndampedFrictionlessPackingWithFixedWalls) {
     WorldState state = prepared.export_state();
     World world(scene, std::move(state.grains), std::move(state.wall));
     world.hold_top_wall(true);
-    Rng rng(11);
-    Grains& g = world.mutable_grains();
-    for (int i = 0; i < g.n_interior; ++i) {
-        g.vx[i] = 1e-3 * rng.normal();
-        g.vz[i] = 1e-3 * rng.normal();
-    }
+    stir(world, /*spin=*/false);
 
     auto energy = [&] { return observe(world).kinetic_energy + elastic_energy(world); };
     const double e0 = energy();
@@ -64,13 +71,7 @@ TEST(EnergyConservation, DampingAndFrictionDissipate) {
     const Scene scene = test::small_scene();
     World world = prepare_layer(scene);
     world.hold_top_wall(true);
-    Rng rng(11);
-    Grains& g = world.mutable_grains();
-    for (int i = 0; i < g.n_interior; ++i) {
-        g.vx[i] = 1e-3 * rng.normal();
-        g.vz[i] = 1e-3 * rng.normal();
-        g.omega[i] = 1e-3 * rng.normal();
-    }
+    stir(world, /*spin=*/true);
     auto energy = [&] { return observe(world).kinetic_energy + elastic_energy(world); };
     double previous = energy();
     const double e0 = previous, ke0 = observe(world).kinetic_energy;
