@@ -160,7 +160,7 @@ def test_ten_thousand_random_messages_then_a_session(client):
         sock.recv_multipart()
         received += 1
     assert received == 10_000
-    # A normal session afterwards, and the state moved only if a mutated
+    # A normal run of commands afterwards, and the state moved only if a mutated
     # message happened to be a valid set_load.
     client.set_load(tau=2e-4)
     result = client.run(steps=200)
