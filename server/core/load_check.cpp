@@ -17,34 +17,38 @@ std::string text(double x) {
 }
 }  // namespace
 
-std::optional<std::string> check_loads(const Scene& scene, const Loads& loads) {
-    const double unit = scene.written_in_si ? scene.units.stress_pa() : 1.0;
-    const std::string u = scene.written_in_si ? " Pa" : " E";
-    auto refuse = [&](const char* field, double value, const std::string& allowed) {
-        return std::string("'") + field + "' = " + text(value * unit) + u + ": " + allowed;
-    };
-    const double s = loads.sigma_n;
+std::optional<LoadRefusal> refuse_loads(const Scene& scene, const Loads& loads, bool opening_confirmed,
+                                        double unit, const std::string& unit_name) {
+    const std::string u = " " + unit_name;
+    const double s = loads.sigma_n, p = loads.p_inj;
+    auto in_unit = [&](double x) { return text(x * unit); };
     if (!std::isfinite(s) || !(s > 0.0) || s > 0.1)
-        return refuse("load.sigma_n", s, "allowed (0, " + text(0.1 * unit) + "]" + u);
+        return LoadRefusal{"sigma_n", s, "0 < sigma_n ≤ " + in_unit(0.1) + u};
     if (!std::isfinite(loads.tau) || std::abs(loads.tau) > s)
-        return refuse(
-            "load.tau", loads.tau,
-            "allowed [-sigma_n, sigma_n] = [" + text(-s * unit) + ", " + text(s * unit) + "]" + u);
-    const double p = loads.p_inj;
+        return LoadRefusal{"tau", loads.tau,
+                           "|tau| ≤ sigma_n (tau " + in_unit(loads.tau) + ", sigma_n " + in_unit(s) + u + ")"};
     if (!scene.fluid) {
-        if (p != 0.0)
-            return refuse("load.p_inj", p, "allowed 0 (a dry scene has no pore pressure)");
+        if (p != 0.0) return LoadRefusal{"p_inj", p, "0: this scene is dry (no pore fluid)"};
         return std::nullopt;
     }
     if (!std::isfinite(p) || p < 0.0 || p > 10.0 * s)
-        return refuse("load.p_inj", p,
-                      "allowed [0, 10·sigma_n] = [0, " + text(10.0 * s * unit) + "]" + u);
-    if (p >= s && !scene.fluid->allow_opening)
-        return refuse("load.p_inj", p,
-                      "at or above sigma_n = " + text(s * unit) + u +
-                          " leaves no effective stress and opens the layer; allowed [0, sigma_n) "
-                          "unless the scene sets fluid.allow_opening = true");
+        return LoadRefusal{"p_inj", p, "0 ≤ p_inj ≤ 10·sigma_n = " + in_unit(10.0 * s) + u};
+    if (p >= s && !(scene.fluid->allow_opening && opening_confirmed))
+        return LoadRefusal{"p_inj", p,
+                           "p_inj < sigma_n (p_inj " + in_unit(p) + ", sigma_n " + in_unit(s) + u +
+                               "): at or above it no effective stress is left and the layer opens; "
+                               "allowed only if the scene sets fluid.allow_opening",
+                           true};
     return std::nullopt;
+}
+
+std::optional<std::string> check_loads(const Scene& scene, const Loads& loads) {
+    const bool si = scene.written_in_si;
+    const double unit = si ? scene.units.stress_pa() : 1.0;
+    const std::string u = si ? "Pa" : "E";
+    const auto r = refuse_loads(scene, loads, true, unit, u);
+    if (!r) return std::nullopt;
+    return "'load." + r->load + "' = " + text(r->value * unit) + " " + u + ": allowed " + r->allowed;
 }
 
 std::optional<std::string> check_fluid_step(const World& world) {

@@ -13,11 +13,24 @@ namespace gouge {
 
 class World;
 
-// std::nullopt if `loads` may be applied to a world of `scene`; otherwise a
-// message naming the field ("load.p_inj"), its value and the allowed range,
-// in the scene's units (Pa for a scene written in SI):
-//   sigma_n in (0, 0.1 E], |tau| ≤ sigma_n, p_inj in [0, 10·sigma_n] and 0 for
-//   a dry scene, p_inj < sigma_n unless fluid.allow_opening.
+// Why a set of loads may not be applied: the load ("sigma_n", "tau" or
+// "p_inj"), its value [E] and the rule, with numbers in the unit asked for.
+struct LoadRefusal {
+    std::string load;
+    double value = 0;
+    std::string allowed;
+    bool opening = false;  // p_inj ≥ sigma_n, which opening_confirmed could allow
+};
+
+// The rules, in this order: sigma_n in (0, 0.1 E], |tau| ≤ sigma_n, p_inj 0 in
+// a dry scene, p_inj in [0, 10·sigma_n], and p_inj < sigma_n unless the scene
+// sets fluid.allow_opening and `opening_confirmed`. Numbers in the rule text
+// are in `unit` (its SI size, e.g. 1 for E or E_pa for Pa) named `unit_name`.
+std::optional<LoadRefusal> refuse_loads(const Scene& scene, const Loads& loads, bool opening_confirmed,
+                                        double unit, const std::string& unit_name);
+
+// The same as one message in the scene's own units (Pa for a scene written in
+// SI), naming the field ("load.p_inj"), its value and what is allowed.
 std::optional<std::string> check_loads(const Scene& scene, const Loads& loads);
 
 // std::nullopt unless the world uses the explicit fluid solver and its next

@@ -7,6 +7,7 @@
 #include <numeric>
 
 #include "core/contacts.h"
+#include "core/load_check.h"
 #include "core/observe.h"
 #include "core/pore_fluid.h"
 #include "service/convert.h"
@@ -157,9 +158,7 @@ void Processor::info(v1::Reply& reply) const {
 }
 
 ValidationContext Processor::validation_context() const {
-    const Scene& scene = world_->scene();
-    return {schedule_.target(), scene.fluid.has_value(), world_->dt(),
-            scene.fluid.has_value() && scene.fluid->allow_opening};
+    return {schedule_.target(), &world_->scene(), world_->dt()};
 }
 
 std::optional<v1::Error> Processor::set_load(const v1::SetLoadRequest& r, v1::Reply& reply) {
@@ -314,8 +313,25 @@ void Processor::advance() {
     after_step();
 }
 
+// A step the world cannot take ends the run with an error event; the server
+// goes on. An explicit fluid step beyond its stability limit is caught before
+// anything moves (check_fluid_step); any other failure inside World::step
+// (e.g. a matrix that cannot be factorised) is caught after it, and the event
+// says that the state may be part-way through that step.
 void Processor::step() {
-    advance();
+    if (const auto refusal = check_fluid_step(*world_)) {
+        emit("error", *refusal);
+        finish_run("error");
+        return;
+    }
+    try {
+        advance();
+    } catch (const std::exception& e) {
+        emit("error", std::string(e.what()) + " (the state may be part-way through step " +
+                          std::to_string(world_->step_count()) + "; restore a checkpoint)");
+        finish_run("error");
+        return;
+    }
     ++run_.done;
     const MotionSample sample{world_->step_count(), world_->time(), world_->top_wall().vx, 0,
                               world_->top_wall().z - world_->reference_z()};

@@ -2,12 +2,12 @@
 
 #include <cmath>
 
+#include "core/load_check.h"
 #include "service/protocol.h"
 
 namespace gouge::service {
 
 namespace {
-constexpr double kMaxStress = 0.1;     // [E]; as the scene parser allows for sigma_n
 constexpr double kMaxDuration = 1e12;  // [t0]
 
 std::optional<v1::Error> invalid(const std::string& field, const std::string& value,
@@ -35,30 +35,21 @@ std::optional<v1::Error> validate_set_load(const v1::SetLoadRequest& r,
     if (r.ramp() < 0 || r.ramp() > kMaxDuration)
         return invalid("set_load.ramp", number_text(r.ramp()), "0 ≤ ramp ≤ 1e12 t0");
 
-    const double sigma_n = r.has_sigma_n() ? r.sigma_n() : c.target.sigma_n;
-    const double tau = r.has_tau() ? r.tau() : c.target.tau;
-    const double p_inj = r.has_p_inj() ? r.p_inj() : c.target.p_inj;
-    if (r.has_sigma_n() && (sigma_n <= 0 || sigma_n > kMaxStress))
-        return invalid("set_load.sigma_n", number_text(sigma_n), "0 < sigma_n ≤ 0.1 E");
-    if (std::abs(tau) > sigma_n)
-        return invalid(r.has_tau() ? "set_load.tau" : "set_load.sigma_n",
-                       number_text(r.has_tau() ? tau : sigma_n),
-                       "|tau| ≤ sigma_n (tau " + number_text(tau) + ", sigma_n " +
-                           number_text(sigma_n) + " E)");
-    if (r.has_p_inj() && !c.wet && p_inj != 0)
-        return invalid("set_load.p_inj", number_text(p_inj),
-                       "0: this scene is dry (no pore fluid)");
-    if (r.has_p_inj() && p_inj < 0)
-        return invalid("set_load.p_inj", number_text(p_inj), "p_inj ≥ 0");
-    // The layer may open only where the scene allows it; the request flag
-    // confirms that the caller means it.
-    if (c.wet && p_inj >= sigma_n && !(c.allow_opening && r.allow_p_inj_at_or_above_sigma_n()))
-        return invalid(r.has_p_inj() ? "set_load.p_inj" : "set_load.sigma_n",
-                       number_text(r.has_p_inj() ? p_inj : sigma_n),
-                       "p_inj < sigma_n (p_inj " + number_text(p_inj) + ", sigma_n " +
-                           number_text(sigma_n) +
-                           " E), unless the scene sets fluid.allow_opening and the request sets "
-                           "allow_p_inj_at_or_above_sigma_n");
+    const Loads next{r.has_sigma_n() ? r.sigma_n() : c.target.sigma_n,
+                     r.has_tau() ? r.tau() : c.target.tau, r.has_p_inj() ? r.p_inj() : c.target.p_inj};
+    // The scene's own load rules (core/load_check.h), stated in E as the
+    // protocol is. A rule broken by a load the request left alone was broken by
+    // its new sigma_n, so that is the field named.
+    const auto refusal = refuse_loads(*c.scene, next, r.allow_p_inj_at_or_above_sigma_n(), 1.0, "E");
+    if (refusal) {
+        const bool given = (refusal->load == "sigma_n" && r.has_sigma_n()) ||
+                           (refusal->load == "tau" && r.has_tau()) ||
+                           (refusal->load == "p_inj" && r.has_p_inj());
+        std::string allowed = refusal->allowed;
+        if (refusal->opening) allowed += ", and the request sets allow_p_inj_at_or_above_sigma_n";
+        return given ? invalid("set_load." + refusal->load, number_text(refusal->value), allowed)
+                     : invalid("set_load.sigma_n", number_text(next.sigma_n), allowed);
+    }
     return std::nullopt;
 }
 

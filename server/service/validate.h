@@ -4,16 +4,16 @@
 // the value received and what is allowed.
 #include <optional>
 
+#include "core/scene.h"
 #include "core/walls.h"
 #include "gouge.pb.h"
 
 namespace gouge::service {
 
 struct ValidationContext {
-    Loads target;      // loads after any ramp in progress [E]
-    bool wet = false;  // the scene has a pore fluid
-    double dt = 0;     // [t0]
-    bool allow_opening = false;  // the scene accepts p_inj ≥ sigma_n (fluid.allow_opening)
+    Loads target;                // loads after any ramp in progress [E]
+    const Scene* scene = nullptr;  // the running scene (its load rules: core/load_check.h)
+    double dt = 0;               // [t0]
 };
 
 std::optional<v1::Error> validate_set_load(const v1::SetLoadRequest& r, const ValidationContext& c);

@@ -2,6 +2,7 @@
 // and a refused command leaves the state untouched.
 #include <cmath>
 #include <limits>
+#include <map>
 #include <random>
 
 #include "service/protocol.h"
@@ -71,9 +72,17 @@ TEST(Envelope, MissingOrUnknownCommand) {
     EXPECT_EQ(error.error().code(), "unknown_command");
 }
 
-ValidationContext dry() { return {Loads{1e-3, 2e-4, 0}, false, 0.1}; }
-ValidationContext wet() { return {Loads{1e-3, 2e-4, 1e-4}, true, 0.1}; }
-ValidationContext wet_may_open() { return {Loads{1e-3, 2e-4, 1e-4}, true, 0.1, true}; }
+const Scene& scene(const char* json) {
+    static std::map<std::string, Scene> parsed;
+    auto it = parsed.find(json);
+    if (it == parsed.end()) it = parsed.emplace(json, parse_scene(json)).first;
+    return it->second;
+}
+ValidationContext dry() { return {Loads{1e-3, 2e-4, 0}, &scene(R"({"name": "dry"})"), 0.1}; }
+ValidationContext wet() { return {Loads{1e-3, 2e-4, 1e-4}, &scene(R"({"name": "wet", "fluid": {}})"), 0.1}; }
+ValidationContext wet_may_open() {
+    return {Loads{1e-3, 2e-4, 1e-4}, &scene(R"({"name": "open", "fluid": {"allow_opening": true}})"), 0.1};
+}
 
 TEST(SetLoad, NonFiniteValuesNameTheField) {
     for (double bad : {kNaN, kInf, -kInf}) {

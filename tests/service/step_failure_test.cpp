@@ -1,0 +1,68 @@
+// A step the world cannot take ends the run with an error event and leaves
+// the server running with its state as it was.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+#include <vector>
+
+#include "core/packing.h"
+#include "core/pore_fluid.h"
+#include "service/processor.h"
+#include "service_fixture.h"
+
+namespace gouge::service {
+namespace {
+
+class EventLog : public Outputs {
+  public:
+    void event(v1::Event&& e) override { events.push_back(std::move(e)); }
+    std::vector<v1::Event> events;
+};
+
+// An explicit-solver layer whose state is pushed outside the fluid step's
+// stability limit (the recipe of FluidLoads.ExplicitStepAboveTheLimitOfTheStateIsRefused):
+// the largest k_c the scene parser accepts, then porosity at its floor and the
+// layer compacted by 30 %.
+World unstable_explicit_world() {
+    nlohmann::json j = {{"grains", {{"interior", 200}, {"aspect", 2.0}, {"seed", 5}}},
+                        {"fluid", {{"solver", "explicit"}, {"permeability", "constant"}}}};
+    double k_c = 1e-9;
+    for (;;) {
+        j["fluid"]["k_c"] = 1.25 * k_c;
+        try {
+            parse_scene(j.dump());
+        } catch (const SceneError&) {
+            break;
+        }
+        k_c *= 1.25;
+    }
+    j["fluid"]["k_c"] = k_c;
+    const Scene scene = parse_scene(j.dump());
+    WorldState state = prepare_layer(scene).export_state();
+    for (double& phi : state.fluid.porosity) phi = 0.05;
+    state.fluid.height *= 0.7;
+    return World(scene, state);
+}
+
+TEST(Processor, AStepBeyondTheFluidLimitEndsTheRunNotTheServer) {
+    EventLog log;
+    Processor p(unstable_explicit_world(), log);
+    const std::uint64_t before = p.world().state_hash();
+    testing::run_steps(p, 100);  // returns once the run has ended
+    EXPECT_EQ(p.world().state_hash(), before);  // refused before anything moved
+    bool error_event = false;
+    for (const v1::Event& e : log.events)
+        if (e.kind() == "error") {
+            error_event = true;
+            EXPECT_NE(e.detail().find("stability limit"), std::string::npos) << e.detail();
+        }
+    EXPECT_TRUE(error_event);
+    v1::Request query = testing::request();
+    query.mutable_query();
+    const v1::Reply reply = p.handle(query);
+    ASSERT_TRUE(reply.ok());
+    EXPECT_EQ(reply.query().status().last_reason(), "error");
+}
+
+}  // namespace
+}  // namespace gouge::service
