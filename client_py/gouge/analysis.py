@@ -33,6 +33,15 @@ BRANCH_SLIDING = 3
 
 # ---------------------------------------------------------------- helpers
 
+def finite_or_none(x) -> float | None:
+    """x as a float, or None when it is not a finite number (JSON null)."""
+    try:
+        x = float(x)
+    except (TypeError, ValueError):
+        return None
+    return x if math.isfinite(x) else None
+
+
 def field(record: Any, name: str, default: Any = None) -> Any:
     """Read ``name`` from a dict-like or attribute-style record."""
     if isinstance(record, Mapping):

@@ -19,8 +19,8 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from . import analysis, protocols
-from .analysis import BRANCH_FAILURE, BRANCH_SLIDING, BRANCH_STATIC, field
+from . import analysis, protocols, run_records
+from .analysis import BRANCH_FAILURE, BRANCH_SLIDING, BRANCH_STATIC, field, finite_or_none
 
 #: Small wet layer for tests and ``demo --quick`` (300 grains, l/h = 2, the
 #: demo's fluid); prepared in about a second.
@@ -169,33 +169,24 @@ def run_loop(client: Any, settings: LoopSettings) -> protocols.HysteresisResult:
 
 # ---------------------------------------------------------------- analysis
 
-def _finite(x: Any) -> float | None:
-    """x as a float, or None when it is not a finite number (JSON null)."""
-    try:
-        x = float(x)
-    except (TypeError, ValueError):
-        return None
-    return x if math.isfinite(x) else None
-
-
 def step_table(records: Sequence[Any]) -> list[dict]:
     """One row per load step, without the time series, units in the keys."""
     rows = []
     for r in records:
         rows.append({"cycle": int(field(r, "cycle", 0)), "phase": field(r, "phase"),
                      "branch": int(field(r, "branch")), "state": field(r, "state"),
-                     "load_E": _finite(field(r, "load")), "tau_E": _finite(field(r, "tau")),
-                     "sigma_n_E": _finite(field(r, "sigma_n")),
-                     "p_inj_E": _finite(field(r, "p_inj")), "mu": _finite(field(r, "mu")),
-                     "velocity_d_per_t0": _finite(field(r, "velocity")),
-                     "velocity_err_d_per_t0": _finite(field(r, "velocity_err")),
-                     "shear_rate_per_t0": _finite(field(r, "shear_rate")),
-                     "porosity": _finite(field(r, "porosity")),
-                     "coordination": _finite(field(r, "coordination")),
-                     "dilation_d": _finite(field(r, "dilation")),
-                     "thickness_d": _finite(field(r, "thickness")),
-                     "t_start_t0": _finite(field(r, "t_start")),
-                     "duration_t0": _finite(field(r, "duration"))})
+                     "load_E": finite_or_none(field(r, "load")), "tau_E": finite_or_none(field(r, "tau")),
+                     "sigma_n_E": finite_or_none(field(r, "sigma_n")),
+                     "p_inj_E": finite_or_none(field(r, "p_inj")), "mu": finite_or_none(field(r, "mu")),
+                     "velocity_d_per_t0": finite_or_none(field(r, "velocity")),
+                     "velocity_err_d_per_t0": finite_or_none(field(r, "velocity_err")),
+                     "shear_rate_per_t0": finite_or_none(field(r, "shear_rate")),
+                     "porosity": finite_or_none(field(r, "porosity")),
+                     "coordination": finite_or_none(field(r, "coordination")),
+                     "dilation_d": finite_or_none(field(r, "dilation")),
+                     "thickness_d": finite_or_none(field(r, "thickness")),
+                     "t_start_t0": finite_or_none(field(r, "t_start")),
+                     "duration_t0": finite_or_none(field(r, "duration"))})
     return rows
 
 
@@ -216,11 +207,11 @@ def _lambda_of_fit(fit: analysis.TransientFit, r: Any) -> dict:
     sigma_eff = float(field(r, "sigma_n")) - float(field(r, "p_inj") or 0.0)
     nu = analysis.solid_fraction(float(field(r, "porosity")))
     lam, err = analysis.lambda_from_zeta(fit.zeta_v, h, sigma_eff, nu, zeta_v_err=fit.zeta_v_err)
-    return {"v_ss_d_per_t0": _finite(fit.v_ss), "b1_d_per_t0": _finite(fit.b1),
-            "zeta_v_t0": _finite(fit.zeta_v), "zeta_v_err_t0": _finite(fit.zeta_v_err),
-            "t_start_t0": _finite(fit.t_start), "rms_d_per_t0": _finite(fit.rms),
-            "lambda_t0": _finite(lam), "lambda_err_t0": _finite(err),
-            "h_d": h, "sigma_eff_E": sigma_eff, "nu_solid_fraction_monolayer": _finite(nu)}
+    return {"v_ss_d_per_t0": finite_or_none(fit.v_ss), "b1_d_per_t0": finite_or_none(fit.b1),
+            "zeta_v_t0": finite_or_none(fit.zeta_v), "zeta_v_err_t0": finite_or_none(fit.zeta_v_err),
+            "t_start_t0": finite_or_none(fit.t_start), "rms_d_per_t0": finite_or_none(fit.rms),
+            "lambda_t0": finite_or_none(lam), "lambda_err_t0": finite_or_none(err),
+            "h_d": h, "sigma_eff_E": sigma_eff, "nu_solid_fraction_monolayer": finite_or_none(nu)}
 
 
 def _fit_step(r: Any, t_start: float | None, sample_every: float
@@ -292,16 +283,16 @@ def failure_analysis(records: Sequence[Any], settings: LoopSettings) -> dict:
                                settings.event_velocity, dilation=up["dilation"][before],
                                pressure=None if pressure is None else pressure[before])
     events = [{"onset_t0": e.onset, "duration_t0": e.duration, "slip_d": e.slip,
-               "peak_velocity_d_per_t0": e.peak_velocity, "dilation_d": _finite(e.dilation),
-               "top_pressure_drop_E": _finite(e.pressure_drop)}
+               "peak_velocity_d_per_t0": e.peak_velocity, "dilation_d": finite_or_none(e.dilation),
+               "top_pressure_drop_E": finite_or_none(e.pressure_drop)}
               for e in cat.events]
-    return {"failed": bool(fd.failed), "failure_step_load_E": _finite(field(fail, "load")),
-            "failure_delay_t0": _finite(fd.delay), "failure_onset_t0": _finite(fd.onset),
-            "failure_step_start_t0": _finite(fd.t_step),
+    return {"failed": bool(fd.failed), "failure_step_load_E": finite_or_none(field(fail, "load")),
+            "failure_delay_t0": finite_or_none(fd.delay), "failure_onset_t0": finite_or_none(fd.onset),
+            "failure_step_start_t0": finite_or_none(fd.t_step),
             "events_in_delay": len(fd.events),
-            "dilation_in_delay_d": _finite(fd.dilation_before),
+            "dilation_in_delay_d": finite_or_none(fd.dilation_before),
             "dilation_before_failure_from_loop_start_d":
-                _finite(float(up["dilation"][before][-1] - up["dilation"][0])),
+                finite_or_none(float(up["dilation"][before][-1] - up["dilation"][0])),
             "slip_events_before_failure": events,
             "slip_before_failure_in_events_d": cat.total_slip}
 
@@ -316,14 +307,14 @@ def analyse(result: Any, settings: LoopSettings, info: Any | None = None) -> dic
                         "interior_grains": info.interior_grains, "box_length_d": info.box_length,
                         "dt_t0": info.dt, "wet": info.wet, "scene_json": json.loads(info.scene_json)}
         out["units_si"] = dataclasses.asdict(info.units)
-    h = [float(field(r, "thickness")) for r in records if _finite(field(r, "thickness"))]
+    h = [float(field(r, "thickness")) for r in records if finite_or_none(field(r, "thickness"))]
     if h and info is not None:
         out["scene"]["l_over_h"] = info.box_length / float(np.mean(h))
     out["failed"] = list(field(result, "failed"))
     out["arrested"] = list(field(result, "arrested"))
-    out["mu_static"] = [_finite(x) for x in amp.mu_static]
-    out["mu_kinetic"] = [_finite(x) for x in amp.mu_kinetic]
-    out["delta_mu"] = [_finite(x) for x in amp.delta_mu]
+    out["mu_static"] = [finite_or_none(x) for x in amp.mu_static]
+    out["mu_kinetic"] = [finite_or_none(x) for x in amp.mu_kinetic]
+    out["delta_mu"] = [finite_or_none(x) for x in amp.delta_mu]
     out["mu_arrest"] = mu_arrest(records)
     out["branch3_fit"] = _branch3_fit(records)
     out["branch3_fit_per_cycle"] = [_branch3_fit(records, c) for c in analysis.cycles_of(records)]
@@ -331,7 +322,7 @@ def analyse(result: Any, settings: LoopSettings, info: Any | None = None) -> dic
     out["transients"] = [dict(js, label=label) for label, _, _, js in transient_fits(records, settings)]
     out["failure"] = failure_analysis(records, settings)
     out["steps"] = step_table(records)
-    out["simulated_time_t0"] = _finite(sum(float(field(r, "duration")) for r in records))
+    out["simulated_time_t0"] = finite_or_none(sum(float(field(r, "duration")) for r in records))
     return out
 
 
@@ -343,7 +334,7 @@ def mu_arrest(records: Sequence[Any]) -> list[float | None]:
     for c in analysis.cycles_of(records):
         arrested = [r for r in records if int(field(r, "cycle", 0)) == c
                     and field(r, "phase") == "down" and int(field(r, "branch")) == BRANCH_STATIC]
-        out.append(_finite(field(arrested[-1], "mu")) if arrested else None)
+        out.append(finite_or_none(field(arrested[-1], "mu")) if arrested else None)
     return out
 
 
@@ -360,9 +351,9 @@ def delays_per_cycle(records: Sequence[Any], settings: LoopSettings) -> list[dic
         fd = analysis.failure_delay(s["time"], s["velocity"], float(s["time"][0]),
                                     settings.failure_velocity, settings.window,
                                     event_velocity=settings.event_velocity, dilation=s["dilation"])
-        out.append({"cycle": c, "failure_delay_t0": _finite(fd.delay),
+        out.append({"cycle": c, "failure_delay_t0": finite_or_none(fd.delay),
                     "events_in_delay": len(fd.events),
-                    "dilation_in_delay_d": _finite(fd.dilation_before)})
+                    "dilation_in_delay_d": finite_or_none(fd.dilation_before)})
     return out
 
 
@@ -373,8 +364,8 @@ def _branch3_fit(records: Sequence[Any], cycle: int = 0) -> dict | None:
     if len(b3) < 3:
         return {"n": len(b3), "note": "fewer than 3 branch-3 steps: no fit"}
     fit = analysis.fit_branch3(b3)
-    return {"mu_kinetic": fit.mu_kinetic, "mu_kinetic_err": _finite(fit.mu_kinetic_err),
-            "lambda_t0": fit.lam, "lambda_err_t0": _finite(fit.lam_err), "n": fit.n,
+    return {"mu_kinetic": fit.mu_kinetic, "mu_kinetic_err": finite_or_none(fit.mu_kinetic_err),
+            "lambda_t0": fit.lam, "lambda_err_t0": finite_or_none(fit.lam_err), "n": fit.n,
             "rms": fit.rms}
 
 
@@ -404,41 +395,6 @@ def contact_pairs(snap: dict, k_n: float = 1.0) -> tuple[np.ndarray, np.ndarray,
     kind = np.asarray(snap["kind"])
     keep = (overlap > 0) & ((kind[i] == 0) | (kind[j] == 0))
     return i[keep], j[keep], k_n * overlap[keep]
-
-
-def _space_time_from_run(run_file: Path) -> tuple | None:
-    """(t [t0], z [d̄], shear rate (z × t) [1/t0], pore pressure (z × t) [E] or
-    None) from the run file's profiles."""
-    import h5py
-
-    with h5py.File(run_file, "r") as f:
-        groups = [g for g in f.get("profiles", {}).values() if len(g["time"]) > 1]
-        if not groups:
-            return None
-        g = groups[0]
-        pressure = g["pressure"][:].T if "pressure" in g else None
-        return g["time"][:], np.mean(g["z"][:], axis=0), g["shear_rate"][:].T, pressure
-
-
-def _last_snapshot(run_file: Path) -> dict | None:
-    import h5py
-
-    with h5py.File(run_file, "r") as f:
-        snaps = f.get("snapshots")
-        if not snaps or not len(snaps):
-            return None
-        g = snaps[sorted(snaps, key=lambda n: int(n.split("_")[1]))[-1]]
-        box = json.loads(f.attrs["scene_json"]) if "scene_json" in f.attrs else {}
-        out = {k: g[k][:] for k in g}
-        out["box_length"] = float(f.attrs.get("box_length", 0.0)) or _box_length_of(out, box)
-        return out
-
-
-def _box_length_of(snap: dict, scene: dict) -> float:
-    """Periodic length [d̄] when the run file does not store it: the wall row
-    spacing times the wall grains per row."""
-    bottom = np.sort(np.asarray(snap["x"])[np.asarray(snap["kind"]) == 1])
-    return float(bottom.size * np.median(np.diff(bottom))) if bottom.size > 1 else 0.0
 
 
 def write_figures(records: Sequence[Any], results: dict, out: Path, settings: LoopSettings,
@@ -477,7 +433,7 @@ def write_figures(records: Sequence[Any], results: dict, out: Path, settings: Lo
             up["time"], up["dilation"] - up["dilation"][0], up["velocity"],
             out / "dilation_before_failure.png", t_failure=fail.get("failure_onset_t0"),
             events=ev))
-    st = _space_time_from_run(run_file) if run_file is not None and run_file.exists() else None
+    st = run_records.space_time(run_file) if run_file is not None and run_file.exists() else None
     if st is not None:
         paths.append(figures.space_time(*st[:3], out / "space_time.png", pressure=st[3]))
         onset = results.get("failure", {}).get("failure_onset_t0")
@@ -486,90 +442,13 @@ def write_figures(records: Sequence[Any], results: dict, out: Path, settings: Lo
             paths.append(figures.space_time(
                 st[0][near], st[1], st[2][:, near], out / "space_time_failure.png",
                 pressure=None if st[3] is None else st[3][:, near]))
-    snap = snapshot or (_last_snapshot(run_file) if run_file is not None and run_file.exists() else None)
+    snap = snapshot or (run_records.last_snapshot(run_file) if run_file is not None and run_file.exists() else None)
     if snap is not None:
         i, j, f = contact_pairs(snap)
         paths.append(figures.layer(snap["x"], snap["z"], snap["radius"], snap["vx"],
                                    out / "layer.png", i=i, j=j, force=f,
                                    box_length=float(snap["box_length"])))
     return paths
-
-
-# ---------------------------------------------------------------- run-file records
-
-def _apply_labels(records: list[dict], labels: Sequence[dict] | None, tolerance: float) -> None:
-    """Takes cycle, phase, branch and state from the loop's own step table
-    (results.json "steps") for the records whose start matches one within
-    ``tolerance`` [t0]."""
-    if not labels:
-        return
-    starts = np.array([lab["t_start_t0"] for lab in labels], dtype=float)
-    for r in records:
-        k = int(np.argmin(np.abs(starts - r["t_start"])))
-        if abs(starts[k] - r["t_start"]) <= tolerance:
-            r.update(cycle=labels[k]["cycle"], phase=labels[k]["phase"],
-                     branch=labels[k]["branch"], state=labels[k]["state"])
-
-
-def records_from_run(run_file: Path, settings: LoopSettings,
-                     labels: Sequence[dict] | None = None) -> list[dict]:
-    """Step records rebuilt from a run file's series: one per constant value
-    of the driven load (p_inj if it changes, else tau). Branches come from
-    ``labels`` (the loop's results.json "steps") when given, else from the
-    protocol's rules applied to the series (way up until the first step
-    sliding at its end, then way down; arrested when the window-mean V is
-    below arrest_velocity), which may differ by a step when V hovers at a
-    threshold."""
-    import h5py
-
-    with h5py.File(run_file, "r") as f:
-        s = {k: f["series"][k][:].astype(float) for k in f["series"]}
-    drive = "p_inj" if np.ptp(s["p_inj"]) > 0 else "tau"
-    cuts = np.concatenate([[0], np.nonzero(np.diff(s[drive]) != 0)[0] + 1, [s["time"].size]])
-    records, cycle, phase = [], 0, "up"
-    for a, b in zip(cuts[:-1], cuts[1:]):
-        if b - a < 4:
-            continue
-        seg = {k: v[a:b] for k, v in s.items()}
-        rec = _segment_record(seg, cycle, phase, drive, settings)
-        records.append(rec)
-        if phase == "up" and rec["branch"] == BRANCH_FAILURE:
-            phase = "down"
-        elif phase == "down" and rec["branch"] == BRANCH_STATIC:
-            phase, cycle = "up", cycle + 1
-    _apply_labels(records, labels, 2.0 * settings.sample_every)
-    return records
-
-
-def _at_sampling(t: np.ndarray, every: float) -> np.ndarray:
-    """Indices of the rows nearest to t[0] + k·every [t0]: the instants at
-    which the protocol queried, so that the run file's finer series is judged
-    on the same samples."""
-    targets = np.arange(t[0], t[-1] + 1e-9, every)
-    return np.unique(np.clip(np.searchsorted(t, targets), 0, t.size - 1))
-
-
-def _segment_record(seg: dict, cycle: int, phase: str, drive: str, settings: LoopSettings) -> dict:
-    t, v = seg["time"], seg["velocity"]
-    last = t >= t[-1] - settings.window
-    mean_v = protocols.window_mean_velocity(t, v, seg["slip"], t[-1] - settings.window, t[-1])
-    if phase == "up":
-        k = _at_sampling(t, settings.sample_every)
-        sampled = v[k][t[k] >= t[-1] - settings.window]
-        branch = BRANCH_FAILURE if np.all(sampled > settings.failure_velocity) else BRANCH_STATIC
-    else:
-        branch = BRANCH_STATIC if abs(mean_v) < settings.arrest_velocity else BRANCH_SLIDING
-    h = float(np.mean(seg["thickness"][last]))
-    return {"cycle": cycle, "phase": phase, "branch": branch, "state": "from run file",
-            "load": float(seg[drive][0]), "tau": float(seg["tau"][-1]),
-            "sigma_n": float(seg["sigma_n"][-1]), "p_inj": float(seg["p_inj"][-1]),
-            "mu": float(np.mean(seg["mu"][last])), "velocity": mean_v,
-            "velocity_err": float("nan"), "shear_rate": mean_v / h,
-            "porosity": float(np.mean(seg["porosity"][last])),
-            "coordination": float(np.mean(seg["coordination"][last])),
-            "dilation": float(seg["dilation"][-1]), "thickness": h,
-            "t_start": float(t[0]), "duration": float(t[-1] - t[0]),
-            "series": {k: seg[k] for k in protocols.SERIES_KEYS if k in seg}}
 
 
 # ---------------------------------------------------------------- reporting
@@ -659,24 +538,13 @@ def run_experiment(scene: Any, settings: LoopSettings, out: Path, command: str =
     return results
 
 
-def _scene_of_run(run_file: Path) -> dict:
-    """Scene name, grain count and dt [t0] from a run file's root attributes."""
-    import h5py
-
-    with h5py.File(run_file, "r") as f:
-        scene = json.loads(f.attrs["scene_json"]) if "scene_json" in f.attrs else {}
-        return {"name": str(f.attrs.get("scene_name", scene.get("name", "?"))),
-                "interior_grains": scene.get("grains", {}).get("interior", "?"),
-                "dt_t0": _finite(f.attrs.get("dt")), "scene_json": scene}
-
-
 def plot_run(run_file: Path, out: Path, settings: LoopSettings) -> dict:
     """Figures and results.json from a run file (records rebuilt from its
     series; branch labels from the results.json next to it when there is
     one)."""
     beside = Path(run_file).parent / "results.json"
     labels = json.loads(beside.read_text()).get("steps") if beside.exists() else None
-    records = records_from_run(Path(run_file), settings, labels)
+    records = run_records.step_records(Path(run_file), settings, labels)
     p_inj = [r["p_inj"] for r in records]
     settings = dataclasses.replace(settings, setup="B" if p_inj and np.ptp(p_inj) > 0 else "A")
     result = {"records": records,
@@ -684,7 +552,7 @@ def plot_run(run_file: Path, out: Path, settings: LoopSettings) -> dict:
               "arrested": [bool(records) and records[-1]["phase"] == "down"
                            and records[-1]["branch"] == BRANCH_STATIC]}
     results = analyse(result, settings)
-    results["scene"] = _scene_of_run(Path(run_file))
+    results["scene"] = run_records.scene_of(Path(run_file))
     results["command"] = "plot"
     results["figures"] = [os.path.basename(p) for p in
                           write_figures(records, results, Path(out), settings, Path(run_file))]

@@ -1,6 +1,5 @@
 """Fixtures: a real gouge-server on 127.0.0.1 (port 0) with a small scene."""
 import json
-import os
 import sys
 from pathlib import Path
 

@@ -4,7 +4,6 @@ import time
 
 import h5py
 import numpy as np
-import pytest
 
 from gouge import Server
 

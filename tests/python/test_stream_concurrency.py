@@ -5,7 +5,6 @@ import textwrap
 import threading
 import time
 
-import pytest
 
 from gouge import Event, Frame
 
