@@ -9,6 +9,7 @@
 #include <string>
 
 #include "core/observe.h"
+#include "core/pore_fluid.h"
 #include "io/packing_cache.h"
 
 namespace {
@@ -85,7 +86,15 @@ int main(int argc, char** argv) {
             for (int s = 0; s < static_cast<int>(gouge::Stage::count); ++s)
                 std::printf("%s\"%s\": %.4f", s ? ", " : "", gouge::stage_name(static_cast<gouge::Stage>(s)),
                             timer.seconds(static_cast<gouge::Stage>(s)) / wall_s);
-            std::printf("}}\n");
+            std::printf("}");
+            if (const gouge::PoreFluid* fluid = world.pore_fluid()) {
+                const gouge::FluidSolver& solver = fluid->solver();
+                std::printf(", \"fluid\": {\"n_f\": %d, \"fluid_steps\": %ld, \"iterative_solves\": %ld, "
+                            "\"sweeps\": %ld, \"factorisations\": %ld}",
+                            fluid->spec().n_f, fluid->fluid_steps(), solver.iterative_solves(), solver.sweeps(),
+                            solver.factorisations());
+            }
+            std::printf("}\n");
         } else {
             std::printf("scene %s: %d grains (%d interior), %ld steps in %.3f s\n", scene.name.c_str(), grains,
                         world.grains().n_interior, steps, wall_s);

@@ -21,6 +21,9 @@ constexpr double kIterativeDominance = 0.5;
 constexpr double kIncrementTolerance = 1e-5;
 constexpr double kRoundingTolerance = 1e-16;
 constexpr int kMaxSweeps = 60;
+// Conjugate gradients beyond this count cost more than a refactorisation on
+// the grids of the benchmark layers (about 150 sweeps' worth).
+constexpr int kMaxConjugateIterations = 100;
 
 // Free functions on raw columns (see integrate.h): GCC vectorises them.
 
@@ -40,10 +43,11 @@ void scaled_stencil_columns(int n, double inv_dt, const double* __restrict stora
                             const double* __restrict tz, const double* __restrict tzd,
                             double* __restrict b, double* __restrict ae, double* __restrict aw,
                             double* __restrict an, double* __restrict as,
-                            double* __restrict ratio) {
+                            double* __restrict ratio, double* __restrict diagonal) {
     for (int k = 0; k < n; ++k) {
         const double t = tx[k] + txl[k] + tz[k] + tzd[k];
         const double c = storage[k] * inv_dt;
+        diagonal[k] = c + t;
         const double inv = 1.0 / (c + t);
         b[k] = (s[k] - q[k]) * inv;
         ae[k] = tx[k] * inv;
@@ -75,6 +79,28 @@ void jacobi_columns(int n, int nx, const double* __restrict b, const double* __r
     for (int k = 0; k < n; ++k)
         next[k] =
             b[k] + ae[k] * p[k + 1] + aw[k] * p[k - 1] + an[k] * p[k + nx] + as[k] * p[k - nx];
+}
+
+// w = (I − J)·v over n nodes, J the Jacobi stencil (padded v; the caller
+// redoes the row ends): the scaled system matrix applied to v.
+void scaled_matrix_columns(int n, int nx, const double* __restrict ae, const double* __restrict aw,
+                           const double* __restrict an, const double* __restrict as,
+                           const double* __restrict v, double* __restrict w) {
+    for (int k = 0; k < n; ++k)
+        w[k] = v[k] - (ae[k] * v[k + 1] + aw[k] * v[k - 1] + an[k] * v[k + nx] + as[k] * v[k - nx]);
+}
+
+// Σ_k d_k·a_k·b_k: the inner products of preconditioned CG (d the diagonal).
+double weighted_dot(int n, const double* __restrict d, const double* __restrict a,
+                    const double* __restrict b) {
+    double lane[8] = {};
+    int k = 0;
+    for (; k + 8 <= n; k += 8)
+        for (int l = 0; l < 8; ++l) lane[l] += d[k + l] * a[k + l] * b[k + l];
+    double sum = 0.0;
+    for (; k < n; ++k) sum += d[k] * a[k] * b[k];
+    for (double v : lane) sum += v;
+    return sum;
 }
 
 // Max reductions in eight independent lanes: a single running max is a chain
@@ -198,77 +224,138 @@ void FluidSolver::ensure_pattern(const FluidGrid& g, bool drained) {
     solution_.resize(n);
 }
 
-// Backward Euler by Jacobi sweeps on the stencil, from the old pressure.
-// Jacobi rather than Gauss–Seidel: every node of a sweep is independent, so the
-// sweep vectorises, and its max-norm contraction factor is exactly the
-// dominance rho, which bounds the remaining error by rho/(1 − rho)·(last
-// change) without a confirming sweep. Returns false (p unspecified) when the
-// system is not dominant enough or the sweeps did not converge.
+// Backward Euler for the increment d = P' − P, matrix-free on the stencil.
+// With the Jacobi form d = b + J·d (J the stencil of node-wise ratios a_f,
+// rho = max_k Σ_f a_f < 1 its max-norm), any iterate's error is bounded by
+// max|b + J·d − d|/(1 − rho) = max|z|/(1 − rho), so both paths below stop on a
+// proven bound, without a confirming sweep:
+//  - rho < kIterativeDominance (the usual case at DEM time steps): Jacobi
+//    sweeps. Every node of a sweep is independent, so the sweep vectorises,
+//    and a sweep contracts the error by rho: the bound is rho/(1 − rho)·(last
+//    change).
+//  - otherwise (long fluid steps, sub-cycling, high permeability): conjugate
+//    gradients preconditioned by the diagonal. The system D·(I − J) is
+//    symmetric positive definite; its iterations grow with sqrt of the
+//    condition number (1 + rho)/(1 − rho) where Jacobi's grow with 1/(1 − rho).
+// Returns false (p unspecified) when neither converged within its budget.
 bool FluidSolver::relax_implicit(const FluidGrid& g, const FluidCoefficients& c, bool drained,
                                  double p_bottom, double dt, std::vector<double>& p) {
     const int nx = g.nx, first = drained ? nx : 0, n = g.size(), m = n - first;
-    for (auto* v : {&b_, &ae_, &aw_, &an_, &as_}) v->resize(n);
+    for (auto* v : {&b_, &ae_, &aw_, &an_, &as_, &diagonal_}) v->resize(n);
     // Padded by nx zeros on both sides (the flat stencil's out-of-grid
     // neighbours have zero coefficients): the old pressure and two iterates of
     // the increment (0 on a Dirichlet row).
     for (auto* v : {&padded_old_, &iterate_, &next_}) v->assign(n + 2 * nx, 0.0);
-    double* ratio = next_.data();  // scratch until the sweeps start
+    double* ratio = next_.data();  // scratch until the iterations start
     scaled_stencil_columns(m, 1.0 / dt, c.storage.data() + first, c.q.data() + first,
                            c.s.data() + first, tx_.data() + first, txl_.data() + first,
                            tz_.data() + first, tzd_.data() + first, b_.data() + first,
                            ae_.data() + first, aw_.data() + first, an_.data() + first,
-                           as_.data() + first, ratio);
+                           as_.data() + first, ratio, diagonal_.data() + first);
     const double rho = max_abs(m, ratio);
-    if (!(rho < kIterativeDominance)) return false;
+    if (!(rho < 1.0)) return false;  // no storage: leave it to the direct solver
     std::fill(next_.begin(), next_.end(), 0.0);
     std::copy(old_.begin(), old_.end(), padded_old_.begin() + nx);
     const double* old = padded_old_.data() + nx;
-    double* cur = iterate_.data() + nx;
-    double* nxt = next_.data() + nx;
-    // At the row ends (periodic neighbours): node k's stencil sum Σ_f a_f·v_nb,
-    // and the flow Σ_f a_f·(v_nb − v_k).
-    auto neighbours = [&](int k, int row) {
-        return std::pair<int, int>{k == row ? row + nx - 1 : k - 1,
-                                   k == row + nx - 1 ? row : k + 1};
-    };
-    auto periodic_sum = [&](int k, int row, const double* v) {
-        const auto [left, right] = neighbours(k, row);
-        return ae_[k] * v[right] + aw_[k] * v[left] + an_[k] * v[k + nx] + as_[k] * v[k - nx];
-    };
-    auto periodic_flow = [&](int k, int row, const double* v) {
-        const auto [left, right] = neighbours(k, row);
-        return ae_[k] * (v[right] - v[k]) + aw_[k] * (v[left] - v[k]) +
-               an_[k] * (v[k + nx] - v[k]) + as_[k] * (v[k - nx] - v[k]);
-    };
     row_ends_.clear();
     for (int row = first; row < n; row += nx) row_ends_.push_back({b_[row], b_[row + nx - 1]});
     add_flow_columns(m, nx, ae_.data() + first, aw_.data() + first, an_.data() + first,
                      as_.data() + first, old + first, b_.data() + first);
     for (int row = first, r = 0; row < n; row += nx, ++r) {
-        b_[row] = row_ends_[r].first + periodic_flow(row, row, old);
-        b_[row + nx - 1] = row_ends_[r].second + periodic_flow(row + nx - 1, row, old);
+        b_[row] = row_ends_[r].first + periodic_flow(nx, row, row, old);
+        b_[row + nx - 1] = row_ends_[r].second + periodic_flow(nx, row + nx - 1, row, old);
     }
+    // The first Jacobi iterate from d = 0 is b: the step's increment to within rho.
     const double scale = std::max(std::abs(p_bottom), max_abs(m, old + first));
+    const double tolerance =
+        std::max(kRoundingTolerance * scale, kIncrementTolerance * max_abs(m, b_.data() + first));
+    double* increment = nullptr;
+    const int used = rho < kIterativeDominance
+                         ? jacobi_sweeps(nx, first, n, rho, tolerance, increment)
+                         : conjugate_gradients(nx, first, n, rho, tolerance, increment);
+    if (used < 0) return false;
+    conserve_mass(g, c, drained, p_bottom, dt, old, increment);
+    for (int k = first; k < n; ++k) p[k] = old[k] + increment[k];  // P' rounded once
+    ++iterative_solves_;
+    sweeps_ += used;
+    return true;
+}
+
+// At a row's two ends (periodic neighbours): node k's stencil sum Σ_f a_f·v_nb
+// and its flow Σ_f a_f·(v_nb − v_k); the flat column loops get these wrong.
+double FluidSolver::periodic_sum(int nx, int k, int row, const double* v) const {
+    const int left = k == row ? row + nx - 1 : k - 1, right = k == row + nx - 1 ? row : k + 1;
+    return ae_[k] * v[right] + aw_[k] * v[left] + an_[k] * v[k + nx] + as_[k] * v[k - nx];
+}
+
+double FluidSolver::periodic_flow(int nx, int k, int row, const double* v) const {
+    const int left = k == row ? row + nx - 1 : k - 1, right = k == row + nx - 1 ? row : k + 1;
+    return ae_[k] * (v[right] - v[k]) + aw_[k] * (v[left] - v[k]) + an_[k] * (v[k + nx] - v[k]) +
+           as_[k] * (v[k - nx] - v[k]);
+}
+
+// Jacobi sweeps from d = 0 on b_ and the stencil; returns the sweep count (−1
+// if kMaxSweeps did not converge) and points `increment` at the result.
+int FluidSolver::jacobi_sweeps(int nx, int first, int n, double rho, double tolerance,
+                               double*& increment) {
+    const int m = n - first;
+    double* cur = iterate_.data() + nx;
+    double* nxt = next_.data() + nx;
     const double bound_factor = rho / (1.0 - rho);
-    double tolerance = kRoundingTolerance * scale;
     for (int sweep = 0; sweep < kMaxSweeps; ++sweep) {
         jacobi_columns(m, nx, b_.data() + first, ae_.data() + first, aw_.data() + first,
                        an_.data() + first, as_.data() + first, cur + first, nxt + first);
         for (int row = first; row < n; row += nx)
-            for (int k : {row, row + nx - 1}) nxt[k] = b_[k] + periodic_sum(k, row, cur);
+            for (int k : {row, row + nx - 1}) nxt[k] = b_[k] + periodic_sum(nx, k, row, cur);
         const double change = max_abs_difference(m, nxt + first, cur + first);
         std::swap(cur, nxt);
-        // The first sweep gives the step's increment to within rho.
-        if (sweep == 0) tolerance = std::max(tolerance, kIncrementTolerance * change);
         if (bound_factor * change <= tolerance) {
-            conserve_mass(g, c, drained, p_bottom, dt, old, cur);
-            for (int k = first; k < n; ++k) p[k] = old[k] + cur[k];  // P' rounded once
-            ++iterative_solves_;
-            sweeps_ += sweep + 1;
-            return true;
+            increment = cur;
+            return sweep + 1;
         }
     }
-    return false;
+    return -1;
+}
+
+// Preconditioned conjugate gradients on D·(I − J)·d = D·b from d = 0, in the
+// scaled variables: z = b − (I − J)·d is the preconditioned residual, and the
+// inner products are weighted by the diagonal D. Returns the iteration count
+// (−1 if kMaxConjugateIterations did not converge).
+int FluidSolver::conjugate_gradients(int nx, int first, int n, double rho, double tolerance,
+                                     double*& increment) {
+    const int m = n - first;
+    for (auto* v : {&residual_, &direction_, &product_}) v->assign(n + 2 * nx, 0.0);
+    double* d = iterate_.data() + nx;  // 0
+    double* z = residual_.data() + nx;
+    double* dir = direction_.data() + nx;
+    double* w = product_.data() + nx;
+    const double* diag = diagonal_.data();
+    std::copy(b_.begin() + first, b_.end(), z + first);
+    std::copy(z + first, z + n, dir + first);
+    double rz = weighted_dot(m, diag + first, z + first, z + first);
+    const double bound_factor = 1.0 / (1.0 - rho);
+    for (int it = 0; it < kMaxConjugateIterations; ++it) {
+        if (bound_factor * max_abs(m, z + first) <= tolerance) {
+            increment = d;
+            return it;
+        }
+        scaled_matrix_columns(m, nx, ae_.data() + first, aw_.data() + first, an_.data() + first,
+                              as_.data() + first, dir + first, w + first);
+        for (int row = first; row < n; row += nx)
+            for (int k : {row, row + nx - 1}) w[k] = dir[k] - periodic_sum(nx, k, row, dir);
+        const double curvature = weighted_dot(m, diag + first, dir + first, w + first);
+        if (!(curvature > 0)) return -1;
+        const double alpha = rz / curvature;
+        for (int k = first; k < n; ++k) {
+            d[k] += alpha * dir[k];
+            z[k] -= alpha * w[k];
+        }
+        const double rz_next = weighted_dot(m, diag + first, z + first, z + first);
+        const double beta = rz_next / rz;
+        rz = rz_next;
+        for (int k = first; k < n; ++k) dir[k] = z[k] + beta * dir[k];
+    }
+    return -1;
 }
 
 // The sweeps stop at a tolerance; what they leave is a residual whose sum over

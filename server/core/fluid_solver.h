@@ -64,6 +64,10 @@ class FluidSolver {
                        double dt, const double* old, double* increment) const;
     bool relax_implicit(const FluidGrid& grid, const FluidCoefficients& c, bool drained,
                         double p_bottom, double dt, std::vector<double>& p);
+    int jacobi_sweeps(int nx, int first, int n, double rho, double tolerance, double*& increment);
+    int conjugate_gradients(int nx, int first, int n, double rho, double tolerance, double*& increment);
+    double periodic_sum(int nx, int k, int row, const double* v) const;
+    double periodic_flow(int nx, int k, int row, const double* v) const;
     void solve_direct(const FluidGrid& grid, const FluidCoefficients& c, bool drained,
                       double p_bottom, double dt, std::vector<double>& p);
 
@@ -78,6 +82,9 @@ class FluidSolver {
     // increment, far cheaper than a refactorisation: d_k = b_k + Σ a·d_nb
     // (east, west, north, south); the padded old pressure and two iterates.
     std::vector<double> b_, ae_, aw_, an_, as_, padded_old_, iterate_, next_;
+    // Conjugate gradients: the diagonal c_k/dt + Σ_f T_f, the preconditioned
+    // residual, the search direction and the matrix applied to it (padded).
+    std::vector<double> diagonal_, residual_, direction_, product_;
     std::vector<std::pair<double, double>> row_ends_;  // b at each row's two ends
     std::vector<int> diag_, right_, up_;               // value offsets of each unknown's entries
     int pattern_nx_ = -1, pattern_nz_ = -1;

@@ -13,6 +13,10 @@ struct FluidState {
     std::vector<double> porosity_2d;  // 2D porosity at the nodes, from the last fluid step
     int nx = 0, nz = 0;               // grid shape the vectors belong to
     double height = 0;                // grid height at the last fluid step [d̄] (rows stretch)
+    // The pressure-gradient force on each interior grain from the last fluid
+    // step, indexed by grain id (ids survive the re-sorting of the grains), held
+    // until the next fluid step [m̄·d̄/t0²]. Empty: computed afresh at the next step.
+    std::vector<double> grain_fx, grain_fz;
 
     bool empty() const { return pressure.empty(); }
 
@@ -30,6 +34,8 @@ struct FluidState {
         visit("pressure", self.pressure);
         visit("porosity", self.porosity);
         visit("porosity_2d", self.porosity_2d);
+        visit("grain_fx", self.grain_fx);
+        visit("grain_fz", self.grain_fz);
     }
 };
 

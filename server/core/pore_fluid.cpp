@@ -17,12 +17,14 @@ double layer_height(const FluidGrid& grid, const TopWall& wall) {
 }  // namespace
 
 // −V/(1 − phi)·grad P at each interior grain, from its cell's row of the table
-// (gradient of the bilinear interpolant of P, bilinear phi). A free function on
-// raw columns so that GCC vectorises it (gathers from the table).
+// (gradient of the bilinear interpolant of P, bilinear phi), added to the
+// grain's force and kept by grain id. A free function on raw columns so that
+// GCC vectorises it (gathers from the table, scatters by id).
 void PoreFluid::grain_force_columns(int n, const Cell* __restrict cells, const int* __restrict cell,
                                     const double* __restrict fx, const double* __restrict fz,
-                                    const double* __restrict volume, double* __restrict gfx,
-                                    double* __restrict gfz) {
+                                    const double* __restrict volume, const std::int32_t* __restrict id,
+                                    double* __restrict gfx, double* __restrict gfz,
+                                    double* __restrict held_fx, double* __restrict held_fz) {
     for (int q = 0; q < n; ++q) {
         const Cell& c = cells[cell[q]];
         const double sx = fx[q], sz = fz[q];
@@ -33,8 +35,21 @@ void PoreFluid::grain_force_columns(int n, const Cell* __restrict cells, const i
         const double factor = volume[q] / (1.0 - phi_at);
         gfx[q] -= factor * dpdx;
         gfz[q] -= factor * dpdz;
+        held_fx[id[q]] = -(factor * dpdx);
+        held_fz[id[q]] = -(factor * dpdz);
     }
 }
+
+namespace {
+// Adds the forces kept by grain id to the grains in their present order.
+void add_by_id(int n, const std::int32_t* __restrict id, const double* __restrict held_fx,
+               const double* __restrict held_fz, double* __restrict gfx, double* __restrict gfz) {
+    for (int q = 0; q < n; ++q) {
+        gfx[q] += held_fx[id[q]];
+        gfz[q] += held_fz[id[q]];
+    }
+}
+}  // namespace
 
 PoreFluid::PoreFluid(const Scene& scene, const Grains& grains, const TopWall& wall,
                      double box_length, const FluidState& restored)
@@ -54,6 +69,9 @@ PoreFluid::PoreFluid(const Scene& scene, const Grains& grains, const TopWall& wa
             restored.porosity.size() != restored.pressure.size() ||
             restored.porosity_2d.size() != restored.pressure.size())
             throw std::invalid_argument("restored fluid state does not match its grid shape");
+        if (restored.grain_fx.size() != restored.grain_fz.size() ||
+            (!restored.grain_fx.empty() && static_cast<int>(restored.grain_fx.size()) != grains.size()))
+            throw std::invalid_argument("restored fluid state's held grain forces do not match the grains");
         state_ = restored;
         grid_.height = restored.height;
         update_coefficients(wall);
@@ -69,7 +87,8 @@ void PoreFluid::reset(const Grains& grains, const TopWall& wall, double p) {
                              spec_.spacing);
     locate_grains(grid_, grains, stencils_);
     deposit_grains(grid_, grains, wall, stencils_, deposit_);
-    stencils_fresh_ = false;
+    state_.grain_fx.clear();  // the next step pushes afresh
+    state_.grain_fz.clear();
     state_.nx = grid_.nx;
     state_.nz = grid_.nz;
     state_.height = grid_.height;
@@ -102,7 +121,7 @@ void PoreFluid::advance(const Grains& grains, const TopWall& wall, double p_bott
     grid_.height = layer_height(grid_, wall);  // the rows stretch with the top wall
     state_.height = grid_.height;
     locate_grains(grid_, grains, stencils_);
-    stencils_fresh_ = true;  // the grains have not moved before add_forces
+    stencils_fresh_ = true;  // the grains do not move before add_forces
     deposit_grains(grid_, grains, wall, stencils_, deposit_);
     state_.porosity = deposit_.phi;
     state_.porosity_2d = deposit_.phi2;
@@ -151,19 +170,34 @@ void PoreFluid::build_cell_table() {
 
 void PoreFluid::apply(Grains& grains, TopWall& wall, const Loads& loads, double, double dt,
                       long step) {
-    if (step % spec_.n_f == 0) advance(grains, wall, loads.p_inj, spec_.n_f * dt);
-    add_forces(grains, wall);
+    if (step % spec_.n_f == 0) {
+        advance(grains, wall, loads.p_inj, spec_.n_f * dt);
+        add_forces(grains, wall);
+    } else if (state_.grain_fx.empty()) {
+        add_forces(grains, wall);  // a fresh or restarted fluid: push at once
+    } else {
+        add_held_forces(grains);
+    }
 }
 
 void PoreFluid::add_forces(Grains& g, TopWall& wall) {
     if (!stencils_fresh_) locate_grains(grid_, g, stencils_);
     stencils_fresh_ = false;
+    // Ids run over 0 .. size−1 (Grains::add); wall grains' entries stay 0.
+    state_.grain_fx.assign(g.size(), 0.0);
+    state_.grain_fz.assign(g.size(), 0.0);
     grain_force_columns(g.n_interior, cells_.data(), stencils_.k00.data(), stencils_.fx.data(),
-                        stencils_.fz.data(), stencils_.volume.data(), g.fx.data(), g.fz.data());
+                        stencils_.fz.data(), stencils_.volume.data(), g.id.data(), g.fx.data(), g.fz.data(),
+                        state_.grain_fx.data(), state_.grain_fz.data());
     const auto& p = state_.pressure;
     double top = 0.0;
     for (int i = 0; i < grid_.nx; ++i) top += p[grid_.index(i, grid_.nz - 1)];
     wall.fluid_fz = top * grid_.dx();  // P at the face × l × d̄ of depth
+}
+
+void PoreFluid::add_held_forces(Grains& g) const {
+    add_by_id(g.n_interior, g.id.data(), state_.grain_fx.data(), state_.grain_fz.data(), g.fx.data(),
+              g.fz.data());
 }
 
 double PoreFluid::explicit_limit() const {

@@ -1,9 +1,11 @@
 #pragma once
 // The pore fluid of a wet scene (SPEC §4): a Coupling that, every n_f DEM
-// steps, maps the grains onto the FluidGrid and advances the excess pore
-// pressure, and at every step pushes back on the grains (−V_i/(1−phi)·grad P at
-// each centre) and on the top wall (P at its face × l × d̄). docs/fluid.md has
-// the scheme. A dry world never constructs one.
+// steps, maps the grains onto the FluidGrid, advances the excess pore pressure
+// and pushes back on the grains (−V_i/(1−phi)·grad P at each centre) and on the
+// top wall (P at its face × l × d̄). Between two fluid steps both the pressure
+// and these forces are held: the two phases exchange every n_f steps.
+// docs/fluid.md has the scheme. A dry world never constructs one.
+#include <cstdint>
 #include <vector>
 
 #include "core/fluid_grid.h"
@@ -27,8 +29,12 @@ class PoreFluid : public Coupling {
 
     // One fluid step of length dt_fluid with the reservoir at p_bottom.
     void advance(const Grains& grains, const TopWall& wall, double p_bottom, double dt_fluid);
-    // Adds the pressure-gradient forces to the interior grains and sets wall.fluid_fz.
+    // Adds the pressure-gradient forces of the current pressure at the grains'
+    // current positions to the interior grains, holds them for the steps up to
+    // the next fluid step, and sets wall.fluid_fz.
     void add_forces(Grains& grains, TopWall& wall);
+    // Adds the held forces (a step between two fluid steps).
+    void add_held_forces(Grains& grains) const;
     // Uniform pressure p on a grid rebuilt for the current layer (start of an experiment).
     void reset(const Grains& grains, const TopWall& wall, double p);
 
@@ -60,8 +66,9 @@ class PoreFluid : public Coupling {
 
     static void grain_force_columns(int n, const Cell* __restrict cells, const int* __restrict cell,
                                     const double* __restrict fx, const double* __restrict fz,
-                                    const double* __restrict volume, double* __restrict gfx,
-                                    double* __restrict gfz);
+                                    const double* __restrict volume, const std::int32_t* __restrict id,
+                                    double* __restrict gfx, double* __restrict gfz,
+                                    double* __restrict held_fx, double* __restrict held_fz);
 
     FluidSpec spec_;
     const PermeabilityLaw* law_;
