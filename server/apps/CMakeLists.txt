@@ -17,3 +17,8 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/service_bench_main.cpp AND TARGET gouge_se
     add_executable(gouge-service-bench service_bench_main.cpp)
     target_link_libraries(gouge-service-bench PRIVATE gouge_service)
 endif()
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fluid_interval_main.cpp)
+    add_executable(gouge-fluid-interval fluid_interval_main.cpp)
+    target_link_libraries(gouge-fluid-interval PRIVATE gouge_core gouge_io)
+endif()

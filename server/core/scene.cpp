@@ -271,6 +271,8 @@ std::uint64_t preparation_hash(const Scene& s) {
 }
 
 namespace {
+constexpr int kBenchmarkFluidInterval = 4;
+
 std::string benchmark_scene(int interior, double tau_over_sigma_n, const std::string& name) {
     // Contact law and time step of the LAMMPS peer benchmark (shared/peers/lammps):
     // kt = 2/7 kn, restitution 0.7, dt = t0/25, skin 0.2.
@@ -308,14 +310,18 @@ std::optional<std::string> builtin_scene_json(const std::string& name) {
     // the default k_c = 3e-6 d̄² (3e-10 m²), for which the diffusion time is about
     // 1% of the momentum time zeta_v (docs/fluid.md, with lambda ≈ 110 t0 measured
     // on dry-4k-sliding). P_inj = 0, so that the effective stress, and with it the
-    // grain dynamics, is that of the dry benchmark.
+    // grain dynamics, is that of the dry benchmark. The fluid steps every
+    // kBenchmarkFluidInterval DEM steps: 0.16 t0, a quarter of the diffusion time
+    // across one grid cell (Delta²/D ≈ 0.57 t0) and 1/1500 of the layer's
+    // (docs/decisions.md: why, and what it changes).
     static const std::map<std::string, int> wet_sizes = {{"wet-1k", 1000}, {"wet-4k", 4000}, {"wet-16k", 16000}};
     for (const auto& [base, n] : wet_sizes) {
         for (const bool sliding : {false, true}) {
             const std::string full = sliding ? base + "-sliding" : base;
             if (name != full) continue;
             nlohmann::json j = nlohmann::json::parse(benchmark_scene(n, sliding ? 0.35 : 0.2, name));
-            j["fluid"] = {{"k_c", 3.0e-6}, {"permeability", "carman_kozeny"}, {"solver", "implicit"}};
+            j["fluid"] = {{"k_c", 3.0e-6}, {"permeability", "carman_kozeny"}, {"solver", "implicit"},
+                          {"n_f", kBenchmarkFluidInterval}};
             return j.dump();
         }
     }

@@ -117,9 +117,9 @@ TEST(FluidCoupling, ContactsCarryEffectiveStress) {
 // the sums' rounding error (the signed sums themselves nearly cancel whenever
 // the top wall's velocity crosses zero). The solver's global mass correction
 // makes this independent of its sweep tolerance.
-TEST(FluidCoupling, SealedLayerConservesFluidMass) {
+void check_sealed_layer_conserves_mass(int n_f, double k_c) {
     nlohmann::json j = small_scene(0.45);
-    j["fluid"] = {{"k_c", 5e-9}};
+    j["fluid"] = {{"k_c", k_c}, {"n_f", n_f}};
     World world = prepared(j);
     PoreFluid* fluid = world.mutable_pore_fluid();
     ASSERT_NE(fluid, nullptr);
@@ -133,13 +133,58 @@ TEST(FluidCoupling, SealedLayerConservesFluidMass) {
         const double imbalance = std::abs(b.storage_rate - b.stretching + b.solid_source);
         worst = std::max(worst, imbalance / size);
         largest = std::max(largest, std::abs(b.solid_source));
-        ASSERT_LT(imbalance, 1e-12 * size) << "fluid step " << s;
+        ASSERT_LT(imbalance, 1e-12 * size) << "step " << s;
     }
+    const FluidSolver& solver = fluid->solver();
     std::printf(
-        "conservation over %ld steps: worst relative imbalance %.3g (largest |sum div u_s| %.3g), "
-        "slip %.3g\n",
-        steps, worst, largest, observe(world).slip);
+        "conservation, n_f = %d, k_c = %g: %ld steps, worst relative imbalance %.3g (largest |sum div u_s| "
+        "%.3g), slip %.3g; %ld matrix-free solves (%.1f iterations each), %ld factorisations\n",
+        n_f, k_c, steps, worst, largest, observe(world).slip, solver.iterative_solves(),
+        solver.sweeps() / std::max(1.0, double(solver.iterative_solves())), solver.factorisations());
     EXPECT_GT(largest, 0.0);
+}
+
+TEST(FluidCoupling, SealedLayerConservesFluidMass) { check_sealed_layer_conserves_mass(1, 5e-9); }
+
+// The same, sub-cycled (n_f = 4) and permeable (k_c = 3e-4 d̄²): the fluid
+// steps are past the Jacobi threshold, so every one is solved by conjugate
+// gradients (about 44 iterations each).
+TEST(FluidCoupling, SubcycledSealedLayerConservesFluidMass) { check_sealed_layer_conserves_mass(4, 3e-4); }
+
+// Sub-cycling (n_f = 4): between two fluid steps each grain gets exactly the
+// pressure force of the last fluid step, found by its id however the grains
+// were re-sorted and moved since; the next fluid step computes them afresh.
+TEST(FluidCoupling, SubcycledForcesAreHeldByGrainId) {
+    nlohmann::json j = small_scene(0.3);
+    j["fluid"] = {{"k_c", 1e-8}, {"n_f", 4}, {"p_initial", 0.0}};
+    j["load"]["p_inj"] = 0.5e-3;
+    World world = prepared(j);
+    world.run(40);  // the injection front builds a gradient
+    PoreFluid* fluid = world.mutable_pore_fluid();
+    ASSERT_NE(fluid, nullptr);
+    Grains g = world.grains();
+    TopWall wall = world.top_wall();
+    const double l = world.scene().box_length();
+    auto forces_by_id = [&](long step) {
+        std::fill(g.fx.begin(), g.fx.end(), 0.0);
+        std::fill(g.fz.begin(), g.fz.end(), 0.0);
+        fluid->apply(g, wall, world.loads(), l, world.dt(), step);
+        std::vector<std::pair<double, double>> by_id(g.size());
+        for (int i = 0; i < g.n_interior; ++i) by_id[g.id[i]] = {g.fx[i], g.fz[i]};
+        return by_id;
+    };
+    const auto fresh = forces_by_id(400);  // 400 % n_f == 0: a fluid step
+    double largest = 0;
+    for (const auto& [fx, fz] : fresh) largest = std::max(largest, std::hypot(fx, fz));
+    EXPECT_GT(largest, 0.0);
+
+    std::vector<std::int32_t> reversed(g.n_interior);
+    for (int i = 0; i < g.n_interior; ++i) reversed[i] = g.n_interior - 1 - i;
+    g.permute_prefix(reversed);
+    for (int i = 0; i < g.n_interior; ++i) g.x[i] += 0.3;  // off the positions of the fluid step
+    EXPECT_EQ(forces_by_id(401), fresh);
+    EXPECT_EQ(forces_by_id(403), fresh);
+    EXPECT_NE(forces_by_id(404), fresh);  // the next fluid step: new positions, new pressure
 }
 
 // Export, restore into a new world, and continue: bit-identical.

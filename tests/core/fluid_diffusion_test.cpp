@@ -50,6 +50,9 @@ FluidCoefficients coefficients(const FluidGrid& g) {
 struct CurveError {
     double max_error;      // max |P_top − series| / P_inj over t in (0, 3τ]
     double tau_fit_error;  // relative error of the fitted late-time constant
+    long steps = 0;
+    long iterative_solves = 0;  // steps solved matrix-free (Jacobi or conjugate gradients)
+    long factorisations = 0;    // steps solved by LDLT
 };
 
 CurveError run(FluidScheme scheme, double dt, bool direct_only = false) {
@@ -74,7 +77,8 @@ CurveError run(FluidScheme scheme, double dt, bool direct_only = false) {
         if (t2 == 0 && t >= 2.5 * kTau) t2 = t, y2 = std::log(1 - top);
     }
     const double tau_fit = -(t2 - t1) / (y2 - y1);
-    return {worst, std::abs(tau_fit / kTau - 1)};
+    return {worst, std::abs(tau_fit / kTau - 1), steps, solver.iterative_solves(),
+            solver.factorisations()};
 }
 
 // Tolerance: 2% of P_inj over the whole curve and 2% on the time constant
@@ -132,6 +136,56 @@ TEST(FluidDiffusion, ImplicitIsStableFarAboveTheExplicitLimit) {
         kTau / dt, e.max_error, e.tau_fit_error);
     EXPECT_LT(e.max_error, 0.05);
     EXPECT_LT(e.tau_fit_error, 0.05);
+}
+
+// Five times the explicit limit: the dominance rho = 5/6 is past the Jacobi
+// threshold (0.5), so every step is solved by conjugate gradients (checked),
+// and the curve meets the same 2% as the other solvers.
+TEST(FluidDiffusion, ConjugateGradientsMatchSeriesSolution) {
+    const FluidGrid g = grid();
+    const double dt = 5 * FluidSolver::explicit_limit(g, coefficients(g), true);
+    const CurveError e = run(FluidScheme::implicit, dt);
+    std::printf("implicit (CG) dt = tau/%.0f: max error %.3g, time constant error %.3g, %ld of %ld steps by CG\n",
+                kTau / dt, e.max_error, e.tau_fit_error, e.iterative_solves, e.steps);
+    EXPECT_EQ(e.iterative_solves, e.steps);
+    EXPECT_EQ(e.factorisations, 0);
+    EXPECT_LT(e.max_error, 0.02);
+    EXPECT_LT(e.tau_fit_error, 0.02);
+}
+
+// Step by step against the direct solve from the same pressure, on a
+// non-uniform permeability (a factor 10 between neighbouring columns) at 20×
+// the explicit limit (rho ≈ 0.95). The iteration stops on the proven bound
+// |error| ≤ 1e-5·max|b| and |b| ≤ (1 + rho)·max|increment|, so it is held to
+// 1e-4 of the step's largest increment (5× that bound: the mass shift after
+// the iteration may move the error by as much again).
+TEST(FluidDiffusion, ConjugateGradientsAgreeWithTheDirectSolveStepByStep) {
+    const FluidGrid g = grid();
+    FluidCoefficients c = coefficients(g);
+    for (int j = 0; j < g.nz; ++j)
+        for (int i = 0; i < g.nx; i += 2) c.k[g.index(i, j)] = 10 * kK;
+    const double dt = 20 * FluidSolver::explicit_limit(g, c, true);
+    FluidSolver iterative, direct;
+    direct.set_direct_only(true);
+    std::vector<double> p(g.size(), 0.0);
+    double worst = 0;
+    for (int s = 0; s < 40; ++s) {
+        std::vector<double> by_cg = p, by_ldlt = p;
+        iterative.step(g, c, FluidScheme::implicit, true, 1.0, dt, by_cg);
+        direct.step(g, c, FluidScheme::implicit, true, 1.0, dt, by_ldlt);
+        double increment = 0, error = 0;
+        for (int k = 0; k < g.size(); ++k) {
+            increment = std::max(increment, std::abs(by_ldlt[k] - p[k]));
+            error = std::max(error, std::abs(by_cg[k] - by_ldlt[k]));
+        }
+        ASSERT_LE(error, 1e-4 * increment) << "step " << s;
+        worst = std::max(worst, error / increment);
+        p = by_ldlt;
+    }
+    std::printf("CG against LDLT at 20x the explicit limit: worst error %.3g of the increment, %ld CG solves, "
+                "%ld iterations\n", worst, iterative.iterative_solves(), iterative.sweeps());
+    EXPECT_EQ(iterative.iterative_solves(), 40);
+    EXPECT_EQ(iterative.factorisations(), 0);
 }
 
 }  // namespace
