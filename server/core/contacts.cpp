@@ -5,67 +5,113 @@
 
 namespace gouge {
 
+namespace {
+// The pairs are done in chunks of rows with at most this many pairs, so the
+// per-pair forces stay in L1 between the two passes.
+constexpr int kChunkPairs = 512;
+
+// Pass 1, the contact law of pairs [0, n) of a chunk: a free function on raw
+// columns with no data-dependent branch (every pair is computed, untouched
+// pairs are masked out by selects), so GCC vectorises it with gathers. A
+// branchy loop is only fast while the branch predictor can remember which
+// pairs touch, which it can for a few thousand grains and not beyond
+// (docs/performance.md): this loop costs the same at any size.
+// Out: the force on i of each pair (fcx, fcz) and its tangential part f_t;
+// the spring is advanced, capped, or forgotten if the pair does not touch.
+// Not inlined: inside its caller GCC loses the parameters' __restrict and
+// does not vectorise.
+__attribute__((noinline)) void pair_force_columns(int n, double box_length, double dt, double k_n, double k_t, double mu_g,
+                        const double* __restrict x, const double* __restrict z, const double* __restrict vx,
+                        const double* __restrict vz, const double* __restrict omega,
+                        const double* __restrict radius, const std::int32_t* __restrict owner,
+                        const std::int32_t* __restrict partner, const double* __restrict damping,
+                        double* __restrict shear, double* __restrict fcx, double* __restrict fcz,
+                        double* __restrict ft) {
+    const double inv_l = 1.0 / box_length;
+    for (int k = 0; k < n; ++k) {
+        const int i = owner[k], j = partner[k];
+        const double dx = periodic_dx(x[i] - x[j], box_length, inv_l);
+        const double dz = z[i] - z[j];
+        const double ri = radius[i], rj = radius[j];
+        const double reach = ri + rj;
+        const double r2 = dx * dx + dz * dz;
+        const bool touching = r2 < reach * reach;
+        // Unit normal from j to i and tangent t = (-nz, nx).
+        const double r = std::sqrt(r2);
+        const double inv_r = 1.0 / r;
+        const double nx = dx * inv_r, nz = dz * inv_r;
+        // Relative velocity of i's contact point with respect to j's.
+        const double dvx = vx[i] - vx[j], dvz = vz[i] - vz[j];
+        const double v_n = dvx * nx + dvz * nz;
+        const double v_t = -dvx * nz + dvz * nx - (ri * omega[i] + rj * omega[j]);
+        const double f_n = normal_force(k_n, damping[k], reach - r, v_n);
+        // tangential_force() of contact_law.h, with its branch as selects.
+        const double xi = shear[k] + v_t * dt;
+        const double trial = -k_t * xi;
+        const double cap = mu_g * f_n;
+        const bool sliding = std::abs(trial) > cap;  // never with k_t = 0: the quotient is not used
+        const double capped = std::copysign(cap, trial);
+        const double f_t = sliding ? capped : trial;
+        shear[k] = touching ? (sliding ? -capped / k_t : xi) : 0.0;  // a broken contact forgets its spring
+        const double fn_on = touching ? f_n : 0.0, ft_on = touching ? f_t : 0.0;
+        fcx[k] = fn_on * nx - ft_on * nz;
+        fcz[k] = fn_on * nz + ft_on * nx;
+        ft[k] = ft_on;
+    }
+}
+}  // namespace
+
+// Pass 2 adds each chunk's pair forces to both grains, row by row in pair
+// order: the same sums in the same order as a single loop over the rows.
 void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& law, double box_length,
                             double dt) {
     const int n = g.size();
     std::fill(g.fx.begin(), g.fx.end(), 0.0);
     std::fill(g.fz.begin(), g.fz.end(), 0.0);
     std::fill(g.torque.begin(), g.torque.end(), 0.0);
+    if (list.owner.size() != list.partner.size()) index_pair_owners(list);
 
-    const double inv_l = 1.0 / box_length;
-    const double* __restrict x = g.x.data();
-    const double* __restrict z = g.z.data();
-    const double* __restrict vx = g.vx.data();
-    const double* __restrict vz = g.vz.data();
-    const double* __restrict omega = g.omega.data();
     const double* __restrict radius = g.radius.data();
     double* __restrict fx = g.fx.data();
     double* __restrict fz = g.fz.data();
     double* __restrict torque = g.torque.data();
     const std::int32_t* __restrict partner = list.partner.data();
     const std::int32_t* __restrict row_start = list.row_start.data();
-    const double* __restrict damping = list.damping.data();
-    double* __restrict shear = list.shear.data();
+    static thread_local std::vector<double> chunk_fx, chunk_fz, chunk_ft;
 
-    for (int i = 0; i < n; ++i) {
-        const double xi = x[i], zi = z[i], ri = radius[i];
-        const double vxi = vx[i], vzi = vz[i], wi = omega[i];
-        double fxi = 0.0, fzi = 0.0, ti = 0.0;
-        for (int k = row_start[i]; k < row_start[i + 1]; ++k) {
-            const int j = partner[k];
-            const double dx = periodic_dx(xi - x[j], box_length, inv_l);
-            const double dz = zi - z[j];
-            const double reach = ri + radius[j];
-            const double r2 = dx * dx + dz * dz;
-            if (r2 >= reach * reach) {
-                shear[k] = 0.0;  // the contact is broken: its spring is forgotten
-                continue;
-            }
-            // Unit normal from j to i and tangent t = (-nz, nx).
-            const double r = std::sqrt(r2);
-            const double inv_r = 1.0 / r;
-            const double nx = dx * inv_r, nz = dz * inv_r;
-            const double overlap = reach - r;
-            // Relative velocity of i's contact point with respect to j's.
-            const double dvx = vxi - vx[j], dvz = vzi - vz[j];
-            const double v_n = dvx * nx + dvz * nz;
-            const double v_t = -dvx * nz + dvz * nx - (ri * wi + radius[j] * omega[j]);
-            const double f_n = normal_force(law.k_n, damping[k], overlap, v_n);
-            double xi_spring = shear[k];
-            const double f_t = tangential_force(law.k_t, law.mu_g, f_n, v_t, dt, xi_spring);
-            shear[k] = xi_spring;
-            const double fcx = f_n * nx - f_t * nz;
-            const double fcz = f_n * nz + f_t * nx;
-            fxi += fcx;
-            fzi += fcz;
-            ti -= ri * f_t;
-            fx[j] -= fcx;
-            fz[j] -= fcz;
-            torque[j] -= radius[j] * f_t;
+    for (int first = 0; first < n;) {
+        int last = first + 1;  // rows [first, last): at least one, at most kChunkPairs pairs if more
+        while (last < n && row_start[last + 1] - row_start[first] <= kChunkPairs) ++last;
+        const int k0 = row_start[first], pairs = row_start[last] - k0;
+        if (static_cast<int>(chunk_fx.size()) < pairs) {
+            chunk_fx.resize(pairs);
+            chunk_fz.resize(pairs);
+            chunk_ft.resize(pairs);
         }
-        fx[i] += fxi;
-        fz[i] += fzi;
-        torque[i] += ti;
+        pair_force_columns(pairs, box_length, dt, law.k_n, law.k_t, law.mu_g, g.x.data(), g.z.data(),
+                           g.vx.data(), g.vz.data(), g.omega.data(), radius, list.owner.data() + k0,
+                           partner + k0, list.damping.data() + k0, list.shear.data() + k0, chunk_fx.data(),
+                           chunk_fz.data(), chunk_ft.data());
+        const double* __restrict cfx = chunk_fx.data() - k0;
+        const double* __restrict cfz = chunk_fz.data() - k0;
+        const double* __restrict cft = chunk_ft.data() - k0;
+        for (int i = first; i < last; ++i) {
+            const double ri = radius[i];
+            double fxi = 0.0, fzi = 0.0, ti = 0.0;
+            for (int k = row_start[i]; k < row_start[i + 1]; ++k) {
+                const int j = partner[k];
+                fxi += cfx[k];
+                fzi += cfz[k];
+                ti -= ri * cft[k];
+                fx[j] -= cfx[k];
+                fz[j] -= cfz[k];
+                torque[j] -= radius[j] * cft[k];
+            }
+            fx[i] += fxi;
+            fz[i] += fzi;
+            torque[i] += ti;
+        }
+        first = last;
     }
 }
 

@@ -22,9 +22,16 @@ std::uint64_t pair_key(std::int32_t a, std::int32_t b) {
 bool is_wall(GrainKind k) { return k != GrainKind::interior; }
 }  // namespace
 
-bool NeighbourBuilder::needs_rebuild(const Grains& g) const {
-    return max_displacement_squared(g.size(), box_length_, g.x.data(), g.z.data(), g.x_ref.data(),
-                                    g.z_ref.data()) > 0.25 * skin_ * skin_;
+void index_pair_owners(NeighbourList& list) {
+    const int n = static_cast<int>(list.row_start.size()) - 1;
+    list.owner.resize(list.partner.size());
+    for (int i = 0; i < n; ++i)
+        std::fill(list.owner.begin() + list.row_start[i], list.owner.begin() + list.row_start[i + 1], i);
+}
+
+bool NeighbourBuilder::needs_rebuild(const Grains& g, int first) const {
+    return max_displacement_squared(g.size() - first, box_length_, g.x.data() + first, g.z.data() + first,
+                                    g.x_ref.data() + first, g.z_ref.data() + first) > 0.25 * skin_ * skin_;
 }
 
 void NeighbourBuilder::rebuild(Grains& g, NeighbourList& list, const ContactLaw& law) {
@@ -130,6 +137,7 @@ void NeighbourBuilder::rebuild(Grains& g, NeighbourList& list, const ContactLaw&
 
     // 6. Carry the springs over.
     list.shear.assign(list.partner.size(), 0.0);
+    index_pair_owners(list);
     if (!springs.empty()) {
         for (int i = 0; i < n; ++i)
             for (int k = list.row_start[i]; k < list.row_start[i + 1]; ++k) {

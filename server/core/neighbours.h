@@ -23,6 +23,9 @@ struct NeighbourList : Fields<NeighbourList> {
     std::vector<std::int32_t> partner;
     std::vector<double> shear;            // tangential spring xi [d̄]
     std::vector<double> damping;          // gamma_n·sqrt(k_n·m_ij)
+    // owner[k]: the row i of pair k, derived from row_start (not stored): lets
+    // the contact law run as one flat, vectorised loop over pairs.
+    std::vector<std::int32_t> owner;
     long builds = 0;
 
     int pairs() const { return static_cast<int>(partner.size()); }
@@ -40,8 +43,9 @@ public:
     NeighbourBuilder(double box_length, double skin, double max_diameter)
         : box_length_(box_length), skin_(skin), max_diameter_(max_diameter) {}
 
-    // True when some grain moved more than skin/2 since the last build.
-    bool needs_rebuild(const Grains& g) const;
+    // True when some grain from index `first` on moved more than skin/2 since
+    // the last build.
+    bool needs_rebuild(const Grains& g, int first = 0) const;
 
     // Re-sorts interior grains by cell, wraps them into [0, l), rebuilds the
     // list and carries every nonzero tangential spring over to its pair.
@@ -56,6 +60,11 @@ private:
     // Scratch kept between builds to avoid reallocation.
     std::vector<std::int32_t> cell_of_, cell_start_, cell_items_, order_;
 };
+
+// Fills list.owner (the row of each pair) from row_start. The builder does it
+// at every build; compute_contact_forces does it when the sizes disagree (a
+// list restored from a file).
+void index_pair_owners(NeighbourList& list);
 
 // Shortest periodic image of a separation along x.
 inline double periodic_dx(double dx, double box_length, double inv_box_length) {
