@@ -80,9 +80,11 @@ int main(int argc, char** argv) {
         if (json) {
             std::printf("{\"scene\": \"%s\", \"grains\": %d, \"interior_grains\": %d, \"steps\": %ld, "
                         "\"wall_s\": %.6f, \"grain_steps_per_s\": %.6e, \"wall_velocity_end\": %.6e, "
-                        "\"neighbour_builds\": %ld, \"peak_rss_bytes_per_grain\": %.1f, \"stages\": {",
+                        "\"neighbour_builds\": %ld, \"peak_rss_bytes_per_grain\": %.1f, \"state_hash\": \"%016llx\", "
+                        "\"stages\": {",
                         scene.name.c_str(), grains, world.grains().n_interior, steps, wall_s, rate, o.velocity,
-                        world.neighbours().builds, peak_rss_bytes() / grains);
+                        world.neighbours().builds, peak_rss_bytes() / grains,
+                        static_cast<unsigned long long>(world.state_hash()));
             for (int s = 0; s < static_cast<int>(gouge::Stage::count); ++s)
                 std::printf("%s\"%s\": %.4f", s ? ", " : "", gouge::stage_name(static_cast<gouge::Stage>(s)),
                             timer.seconds(static_cast<gouge::Stage>(s)) / wall_s);

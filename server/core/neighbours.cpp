@@ -29,9 +29,9 @@ void index_pair_owners(NeighbourList& list) {
         std::fill(list.owner.begin() + list.row_start[i], list.owner.begin() + list.row_start[i + 1], i);
 }
 
-bool NeighbourBuilder::needs_rebuild(const Grains& g, int first) const {
-    return max_displacement_squared(g.size() - first, box_length_, g.x.data() + first, g.z.data() + first,
-                                    g.x_ref.data() + first, g.z_ref.data() + first) > 0.25 * skin_ * skin_;
+bool NeighbourBuilder::needs_rebuild(const Grains& g) const {
+    return max_displacement_squared(g.size(), box_length_, g.x.data(), g.z.data(), g.x_ref.data(),
+                                    g.z_ref.data()) > 0.25 * skin_ * skin_;
 }
 
 void NeighbourBuilder::rebuild(Grains& g, NeighbourList& list, const ContactLaw& law) {

@@ -43,9 +43,8 @@ public:
     NeighbourBuilder(double box_length, double skin, double max_diameter)
         : box_length_(box_length), skin_(skin), max_diameter_(max_diameter) {}
 
-    // True when some grain from index `first` on moved more than skin/2 since
-    // the last build.
-    bool needs_rebuild(const Grains& g, int first = 0) const;
+    // True when some grain moved more than skin/2 since the last build.
+    bool needs_rebuild(const Grains& g) const;
 
     // Re-sorts interior grains by cell, wraps them into [0, l), rebuilds the
     // list and carries every nonzero tangential spring over to its pair.

@@ -62,15 +62,14 @@ PoreFluid* World::mutable_pore_fluid() { return dynamic_cast<PoreFluid*>(couplin
 
 // One velocity-Verlet step; each stage is timed (gouge-bench prints the shares).
 void World::step() {
-    int moved = 0;  // interior grains past half the skin since the last build
     {
         StageTimer::Scope t(timer_, Stage::integrate);
-        moved = kick_and_drift(0.5 * dt_);
+        kick(0.5 * dt_);
+        drift();
     }
     {
         StageTimer::Scope t(timer_, Stage::neighbours);
-        if (moved > 0 || builder_.needs_rebuild(grains_, grains_.n_interior))
-            builder_.rebuild(grains_, list_, law_);
+        if (builder_.needs_rebuild(grains_)) builder_.rebuild(grains_, list_, law_);
     }
     {
         StageTimer::Scope t(timer_, Stage::contacts);
@@ -103,23 +102,15 @@ void World::kick(double half_dt) {
     }
 }
 
-// The first half-kick and the drift in one pass over the interior grains
-// (integrate.h); the top wall body is kicked and moved alike and its grains
-// placed. Returns the interior grains' count past half the skin.
-int World::kick_and_drift(double half_dt) {
+void World::drift() {
+    Grains& g = grains_;
+    drift_columns(g.n_interior, dt_, g.x.data(), g.z.data(), g.theta.data(), g.vx.data(), g.vz.data(),
+                  g.omega.data());
     if (!wall_.held) {
-        wall_.vx += half_dt * wall_.fx / wall_.mass;
-        wall_.vz += half_dt * wall_.fz / wall_.mass;
         wall_.x += dt_ * wall_.vx;
         wall_.z += dt_ * wall_.vz;
     }
     place_top_wall_grains();
-    Grains& g = grains_;
-    const double half_skin = 0.5 * builder_.skin();
-    return kick_drift_columns(g.n_interior, half_dt, dt_, box_length_, half_skin * half_skin, g.vx.data(),
-                              g.vz.data(), g.omega.data(), g.fx.data(), g.fz.data(), g.torque.data(),
-                              g.inv_mass.data(), g.inv_inertia.data(), g.x.data(), g.z.data(), g.theta.data(),
-                              g.x_ref.data(), g.z_ref.data());
 }
 
 // Top-wall grains follow the body; x is taken modulo l (pairs use the nearest image).

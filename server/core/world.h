@@ -92,7 +92,7 @@ public:
 
 private:
     void kick(double half_dt);
-    int kick_and_drift(double half_dt);
+    void drift();
     void place_top_wall_grains();
     void apply_damping();
     void sum_top_wall_forces();
