@@ -20,13 +20,12 @@ constexpr int kChunkPairs = 512;
 // the spring is advanced, capped, or forgotten if the pair does not touch.
 // Not inlined: inside its caller GCC loses the parameters' __restrict and
 // does not vectorise.
-__attribute__((noinline)) void pair_force_columns(int n, double box_length, double dt, double k_n, double k_t, double mu_g,
-                        const double* __restrict x, const double* __restrict z, const double* __restrict vx,
-                        const double* __restrict vz, const double* __restrict omega,
-                        const double* __restrict radius, const std::int32_t* __restrict owner,
-                        const std::int32_t* __restrict partner, const double* __restrict damping,
-                        double* __restrict shear, double* __restrict fcx, double* __restrict fcz,
-                        double* __restrict ft) {
+__attribute__((noinline)) void pair_force_columns(
+    int n, double box_length, double dt, double k_n, double k_t, double mu_g, const double* __restrict x,
+    const double* __restrict z, const double* __restrict vx, const double* __restrict vz,
+    const double* __restrict omega, const double* __restrict radius, const std::int32_t* __restrict owner,
+    const std::int32_t* __restrict partner, const double* __restrict damping, double* __restrict shear,
+    double* __restrict fcx, double* __restrict fcz, double* __restrict ft) {
     const double inv_l = 1.0 / box_length;
     for (int k = 0; k < n; ++k) {
         const int i = owner[k], j = partner[k];
@@ -92,20 +91,20 @@ void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& la
                            g.vx.data(), g.vz.data(), g.omega.data(), radius, list.owner.data() + k0,
                            partner + k0, list.damping.data() + k0, list.shear.data() + k0, chunk_fx.data(),
                            chunk_fz.data(), chunk_ft.data());
-        const double* __restrict cfx = chunk_fx.data() - k0;
-        const double* __restrict cfz = chunk_fz.data() - k0;
-        const double* __restrict cft = chunk_ft.data() - k0;
+        const double* __restrict cfx = chunk_fx.data();
+        const double* __restrict cfz = chunk_fz.data();
+        const double* __restrict cft = chunk_ft.data();
         for (int i = first; i < last; ++i) {
             const double ri = radius[i];
             double fxi = 0.0, fzi = 0.0, ti = 0.0;
             for (int k = row_start[i]; k < row_start[i + 1]; ++k) {
-                const int j = partner[k];
-                fxi += cfx[k];
-                fzi += cfz[k];
-                ti -= ri * cft[k];
-                fx[j] -= cfx[k];
-                fz[j] -= cfz[k];
-                torque[j] -= radius[j] * cft[k];
+                const int j = partner[k], q = k - k0;  // q: the pair's place in the chunk
+                fxi += cfx[q];
+                fzi += cfz[q];
+                ti -= ri * cft[q];
+                fx[j] -= cfx[q];
+                fz[j] -= cfz[q];
+                torque[j] -= radius[j] * cft[q];
             }
             fx[i] += fxi;
             fz[i] += fzi;
