@@ -3,6 +3,7 @@
 // the rest of a WorldState. Empty vectors mean "no fluid state" (a dry world,
 // or a packing prepared dry): a wet world then starts from its scene's initial
 // pressure.
+#include <string>
 #include <vector>
 
 namespace gouge {
@@ -19,6 +20,9 @@ struct FluidState {
     std::vector<double> grain_fx, grain_fz;
 
     bool empty() const { return pressure.empty(); }
+    // Fields that files written before they existed lack (the held forces:
+    // without them the next step computes the forces afresh).
+    static bool optional_field(const std::string& name) { return name == "grain_fx" || name == "grain_fz"; }
 
     // Every stored column by name: hashing, checkpoints and file I/O walk this list.
     template <class Visitor>

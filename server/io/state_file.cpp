@@ -32,6 +32,10 @@ public:
     void scalar(const std::string& name, const T& v) {
         bytes(name, &v, sizeof(T), 1);
     }
+    template <class T>
+    void optional_column(const std::string& name, const std::vector<T>& v) {
+        column(name, v);
+    }
 
 private:
     std::ofstream& out_;
@@ -63,6 +67,12 @@ public:
         const Record& r = get(name, sizeof(T));
         if (r.data.size() != sizeof(T)) fail("record '" + name + "' is not a scalar");
         std::memcpy(&v, r.data.data(), sizeof(T));
+    }
+    // A record files written by earlier versions lack: absent reads as empty.
+    template <class T>
+    void optional_column(const std::string& name, std::vector<T>& v) const {
+        if (has(name)) column(name, v);
+        else v.clear();
     }
     bool has(const std::string& name) const { return records_.count(name) != 0; }
     [[noreturn]] void fail(const std::string& what) const {
@@ -105,7 +115,11 @@ void state_records(Io& io, State& s) {
 // Fluid records exist only for a wet world (a dry state has none to read).
 template <class Io, class State>
 void fluid_records(Io& io, State& s) {
-    s.fluid.for_each_field([&](const char* name, auto& c) { io.column(std::string("fluid.") + name, c); });
+    s.fluid.for_each_field([&](const char* name, auto& c) {
+        const std::string record = std::string("fluid.") + name;
+        if (FluidState::optional_field(name)) io.optional_column(record, c);
+        else io.column(record, c);
+    });
     io.scalar("fluid.nx", s.fluid.nx);
     io.scalar("fluid.nz", s.fluid.nz);
     io.scalar("fluid.height", s.fluid.height);

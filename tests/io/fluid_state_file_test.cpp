@@ -2,7 +2,9 @@
 // continues bit for bit: same World::state_hash after N further steps.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <fstream>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
@@ -36,6 +38,65 @@ TEST(FluidStateFile, RoundTripContinuesExactly) {
     b.run(250);
     EXPECT_EQ(a.state_hash(), b.state_hash());
     EXPECT_EQ(a.export_state().fluid.pressure, b.export_state().fluid.pressure);
+}
+
+// Copies a state file without the records whose names are in `drop` (the
+// format: magic, then records of name length, name, element size, count, data).
+void copy_without(const std::string& from, const std::string& to, const std::vector<std::string>& drop) {
+    std::ifstream in(from, std::ios::binary);
+    std::ofstream out(to, std::ios::binary | std::ios::trunc);
+    char magic[8];
+    in.read(magic, sizeof magic);
+    out.write(magic, sizeof magic);
+    std::uint32_t length = 0;
+    while (in.read(reinterpret_cast<char*>(&length), sizeof length)) {
+        std::string name(length, '\0');
+        std::uint32_t element = 0;
+        std::uint64_t count = 0;
+        in.read(name.data(), length);
+        in.read(reinterpret_cast<char*>(&element), sizeof element);
+        in.read(reinterpret_cast<char*>(&count), sizeof count);
+        std::vector<char> data(element * count);
+        in.read(data.data(), static_cast<std::streamsize>(data.size()));
+        if (std::find(drop.begin(), drop.end(), name) != drop.end()) continue;
+        out.write(reinterpret_cast<const char*>(&length), sizeof length);
+        out.write(name.data(), length);
+        out.write(reinterpret_cast<const char*>(&element), sizeof element);
+        out.write(reinterpret_cast<const char*>(&count), sizeof count);
+        out.write(data.data(), static_cast<std::streamsize>(data.size()));
+    }
+}
+
+// A wet state file written before the held grain forces were saved (no
+// fluid.grain_fx, fluid.grain_fz) still loads: the forces are computed afresh
+// at the next step, from the saved pressure, so the run continues as a world
+// whose held forces were dropped in memory does.
+TEST(FluidStateFile, FileWithoutHeldForcesLoads) {
+    const nlohmann::json j = {{"grains", {{"interior", 300}, {"seed", 5}}},
+                              {"load", {{"sigma_n", 1e-3}, {"tau_over_sigma_n", 0.4}, {"p_inj", 0.3e-3}}},
+                              {"fluid", {{"k_c", 1e-8}, {"n_f", 3}}}};
+    const Scene scene = parse_scene(j.dump());
+    World a = prepare_layer(scene);
+    a.run(100);
+    const auto dir = std::filesystem::temp_directory_path();
+    const std::string full = (dir / "gouge_held_forces_full.state").string();
+    const std::string old = (dir / "gouge_held_forces_old.state").string();
+    save_state(full, a);
+    copy_without(full, old, {"fluid.grain_fx", "fluid.grain_fz"});
+    LoadedState loaded = load_state(old);
+    std::remove(full.c_str());
+    std::remove(old.c_str());
+    EXPECT_TRUE(loaded.state.fluid.grain_fx.empty());
+    EXPECT_EQ(loaded.state.fluid.pressure, a.export_state().fluid.pressure);
+    WorldState dropped = a.export_state();
+    dropped.fluid.grain_fx.clear();
+    dropped.fluid.grain_fz.clear();
+    World b(loaded.scene, std::move(loaded.state));
+    World c(scene, std::move(dropped));
+    b.run(50);
+    c.run(50);
+    EXPECT_EQ(b.state_hash(), c.state_hash());
+    EXPECT_FALSE(b.export_state().fluid.grain_fx.empty());  // pushing again
 }
 
 }  // namespace
