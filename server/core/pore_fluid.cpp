@@ -17,9 +17,13 @@ double layer_height(const FluidGrid& grid, const TopWall& wall) {
 }  // namespace
 
 // −V/(1 − phi)·grad P at each interior grain, from its cell's row of the table
-// (gradient of the bilinear interpolant of P, bilinear phi), added to the
-// grain's force and kept by grain id. A free function on raw columns so that
-// GCC vectorises it (gathers from the table, scatters by id).
+// (gradient of the bilinear interpolant of P, bilinear phi): added to the
+// grain's force, or (Hold) kept by grain id for the steps up to the next fluid
+// step. Two forms rather than both at once: with one use of each product GCC
+// contracts the update into a fused multiply-add, and the unsplit scheme
+// (n_f = 1) keeps its arithmetic. Free functions on raw columns so that GCC
+// vectorises them (gathers from the table, scatters by id).
+template <bool Hold>
 void PoreFluid::grain_force_columns(int n, const Cell* __restrict cells, const int* __restrict cell,
                                     const double* __restrict fx, const double* __restrict fz,
                                     const double* __restrict volume, const std::int32_t* __restrict id,
@@ -33,10 +37,13 @@ void PoreFluid::grain_force_columns(int n, const Cell* __restrict cells, const i
         const double phi_at = (1 - sz) * ((1 - sx) * c.phi00 + sx * c.phi10) +
                               sz * ((1 - sx) * c.phi01 + sx * c.phi11);
         const double factor = volume[q] / (1.0 - phi_at);
-        gfx[q] -= factor * dpdx;
-        gfz[q] -= factor * dpdz;
-        held_fx[id[q]] = -(factor * dpdx);
-        held_fz[id[q]] = -(factor * dpdz);
+        if (Hold) {
+            held_fx[id[q]] = -(factor * dpdx);
+            held_fz[id[q]] = -(factor * dpdz);
+        } else {
+            gfx[q] -= factor * dpdx;
+            gfz[q] -= factor * dpdz;
+        }
     }
 }
 
@@ -183,12 +190,21 @@ void PoreFluid::apply(Grains& grains, TopWall& wall, const Loads& loads, double,
 void PoreFluid::add_forces(Grains& g, TopWall& wall) {
     if (!stencils_fresh_) locate_grains(grid_, g, stencils_);
     stencils_fresh_ = false;
-    // Ids run over 0 .. size−1 (Grains::add); wall grains' entries stay 0.
-    state_.grain_fx.assign(g.size(), 0.0);
-    state_.grain_fz.assign(g.size(), 0.0);
-    grain_force_columns(g.n_interior, cells_.data(), stencils_.k00.data(), stencils_.fx.data(),
-                        stencils_.fz.data(), stencils_.volume.data(), g.id.data(), g.fx.data(), g.fz.data(),
-                        state_.grain_fx.data(), state_.grain_fz.data());
+    if (spec_.n_f == 1) {  // every step is a fluid step: nothing to hold
+        state_.grain_fx.clear();
+        state_.grain_fz.clear();
+        grain_force_columns<false>(g.n_interior, cells_.data(), stencils_.k00.data(), stencils_.fx.data(),
+                                   stencils_.fz.data(), stencils_.volume.data(), g.id.data(), g.fx.data(),
+                                   g.fz.data(), nullptr, nullptr);
+    } else {
+        // Ids run over 0 .. size−1 (Grains::add); wall grains' entries stay 0.
+        state_.grain_fx.assign(g.size(), 0.0);
+        state_.grain_fz.assign(g.size(), 0.0);
+        grain_force_columns<true>(g.n_interior, cells_.data(), stencils_.k00.data(), stencils_.fx.data(),
+                                  stencils_.fz.data(), stencils_.volume.data(), g.id.data(), nullptr, nullptr,
+                                  state_.grain_fx.data(), state_.grain_fz.data());
+        add_held_forces(g);
+    }
     const auto& p = state_.pressure;
     double top = 0.0;
     for (int i = 0; i < grid_.nx; ++i) top += p[grid_.index(i, grid_.nz - 1)];

@@ -64,6 +64,7 @@ class PoreFluid : public Coupling {
         double phi00, phi10, phi01, phi11;
     };
 
+    template <bool Hold>
     static void grain_force_columns(int n, const Cell* __restrict cells, const int* __restrict cell,
                                     const double* __restrict fx, const double* __restrict fz,
                                     const double* __restrict volume, const std::int32_t* __restrict id,
