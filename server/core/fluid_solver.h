@@ -51,6 +51,8 @@ class FluidSolver {
 
     const FluidBudget& budget() const { return budget_; }
     long factorisations() const { return factorisations_; }
+    // Steps solved matrix-free (Jacobi or conjugate gradients), and their
+    // iterations in all (sweeps or CG iterations).
     long iterative_solves() const { return iterative_solves_; }
     long sweeps() const { return sweeps_; }
     // Tests: always use the direct solver.
