@@ -90,19 +90,6 @@ void scaled_matrix_columns(int n, int nx, const double* __restrict ae, const dou
         w[k] = v[k] - (ae[k] * v[k + 1] + aw[k] * v[k - 1] + an[k] * v[k + nx] + as[k] * v[k - nx]);
 }
 
-// Σ_k d_k·a_k·b_k: the inner products of preconditioned CG (d the diagonal).
-double weighted_dot(int n, const double* __restrict d, const double* __restrict a,
-                    const double* __restrict b) {
-    double lane[8] = {};
-    int k = 0;
-    for (; k + 8 <= n; k += 8)
-        for (int l = 0; l < 8; ++l) lane[l] += d[k + l] * a[k + l] * b[k + l];
-    double sum = 0.0;
-    for (; k < n; ++k) sum += d[k] * a[k] * b[k];
-    for (double v : lane) sum += v;
-    return sum;
-}
-
 // Max reductions in eight independent lanes: a single running max is a chain
 // of dependent instructions (GCC does not vectorise FP max reductions).
 constexpr int kLanes = 8;
@@ -127,6 +114,18 @@ double max_abs(int n, const double* __restrict a) {
     for (; k < n; ++k) m = std::max(m, std::abs(a[k]));
     for (double v : lane) m = std::max(m, v);
     return m;
+}
+// Σ_k d_k·a_k·b_k: the inner products of preconditioned CG (d the diagonal).
+double weighted_dot(int n, const double* __restrict d, const double* __restrict a,
+                    const double* __restrict b) {
+    double lane[kLanes] = {};
+    int k = 0;
+    for (; k + kLanes <= n; k += kLanes)
+        for (int l = 0; l < kLanes; ++l) lane[l] += d[k + l] * a[k + l] * b[k + l];
+    double sum = 0.0;
+    for (; k < n; ++k) sum += d[k] * a[k] * b[k];
+    for (double v : lane) sum += v;
+    return sum;
 }
 }  // namespace
 

@@ -18,8 +18,8 @@ double layer_height(const FluidGrid& grid, const TopWall& wall) {
 
 // −V/(1 − phi)·grad P at each interior grain, from its cell's row of the table
 // (gradient of the bilinear interpolant of P, bilinear phi): added to the
-// grain's force, or (Hold) kept by grain id for the steps up to the next fluid
-// step. Two forms rather than both at once: with one use of each product GCC
+// grain's force out[q], or (Hold) stored as out[id[q]], kept by grain id for
+// the steps up to the next fluid step. Two forms rather than both at once: with one use of each product GCC
 // contracts the update into a fused multiply-add, and the unsplit scheme
 // (n_f = 1) keeps its arithmetic. Free functions on raw columns so that GCC
 // vectorises them (gathers from the table, scatters by id).
@@ -27,8 +27,7 @@ template <bool Hold>
 void PoreFluid::grain_force_columns(int n, const Cell* __restrict cells, const int* __restrict cell,
                                     const double* __restrict fx, const double* __restrict fz,
                                     const double* __restrict volume, const std::int32_t* __restrict id,
-                                    double* __restrict gfx, double* __restrict gfz,
-                                    double* __restrict held_fx, double* __restrict held_fz) {
+                                    double* __restrict out_x, double* __restrict out_z) {
     for (int q = 0; q < n; ++q) {
         const Cell& c = cells[cell[q]];
         const double sx = fx[q], sz = fz[q];
@@ -38,11 +37,11 @@ void PoreFluid::grain_force_columns(int n, const Cell* __restrict cells, const i
                               sz * ((1 - sx) * c.phi01 + sx * c.phi11);
         const double factor = volume[q] / (1.0 - phi_at);
         if (Hold) {
-            held_fx[id[q]] = -(factor * dpdx);
-            held_fz[id[q]] = -(factor * dpdz);
+            out_x[id[q]] = -(factor * dpdx);
+            out_z[id[q]] = -(factor * dpdz);
         } else {
-            gfx[q] -= factor * dpdx;
-            gfz[q] -= factor * dpdz;
+            out_x[q] -= factor * dpdx;
+            out_z[q] -= factor * dpdz;
         }
     }
 }
@@ -195,13 +194,13 @@ void PoreFluid::add_forces(Grains& g, TopWall& wall) {
         state_.grain_fz.clear();
         grain_force_columns<false>(g.n_interior, cells_.data(), stencils_.k00.data(), stencils_.fx.data(),
                                    stencils_.fz.data(), stencils_.volume.data(), g.id.data(), g.fx.data(),
-                                   g.fz.data(), nullptr, nullptr);
+                                   g.fz.data());
     } else {
         // Ids run over 0 .. size−1 (Grains::add); wall grains' entries stay 0.
         state_.grain_fx.assign(g.size(), 0.0);
         state_.grain_fz.assign(g.size(), 0.0);
         grain_force_columns<true>(g.n_interior, cells_.data(), stencils_.k00.data(), stencils_.fx.data(),
-                                  stencils_.fz.data(), stencils_.volume.data(), g.id.data(), nullptr, nullptr,
+                                  stencils_.fz.data(), stencils_.volume.data(), g.id.data(),
                                   state_.grain_fx.data(), state_.grain_fz.data());
         add_held_forces(g);
     }

@@ -30,11 +30,10 @@ class PoreFluid : public Coupling {
     // One fluid step of length dt_fluid with the reservoir at p_bottom.
     void advance(const Grains& grains, const TopWall& wall, double p_bottom, double dt_fluid);
     // Adds the pressure-gradient forces of the current pressure at the grains'
-    // current positions to the interior grains, holds them for the steps up to
-    // the next fluid step, and sets wall.fluid_fz.
+    // current positions to the interior grains (when the fluid is sub-cycled,
+    // holding them for the steps up to the next fluid step), and sets
+    // wall.fluid_fz.
     void add_forces(Grains& grains, TopWall& wall);
-    // Adds the held forces (a step between two fluid steps).
-    void add_held_forces(Grains& grains) const;
     // Uniform pressure p on a grid rebuilt for the current layer (start of an experiment).
     void reset(const Grains& grains, const TopWall& wall, double p);
 
@@ -68,8 +67,9 @@ class PoreFluid : public Coupling {
     static void grain_force_columns(int n, const Cell* __restrict cells, const int* __restrict cell,
                                     const double* __restrict fx, const double* __restrict fz,
                                     const double* __restrict volume, const std::int32_t* __restrict id,
-                                    double* __restrict gfx, double* __restrict gfz,
-                                    double* __restrict held_fx, double* __restrict held_fz);
+                                    double* __restrict out_x, double* __restrict out_z);
+    // Adds the held forces (a step between two fluid steps).
+    void add_held_forces(Grains& grains) const;
 
     FluidSpec spec_;
     const PermeabilityLaw* law_;

@@ -8,6 +8,7 @@
 #include "core/load_check.h"
 #include "core/packing.h"
 #include "core/pore_fluid.h"
+#include "test_support.h"
 
 namespace gouge {
 namespace {
@@ -57,17 +58,7 @@ TEST(FluidLoads, StressesAndDryScenesAreChecked) {
 TEST(FluidLoads, ExplicitStepAboveTheLimitOfTheStateIsRefused) {
     nlohmann::json j = wet_scene(false);
     j["fluid"] = {{"solver", "explicit"}, {"permeability", "constant"}};
-    double k_c = 1e-9;  // the largest accepted k_c, within a factor 1.25
-    for (;;) {
-        j["fluid"]["k_c"] = 1.25 * k_c;
-        try {
-            parse_scene(j.dump());
-        } catch (const SceneError&) {
-            break;
-        }
-        k_c *= 1.25;
-    }
-    j["fluid"]["k_c"] = k_c;
+    j["fluid"]["k_c"] = test::largest_accepted_k_c(j);
     const Scene scene = parse_scene(j.dump());
     World world = prepare_layer(scene);
     EXPECT_FALSE(check_fluid_step(world));

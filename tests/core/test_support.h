@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "core/grains.h"
@@ -33,6 +34,22 @@ inline Scene small_scene(const std::string& contact_json = "{}", int interior = 
                          std::uint64_t seed = 7) {
     return parse_scene(R"({"grains": {"interior": )" + std::to_string(interior) + R"(, "seed": )" +
                        std::to_string(seed) + R"(}, "contact": )" + contact_json + "}");
+}
+
+// The largest k_c (within a factor 1.25, from 1e-9 up) the scene parser
+// accepts for `scene` with its fluid section as given: the explicit solver's
+// stability limit at the edge of what parsing allows.
+inline double largest_accepted_k_c(nlohmann::json scene) {
+    double k_c = 1e-9;
+    for (;;) {
+        scene["fluid"]["k_c"] = 1.25 * k_c;
+        try {
+            parse_scene(scene.dump());
+        } catch (const SceneError&) {
+            return k_c;
+        }
+        k_c *= 1.25;
+    }
 }
 
 }  // namespace gouge::test

@@ -7,6 +7,7 @@
 
 #include "core/packing.h"
 #include "core/pore_fluid.h"
+#include "../core/test_support.h"
 #include "service/processor.h"
 #include "service_fixture.h"
 
@@ -26,17 +27,7 @@ class EventLog : public Outputs {
 World unstable_explicit_world() {
     nlohmann::json j = {{"grains", {{"interior", 200}, {"aspect", 2.0}, {"seed", 5}}},
                         {"fluid", {{"solver", "explicit"}, {"permeability", "constant"}}}};
-    double k_c = 1e-9;
-    for (;;) {
-        j["fluid"]["k_c"] = 1.25 * k_c;
-        try {
-            parse_scene(j.dump());
-        } catch (const SceneError&) {
-            break;
-        }
-        k_c *= 1.25;
-    }
-    j["fluid"]["k_c"] = k_c;
+    j["fluid"]["k_c"] = test::largest_accepted_k_c(j);
     const Scene scene = parse_scene(j.dump());
     WorldState state = prepare_layer(scene).export_state();
     for (double& phi : state.fluid.porosity) phi = 0.05;
