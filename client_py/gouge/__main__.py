@@ -246,6 +246,17 @@ def cmd_plot(args):
     print(f"wrote {out / 'results.json'} and {len(results['figures'])} figures")
 
 
+from gouge.sweep.cli import ARGUMENTS as _SWEEP_ARGUMENTS  # noqa: E402  (no heavy imports)
+
+
+@command("sweep", "run a sweep spec over seeds and parameters on Dask (resumable); "
+                  "'sweep status DIR' reports on one", _SWEEP_ARGUMENTS, server=False)
+def cmd_sweep(args):
+    from gouge.sweep.cli import main as sweep_main
+
+    return sweep_main(args)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m gouge",
                                      description="Drive a gouge-server (values nondimensional: d̄, E, t0).")

@@ -27,6 +27,9 @@ class ServerError(GougeError):
         self.allowed = allowed
         self.step = step
 
+    def __reduce__(self):  # picklable (a sweep's journal records refusals as replies)
+        return ServerError, (self.code, self.field, self.value, self.allowed, str(self), self.step)
+
 
 class ServerExited(GougeError):
     """The server process ended (or never started); ``log`` holds its last output."""

@@ -1,6 +1,7 @@
 """Starting and stopping a local gouge-server (tests, notebooks, scripts)."""
 from __future__ import annotations
 
+import functools
 import json
 import os
 import shutil
@@ -33,6 +34,17 @@ def find_server_binary() -> Path:
     raise GougeError("gouge-server not found: build it (cmake --build build) or set GOUGE_SERVER")
 
 
+def _die_with_parent(parent: int):
+    """In the child before exec: SIGKILL when the parent thread dies (Linux
+    prctl PR_SET_PDEATHSIG), and exit at once if the parent process ``parent``
+    already has."""
+    import ctypes
+
+    ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # 1 = PR_SET_PDEATHSIG
+    if os.getppid() != parent:
+        os._exit(1)
+
+
 class Server:
     """A gouge-server on a free loopback port, as a context manager.
 
@@ -41,11 +53,18 @@ class Server:
     run file to record. cache: directory of prepared packings (default
     $GOUGE_CACHE or <build>/cache). ``endpoint`` and ``pub_endpoint`` are set
     once the server is ready; ``client()`` connects to it.
+
+    For a server owned by a batch task (gouge.sweep): ``log_path`` appends its
+    output to that file instead of a temporary one; ``own_group`` starts it in
+    a process group of its own (so ``stop()``/``kill()`` reach anything it
+    started) that is killed when the thread that started it dies, so a lost
+    worker leaves no server behind; ``cwd`` is its working directory.
     """
 
     def __init__(self, scene: Union[str, dict, os.PathLike, None] = None, run_file=None,
                  restore=None, cache=None, binary=None, args: Sequence[str] = (),
-                 startup_timeout: float = 120.0, flush_seconds: Optional[float] = None):
+                 startup_timeout: float = 120.0, flush_seconds: Optional[float] = None,
+                 log_path=None, own_group: bool = False, cwd=None):
         if (scene is None) == (restore is None):
             raise ValueError("give exactly one of scene and restore")
         self._scene = scene
@@ -58,6 +77,9 @@ class Server:
         self._startup_timeout = startup_timeout
         self._flush_seconds = flush_seconds
         self._tmp = None
+        self._log_path = None if log_path is None else Path(log_path)
+        self._own_group = own_group
+        self._cwd = cwd
         self.process: Optional[subprocess.Popen] = None
         self.endpoint = ""
         self.pub_endpoint = ""
@@ -89,10 +111,17 @@ class Server:
         if self._flush_seconds is not None:
             command += ["--flush-seconds", str(self._flush_seconds)]
         command += self._args
-        self._log_path = tmp / "server.log"
-        self._log = open(self._log_path, "wb")
+        if self._log_path is None:
+            self._log_path = tmp / "server.log"
+        self._log = open(self._log_path, "ab")
+        self._log.write(f"$ {' '.join(command)}\n".encode())
+        self._log.flush()
+        self._log_start = self._log.tell()
         self.process = subprocess.Popen(command, stdout=self._log, stderr=subprocess.STDOUT,
-                                        stdin=subprocess.DEVNULL)
+                                        stdin=subprocess.DEVNULL, cwd=self._cwd,
+                                        start_new_session=self._own_group,
+                                        preexec_fn=(functools.partial(_die_with_parent, os.getpid())
+                                                    if self._own_group else None))
         deadline = time.monotonic() + self._startup_timeout
         while not port_file.exists():
             if self.process.poll() is not None:
@@ -111,9 +140,11 @@ class Server:
         return Client(self.endpoint, timeout=timeout)
 
     def log(self) -> str:
-        """The server's output so far (last 4 kB)."""
+        """This server's output so far (last 4 kB)."""
         try:
-            return self._log_path.read_bytes()[-4096:].decode(errors="replace")
+            with open(self._log_path, "rb") as f:
+                f.seek(max(self._log_start, f.seek(0, os.SEEK_END) - 4096))
+                return f.read().decode(errors="replace")
         except (OSError, AttributeError):
             return ""
 
@@ -124,7 +155,10 @@ class Server:
     def kill(self, sig: int = signal.SIGKILL):
         """Sends `sig` (default SIGKILL) and waits for the process."""
         if self.process and self.process.poll() is None:
-            self.process.send_signal(sig)
+            if self._own_group:
+                os.killpg(self.process.pid, sig)
+            else:
+                self.process.send_signal(sig)
             self.process.wait(timeout=30)
 
     def stop(self, timeout: float = 20.0):
@@ -140,12 +174,11 @@ class Server:
             try:
                 self.process.wait(timeout=timeout)
             except subprocess.TimeoutExpired:
-                self.process.terminate()
+                self.kill(signal.SIGTERM)
                 try:
                     self.process.wait(timeout=5)
                 except subprocess.TimeoutExpired:
-                    self.process.kill()
-                    self.process.wait()
+                    self.kill()
         self._log.close()
         if self._tmp is not None:
             self._tmp.cleanup()

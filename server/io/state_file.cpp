@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <vector>
 
+#include <unistd.h>
+
 namespace gouge {
 
 namespace {
@@ -128,7 +130,9 @@ void fluid_records(Io& io, State& s) {
 
 void save_state(const std::string& path, const World& world,
                 const std::map<std::string, std::string>& extra) {
-    const std::string temporary = path + ".tmp";
+    // A name of this process's own: two servers preparing the same packing
+    // into one cache must not write into each other's temporary file.
+    const std::string temporary = path + ".tmp." + std::to_string(::getpid());
     {
         std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
         if (!out) throw std::runtime_error("cannot write state file " + temporary);

@@ -1,0 +1,85 @@
+"""``python -m gouge sweep SPEC --out DIR`` and ``python -m gouge sweep status DIR``."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+
+def _arg(*flags, **options):
+    return flags, options
+
+
+#: The verb's arguments, in the (flags, options) form of gouge.__main__.
+ARGUMENTS = [
+    _arg("spec", help="sweep spec (JSON), or 'status' to report on DIR"),
+    _arg("dir", nargs="?", help="with 'status': the sweep folder"),
+    _arg("--out", help="sweep folder (cases/, cases.csv, summary.csv, figures/)"),
+    _arg("--scheduler", help="address of a running Dask scheduler (tcp://host:8786, tls://...)"),
+    _arg("--scheduler-file", help="scheduler file written by dask-scheduler --scheduler-file"),
+    _arg("--workers", type=int, help="workers of the embedded cluster (default: one per core)"),
+    _arg("--tls-ca-file", help="CA certificate of the cluster (TLS)"),
+    _arg("--tls-cert", help="this client's certificate (TLS)"),
+    _arg("--tls-key", help="this client's private key (TLS)"),
+    _arg("--cache", help="packing cache shared by the cases' servers"),
+    _arg("--no-progress", action="store_true", help="no progress bar"),
+    _arg("--no-figures", action="store_true", help="tables only"),
+]
+
+
+def _security(args):
+    given = [args.tls_ca_file, args.tls_cert, args.tls_key]
+    if not any(given):
+        return None
+    if not all(given):
+        raise SystemExit("gouge sweep: TLS needs --tls-ca-file, --tls-cert and --tls-key together")
+    from distributed.security import Security
+
+    return Security(tls_ca_file=args.tls_ca_file, tls_client_cert=args.tls_cert,
+                    tls_client_key=args.tls_key, require_encryption=True)
+
+
+def print_status(out: str) -> int:
+    from gouge import sweep
+
+    rows = sweep.status(out)
+    counts = {}
+    for r in rows:
+        counts[r["state"]] = counts.get(r["state"], 0) + 1
+    print(f"{out}: {len(rows)} cases: " + ", ".join(f"{n} {s}" for s, n in sorted(counts.items())))
+    for r in rows:
+        axes = " ".join(f"{k}={v}" for k, v in r["axes"].items())
+        where = f"step {r['checkpoint_step']}" if r["checkpoint_step"] is not None else ""
+        wall = f"{r['wall_time_s']:.1f} s" if r["wall_time_s"] is not None else ""
+        print(f"  {r['id']}  {axes} seed={r['seed']}  {r['state']:<8} attempt {r['attempt']}  "
+              f"{wall}  {where}  {r['error'] or ''}".rstrip())
+    return 0 if counts.get("failed", 0) == 0 else 1
+
+
+def main(args) -> int:
+    from gouge import sweep
+
+    if args.spec == "status" and args.dir:
+        return print_status(args.dir)
+    if args.dir:
+        raise SystemExit(f"gouge sweep: unexpected argument '{args.dir}' (the folder goes in --out)")
+    if args.scheduler and args.scheduler_file:
+        raise SystemExit("gouge sweep: give --scheduler or --scheduler-file, not both")
+    if not args.out:
+        raise SystemExit("gouge sweep: give the sweep folder with --out DIR")
+    try:
+        cluster = sweep.Cluster(scheduler=args.scheduler, scheduler_file=args.scheduler_file,
+                                workers=args.workers, security=_security(args))
+        report = sweep.run(args.spec, args.out, cluster=cluster, progress=not args.no_progress,
+                           figures=not args.no_figures, cache=args.cache)
+    except sweep.SpecError as e:
+        print(f"gouge sweep: {e}", file=sys.stderr)
+        return 2
+    print(f"ran {len(report.ran)}, skipped {len(report.skipped)} finished; "
+          f"wrote {Path(args.out) / 'cases.csv'}, {Path(args.out) / 'summary.csv'} "
+          f"and {len(report.figures)} figures")
+    if report.failed:
+        print(f"{len(report.failed)} cases failed:", file=sys.stderr)
+        for case_id, error in report.failed.items():
+            print(f"  {case_id}: {error}", file=sys.stderr)
+        return 1
+    return 0

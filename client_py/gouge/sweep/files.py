@@ -1,0 +1,40 @@
+"""Files of a sweep folder that other processes read while they change:
+written to a temporary name in the same folder, flushed to disk, renamed."""
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from gouge.analysis import _jsonable
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    """Replaces ``path`` by ``text`` so that a reader sees the old file or the
+    new one, never a part (and a crash leaves one of the two)."""
+    path = Path(path)
+    fd, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(temporary, path)
+    except BaseException:
+        if os.path.exists(temporary):
+            os.unlink(temporary)
+        raise
+
+
+def write_json_atomic(path: Path, value: Any) -> None:
+    """JSON with NaN and infinities as null, written atomically."""
+    write_text_atomic(path, json.dumps(_jsonable(value), indent=2) + "\n")
+
+
+def read_json(path: Path, default: Any = None) -> Any:
+    try:
+        return json.loads(Path(path).read_text())
+    except (OSError, json.JSONDecodeError):
+        return default

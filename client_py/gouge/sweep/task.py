@@ -1,0 +1,192 @@
+"""One case, run by one task of the distributed engine (or any process).
+
+``run_case(folder)`` owns the case folder while it runs (an exclusive lock,
+so an old attempt still running somewhere finishes or dies before a new one
+starts), starts its own gouge-server (own process group, killed if this
+thread dies), runs the protocol through a JournaledClient, and leaves
+``status.json`` and, when done, ``results.json``. An interrupted case resumes
+from its last checkpoint. Failures of the case itself (a refused scene, a
+server that dies, a limit) are recorded, not raised: the sweep goes on.
+"""
+from __future__ import annotations
+
+import datetime
+import fcntl
+import os
+import socket
+import threading
+import time
+import traceback
+from pathlib import Path
+from typing import Optional
+
+from gouge.errors import GougeError
+from gouge.server import Server
+from gouge.sweep import journal
+from gouge.sweep.cases import status_of
+from gouge.sweep.files import read_json, write_json_atomic
+from gouge.sweep.protocols import ProtocolSpec, run_protocol
+
+HEARTBEAT_S = 2.0
+
+
+def _now() -> str:
+    return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+
+
+class CaseStatus:
+    """status.json of one attempt, rewritten atomically on every change."""
+
+    def __init__(self, folder: Path):
+        self.path = folder / "status.json"
+        self.data = dict(status_of(folder))
+
+    def update(self, **changes) -> None:
+        self.data.update(changes, updated=_now())
+        write_json_atomic(self.path, self.data)
+
+
+class Watchdog(threading.Thread):
+    """Beats the heartbeat in status.json and enforces the limits: past the
+    wall time [s] or above the memory [MB] (the server's resident set) it
+    kills the server's process group and says why in ``reason``."""
+
+    def __init__(self, status: CaseStatus, server: Server, wall_time_s: Optional[float],
+                 memory_mb: Optional[float]):
+        super().__init__(daemon=True)
+        self.status, self.server = status, server
+        self.wall, self.memory = wall_time_s, memory_mb
+        self.reason: Optional[str] = None
+        self.peak_rss_mb = 0.0
+        self._stop = threading.Event()
+        self._start = time.monotonic()
+
+    def stop(self) -> None:
+        self._stop.set()
+
+    def _rss_mb(self) -> float:
+        try:
+            with open(f"/proc/{self.server.pid}/status") as f:
+                for line in f:
+                    if line.startswith("VmRSS:"):
+                        return int(line.split()[1]) / 1024.0
+        except OSError:
+            pass
+        return 0.0
+
+    def run(self) -> None:
+        last_beat = 0.0
+        while not self._stop.wait(0.25):
+            rss = self._rss_mb()
+            self.peak_rss_mb = max(self.peak_rss_mb, rss)
+            elapsed = time.monotonic() - self._start
+            if self.wall is not None and elapsed > self.wall:
+                self.reason = f"wall-time limit: {elapsed:.0f} s > limits.wall_time_s = {self.wall:g} s"
+            elif self.memory is not None and rss > self.memory:
+                self.reason = f"memory limit: server RSS {rss:.0f} MB > limits.memory_mb = {self.memory:g} MB"
+            if self.reason:
+                self.server.kill()
+                return
+            if elapsed - last_beat >= HEARTBEAT_S:
+                self.status.update(heartbeat=_now(), server_rss_mb=round(rss, 1))
+                last_beat = elapsed
+
+
+def _lock(folder: Path):
+    """Blocks until no other process holds the case folder."""
+    f = open(folder / ".lock", "w")
+    fcntl.flock(f, fcntl.LOCK_EX)
+    return f
+
+
+def _run_file(folder: Path, attempt: int) -> Path:
+    return folder / ("run.h5" if attempt == 1 else f"run.attempt-{attempt}.h5")
+
+
+def run_case(folder: str, binary: Optional[str] = None, cache: Optional[str] = None) -> dict:
+    """Runs (or resumes, or finds finished) the case in ``folder``; returns
+    {"id", "state": done|failed, "error", "wall_time_s", "attempt", "skipped"}."""
+    folder = Path(folder)
+    with _lock(folder):
+        status = CaseStatus(folder)
+        if status.data.get("state") == "done" and (folder / "results.json").exists():
+            return {"id": folder.name, "state": "done", "error": None, "skipped": True,
+                    "attempt": status.data.get("attempt"), "wall_time_s": 0.0}
+        return _attempt(folder, status, binary, cache)
+
+
+def _attempt(folder: Path, status: CaseStatus, binary: Optional[str], cache: Optional[str]) -> dict:
+    case = read_json(folder / "case.json")
+    spec = ProtocolSpec(case["protocol"]["name"], case["protocol"]["settings"],
+                        case["protocol"].get("function"))
+    limits = case.get("limits") or {}
+    attempt = int(status.data.get("attempt", 0)) + 1
+    resume = journal.read_resume_point(folder)
+    t_wall = time.monotonic()
+    status.update(state="running", attempt=attempt, host=socket.gethostname(), pid=os.getpid(),
+                  started=_now(), heartbeat=_now(), error=None,
+                  resumed_from=None if resume is None else {"step": resume.step, "time_t0": resume.time,
+                                                            "calls": resume.calls})
+    lines = []
+
+    def log(line: str) -> None:
+        lines.append(line)
+        with open(folder / "protocol.log", "a") as f:
+            f.write(f"[{_now()}] {line}\n")
+
+    log(f"attempt {attempt}" + ("" if resume is None else f", resuming at step {resume.step} "
+                                                            f"from {resume.checkpoint}"))
+    server_kwargs = dict(run_file=_run_file(folder, attempt), cache=cache, binary=binary,
+                         log_path=folder / "server.log", own_group=True, cwd=folder,
+                         startup_timeout=float(limits.get("wall_time_s") or 3600.0))
+    if resume is None:
+        server = Server(scene=folder / "scene.json", **server_kwargs)
+    else:
+        server = Server(restore=folder / resume.checkpoint, **server_kwargs)
+    watchdog = None
+    wrapped = None
+    try:
+        server.start()
+        status.update(server_pid=server.pid, run_files=[p.name for p in sorted(folder.glob("run*.h5"))])
+        watchdog = Watchdog(status, server, limits.get("wall_time_s"), limits.get("memory_mb"))
+        watchdog.start()
+        with server.client(timeout=20) as client:
+            replay = []
+            if resume is not None:
+                restored = client.query().state_hash
+                if restored != resume.state_hash:
+                    raise GougeError(f"{resume.checkpoint} restored to state hash {restored:016x}, "
+                                     f"recorded {resume.state_hash:016x}")
+                replay = journal.read_records(folder, resume)
+            wrapped = journal.JournaledClient(
+                client, folder, case.get("checkpoint_every_s", 60.0), replay, resume,
+                on_checkpoint=lambda p: status.update(checkpoint={"step": p.step, "time_t0": p.time,
+                                                                  "calls": p.calls}))
+            results = run_protocol(wrapped, spec, log)
+            final = client.query()
+        info_steps = final.step - (resume.step if resume else 0)
+        results.update(case_id=folder.name, axes=case["axes"], seed=case["seed"],
+                       state_hash=f"{final.state_hash:016x}", final_step=final.step,
+                       final_time_t0=final.time, attempts=attempt,
+                       resumed_from_step=None if resume is None else resume.step,
+                       wall_time_s=time.monotonic() - t_wall, steps_this_attempt=info_steps,
+                       protocol=case["protocol"], server=case.get("server"))
+        write_json_atomic(folder / "results.json", results)
+        status.update(state="done", finished=_now(), wall_time_s=time.monotonic() - t_wall,
+                      state_hash=results["state_hash"], peak_rss_mb=round(watchdog.peak_rss_mb, 1))
+        return {"id": folder.name, "state": "done", "error": None, "skipped": False,
+                "attempt": attempt, "wall_time_s": time.monotonic() - t_wall}
+    except Exception as e:  # the case failed; the sweep goes on
+        reason = watchdog.reason if watchdog is not None and watchdog.reason else None
+        error = reason or f"{type(e).__name__}: {e}"
+        status.update(state="failed", finished=_now(), error=error, wall_time_s=time.monotonic() - t_wall,
+                      server_log_tail=server.log()[-2000:],
+                      traceback=None if isinstance(e, GougeError) else traceback.format_exc())
+        return {"id": folder.name, "state": "failed", "error": error, "skipped": False,
+                "attempt": attempt, "wall_time_s": time.monotonic() - t_wall}
+    finally:
+        if watchdog is not None:
+            watchdog.stop()
+        if wrapped is not None:
+            wrapped.close()
+        server.stop(timeout=10)
