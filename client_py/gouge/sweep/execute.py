@@ -9,6 +9,7 @@ spec's ``retries``); the task resumes the case from its last checkpoint.
 """
 from __future__ import annotations
 
+import logging
 import os
 import threading
 import time
@@ -70,6 +71,7 @@ def connect(cluster: Cluster, retries: int):
         return Client(cluster.scheduler, **kwargs), None
     # A lost worker is a retry of its case; past `retries` losses the case fails.
     dask.config.set({"distributed.scheduler.allowed-failures": retries})
+    logging.getLogger("distributed").setLevel(logging.ERROR)  # stale-lock notes and the like
     local = LocalCluster(n_workers=cluster.workers or os.cpu_count() or 1, threads_per_worker=1,
                          processes=True, dashboard_address=None, silence_logs=40)
     client = Client(local)

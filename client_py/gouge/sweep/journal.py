@@ -127,6 +127,11 @@ class JournaledClient:
     def calls(self) -> int:
         return self._index
 
+    @property
+    def replaying(self) -> bool:
+        """True while calls are still answered from the journal."""
+        return self._index < len(self._replay)
+
     def __getattr__(self, name: str):
         if name in REFUSED:
             raise GougeError(f"Client.{name}() is not available to a sweep protocol: {REFUSED[name]}")

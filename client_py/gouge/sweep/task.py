@@ -127,13 +127,13 @@ def _attempt(folder: Path, status: CaseStatus, binary: Optional[str], cache: Opt
                   started=_now(), heartbeat=_now(), error=None,
                   resumed_from=None if resume is None else {"step": resume.step, "time_t0": resume.time,
                                                             "calls": resume.calls})
-    lines = []
 
     def log(line: str) -> None:
-        lines.append(line)
+        replaying = wrapped is not None and wrapped.replaying
         with open(folder / "protocol.log", "a") as f:
-            f.write(f"[{_now()}] {line}\n")
+            f.write(f"[{_now()}] {'(replayed) ' if replaying else ''}{line}\n")
 
+    watchdog = wrapped = None
     log(f"attempt {attempt}" + ("" if resume is None else f", resuming at step {resume.step} "
                                                             f"from {resume.checkpoint}"))
     server_kwargs = dict(run_file=_run_file(folder, attempt), cache=cache, binary=binary,
@@ -143,8 +143,6 @@ def _attempt(folder: Path, status: CaseStatus, binary: Optional[str], cache: Opt
         server = Server(scene=folder / "scene.json", **server_kwargs)
     else:
         server = Server(restore=folder / resume.checkpoint, **server_kwargs)
-    watchdog = None
-    wrapped = None
     try:
         server.start()
         status.update(server_pid=server.pid, run_files=[p.name for p in sorted(folder.glob("run*.h5"))])
