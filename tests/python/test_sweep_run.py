@@ -146,36 +146,69 @@ def test_a_case_past_its_wall_time_is_stopped_and_failed(tmp_path, cache_dir):
     assert not alive(statuses(tmp_path)[case_id]["server_pid"])
 
 
-@pytest.fixture
-def external_cluster(tmp_path, cache_dir):
-    """A dask-scheduler and two dask-worker processes on 127.0.0.1."""
+def make_certificates(folder):
+    """A CA and one certificate it signed for 127.0.0.1 (openssl), as Dask's
+    TLS wants them: (ca, cert, key) paths."""
+    folder.mkdir()
+    run = lambda *a: subprocess.run(["openssl", *a], cwd=folder, check=True, capture_output=True)
+    run("req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout", "ca.key", "-out", "ca.pem",
+        "-days", "1", "-subj", "/CN=gouge-test-ca")
+    run("req", "-newkey", "rsa:2048", "-nodes", "-keyout", "key.pem", "-out", "node.csr",
+        "-subj", "/CN=127.0.0.1")
+    (folder / "san.ext").write_text("subjectAltName=IP:127.0.0.1\n")
+    run("x509", "-req", "-in", "node.csr", "-CA", "ca.pem", "-CAkey", "ca.key", "-CAcreateserial",
+        "-out", "cert.pem", "-days", "1", "-extfile", "san.ext")
+    return [str(folder / n) for n in ("ca.pem", "cert.pem", "key.pem")]
+
+
+@pytest.fixture(params=["tcp", "tls"])
+def external_cluster(request, tmp_path, cache_dir):
+    """A dask-scheduler and two dask-worker processes on 127.0.0.1, plain or
+    with TLS between all of them; yields (scheduler file, worker processes,
+    the sweep's TLS arguments)."""
     scheduler_file = tmp_path / "scheduler.json"
     env = environment(cache_dir)
-    procs = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
-                               "--port", "0", "--no-dashboard", "--scheduler-file", str(scheduler_file)],
-                              env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    tls, tls_args = [], []
+    if request.param == "tls":
+        ca, cert, key = make_certificates(tmp_path / "tls")
+        tls = ["--tls-ca-file", ca, "--tls-cert", cert, "--tls-key", key]
+        tls_args = ["--tls-ca-file", ca, "--tls-cert", cert, "--tls-key", key]
+    scheduler = [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port", "0",
+                 "--no-dashboard", "--scheduler-file", str(scheduler_file), *tls]
+    if tls:
+        scheduler += ["--protocol", "tls"]
+    procs = [subprocess.Popen(scheduler, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
     try:
         wait_for(scheduler_file.exists, timeout=60, what="the scheduler file")
         for _ in range(2):
             procs.append(subprocess.Popen(
                 [sys.executable, "-m", "distributed.cli.dask_worker", "--scheduler-file", str(scheduler_file),
                  "--nthreads", "1", "--nworkers", "1", "--no-dashboard", "--no-nanny",
-                 "--local-directory", str(tmp_path / "workers")],
+                 "--local-directory", str(tmp_path / "workers"), *tls],
                 env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
-        from distributed import Client
-        with Client(scheduler_file=str(scheduler_file), timeout=30) as c:
-            c.wait_for_workers(2, timeout=60)
-        yield scheduler_file, procs[1:]
+        wait_for(lambda: _workers(scheduler_file, tls) == 2, timeout=60, what="two workers")
+        yield scheduler_file, procs[1:], tls_args
     finally:
         for p in reversed(procs):
             p.kill()
             p.wait()
 
 
+def _workers(scheduler_file, tls) -> int:
+    from distributed import Client
+    from distributed.security import Security
+
+    security = Security(tls_ca_file=tls[1], tls_client_cert=tls[3], tls_client_key=tls[5],
+                        require_encryption=True) if tls else None
+    with Client(scheduler_file=str(scheduler_file), timeout=30, security=security) as c:
+        return len(c.scheduler_info()["workers"])
+
+
 def test_a_sweep_on_a_separately_started_scheduler_and_two_workers(tmp_path, cache_dir, external_cluster):
-    scheduler_file, workers = external_cluster
+    scheduler_file, workers, tls_args = external_cluster
     spec = write_spec(tmp_path, steady_spec(hold=1500.0, seeds=4))
-    code, output = run_sweep(spec, tmp_path / "out", cache_dir, "--scheduler-file", str(scheduler_file))
+    code, output = run_sweep(spec, tmp_path / "out", cache_dir, "--scheduler-file", str(scheduler_file),
+                             *tls_args)
     assert code == 0, output
     states = statuses(tmp_path / "out")
     assert [s["state"] for s in states.values()] == ["done"] * 4

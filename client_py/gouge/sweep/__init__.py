@@ -68,7 +68,7 @@ def prepare(spec: Union[str, os.PathLike, dict, SweepSpec], out: Union[str, os.P
     failed with its message. Raises SpecError before writing anything."""
     spec = _spec_of(spec)
     cases = plan(spec)
-    out = Path(out)
+    out = Path(out).resolve()  # servers run inside their case folders
     (out / "cases").mkdir(parents=True, exist_ok=True)
     write_json_atomic(out / "sweep.json", {"spec": spec.source, "name": spec.name,
                                            "axes": spec.axis_keys, "cases": [c.id for c in cases]})
@@ -93,7 +93,7 @@ def run(spec: Union[str, os.PathLike, dict, SweepSpec], out: Union[str, os.PathL
     from gouge.server import find_server_binary
 
     spec, cases = prepare(spec, out)
-    out = Path(out)
+    out = Path(out).resolve()
     binary = str(binary or find_server_binary())
     states = {c.id: status_of(c.folder(out)).get("state") for c in cases}
     skipped = [c.id for c in cases if states[c.id] == "done"]

@@ -92,6 +92,13 @@ class Watchdog(threading.Thread):
                 last_beat = elapsed
 
 
+def _one_line(e: Exception) -> str:
+    """The error in one line; a server that exited adds its last words."""
+    first = str(e).splitlines()[0] if str(e) else ""
+    log = [line for line in getattr(e, "log", "").splitlines() if line.strip()]
+    return f"{type(e).__name__}: {first}" + (f": {log[-1]}" if log else "")
+
+
 def _lock(folder: Path):
     """Blocks until no other process holds the case folder."""
     f = open(folder / ".lock", "w")
@@ -106,7 +113,7 @@ def _run_file(folder: Path, attempt: int) -> Path:
 def run_case(folder: str, binary: Optional[str] = None, cache: Optional[str] = None) -> dict:
     """Runs (or resumes, or finds finished) the case in ``folder``; returns
     {"id", "state": done|failed, "error", "wall_time_s", "attempt", "skipped"}."""
-    folder = Path(folder)
+    folder = Path(folder).resolve()
     with _lock(folder):
         status = CaseStatus(folder)
         if status.data.get("state") == "done" and (folder / "results.json").exists():
@@ -176,7 +183,7 @@ def _attempt(folder: Path, status: CaseStatus, binary: Optional[str], cache: Opt
                 "attempt": attempt, "wall_time_s": time.monotonic() - t_wall}
     except Exception as e:  # the case failed; the sweep goes on
         reason = watchdog.reason if watchdog is not None and watchdog.reason else None
-        error = reason or f"{type(e).__name__}: {e}"
+        error = reason or _one_line(e)
         status.update(state="failed", finished=_now(), error=error, wall_time_s=time.monotonic() - t_wall,
                       server_log_tail=server.log()[-2000:],
                       traceback=None if isinstance(e, GougeError) else traceback.format_exc())
