@@ -35,15 +35,19 @@ def _now() -> str:
 
 
 class CaseStatus:
-    """status.json of one attempt, rewritten atomically on every change."""
+    """status.json of one attempt, rewritten atomically on every change. The
+    watchdog's heartbeat and the case's own updates come from two threads:
+    one lock orders them, so the last word on disk is the last update."""
 
     def __init__(self, folder: Path):
         self.path = folder / "status.json"
         self.data = dict(status_of(folder))
+        self._lock = threading.Lock()
 
     def update(self, **changes) -> None:
-        self.data.update(changes, updated=_now())
-        write_json_atomic(self.path, self.data)
+        with self._lock:
+            self.data.update(changes, updated=_now())
+            write_json_atomic(self.path, self.data)
 
 
 class Watchdog(threading.Thread):
@@ -58,11 +62,13 @@ class Watchdog(threading.Thread):
         self.wall, self.memory = wall_time_s, memory_mb
         self.reason: Optional[str] = None
         self.peak_rss_mb = 0.0
-        self._stop = threading.Event()
+        self._halt = threading.Event()
         self._start = time.monotonic()
 
     def stop(self) -> None:
-        self._stop.set()
+        self._halt.set()
+        if self.is_alive():
+            self.join()
 
     def _rss_mb(self) -> float:
         try:
@@ -76,7 +82,7 @@ class Watchdog(threading.Thread):
 
     def run(self) -> None:
         last_beat = 0.0
-        while not self._stop.wait(0.25):
+        while not self._halt.wait(0.25):
             rss = self._rss_mb()
             self.peak_rss_mb = max(self.peak_rss_mb, rss)
             elapsed = time.monotonic() - self._start
@@ -177,11 +183,14 @@ def _attempt(folder: Path, status: CaseStatus, binary: Optional[str], cache: Opt
                        wall_time_s=time.monotonic() - t_wall, steps_this_attempt=info_steps,
                        protocol=case["protocol"], server=case.get("server"))
         write_json_atomic(folder / "results.json", results)
+        watchdog.stop()
         status.update(state="done", finished=_now(), wall_time_s=time.monotonic() - t_wall,
                       state_hash=results["state_hash"], peak_rss_mb=round(watchdog.peak_rss_mb, 1))
         return {"id": folder.name, "state": "done", "error": None, "skipped": False,
                 "attempt": attempt, "wall_time_s": time.monotonic() - t_wall}
     except Exception as e:  # the case failed; the sweep goes on
+        if watchdog is not None:
+            watchdog.stop()
         reason = watchdog.reason if watchdog is not None and watchdog.reason else None
         error = reason or _one_line(e)
         status.update(state="failed", finished=_now(), error=error, wall_time_s=time.monotonic() - t_wall,
