@@ -135,15 +135,21 @@ def test_a_refused_scene_fails_its_case_and_the_sweep_says_which(tmp_path, cache
     assert status_code.returncode == 1 and "1 done, 1 failed" in status_code.stdout
 
 
-def test_a_case_past_its_wall_time_is_stopped_and_failed(tmp_path, cache_dir):
-    spec = steady_spec(hold=1e6, seeds=1, limits={"wall_time_s": 3.0})
+@pytest.mark.parametrize("limits, message", [
+    ({"wall_time_s": 3.0}, "wall-time limit: "),
+    ({"memory_mb": 1.0}, "memory limit: server RSS "),  # any server is above 1 MB
+])
+def test_a_case_past_its_limits_is_stopped_and_failed(tmp_path, cache_dir, limits, message):
+    spec = steady_spec(hold=1e6, seeds=1, limits=limits)
     t0 = time.monotonic()
     report = sweep.run(spec, tmp_path, sweep.Cluster(workers=1), progress=False, figures=False,
                        cache=str(cache_dir), printer=lambda line: None)
     assert time.monotonic() - t0 < 120
     (case_id, error), = report.failed.items()
-    assert "wall-time limit" in error and "limits.wall_time_s = 3" in error
-    assert not alive(statuses(tmp_path)[case_id]["server_pid"])
+    key, value = next(iter(limits.items()))
+    assert error.startswith(message) and f"limits.{key} = {value:g}" in error, error
+    server_pid = statuses(tmp_path)[case_id].get("server_pid")
+    assert server_pid is None or not alive(server_pid)
 
 
 def make_certificates(folder):

@@ -41,7 +41,11 @@ def _security(args):
 def print_status(out: str) -> int:
     from gouge import sweep
 
-    rows = sweep.status(out)
+    try:
+        rows = sweep.status(out)
+    except FileNotFoundError as e:
+        print(f"gouge sweep: {e}", file=sys.stderr)
+        return 2
     counts = {}
     for r in rows:
         counts[r["state"]] = counts.get(r["state"], 0) + 1

@@ -73,7 +73,8 @@ def connect(cluster: Cluster, retries: int):
     dask.config.set({"distributed.scheduler.allowed-failures": retries})
     logging.getLogger("distributed").setLevel(logging.ERROR)  # stale-lock notes and the like
     local = LocalCluster(n_workers=cluster.workers or os.cpu_count() or 1, threads_per_worker=1,
-                         processes=True, dashboard_address=None, silence_logs=40)
+                         processes=True, silence_logs=40,
+                         dashboard_address="127.0.0.1:0")  # None would mean 8787 on all interfaces
     client = Client(local)
     client.register_worker_plugin(_orphan_watch_plugin())
     return client, local

@@ -71,6 +71,8 @@ class Watchdog(threading.Thread):
             self.join()
 
     def _rss_mb(self) -> float:
+        if self.server.process is None:  # still being started
+            return 0.0
         try:
             with open(f"/proc/{self.server.pid}/status") as f:
                 for line in f:
@@ -157,10 +159,11 @@ def _attempt(folder: Path, status: CaseStatus, binary: Optional[str], cache: Opt
     else:
         server = Server(restore=folder / resume.checkpoint, **server_kwargs)
     try:
-        server.start()
-        status.update(server_pid=server.pid, run_files=[p.name for p in sorted(folder.glob("run*.h5"))])
+        # Watched from before the start: preparing a packing counts too.
         watchdog = Watchdog(status, server, limits.get("wall_time_s"), limits.get("memory_mb"))
         watchdog.start()
+        server.start()
+        status.update(server_pid=server.pid, run_files=[p.name for p in sorted(folder.glob("run*.h5"))])
         with server.client(timeout=20) as client:
             replay = []
             if resume is not None:
