@@ -45,22 +45,20 @@ def _number(value: Any) -> float:
     return math.nan
 
 
-def scalar_names(rows: Sequence[dict]) -> List[str]:
-    names: List[str] = []
+def _keys_in_order(rows: Sequence[dict], part: str) -> List[str]:
+    """The keys of every row's ``part`` dict, in first-seen order."""
+    names: Dict[str, None] = {}
     for r in rows:
-        for k in r["scalars"]:
-            if k not in names:
-                names.append(k)
-    return names
+        names.update(dict.fromkeys(r[part]))
+    return list(names)
+
+
+def scalar_names(rows: Sequence[dict]) -> List[str]:
+    return _keys_in_order(rows, "scalars")
 
 
 def axis_names(rows: Sequence[dict]) -> List[str]:
-    names: List[str] = []
-    for r in rows:
-        for k in r["axes"]:
-            if k not in names:
-                names.append(k)
-    return names
+    return _keys_in_order(rows, "axes")
 
 
 def write_cases_csv(rows: Sequence[dict], path: Path) -> Path:

@@ -164,7 +164,7 @@ def _attempt(folder: Path, status: CaseStatus, binary: Optional[str], cache: Opt
         watchdog.start()
         server.start()
         status.update(server_pid=server.pid, run_files=[p.name for p in sorted(folder.glob("run*.h5"))])
-        with server.client(timeout=20) as client:
+        with server.client(timeout=10) as client:
             replay = []
             if resume is not None:
                 restored = client.query().state_hash
