@@ -219,3 +219,24 @@ def test_a_sweep_on_a_separately_started_scheduler_and_two_workers(tmp_path, cac
     states = statuses(tmp_path / "out")
     assert [s["state"] for s in states.values()] == ["done"] * 4
     assert {s["pid"] for s in states.values()} == {w.pid for w in workers}  # both workers took cases
+
+
+@pytest.mark.parametrize("external_cluster", ["tcp"], indirect=True)
+def test_a_case_whose_driver_is_gone_stops_its_server_on_a_running_cluster(tmp_path, cache_dir,
+                                                                             external_cluster):
+    """Dask cannot stop a running task; the case notices it was cancelled,
+    stops its server and is left to be resumed."""
+    scheduler_file, workers, _ = external_cluster
+    spec = write_spec(tmp_path, steady_spec(hold=1e6, seeds=1))
+    out = tmp_path / "out"
+    driver = start_sweep(spec, out, cache_dir, "--scheduler-file", str(scheduler_file))
+    try:
+        case_id, status = wait_for(lambda: running_with_checkpoint(out), what="a running case")
+    finally:
+        os.killpg(driver.pid, signal.SIGKILL)
+        driver.wait()
+    wait_for(lambda: not alive(status["server_pid"]), timeout=60, what="the cancelled case's server to stop")
+    final = wait_for(lambda: statuses(out)[case_id] if statuses(out)[case_id]["state"] != "running" else None,
+                     timeout=30, what="the case to record its end")
+    assert final["state"] == "interrupted" and final["error"].startswith("cancelled")
+    assert all(w.poll() is None for w in workers)  # the workers themselves go on

@@ -78,6 +78,10 @@ def main(args) -> int:
     except sweep.SpecError as e:
         print(f"gouge sweep: {e}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("gouge sweep: interrupted; the same command resumes where the cases stopped",
+              file=sys.stderr)
+        return 130
     print(f"ran {len(report.ran)}, skipped {len(report.skipped)} finished; "
           f"wrote {Path(args.out) / 'cases.csv'}, {Path(args.out) / 'summary.csv'} "
           f"and {len(report.figures)} figures")

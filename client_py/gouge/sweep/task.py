@@ -18,7 +18,7 @@ import threading
 import time
 import traceback
 from pathlib import Path
-from typing import Optional
+from typing import Callable, Optional
 
 from gouge.errors import GougeError
 from gouge.server import Server
@@ -50,16 +50,37 @@ class CaseStatus:
             write_json_atomic(self.path, self.data)
 
 
+def cancellation_probe() -> Optional[Callable[[], bool]]:
+    """Inside a Dask task: a function telling whether the scheduler has
+    cancelled it (its driver gone or the future released) — Dask cannot stop
+    a running thread, so the case must notice and stop its server. None
+    outside a task."""
+    try:
+        from distributed.worker import get_worker, thread_state
+        worker, key = get_worker(), thread_state.key
+    except (ImportError, ValueError, AttributeError):
+        return None
+
+    def cancelled() -> bool:
+        task = worker.state.tasks.get(key)
+        return task is None or task.state == "cancelled"
+
+    return cancelled
+
+
 class Watchdog(threading.Thread):
     """Beats the heartbeat in status.json and enforces the limits: past the
-    wall time [s] or above the memory [MB] (the server's resident set) it
-    kills the server's process group and says why in ``reason``."""
+    wall time [s] or above the memory [MB] (the server's resident set), or
+    once the task is cancelled, it kills the server's process group and says
+    why in ``reason`` (``cancelled`` tells the last apart)."""
 
     def __init__(self, status: CaseStatus, server: Server, wall_time_s: Optional[float],
-                 memory_mb: Optional[float]):
+                 memory_mb: Optional[float], cancelled: Optional[Callable[[], bool]] = None):
         super().__init__(daemon=True)
         self.status, self.server = status, server
         self.wall, self.memory = wall_time_s, memory_mb
+        self.is_cancelled = cancelled
+        self.cancelled = False
         self.reason: Optional[str] = None
         self.peak_rss_mb = 0.0
         self._halt = threading.Event()
@@ -92,6 +113,9 @@ class Watchdog(threading.Thread):
                 self.reason = f"wall-time limit: {elapsed:.0f} s > limits.wall_time_s = {self.wall:g} s"
             elif self.memory is not None and rss > self.memory:
                 self.reason = f"memory limit: server RSS {rss:.0f} MB > limits.memory_mb = {self.memory:g} MB"
+            elif self.is_cancelled is not None and self.is_cancelled():
+                self.cancelled = True
+                self.reason = "cancelled: the sweep that asked for this case is gone or no longer wants it"
             if self.reason:
                 self.server.kill()
                 return
@@ -160,7 +184,8 @@ def _attempt(folder: Path, status: CaseStatus, binary: Optional[str], cache: Opt
         server = Server(restore=folder / resume.checkpoint, **server_kwargs)
     try:
         # Watched from before the start: preparing a packing counts too.
-        watchdog = Watchdog(status, server, limits.get("wall_time_s"), limits.get("memory_mb"))
+        watchdog = Watchdog(status, server, limits.get("wall_time_s"), limits.get("memory_mb"),
+                            cancellation_probe())
         watchdog.start()
         server.start()
         status.update(server_pid=server.pid, run_files=[p.name for p in sorted(folder.glob("run*.h5"))])
@@ -196,10 +221,12 @@ def _attempt(folder: Path, status: CaseStatus, binary: Optional[str], cache: Opt
             watchdog.stop()
         reason = watchdog.reason if watchdog is not None and watchdog.reason else None
         error = reason or _one_line(e)
-        status.update(state="failed", finished=_now(), error=error, wall_time_s=time.monotonic() - t_wall,
+        # A cancelled case did nothing wrong: the next run resumes it.
+        state = "interrupted" if watchdog is not None and watchdog.cancelled else "failed"
+        status.update(state=state, finished=_now(), error=error, wall_time_s=time.monotonic() - t_wall,
                       server_log_tail=server.log()[-2000:],
                       traceback=None if isinstance(e, GougeError) else traceback.format_exc())
-        return {"id": folder.name, "state": "failed", "error": error, "skipped": False,
+        return {"id": folder.name, "state": state, "error": error, "skipped": False,
                 "attempt": attempt, "wall_time_s": time.monotonic() - t_wall}
     finally:
         if watchdog is not None:
