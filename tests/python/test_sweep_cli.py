@@ -54,3 +54,18 @@ def test_the_slurm_recipe_is_valid_shell_and_starts_the_cluster_with_srun():
     assert "distributed.cli.dask_scheduler" in text
     assert "srun" in text and "distributed.cli.dask_worker" in text and "--nthreads 1" in text
     assert "-m gouge sweep" in text and "--scheduler-file" in text
+
+
+def test_tables_are_written_again_from_the_folder_alone(tmp_path, cache_dir):
+    from gouge import sweep
+
+    out = tmp_path / "out"
+    sweep.run(steady_spec(seeds=2), out, sweep.Cluster(workers=1), progress=False, cache=str(cache_dir),
+              printer=lambda line: None)
+    before = (out / "summary.csv").read_text()
+    for name in ("cases.csv", "summary.csv"):
+        (out / name).unlink()
+    r = sweep_cli(cache_dir, "tables", str(out))
+    assert r.returncode == 0 and "(2 cases)" in r.stdout
+    assert (out / "summary.csv").read_text() == before
+    assert sweep_cli(cache_dir, "tables", str(tmp_path)).returncode == 2

@@ -240,3 +240,36 @@ def test_a_case_whose_driver_is_gone_stops_its_server_on_a_running_cluster(tmp_p
                      timeout=30, what="the case to record its end")
     assert final["state"] == "interrupted" and final["error"].startswith("cancelled")
     assert all(w.poll() is None for w in workers)  # the workers themselves go on
+
+
+def test_the_loop_and_shut_in_protocols_report_their_scalars(tmp_path, cache_dir):
+    """Setup B on the quick wet layer and a shut-in, as sweep cases: the
+    scalars are those of the protocols' own results."""
+    from gouge import experiments
+
+    settings = dict(setup="B", step_fraction=0.04, hold=300.0, max_hold=1200.0, sample_every=25.0,
+                    window=150.0, failure_hold=600.0, settle_max=3000.0, preload_ramp=150.0,
+                    profile_every=400)
+    loop = {"name": "loop", "scene": experiments.QUICK_WET_SCENE, "protocol": {"name": "loop", "settings": settings}}
+    report = sweep.run(loop, tmp_path / "loop", sweep.Cluster(workers=1), progress=False, figures=False,
+                       cache=str(cache_dir), printer=lambda line: None)
+    assert report.ok, report.failed
+    r = results(tmp_path / "loop", report.ran[0])
+    s = r["scalars"]
+    assert s["mu_static"] == r["mu_static"][0] and s["mu_kinetic"] == r["mu_kinetic"][0]
+    assert s["delta_mu"] == pytest.approx(s["mu_static"] - s["mu_kinetic"], abs=1e-12)
+    assert s["failed"] == 1.0 and s["failure_delay_t0"] == r["failure"]["failure_delay_t0"]
+    sliding = [x["porosity"] for x in r["steps"] if x["branch"] == 3 and x["cycle"] == 0]
+    assert s["porosity_sliding_down"] == pytest.approx(float(np.mean(sliding)), rel=1e-12)
+
+    shut = {"name": "shut", "scene": experiments.QUICK_WET_SCENE,
+            "protocol": {"name": "shut_in", "settings": {"trigger": {"velocity_above": 1e-3}, "step_over_sigma_n": 0.1,
+                                                          "hold": 300.0, "sample_every": 25.0, "arrest_window": 150.0,
+                                                          "max_after": 3000.0}}}
+    report = sweep.run(shut, tmp_path / "shut", sweep.Cluster(workers=1), progress=False, figures=False,
+                       cache=str(cache_dir), printer=lambda line: None)
+    assert report.ok, report.failed
+    r = results(tmp_path / "shut", report.ran[0])
+    assert r["scalars"]["triggered"] == float(r["triggered"]) == 1.0
+    assert r["scalars"]["slip_after_shut_in_d"] == r["slip_after_shut_in"]
+    assert r["scalars"]["trigger_p_inj_E"] == r["trigger_p_inj"]

@@ -11,8 +11,9 @@ def _arg(*flags, **options):
 
 #: The verb's arguments, in the (flags, options) form of gouge.__main__.
 ARGUMENTS = [
-    _arg("spec", help="sweep spec (JSON), or 'status' to report on DIR"),
-    _arg("dir", nargs="?", help="with 'status': the sweep folder"),
+    _arg("spec", help="sweep spec (JSON); or 'status' to report on DIR, 'tables' to write "
+                      "its cases.csv, summary.csv and figures again"),
+    _arg("dir", nargs="?", help="with 'status' or 'tables': the sweep folder"),
     _arg("--out", help="sweep folder (cases/, cases.csv, summary.csv, figures/)"),
     _arg("--scheduler", help="address of a running Dask scheduler (tcp://host:8786, tls://...)"),
     _arg("--scheduler-file", help="scheduler file written by dask-scheduler --scheduler-file"),
@@ -59,11 +60,25 @@ def print_status(out: str) -> int:
     return 0 if counts.get("failed", 0) == 0 else 1
 
 
+def write_tables_again(out: str, figures: bool) -> int:
+    from gouge.sweep.tables import write_tables
+
+    if not (Path(out) / "sweep.json").exists():
+        print(f"gouge sweep: {out} is not a sweep folder (no sweep.json)", file=sys.stderr)
+        return 2
+    tables = write_tables(Path(out), figures=figures)
+    print(f"wrote {Path(out) / 'cases.csv'} ({len(tables['rows'])} cases), {Path(out) / 'summary.csv'} "
+          f"and {len(tables['figures'])} figures")
+    return 0
+
+
 def main(args) -> int:
     from gouge import sweep
 
     if args.spec == "status" and args.dir:
         return print_status(args.dir)
+    if args.spec == "tables" and args.dir:
+        return write_tables_again(args.dir, figures=not args.no_figures)
     if args.dir:
         raise SystemExit(f"gouge sweep: unexpected argument '{args.dir}' (the folder goes in --out)")
     if args.scheduler and args.scheduler_file:

@@ -195,8 +195,27 @@ def run_loop(client: Any, settings: dict, log: Callable[[str], None]) -> dict:
     scalars["failure_transient_lambda_t0"] = (finite_or_none(transient[0]["lambda_t0"])
                                               if transient and transient[0].get("resolved") else None)
     scalars["settle_slip_d"] = finite_or_none(settled["settle_slip_d"])
+    scalars.update(_state_along_loop(results["steps"]))
     results["scalars"] = scalars
     return results
+
+
+def _state_along_loop(steps: List[dict]) -> Dict[str, Any]:
+    """Porosity and coordination of the first cycle at three places of the
+    loop: the last static step before failure, the failure step, and the
+    sliding steps on the way down (their mean): the porosity and Z loops as
+    numbers an ensemble can average."""
+    first = [s for s in steps if s["cycle"] == 0]
+    static = [s for s in first if s["phase"] == "up" and s["branch"] == 1]
+    failure = [s for s in first if s["branch"] == 2]
+    sliding = [s for s in first if s["branch"] == 3]
+    out: Dict[str, Any] = {}
+    for name, group in (("before_failure", static[-1:]), ("failure_step", failure[:1]),
+                        ("sliding_down", sliding)):
+        for key in ("porosity", "coordination"):
+            values = [s[key] for s in group if s[key] is not None]
+            out[f"{key}_{name}"] = float(np.mean(values)) if values else None
+    return out
 
 
 def run_steady_shear(client: Any, settings: dict, log: Callable[[str], None]) -> dict:
