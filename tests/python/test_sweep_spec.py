@@ -120,3 +120,16 @@ def test_built_in_scene_names_are_resolved_and_unknown_ones_refused():
 def test_status_of_a_folder_that_is_no_sweep_says_so(tmp_path):
     with pytest.raises(FileNotFoundError, match="not a sweep folder"):
         sweep.status(tmp_path)
+
+
+def test_protocol_settings_can_be_axes_and_are_checked_per_case():
+    spec = parse_spec(dict(GOOD, axes={"grid": {"protocol.settings.hold": [100.0, 200.0]}}, seeds=1))
+    planned = sweep_cases.plan(spec)
+    assert [c.protocol["settings"]["hold"] for c in planned] == [100.0, 200.0]
+    assert planned[0].id != planned[1].id and planned[0].resolved == planned[1].resolved
+    with pytest.raises(SpecError, match="protocol.settings.hold.*non-negative"):
+        sweep_cases.plan(parse_spec(dict(GOOD, axes={"grid": {"protocol.settings.hold": [100.0, -1.0]}})))
+    with pytest.raises(SpecError, match="protocol.settings.holdd.*unknown setting"):
+        sweep_cases.plan(parse_spec(dict(GOOD, axes={"grid": {"protocol.settings.holdd": [1.0]}})))
+    with pytest.raises(SpecError, match="'protocol.settings.NAME'"):
+        parse_spec(dict(GOOD, axes={"grid": {"protocol.hold": [1.0]}}))

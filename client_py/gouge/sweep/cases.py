@@ -31,6 +31,7 @@ class Case:
     scene: dict                   # the scene document handed to the server
     resolved: Optional[dict]      # the server's resolved form (None: refused)
     refusal: Optional[str]        # the server's message when it refuses the scene
+    protocol: dict                # name, settings (with this case's protocol axes), function
 
     def folder(self, out: Path) -> Path:
         return Path(out) / "cases" / self.id
@@ -88,6 +89,25 @@ def set_dotted(document: dict, key: str, value: Any) -> None:
     node[last] = value
 
 
+#: Axis keys under this prefix set protocol settings, not scene keys.
+PROTOCOL_AXIS = "protocol.settings."
+
+
+def protocol_of_case(spec: SweepSpec, axes: Dict[str, Any]) -> dict:
+    """The spec's protocol with this combination's protocol axes set, checked
+    like the spec's own settings."""
+    from gouge.sweep.protocols import check_settings
+
+    protocol = spec.protocol.to_json()
+    settings = dict(protocol["settings"])
+    for key, value in axes.items():
+        if key.startswith(PROTOCOL_AXIS):
+            settings[key[len(PROTOCOL_AXIS):]] = value
+    if spec.protocol.name != "function":
+        check_settings(spec.protocol.name, settings, SpecError)
+    return dict(protocol, settings=settings)
+
+
 def combinations(spec: SweepSpec) -> List[Dict[str, Any]]:
     """Every combination of axis values: the grid's product times the zipped rows."""
     grid = [dict(zip(spec.grid, values)) for values in itertools.product(*spec.grid.values())]
@@ -117,20 +137,21 @@ def plan(spec: SweepSpec) -> List[Case]:
     key the scene does not have): that is a mistake in the spec."""
     base = base_document(spec)
     identity = server_identity(str(find_server_binary()))
-    protocol = spec.protocol.to_json()
     cases = []
     for axes in combinations(spec):
+        protocol = protocol_of_case(spec, axes)
         for seed in (spec.seeds or [None]):
             document = copy.deepcopy(base)
             for key, value in axes.items():
-                set_dotted(document, key, value)
+                if not key.startswith(PROTOCOL_AXIS):
+                    set_dotted(document, key, value)
             if seed is not None:
                 set_dotted(document, "grains.seed", seed)
             resolved, refusal, key = resolve_scene(document)
             if refusal and key in axes and "unknown key" in refusal:
                 raise SpecError(f"axes: {key}", axes[key], f"a key of the scene ({refusal})")
             cid = case_id(resolved if resolved is not None else document, protocol, identity)
-            cases.append(Case(cid, axes, seed, document, resolved, refusal))
+            cases.append(Case(cid, axes, seed, document, resolved, refusal, protocol))
     ids = [c.id for c in cases]
     if len(set(ids)) != len(ids):
         raise SpecError("axes", spec.source.get("axes"),
@@ -147,7 +168,7 @@ def write_case(case: Case, out: Path, spec: SweepSpec) -> Path:
         write_json_atomic(folder / "scene.json", case.scene)
         write_json_atomic(folder / "case.json", {
             "id": case.id, "sweep": spec.name, "axes": case.axes, "seed": case.seed,
-            "protocol": spec.protocol.to_json(), "resolved_scene": case.resolved,
+            "protocol": case.protocol, "resolved_scene": case.resolved,
             "limits": dataclasses.asdict(spec.limits), "checkpoint_every_s": spec.checkpoint_every_s,
             "server": server_identity(str(find_server_binary()))})
     return folder

@@ -76,7 +76,9 @@ _SETTINGS = {"loop": experiments.LoopSettings, "steady_shear": SteadyShearSettin
 NAMES = (*_SETTINGS, "function")
 
 
-def _check_settings(name: str, settings: dict, error: Callable) -> None:
+def check_settings(name: str, settings: dict, error: Callable) -> None:
+    """Refuses (with ``error(key, value, allowed)``) a setting ``name``'s protocol does not have or
+    a value of the wrong kind."""
     cls = _SETTINGS[name]
     fields = {f.name: f for f in dataclasses.fields(cls)}
     defaults = cls()
@@ -155,7 +157,7 @@ def parse_protocol(document: Any, error: Callable) -> ProtocolSpec:
     elif function is not None:
         raise error("protocol.function", function, "only with protocol.name 'function'")
     else:
-        _check_settings(name, settings, error)
+        check_settings(name, settings, error)
     return ProtocolSpec(name, dict(settings), function)
 
 

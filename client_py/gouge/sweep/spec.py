@@ -16,9 +16,10 @@
     }
 
 Every mistake is refused with the key, the value and what is allowed, before
-anything runs (SpecError). Axis keys are dotted scene keys; the values an
-axis takes are checked case by case by the server's own scene reader
-(gouge.sweep.scenes), so a value out of range fails that case only.
+anything runs (SpecError). Axis keys are dotted scene keys, or
+``protocol.settings.NAME`` for a protocol setting; the scene values an axis
+takes are checked case by case by the server's own scene reader
+(gouge.sweep.cases), so a value out of range fails that case only.
 """
 from __future__ import annotations
 
@@ -120,7 +121,10 @@ def _axis(values: Any, key: str) -> list:
 def _axis_key(key: Any, where: str) -> str:
     parts = key.split(".") if isinstance(key, str) else []
     if len(parts) < 2 or not all(p.isidentifier() for p in parts):
-        raise SpecError(where, key, "a dotted scene key such as 'load.tau' or 'fluid.k_c'")
+        raise SpecError(where, key, "a dotted scene key such as 'load.tau' or 'fluid.k_c', "
+                                    "or 'protocol.settings.NAME'")
+    if parts[0] == "protocol" and (len(parts) != 3 or parts[1] != "settings"):
+        raise SpecError(where, key, "a protocol axis is 'protocol.settings.NAME'")
     if key in ("grains.seed", "name"):
         raise SpecError(where, key, "not an axis: give seeds with the top-level 'seeds'")
     return key
