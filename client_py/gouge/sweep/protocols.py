@@ -3,7 +3,8 @@
 Built in: ``loop`` (hysteresis loop, setup A or B: gouge.experiments),
 ``steady_shear`` (steady sliding at a list of tau/sigma_n'), ``shut_in``
 (raise P_inj until a trigger, shut in, watch for arrest: gouge.protocols),
-and ``function`` ("module:function" called as f(client, **settings)).
+``injection_control`` (an injection plan under a traffic light or a
+slip-rate ceiling, or none: gouge.injection_control), and ``function`` ("module:function" called as f(client, **settings)).
 
 A protocol is a plain function of a live client and returns a dict whose
 ``scalars`` (numbers, units in the keys) become the columns of cases.csv;
@@ -24,6 +25,7 @@ import numpy as np
 from gouge import experiments
 from gouge import protocols as gp
 from gouge.analysis import finite_or_none
+from gouge.injection_control import CONTROLLERS, InjectionControlSettings, injection_control
 
 
 @dataclasses.dataclass(frozen=True)
@@ -72,7 +74,7 @@ class ShutInSettings:
 
 
 _SETTINGS = {"loop": experiments.LoopSettings, "steady_shear": SteadyShearSettings,
-             "shut_in": ShutInSettings}
+             "shut_in": ShutInSettings, "injection_control": InjectionControlSettings}
 NAMES = (*_SETTINGS, "function")
 
 
@@ -111,6 +113,8 @@ def check_settings(name: str, settings: dict, error: Callable) -> None:
     if name == "steady_shear" and not settings.get("tau_over_sigma_n"):
         raise error("protocol.settings.tau_over_sigma_n", settings.get("tau_over_sigma_n"),
                     "required: a non-empty list of tau/sigma_n' [-]")
+    if name == "injection_control" and settings.get("controller", "traffic_light") not in CONTROLLERS:
+        raise error("protocol.settings.controller", settings.get("controller"), "one of " + ", ".join(CONTROLLERS))
     if name == "shut_in" and "trigger" in settings and not set(settings["trigger"]) <= {
             "velocity_above", "dilation_above"}:
         raise error("protocol.settings.trigger", settings["trigger"],
@@ -272,6 +276,15 @@ def run_shut_in(client: Any, settings: dict, log: Callable[[str], None]) -> dict
     return out
 
 
+def run_injection_control(client: Any, settings: dict, log: Callable[[str], None]) -> dict:
+    r = injection_control(client, InjectionControlSettings(**settings))
+    log(f"{r.controller}: triggered {r.triggered} at p_inj = {r.trigger_p_inj:.4g} E, "
+        f"arrested {r.arrested}, failed {r.failed}, slip after trigger {r.slip_after_trigger:.4g} d̄")
+    out = r.to_dict()
+    out["scalars"] = r.scalars()
+    return out
+
+
 def run_function(client: Any, spec: ProtocolSpec, log: Callable[[str], None]) -> dict:
     out = resolve_function(spec.function)(client, **spec.settings)
     if not isinstance(out, dict):
@@ -286,5 +299,6 @@ def run_protocol(client: Any, spec: ProtocolSpec, log: Callable[[str], None]) ->
     """Runs ``spec`` on a live client; returns the results dict (with "scalars")."""
     if spec.name == "function":
         return run_function(client, spec, log)
-    runner = {"loop": run_loop, "steady_shear": run_steady_shear, "shut_in": run_shut_in}[spec.name]
+    runner = {"loop": run_loop, "steady_shear": run_steady_shear, "shut_in": run_shut_in,
+              "injection_control": run_injection_control}[spec.name]
     return runner(client, spec.settings, log)
