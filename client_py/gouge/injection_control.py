@@ -56,6 +56,7 @@ class InjectionControlSettings:
     reaction_time: float = 0.0
     drop_over_sigma_n: float = 0.01
     settle_max: float = 10000.0
+    settle_pressure_over_sigma_n: float = 0.002
     observe_after: float = 20000.0
     arrest_velocity: float = 2e-5
     arrest_window: float = 1500.0
@@ -70,6 +71,7 @@ class InjectionControlResult(_ToDict):
     moment never came. ``actions``: the loads the controller set, with when."""
     controller: str
     settled: bool
+    settle_time: float             # from the starting loads to rest (or settle_max)
     triggered: bool
     trigger_time: float
     trigger_p_inj: float
@@ -87,7 +89,8 @@ class InjectionControlResult(_ToDict):
     series: Dict[str, np.ndarray]
 
     def scalars(self) -> dict:
-        return {"triggered": float(self.triggered), "trigger_time_t0": finite_or_none(self.trigger_time),
+        return {"settled": float(self.settled), "settle_time_t0": finite_or_none(self.settle_time),
+                "triggered": float(self.triggered), "trigger_time_t0": finite_or_none(self.trigger_time),
                 "trigger_p_inj_E": finite_or_none(self.trigger_p_inj),
                 "arrested": float(self.arrested), "time_to_arrest_t0": finite_or_none(self.time_to_arrest),
                 "failed": float(self.failed),
@@ -141,7 +144,11 @@ class _Run:
 
 
 def _settle(client: Any, s: InjectionControlSettings, sigma_n: float, run: _Run) -> bool:
-    """Starting loads, then rest: mean |V| over arrest_window below arrest_velocity."""
+    """Starting loads, then rest: mean |V| over arrest_window below
+    arrest_velocity, and the top-wall pore pressure within
+    settle_pressure_over_sigma_n·sigma_n of the background over that window
+    (a fresh packing of low permeability compacts and pressurises its own
+    fluid for a long time; a dry layer has no pore pressure and passes)."""
     client.set_load(tau=s.tau_over_sigma_n * sigma_n, p_inj=s.background_over_sigma_n * sigma_n)
     t0 = float(client.query().time)
     while True:
@@ -151,7 +158,9 @@ def _settle(client: Any, s: InjectionControlSettings, sigma_n: float, run: _Run)
         if q.time - t0 >= s.arrest_window:
             a = run.arrays()
             v = window_mean_velocity(a["time"], a["velocity"], a["slip"], q.time - s.arrest_window, q.time)
-            if abs(v) < s.arrest_velocity:
+            window = a["time"] >= q.time - s.arrest_window
+            drift = np.max(np.abs(a["top_pressure"][window] - q.p_inj)) if q.p_inj else 0.0
+            if abs(v) < s.arrest_velocity and drift <= s.settle_pressure_over_sigma_n * sigma_n:
                 return True
         if q.time - t0 >= s.settle_max:
             return False
@@ -188,7 +197,9 @@ def injection_control(client: Any, settings: Optional[InjectionControlSettings] 
     background, step = s.background_over_sigma_n * sigma_n, s.step_over_sigma_n * sigma_n
     p_cap = s.max_p_inj_over_sigma_n * sigma_n
     run = _Run(s)
+    t_begin = float(client.query().time)
     settled = _settle(client, s, sigma_n, run)
+    settle_time = float(client.query().time) - t_begin
     client.set_load(p_inj=min(p_cap, background + step))  # the plan's first step
     q = client.query()
     t_step = q.time
@@ -229,10 +240,10 @@ def injection_control(client: Any, settings: Optional[InjectionControlSettings] 
                 break
         elif q.p_inj + step > p_cap + 1e-15 and t - t_step >= s.hold + s.observe_after:
             break  # the plan ran out and the layer never crept
-    return _outcome(s, run, settled, trigger, trigger_p, p_top, action, actions)
+    return _outcome(s, run, settled, settle_time, trigger, trigger_p, p_top, action, actions)
 
 
-def _outcome(s, run, settled, trigger, trigger_p, p_top, action, actions) -> InjectionControlResult:
+def _outcome(s, run, settled, settle_time, trigger, trigger_p, p_top, action, actions) -> InjectionControlResult:
     """Arrested: a quiet window after the action (or, with no action, after
     the trigger) with no sustained sliding after it. Failed: sustained
     sliding at any time after the trigger, even if it stopped later."""
@@ -247,7 +258,7 @@ def _outcome(s, run, settled, trigger, trigger_p, p_top, action, actions) -> Inj
     slip = (float(np.interp(end, a["time"], a["slip"]) - np.interp(trigger, a["time"], a["slip"]))
             if triggered else math.nan)
     return InjectionControlResult(
-        controller=s.controller, settled=settled, triggered=triggered, trigger_time=trigger,
+        controller=s.controller, settled=settled, settle_time=settle_time, triggered=triggered, trigger_time=trigger,
         trigger_p_inj=trigger_p, action_time=action, arrested=bool(arrested),
         arrest_time=arrest if arrested else math.nan,
         time_to_arrest=(arrest - trigger) if arrested else math.nan,
