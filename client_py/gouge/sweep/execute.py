@@ -129,6 +129,7 @@ def run_cases(cases: List[Case], out: Path, cluster: Cluster, retries: int,
         futures = {client.submit(run_case, str(f), binary, cache, key=f"gouge-case-{f.name}",
                                  pure=False, retries=0): f for f in folders}
         pending = set(futures)
+        last_line = time.monotonic()
         while pending:
             time.sleep(POLL_S)
             done = {f for f in pending if f.done()}
@@ -142,6 +143,9 @@ def run_cases(cases: List[Case], out: Path, cluster: Cluster, retries: int,
                 if finished[folder.name]["state"] != "done":
                     printer(f"case {folder.name} failed: {finished[folder.name]['error']}")
             _count(progress, folders, finished)
+            if bar is None and (done or time.monotonic() - last_line >= 60.0):
+                printer(progress.line())  # for logs: a line per finished case, else a minute
+                last_line = time.monotonic()
             if bar is not None:
                 bar.n = progress.done + progress.failed
                 bar.set_postfix_str(f"done {progress.done} running {progress.running} "
