@@ -18,7 +18,7 @@ import threading
 import time
 import traceback
 from pathlib import Path
-from typing import Callable, Optional
+from typing import Any, Callable, Optional
 
 from gouge.errors import GougeError
 from gouge.server import Server
@@ -154,6 +154,17 @@ def run_case(folder: str, binary: Optional[str] = None, cache: Optional[str] = N
         return _attempt(folder, status, binary, cache)
 
 
+def _record_of_case(folder: Path, case: dict, final: Any, resume: Optional[journal.ResumePoint],
+                    attempt: int, wall_time_s: float) -> dict:
+    """What results.json says of the case beside the protocol's results: which
+    case, where it ended (state hash, step, time [t0]) and how it got there."""
+    return {"case_id": folder.name, "axes": case["axes"], "seed": case["seed"],
+            "state_hash": f"{final.state_hash:016x}", "final_step": final.step, "final_time_t0": final.time,
+            "attempts": attempt, "resumed_from_step": None if resume is None else resume.step,
+            "wall_time_s": wall_time_s, "steps_this_attempt": final.step - (resume.step if resume else 0),
+            "protocol": case["protocol"], "server": case.get("server")}
+
+
 def _attempt(folder: Path, status: CaseStatus, binary: Optional[str], cache: Optional[str]) -> dict:
     case = read_json(folder / "case.json")
     spec = ProtocolSpec(case["protocol"]["name"], case["protocol"]["settings"],
@@ -203,13 +214,7 @@ def _attempt(folder: Path, status: CaseStatus, binary: Optional[str], cache: Opt
                                                                   "calls": p.calls}))
             results = run_protocol(wrapped, spec, log)
             final = client.query()
-        info_steps = final.step - (resume.step if resume else 0)
-        results.update(case_id=folder.name, axes=case["axes"], seed=case["seed"],
-                       state_hash=f"{final.state_hash:016x}", final_step=final.step,
-                       final_time_t0=final.time, attempts=attempt,
-                       resumed_from_step=None if resume is None else resume.step,
-                       wall_time_s=time.monotonic() - t_wall, steps_this_attempt=info_steps,
-                       protocol=case["protocol"], server=case.get("server"))
+        results.update(_record_of_case(folder, case, final, resume, attempt, time.monotonic() - t_wall))
         write_json_atomic(folder / "results.json", results)
         watchdog.stop()
         status.update(state="done", finished=_now(), wall_time_s=time.monotonic() - t_wall,
