@@ -261,6 +261,13 @@ def test_the_loop_and_shut_in_protocols_report_their_scalars(tmp_path, cache_dir
     assert s["failed"] == 1.0 and s["failure_delay_t0"] == r["failure"]["failure_delay_t0"]
     sliding = [x["porosity"] for x in r["steps"] if x["branch"] == 3 and x["cycle"] == 0]
     assert s["porosity_sliding_down"] == pytest.approx(float(np.mean(sliding)), rel=1e-12)
+    # Scored again from results.json alone (as after an analysis change): the same scalars.
+    from gouge.sweep.tables import rescore
+    path = tmp_path / "loop" / "cases" / report.ran[0] / "results.json"
+    stale = dict(r, scalars={"mu_static": -1.0})
+    path.write_text(json.dumps(stale))
+    assert rescore(tmp_path / "loop") == 1
+    assert results(tmp_path / "loop", report.ran[0])["scalars"] == s
 
     shut = {"name": "shut", "scene": experiments.QUICK_WET_SCENE,
             "protocol": {"name": "shut_in", "settings": {"trigger": {"velocity_above": 1e-3}, "step_over_sigma_n": 0.1,

@@ -24,6 +24,8 @@ ARGUMENTS = [
     _arg("--cache", help="packing cache shared by the cases' servers"),
     _arg("--no-progress", action="store_true", help="no progress bar"),
     _arg("--no-figures", action="store_true", help="tables only"),
+    _arg("--rescore", action="store_true",
+         help="with 'tables': compute the scalars again from each results.json (newer analysis)"),
 ]
 
 
@@ -60,12 +62,15 @@ def print_status(out: str) -> int:
     return 0 if counts.get("failed", 0) == 0 else 1
 
 
-def write_tables_again(out: str, figures: bool) -> int:
+def write_tables_again(out: str, figures: bool, rescore: bool = False) -> int:
+    from gouge.sweep import tables as sweep_tables
     from gouge.sweep.tables import write_tables
 
     if not (Path(out) / "sweep.json").exists():
         print(f"gouge sweep: {out} is not a sweep folder (no sweep.json)", file=sys.stderr)
         return 2
+    if rescore:
+        print(f"scalars computed again for {sweep_tables.rescore(Path(out))} cases")
     tables = write_tables(Path(out), figures=figures)
     print(f"wrote {Path(out) / 'cases.csv'} ({len(tables['rows'])} cases), {Path(out) / 'summary.csv'} "
           f"and {len(tables['figures'])} figures")
@@ -78,7 +83,7 @@ def main(args) -> int:
     if args.spec == "status" and args.dir:
         return print_status(args.dir)
     if args.spec == "tables" and args.dir:
-        return write_tables_again(args.dir, figures=not args.no_figures)
+        return write_tables_again(args.dir, figures=not args.no_figures, rescore=args.rescore)
     if args.dir:
         raise SystemExit(f"gouge sweep: unexpected argument '{args.dir}' (the folder goes in --out)")
     if args.scheduler and args.scheduler_file:

@@ -183,6 +183,13 @@ def run_loop(client: Any, settings: dict, log: Callable[[str], None]) -> dict:
     result = experiments.run_loop(experiments.ProgressClient(client, log, s.window), s)
     results = experiments.analyse(result, s, info)
     results["settling"] = settled
+    results["scalars"] = loop_scalars(results)
+    return results
+
+
+def loop_scalars(results: dict) -> Dict[str, Any]:
+    """The scalars of a loop case, from its results.json content alone (so
+    they can be scored again with a newer analysis: ``sweep tables --rescore``)."""
     scalars: Dict[str, Any] = {}
     _per_cycle(scalars, "mu_static", results["mu_static"])
     _per_cycle(scalars, "mu_kinetic", results["mu_kinetic"])
@@ -200,10 +207,13 @@ def run_loop(client: Any, settings: dict, log: Callable[[str], None]) -> dict:
     transient = [t for t in results.get("transients", []) if t.get("label", "").startswith("failure")]
     scalars["failure_transient_lambda_t0"] = (finite_or_none(transient[0]["lambda_t0"])
                                               if transient and transient[0].get("resolved") else None)
-    scalars["settle_slip_d"] = finite_or_none(settled["settle_slip_d"])
+    scalars["settle_slip_d"] = finite_or_none(results["settling"]["settle_slip_d"])
     scalars.update(_state_along_loop(results["steps"]))
-    results["scalars"] = scalars
-    return results
+    return scalars
+
+
+#: Protocols whose scalars can be computed again from results.json.
+RESCORERS = {"loop": loop_scalars}
 
 
 def _state_along_loop(steps: List[dict]) -> Dict[str, Any]:

@@ -185,6 +185,30 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
+def rescore(out: Path) -> int:
+    """Computes the scalars of every finished case again from its
+    results.json with the current analysis (protocols in RESCORERS), and
+    rewrites them there with a note; returns how many changed. The
+    simulation is not run again: its results are the same bits."""
+    from gouge.sweep.files import write_json_atomic
+    from gouge.sweep.protocols import RESCORERS
+
+    changed = 0
+    plan = read_json(Path(out) / "sweep.json", {})
+    for case_id in plan.get("cases", []):
+        path = Path(out) / "cases" / case_id / "results.json"
+        results = read_json(path)
+        if results is None or results.get("protocol", {}).get("name") not in RESCORERS:
+            continue
+        scalars = RESCORERS[results["protocol"]["name"]](results)
+        if scalars != results.get("scalars"):
+            results["scalars"] = scalars
+            results["rescored"] = "scalars computed again from this file by 'sweep tables --rescore'"
+            write_json_atomic(path, results)
+            changed += 1
+    return changed
+
+
 def write_tables(out: Path, figures: bool = True) -> Dict[str, Any]:
     """cases.csv, summary.csv and figures/ of a sweep folder; returns the rows
     and the summary."""
