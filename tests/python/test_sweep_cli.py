@@ -69,3 +69,38 @@ def test_tables_are_written_again_from_the_folder_alone(tmp_path, cache_dir):
     assert r.returncode == 0 and "(2 cases)" in r.stdout
     assert (out / "summary.csv").read_text() == before
     assert sweep_cli(cache_dir, "tables", str(tmp_path)).returncode == 2
+
+
+def _fake_sweep(folder, values):
+    """A sweep folder of finished cases whose results hold the scalar x = values."""
+    cases = []
+    for k, x in enumerate(values):
+        case = folder / "cases" / f"case{k}"
+        case.mkdir(parents=True)
+        (case / "case.json").write_text(json.dumps({"id": f"case{k}", "axes": {}, "seed": k + 1}))
+        (case / "status.json").write_text(json.dumps({"state": "done", "attempt": 1}))
+        (case / "results.json").write_text(json.dumps({"scalars": {"x_t0": x, "only_here": 1.0}}))
+        cases.append(f"case{k}")
+    (folder / "sweep.json").write_text(json.dumps({"cases": cases}))
+    return folder
+
+
+def test_compare_gives_the_difference_of_means_with_its_standard_error(tmp_path, cache_dir):
+    import math
+
+    import numpy as np
+
+    from gouge.sweep.compare import compare
+
+    a, b = [1.0, 2.0, 4.0], [5.0, 6.0, 9.0, 10.0]
+    row, = compare(_fake_sweep(tmp_path / "a", a), _fake_sweep(tmp_path / "b", b), ["x_t0"])
+    se = math.hypot(np.std(a, ddof=1) / math.sqrt(3), np.std(b, ddof=1) / math.sqrt(4))
+    assert row["difference"] == pytest.approx(np.mean(b) - np.mean(a), rel=1e-12)
+    assert row["stderr_difference"] == pytest.approx(se, rel=1e-12)
+    assert row["n_a"] == 3 and row["n_b"] == 4
+    r = sweep_cli(cache_dir, "compare", str(tmp_path / "a"), str(tmp_path / "b"), "--quantity", "x_t0")
+    assert r.returncode == 0 and "x_t0" in r.stdout
+    r = sweep_cli(cache_dir, "compare", str(tmp_path / "a"), str(tmp_path / "b"), "--quantity", "y")
+    assert r.returncode == 2 and "not a scalar of both sweeps: y" in r.stderr
+    r = sweep_cli(cache_dir, "compare", str(tmp_path / "a"))
+    assert r.returncode != 0 and "give 2 sweep folder(s)" in r.stderr

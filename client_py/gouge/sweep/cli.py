@@ -12,8 +12,9 @@ def _arg(*flags, **options):
 #: The verb's arguments, in the (flags, options) form of gouge.__main__.
 ARGUMENTS = [
     _arg("spec", help="sweep spec (JSON); or 'status' to report on DIR, 'tables' to write "
-                      "its cases.csv, summary.csv and figures again"),
-    _arg("dir", nargs="?", help="with 'status' or 'tables': the sweep folder"),
+                      "its cases.csv, summary.csv and figures again, 'compare' for DIR_A DIR_B"),
+    _arg("dir", nargs="*", help="with 'status' or 'tables': the sweep folder; with 'compare': two"),
+    _arg("--quantity", action="append", help="with 'compare': a scalar to compare (repeatable; default all)"),
     _arg("--out", help="sweep folder (cases/, cases.csv, summary.csv, figures/)"),
     _arg("--scheduler", help="address of a running Dask scheduler (tcp://host:8786, tls://...)"),
     _arg("--scheduler-file", help="scheduler file written by dask-scheduler --scheduler-file"),
@@ -77,15 +78,35 @@ def write_tables_again(out: str, figures: bool, rescore: bool = False) -> int:
     return 0
 
 
+def print_comparison(a: str, b: str, quantities) -> int:
+    from gouge.sweep.compare import compare, format_comparison
+
+    for folder in (a, b):
+        if not (Path(folder) / "sweep.json").exists():
+            print(f"gouge sweep: {folder} is not a sweep folder (no sweep.json)", file=sys.stderr)
+            return 2
+    try:
+        print(format_comparison(compare(Path(a), Path(b), quantities), a, b))
+    except KeyError as e:
+        print(f"gouge sweep compare: {e.args[0]}", file=sys.stderr)
+        return 2
+    return 0
+
+
 def main(args) -> int:
     from gouge import sweep
 
-    if args.spec == "status" and args.dir:
-        return print_status(args.dir)
-    if args.spec == "tables" and args.dir:
-        return write_tables_again(args.dir, figures=not args.no_figures, rescore=args.rescore)
+    verbs = {"status": 1, "tables": 1, "compare": 2}
+    if args.spec in verbs and len(args.dir) != verbs[args.spec]:
+        raise SystemExit(f"gouge sweep {args.spec}: give {verbs[args.spec]} sweep folder(s)")
+    if args.spec == "status":
+        return print_status(args.dir[0])
+    if args.spec == "tables":
+        return write_tables_again(args.dir[0], figures=not args.no_figures, rescore=args.rescore)
+    if args.spec == "compare":
+        return print_comparison(*args.dir, quantities=args.quantity)
     if args.dir:
-        raise SystemExit(f"gouge sweep: unexpected argument '{args.dir}' (the folder goes in --out)")
+        raise SystemExit(f"gouge sweep: unexpected argument '{args.dir[0]}' (the folder goes in --out)")
     if args.scheduler and args.scheduler_file:
         raise SystemExit("gouge sweep: give --scheduler or --scheduler-file, not both")
     if not args.out:
