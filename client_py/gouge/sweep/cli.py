@@ -42,14 +42,20 @@ def _security(args):
                     tls_client_key=args.tls_key, require_encryption=True)
 
 
+def _is_sweep_folder(folder: str) -> bool:
+    """True, or False after saying on stderr that it is not one."""
+    if (Path(folder) / "sweep.json").exists():
+        return True
+    print(f"gouge sweep: {folder} is not a sweep folder (no sweep.json)", file=sys.stderr)
+    return False
+
+
 def print_status(out: str) -> int:
     from gouge import sweep
 
-    try:
-        rows = sweep.status(out)
-    except FileNotFoundError as e:
-        print(f"gouge sweep: {e}", file=sys.stderr)
+    if not _is_sweep_folder(out):
         return 2
+    rows = sweep.status(out)
     counts = {}
     for r in rows:
         counts[r["state"]] = counts.get(r["state"], 0) + 1
@@ -67,8 +73,7 @@ def write_tables_again(out: str, figures: bool, rescore: bool = False) -> int:
     from gouge.sweep import tables as sweep_tables
     from gouge.sweep.tables import write_tables
 
-    if not (Path(out) / "sweep.json").exists():
-        print(f"gouge sweep: {out} is not a sweep folder (no sweep.json)", file=sys.stderr)
+    if not _is_sweep_folder(out):
         return 2
     if rescore:
         print(f"scalars computed again for {sweep_tables.rescore(Path(out))} cases")
@@ -81,10 +86,8 @@ def write_tables_again(out: str, figures: bool, rescore: bool = False) -> int:
 def print_comparison(a: str, b: str, quantities) -> int:
     from gouge.sweep.compare import compare, format_comparison
 
-    for folder in (a, b):
-        if not (Path(folder) / "sweep.json").exists():
-            print(f"gouge sweep: {folder} is not a sweep folder (no sweep.json)", file=sys.stderr)
-            return 2
+    if not (_is_sweep_folder(a) and _is_sweep_folder(b)):
+        return 2
     try:
         print(format_comparison(compare(Path(a), Path(b), quantities), a, b))
     except KeyError as e:
