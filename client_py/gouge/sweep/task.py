@@ -154,14 +154,18 @@ def run_case(folder: str, binary: Optional[str] = None, cache: Optional[str] = N
         return _attempt(folder, status, binary, cache)
 
 
-def _record_of_case(folder: Path, case: dict, final: Any, resume: Optional[journal.ResumePoint],
-                    attempt: int, wall_time_s: float) -> dict:
+def _record_of_case(folder: Path, case: dict, final: Any, grains: int,
+                    resume: Optional[journal.ResumePoint], attempt: int, wall_time_s: float) -> dict:
     """What results.json says of the case beside the protocol's results: which
-    case, where it ended (state hash, step, time [t0]) and how it got there."""
+    case, where it ended (state hash, step, time [t0]), how it got there, and
+    its cost: grain-steps per second of wall time over this attempt (start,
+    preparation or restore and bookkeeping included)."""
+    steps = final.step - (resume.step if resume else 0)
     return {"case_id": folder.name, "axes": case["axes"], "seed": case["seed"],
             "state_hash": f"{final.state_hash:016x}", "final_step": final.step, "final_time_t0": final.time,
             "attempts": attempt, "resumed_from_step": None if resume is None else resume.step,
-            "wall_time_s": wall_time_s, "steps_this_attempt": final.step - (resume.step if resume else 0),
+            "wall_time_s": wall_time_s, "steps_this_attempt": steps, "grains": grains,
+            "grain_steps_per_s": grains * steps / wall_time_s if wall_time_s > 0 else None,
             "protocol": case["protocol"], "server": case.get("server")}
 
 
@@ -213,8 +217,8 @@ def _attempt(folder: Path, status: CaseStatus, binary: Optional[str], cache: Opt
                 on_checkpoint=lambda p: status.update(checkpoint={"step": p.step, "time_t0": p.time,
                                                                   "calls": p.calls}))
             results = run_protocol(wrapped, spec, log)
-            final = client.query()
-        results.update(_record_of_case(folder, case, final, resume, attempt, time.monotonic() - t_wall))
+            final, grains = client.query(), client.info().grains
+        results.update(_record_of_case(folder, case, final, grains, resume, attempt, time.monotonic() - t_wall))
         write_json_atomic(folder / "results.json", results)
         watchdog.stop()
         status.update(state="done", finished=_now(), wall_time_s=time.monotonic() - t_wall,
