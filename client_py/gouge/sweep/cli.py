@@ -15,6 +15,8 @@ ARGUMENTS = [
                       "its cases.csv, summary.csv and figures again, 'compare' for DIR_A DIR_B"),
     _arg("dir", nargs="*", help="with 'status' or 'tables': the sweep folder; with 'compare': two"),
     _arg("--quantity", action="append", help="with 'compare': a scalar to compare (repeatable; default all)"),
+    _arg("--figure", help="with 'compare': also draw the comparison into this PNG"),
+    _arg("--labels", nargs=2, metavar=("A", "B"), help="with 'compare': names of the two ensembles"),
     _arg("--out", help="sweep folder (cases/, cases.csv, summary.csv, figures/)"),
     _arg("--scheduler", help="address of a running Dask scheduler (tcp://host:8786, tls://...)"),
     _arg("--scheduler-file", help="scheduler file written by dask-scheduler --scheduler-file"),
@@ -83,16 +85,20 @@ def write_tables_again(out: str, figures: bool, rescore: bool = False) -> int:
     return 0
 
 
-def print_comparison(a: str, b: str, quantities) -> int:
-    from gouge.sweep.compare import compare, format_comparison
+def print_comparison(a: str, b: str, quantities, figure=None, labels=None) -> int:
+    from gouge.sweep.compare import compare, comparison_figure, format_comparison
 
     if not (_is_sweep_folder(a) and _is_sweep_folder(b)):
         return 2
     try:
-        print(format_comparison(compare(Path(a), Path(b), quantities), a, b))
+        rows = compare(Path(a), Path(b), quantities)
     except KeyError as e:
         print(f"gouge sweep compare: {e.args[0]}", file=sys.stderr)
         return 2
+    print(format_comparison(rows, a, b))
+    if figure:
+        a_label, b_label = labels or (Path(a).name, Path(b).name)
+        print(f"wrote {comparison_figure(rows, a_label, b_label, Path(figure))}")
     return 0
 
 
@@ -107,7 +113,7 @@ def main(args) -> int:
     if args.spec == "tables":
         return write_tables_again(args.dir[0], figures=not args.no_figures, rescore=args.rescore)
     if args.spec == "compare":
-        return print_comparison(*args.dir, quantities=args.quantity)
+        return print_comparison(*args.dir, quantities=args.quantity, figure=args.figure, labels=args.labels)
     if args.dir:
         raise SystemExit(f"gouge sweep: unexpected argument '{args.dir[0]}' (the folder goes in --out)")
     if args.scheduler and args.scheduler_file:

@@ -63,3 +63,28 @@ def format_comparison(rows: Sequence[dict], a: str, b: str) -> str:
                      f"{r['mean_b']:>12.5g} ± {r['stderr_b']:<7.2g}({r['n_b']:>2d}) "
                      f"{r['difference']:>12.4g} ± {r['stderr_difference']:<9.2g} {r['standard_errors']:>6.1f}")
     return "\n".join(lines)
+
+
+def comparison_figure(rows: Sequence[dict], a_label: str, b_label: str, path: Path) -> Path:
+    """One panel per quantity: both ensembles' means with standard-error bars."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from gouge.sweep.tables import _label
+
+    fig, axes = plt.subplots(1, len(rows), figsize=(2.3 * len(rows) + 0.6, 3.0), squeeze=False)
+    for ax, r in zip(axes[0], rows):
+        ax.errorbar([0, 1], [r["mean_a"], r["mean_b"]], yerr=[r["stderr_a"], r["stderr_b"]],
+                    fmt="o", capsize=4, color="C0")
+        ax.set_xticks([0, 1], [f"{a_label}\n(n={r['n_a']})", f"{b_label}\n(n={r['n_b']})"], fontsize=8)
+        ax.set_xlim(-0.5, 1.5)
+        ax.set_title(_label(r["quantity"]), fontsize=8)
+        ax.tick_params(axis="y", labelsize=8)
+        ax.annotate(f"Δ = {r['difference']:.3g} ± {r['stderr_difference']:.2g}", (0.5, 0.02),
+                    xycoords="axes fraction", ha="center", fontsize=7)
+    fig.suptitle("mean ± standard error over seeds", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)
