@@ -6,6 +6,7 @@ import csv
 import json
 import math
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -167,6 +168,13 @@ def make_certificates(folder):
     return [str(folder / n) for n in ("ca.pem", "cert.pem", "key.pem")]
 
 
+def dask_command(role):
+    """The real dask-scheduler / dask-worker programs (Debian's, on PATH; the
+    workers import gouge through PYTHONPATH), else the same through this Python."""
+    program = shutil.which(f"dask-{role}")
+    return [program] if program else [sys.executable, "-m", f"distributed.cli.dask_{role}"]
+
+
 @pytest.fixture(params=["tcp", "tls"])
 def external_cluster(request, tmp_path, cache_dir):
     """A dask-scheduler and two dask-worker processes on 127.0.0.1, plain or
@@ -179,7 +187,7 @@ def external_cluster(request, tmp_path, cache_dir):
         ca, cert, key = make_certificates(tmp_path / "tls")
         tls = ["--tls-ca-file", ca, "--tls-cert", cert, "--tls-key", key]
         tls_args = ["--tls-ca-file", ca, "--tls-cert", cert, "--tls-key", key]
-    scheduler = [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port", "0",
+    scheduler = [*dask_command("scheduler"), "--host", "127.0.0.1", "--port", "0",
                  "--no-dashboard", "--scheduler-file", str(scheduler_file), *tls]
     if tls:
         scheduler += ["--protocol", "tls"]
@@ -188,7 +196,7 @@ def external_cluster(request, tmp_path, cache_dir):
         wait_for(scheduler_file.exists, timeout=60, what="the scheduler file")
         for _ in range(2):
             procs.append(subprocess.Popen(
-                [sys.executable, "-m", "distributed.cli.dask_worker", "--scheduler-file", str(scheduler_file),
+                [*dask_command("worker"), "--scheduler-file", str(scheduler_file),
                  "--nthreads", "1", "--nworkers", "1", "--no-dashboard", "--no-nanny",
                  "--local-directory", str(tmp_path / "workers"), *tls],
                 env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
