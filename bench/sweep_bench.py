@@ -3,9 +3,9 @@
     build/venv/bin/python bench/sweep_bench.py [--repeats 3] [--steps 400000] [--out build/sweep-bench]
 
 1. Per-case overhead: cases that each run ``--steps`` steps of a 600-grain
-   layer (packing already cached); overhead = the case's wall time minus the
-   time its one Run took (server start, restore of the cached packing,
-   connect, journal, checkpoint, teardown, status files).
+   layer (packing already cached); overhead = the case's wall time, server
+   shutdown included, minus the time its one Run took (server start, loading
+   the cached packing, connect, journal, checkpoint, status files, teardown).
 2. Speed-up: the same 8 equal cases (seeds 1..8) with 1 worker and with 2,
    whole sweeps timed from the command (cluster start included), alternating
    which goes first; medians of ``--repeats``.
@@ -74,7 +74,7 @@ def main() -> None:
             for folder in sorted((out / f"w{workers}-{k}" / "cases").iterdir()):
                 status = json.loads((folder / "status.json").read_text())
                 results = json.loads((folder / "results.json").read_text())
-                overheads.append(status["wall_time_s"] - results["scalars"]["run_wall_s"])
+                overheads.append(status["wall_time_s"] + status["teardown_s"] - results["scalars"]["run_wall_s"])
     med = {w: statistics.median(t) for w, t in times.items()}
     report = {"steps_per_case": a.steps, "cases": 8, "repeats": a.repeats,
               "sweep_wall_s": times, "median_sweep_wall_s": med, "speedup_2_over_1": med[1] / med[2],

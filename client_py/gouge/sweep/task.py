@@ -242,4 +242,6 @@ def _attempt(folder: Path, status: CaseStatus, binary: Optional[str], cache: Opt
             watchdog.stop()
         if wrapped is not None:
             wrapped.close()
+        t_stop = time.monotonic()
         server.stop(timeout=10)
+        status.update(teardown_s=time.monotonic() - t_stop)  # the server's shutdown, after the record
