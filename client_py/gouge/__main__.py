@@ -1,175 +1,17 @@
 """Command line: ``python -m gouge COMMAND [options]`` (see --help).
 
-Each subcommand is one function registered with @command; adding one means
-writing one function. Functions receive the parsed arguments and return an
-exit status (None = 0). Commands that talk to a server get ``--endpoint``
-and ``--timeout`` and a connected client via ``connect(args)``.
+Each subcommand is one function registered with @command (gouge.cli.registry);
+adding one means writing one function. The verbs that drive a running server
+live in gouge.cli.live, the shut-in in gouge.cli.shut_in, the browser view in
+gouge.dashboard.cli; the experiment verbs (demo, loop, plot) are here.
 """
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-from dataclasses import asdict
-from typing import Callable, Dict, List, Tuple
 
-COMMANDS: Dict[str, Tuple[Callable, str, List[Tuple[tuple, dict]], bool]] = {}
-
-
-def arg(*flags, **options):
-    """One argparse argument of a subcommand."""
-    return flags, options
-
-
-def command(name: str, help: str, args=(), server: bool = True):
-    """Registers the decorated function as subcommand `name`. server=True adds
-    --endpoint/--timeout."""
-
-    def register(function):
-        COMMANDS[name] = (function, help, list(args), server)
-        return function
-
-    return register
-
-
-def connect(args):
-    from gouge.client import Client
-
-    return Client(args.endpoint, timeout=args.timeout)
-
-
-def _print(value):
-    if hasattr(value, "__dataclass_fields__"):
-        value = asdict(value)
-    print(json.dumps(value, indent=2, default=str))
-
-
-@command("info", "versions, scene, units (nondimensional and SI), capabilities")
-def cmd_info(args):
-    with connect(args) as c:
-        _print(c.info())
-
-
-@command("query", "observables now (nondimensional; --si for SI)",
-         [arg("--profile-bins", type=int, default=0, help="include depth profiles"),
-          arg("--si", action="store_true", help="convert to SI with the scene's units")])
-def cmd_query(args):
-    with connect(args) as c:
-        state = c.query(profile_bins=args.profile_bins)
-        if args.si:
-            _print(state.si(c.info().units))
-        else:
-            d = asdict(state)
-            if state.profiles is not None:
-                d["profiles"] = {k: v.tolist() for k, v in state.profiles.items()}
-            _print(d)
-
-
-@command("set-load", "change tau, sigma_n, p_inj [E] at the next step boundary",
-         [arg("--tau", type=float), arg("--sigma-n", type=float), arg("--p-inj", type=float),
-          arg("--ramp", type=float, help="ramp duration [t0]")])
-def cmd_set_load(args):
-    with connect(args) as c:
-        _print(c.set_load(tau=args.tau, sigma_n=args.sigma_n, p_inj=args.p_inj, ramp=args.ramp))
-
-
-@command("run", "run N steps, a duration [t0] or until a condition; waits for the end",
-         [arg("--steps", type=int), arg("--duration", type=float, help="[t0]"),
-          arg("--until", action="append",
-              help="failure, arrest, steady_state, velocity_above:V, velocity_below:V, "
-                   "dilation_above:D (repeatable)"),
-          arg("--max-duration", type=float, help="cap for --until [t0]"),
-          arg("--no-wait", action="store_true"), arg("--progress", action="store_true")])
-def cmd_run(args):
-    until = []
-    for u in args.until or []:
-        kind, _, threshold = u.partition(":")
-        until.append((kind, float(threshold)) if threshold else kind)
-    with connect(args) as c:
-        if args.no_wait:
-            _print(c.start_run(args.steps, args.duration, until or None, args.max_duration))
-        else:
-            _print(c.run(args.steps, args.duration, until or None, timeout=None,
-                         max_duration=args.max_duration, progress=args.progress))
-
-
-@command("pause", "hold the current run")
-def cmd_pause(args):
-    with connect(args) as c:
-        _print(c.pause())
-
-
-@command("resume", "continue a paused run")
-def cmd_resume(args):
-    with connect(args) as c:
-        _print(c.resume())
-
-
-@command("stop", "end the current run")
-def cmd_stop(args):
-    with connect(args) as c:
-        _print(c.stop())
-
-
-@command("snapshot", "grain arrays (saved as .npz)",
-         [arg("output", help="file.npz"), arg("--record", action="store_true",
-                                              help="also store it in the run file")])
-def cmd_snapshot(args):
-    import numpy as np
-
-    with connect(args) as c:
-        np.savez(args.output, **c.snapshot(record=args.record))
-
-
-@command("checkpoint", "write the whole state to PATH (server side)", [arg("path")])
-def cmd_checkpoint(args):
-    with connect(args) as c:
-        print(f"{c.checkpoint(args.path):016x}")
-
-
-@command("restore", "replace the state by a checkpoint", [arg("path")])
-def cmd_restore(args):
-    with connect(args) as c:
-        print(f"{c.restore(args.path):016x}")
-
-
-@command("stream", "print diagnostics frames and events as JSON lines",
-         [arg("--every", type=int, help="frame cadence [steps]"),
-          arg("--events", action="store_true"), arg("--count", type=int, default=0)])
-def cmd_stream(args):
-    with connect(args) as c:
-        if args.every:
-            c.set_stream(every=args.every)
-        for n, item in enumerate(c.stream(events=args.events, timeout=None), 1):
-            print(json.dumps(asdict(item), default=lambda v: v.tolist() if hasattr(v, "tolist") else str(v)),
-                  flush=True)
-            if args.count and n >= args.count:
-                break
-
-
-@command("shutdown", "stop the server cleanly")
-def cmd_shutdown(args):
-    with connect(args) as c:
-        print(c.shutdown())
-
-
-@command("serve", "start build/bin/gouge-server in the foreground",
-         [arg("--scene", required=True), arg("--run-file"), arg("--bind", default="tcp://127.0.0.1:5555"),
-          arg("--cache")], server=False)
-def cmd_serve(args):
-    import os
-    import subprocess
-
-    from gouge.server import find_server_binary
-
-    command_line = [str(find_server_binary()), "--scene", args.scene, "--bind", args.bind]
-    if args.run_file:
-        command_line += ["--run-file", args.run_file]
-    if args.cache:
-        command_line += ["--cache", args.cache]
-    os.environ.setdefault("PYTHONUNBUFFERED", "1")
-    return subprocess.call(command_line)
-
+from gouge.cli import live, shut_in  # noqa: F401  (registers their commands)
+from gouge.cli.registry import COMMANDS, DEFAULT_ENDPOINT, START_HINT, arg, command
 
 _LOOP_ARGS = [
     arg("--out", default="build/loop", help="output directory (run.h5, results.json, PNGs)"),
@@ -247,15 +89,23 @@ def cmd_plot(args):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m gouge",
-                                     description="Drive a gouge-server (values nondimensional: d̄, E, t0).")
+    parser = argparse.ArgumentParser(
+        prog="python -m gouge",
+        description="Drive a gouge-server. Numbers without a unit are nondimensional (stress E, "
+                    "time t0, length d̄); set-load, run and shut-in also take SI values with a "
+                    "unit (3.2MPa, 10ms).",
+        epilog=f"Server verbs talk to --endpoint (default {DEFAULT_ENDPOINT}); with no server "
+               f"there, {START_HINT}.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for name, (function, help_text, arguments, server) in COMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
         if server:
-            p.add_argument("--endpoint", default="tcp://127.0.0.1:5555", help="command socket")
-            p.add_argument("--timeout", type=float, default=10.0, help="reply timeout [s]")
+            p.add_argument("--endpoint", default=DEFAULT_ENDPOINT,
+                           help="command socket of the server (default %(default)s)")
+            p.add_argument("--timeout", type=float, default=10.0,
+                           help="reply timeout [s] (stream: longest silence; 0 = none) "
+                                "(default %(default)s)")
         for flags, options in arguments:
             p.add_argument(*flags, **options)
         p.set_defaults(function=function)
@@ -264,13 +114,19 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
-    from gouge.errors import GougeError
+    from gouge.errors import GougeError, ServerTimeout
 
     try:
         return args.function(args) or 0
-    except GougeError as e:
+    except ServerTimeout as e:
+        print(f"gouge: {e}: is a server running there? {START_HINT}", file=sys.stderr)
+        return 1
+    except (GougeError, ValueError, OSError) as e:
+        # Every mistake a person can make ends in one line, never a traceback.
         print(f"gouge: {e}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:
+        return 130
 
 
 if __name__ == "__main__":

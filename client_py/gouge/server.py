@@ -33,13 +33,21 @@ def find_server_binary() -> Path:
     raise GougeError("gouge-server not found: build it (cmake --build build) or set GOUGE_SERVER")
 
 
+def default_cache_dir(binary: Path) -> Path:
+    """Where prepared packings are kept unless told: $GOUGE_CACHE, else
+    ``cache/`` beside the server's ``bin/`` folder (``build/cache`` for a
+    build tree). One rule for ``Server()`` and ``python -m gouge serve``, so
+    both reuse the same packings whatever the current folder."""
+    return Path(os.environ.get("GOUGE_CACHE") or Path(binary).resolve().parent.parent / "cache")
+
+
 class Server:
     """A gouge-server on a free loopback port, as a context manager.
 
     scene: a built-in name, a path to a scene JSON file, or a dict (written to
     a temporary file). restore: start from a checkpoint instead. run_file: HDF5
     run file to record. cache: directory of prepared packings (default
-    $GOUGE_CACHE or <build>/cache). ``endpoint`` and ``pub_endpoint`` are set
+    default_cache_dir). ``endpoint`` and ``pub_endpoint`` are set
     once the server is ready; ``client()`` connects to it.
     """
 
@@ -52,8 +60,7 @@ class Server:
         self._restore = restore
         self.run_file = None if run_file is None else Path(run_file)
         self._binary = Path(binary) if binary else find_server_binary()
-        default_cache = os.environ.get("GOUGE_CACHE") or str(self._binary.parent.parent / "cache")
-        self._cache = Path(cache) if cache else Path(default_cache)
+        self._cache = Path(cache) if cache else default_cache_dir(self._binary)
         self._args = list(args)
         self._startup_timeout = startup_timeout
         self._flush_seconds = flush_seconds

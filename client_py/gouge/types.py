@@ -119,17 +119,44 @@ class State:
                    p_inj=o.loads.p_inj, **values, **extra)
 
     def si(self, units: Units) -> Dict[str, float]:
-        """The same values in SI: s, Pa, m/s, m, 1/s, J, N (dimensionless ones unchanged)."""
-        u = units
-        scale = dict(time=u.time_s, tau=u.stress_pa, sigma_n=u.stress_pa, p_inj=u.stress_pa,
-                     sigma_eff=u.stress_pa, velocity=u.velocity_m_s, velocity_z=u.velocity_m_s,
-                     slip=u.length_m, dilation=u.length_m, thickness=u.length_m,
-                     shear_rate=1.0 / u.time_s, kinetic_energy=u.energy_j,
-                     wall_contact_fx=u.force_n, wall_contact_fz=u.force_n)
+        """The same values in SI (units in STATE_UNITS): s, Pa, m/s, m, 1/s,
+        m²/s, J, N; dimensionless ones unchanged."""
         out = {"step": self.step}
         for name in ("time", "tau", "sigma_n", "p_inj") + _OBSERVABLES:
-            out[name] = getattr(self, name) * scale.get(name, 1.0)
+            out[name] = getattr(self, name) * si_factor(name, units)
         return out
+
+    def with_units(self, units: Units) -> Dict[str, object]:
+        """Every value twice, nondimensional and SI, each with its unit:
+        {"tau": {"E": 2e-4, "Pa": 2e6}, ...} (``query --si`` prints this)."""
+        out: Dict[str, object] = {"step": self.step}
+        for name in ("time", "tau", "sigma_n", "p_inj") + _OBSERVABLES:
+            nd, si = STATE_UNITS[name]
+            value = getattr(self, name)
+            out[name] = {nd: value} if nd == si else {nd: value, si: value * si_factor(name, units)}
+        return out
+
+
+#: name -> (nondimensional unit, SI unit) of every State value.
+STATE_UNITS = {
+    "time": ("t0", "s"), "tau": ("E", "Pa"), "sigma_n": ("E", "Pa"), "p_inj": ("E", "Pa"),
+    "sigma_eff": ("E", "Pa"), "mu": ("1", "1"), "velocity": ("d̄/t0", "m/s"),
+    "velocity_z": ("d̄/t0", "m/s"), "slip": ("d̄", "m"), "dilation": ("d̄", "m"),
+    "thickness": ("d̄", "m"), "shear_rate": ("1/t0", "1/s"), "porosity": ("1", "1"),
+    "coordination": ("1", "1"), "coordination_no_rattlers": ("1", "1"),
+    "rattler_fraction": ("1", "1"), "kinetic_energy": ("E·d̄³", "J"),
+    "wall_contact_fx": ("E·d̄²", "N"), "wall_contact_fz": ("E·d̄²", "N"),
+    "mean_pressure": ("E", "Pa"), "top_pressure": ("E", "Pa"), "bottom_flux": ("d̄/t0", "m/s"),
+    "diffusivity": ("d̄²/t0", "m²/s"), "diffusion_time": ("t0", "s"),
+}
+
+
+def si_factor(name: str, units: Units) -> float:
+    """SI size of the nondimensional unit of State value `name`."""
+    u = units
+    return {"t0": u.time_s, "E": u.stress_pa, "d̄/t0": u.velocity_m_s, "d̄": u.length_m,
+            "1/t0": 1.0 / u.time_s, "E·d̄³": u.energy_j, "E·d̄²": u.force_n,
+            "d̄²/t0": u.length_m ** 2 / u.time_s, "1": 1.0}[STATE_UNITS[name][0]]
 
 
 @dataclass(frozen=True)

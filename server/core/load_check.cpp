@@ -31,14 +31,20 @@ std::optional<LoadRefusal> refuse_loads(const Scene& scene, const Loads& loads, 
         if (p != 0.0) return LoadRefusal{"p_inj", p, "0: this scene is dry (no pore fluid)"};
         return std::nullopt;
     }
-    if (!std::isfinite(p) || p < 0.0 || p > 10.0 * s)
-        return LoadRefusal{"p_inj", p, "0 ≤ p_inj ≤ 10·sigma_n = " + in_unit(10.0 * s) + u};
-    if (p >= s && !(scene.fluid->allow_opening && opening_confirmed))
-        return LoadRefusal{"p_inj", p,
-                           "p_inj < sigma_n (p_inj " + in_unit(p) + ", sigma_n " + in_unit(s) + u +
-                               "): at or above it no effective stress is left and the layer opens; "
-                               "allowed only if the scene sets fluid.allow_opening",
-                           true};
+    // One statement of the range for every refusal of p_inj, so a caller never
+    // reads two different upper limits: below sigma_n for a scene that keeps
+    // the layer closed, up to 10·sigma_n (with the request's confirmation at
+    // or above sigma_n) for one that sets fluid.allow_opening.
+    const bool may_open = scene.fluid->allow_opening;
+    const std::string range =
+        may_open ? "0 ≤ p_inj ≤ 10·sigma_n = " + in_unit(10.0 * s) + u +
+                       " (p_inj " + in_unit(p) + u + "; at or above sigma_n = " + in_unit(s) + u +
+                       " only with the request's confirmation, as the scene sets fluid.allow_opening)"
+                 : "0 ≤ p_inj < sigma_n = " + in_unit(s) + u + " (p_inj " + in_unit(p) + u +
+                       "; at or above sigma_n no effective stress is left and the layer opens, "
+                       "allowed only if the scene sets fluid.allow_opening)";
+    if (!std::isfinite(p) || p < 0.0 || p > 10.0 * s) return LoadRefusal{"p_inj", p, range};
+    if (p >= s && !(may_open && opening_confirmed)) return LoadRefusal{"p_inj", p, range, true};
     return std::nullopt;
 }
 
@@ -48,7 +54,13 @@ std::optional<std::string> check_loads(const Scene& scene, const Loads& loads) {
     const std::string u = si ? "Pa" : "E";
     const auto r = refuse_loads(scene, loads, true, unit, u);
     if (!r) return std::nullopt;
-    return "'load." + r->load + "' = " + text(r->value * unit) + " " + u + ": allowed " + r->allowed;
+    // A scene without a units section is read in E: a stress written in Pa is
+    // then a million times too large, so say how the number was read.
+    const std::string read_as =
+        si ? "" : " (read in units of E because the scene has no \"units\" section; "
+                  "for Pa write \"units\": {\"system\": \"SI\", ...})";
+    return "'load." + r->load + "' = " + text(r->value * unit) + " " + u + read_as + ": allowed " +
+           r->allowed;
 }
 
 std::optional<std::string> check_fluid_step(const World& world) {

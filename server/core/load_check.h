@@ -24,7 +24,8 @@ struct LoadRefusal {
 
 // The rules, in this order: sigma_n in (0, 0.1 E], |tau| ≤ sigma_n, p_inj 0 in
 // a dry scene, p_inj in [0, 10·sigma_n], and p_inj < sigma_n unless the scene
-// sets fluid.allow_opening and `opening_confirmed`. Numbers in the rule text
+// sets fluid.allow_opening and `opening_confirmed`; every p_inj refusal states
+// the one range that applies to the scene. Numbers in the rule text
 // are in `unit` (its SI size, e.g. 1 for E or E_pa for Pa) named `unit_name`.
 std::optional<LoadRefusal> refuse_loads(const Scene& scene, const Loads& loads, bool opening_confirmed,
                                         double unit, const std::string& unit_name);

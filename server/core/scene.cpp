@@ -199,8 +199,16 @@ Scene parse_scene(const std::string& json_text) {
     integration.finish();
 
     auto load = top.section("load");
-    s.load.sigma_n = load.number("sigma_n", s.load.sigma_n * stress_scale, 0.0, 0.1 * stress_scale, true) /
-                     stress_scale;
+    try {
+        s.load.sigma_n = load.number("sigma_n", s.load.sigma_n * stress_scale, 0.0, 0.1 * stress_scale, true) /
+                         stress_scale;
+    } catch (const SceneError& e) {
+        // 1e7 meant as Pa is the usual mistake: say how the number was read.
+        if (s.written_in_si || !root["load"]["sigma_n"].is_number()) throw;
+        throw SceneError(e.key(), SceneReader::describe(root["load"]["sigma_n"]),
+                         "expected 0 < sigma_n ≤ 0.1 E [read in units of E because the scene has no "
+                         "\"units\" section; for Pa write \"units\": {\"system\": \"SI\", ...}]");
+    }
     if (load.has("tau") && load.has("tau_over_sigma_n"))
         throw SceneError("load.tau", "(given with tau_over_sigma_n)", "give either tau or tau_over_sigma_n");
     s.load.tau = 0.2 * s.load.sigma_n;

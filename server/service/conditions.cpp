@@ -48,8 +48,11 @@ bool StopCondition::update(const MotionSample& s) {
             holds = s.velocity > threshold_;
             break;
         case v1::Condition::VELOCITY_BELOW:
-        case v1::Condition::ARREST:
             holds = s.velocity < threshold_;
+            break;
+        case v1::Condition::ARREST:
+            // On |V|: a top wall ringing backwards after sliding has not stopped.
+            holds = std::abs(s.velocity) < threshold_;
             break;
         case v1::Condition::DILATION_ABOVE:
             holds = s.dilation > threshold_;
@@ -96,13 +99,13 @@ void MotionWatch::update(const MotionSample& s, std::vector<MotionEvent>& out) {
         }
     }
     fast_ = v > t_.failure_velocity ? fast_ + 1 : 0;
-    slow_ = v < t_.arrest_velocity ? slow_ + 1 : 0;
+    slow_ = std::abs(v) < t_.arrest_velocity ? slow_ + 1 : 0;  // as Condition ARREST
     if (!sliding_ && fast_ >= failure_steps_) {
         sliding_ = true;
         out.push_back({"failure", "sustained sliding", v});
     } else if (sliding_ && slow_ >= arrest_steps_) {
         sliding_ = false;
-        out.push_back({"arrest", "velocity below threshold", v});
+        out.push_back({"arrest", "|velocity| below threshold", v});
     }
 }
 

@@ -175,8 +175,20 @@ std::optional<v1::Error> Processor::set_load(const v1::SetLoadRequest& r, v1::Re
     to_proto(from, out->mutable_from());
     to_proto(schedule_.target(), out->mutable_target());
     out->set_ramp_steps(ramp_steps);
-    emit("load_changed",
-         ramp_steps ? "ramp over " + std::to_string(ramp_steps) + " steps" : "step");
+    // The detail names each load the request set, from → to in E, so an event
+    // log read alone says what changed; the value is the ramp duration [t0].
+    std::string detail;
+    const Loads target = schedule_.target();
+    auto change = [&](const char* name, bool given, double was, double now) {
+        if (!given) return;
+        detail += (detail.empty() ? "" : ", ") + std::string(name) + " " + number_text(was) +
+                  " → " + number_text(now) + " E";
+    };
+    change("tau", r.has_tau(), from.tau, target.tau);
+    change("sigma_n", r.has_sigma_n(), from.sigma_n, target.sigma_n);
+    change("p_inj", r.has_p_inj(), from.p_inj, target.p_inj);
+    detail += ramp_steps ? ", ramp over " + std::to_string(ramp_steps) + " steps" : ", step change";
+    emit("load_changed", detail, ramp_steps * world_->dt());
     return std::nullopt;
 }
 

@@ -180,7 +180,7 @@ def test_run_controlled_slip_rate_ceiling_is_deterministic():
         client = ToyClient(p_inj=0.3 * SIGMA_N)
         ctl = protocols.SlipRateCeiling(ceiling=2e-3, p_min=0.2 * SIGMA_N, p_max=0.4 * SIGMA_N,
                                         drop=0.02 * SIGMA_N, rise_rate=1e-7)
-        return protocols.run_controlled(client, ctl, duration=3000.0, every=10)
+        return protocols.run_controlled(client, ctl, duration=3000.0, every=5.0)
     a, b = once(), once()
     assert np.array_equal(a.series["velocity"], b.series["velocity"])
     assert a.actions == b.actions
@@ -195,7 +195,7 @@ def test_traffic_light_shuts_in_on_red():
     client = ToyClient(p_inj=0.3 * SIGMA_N)
     ctl = protocols.TrafficLight(amber=5e-4, red=2e-3, background=0.2 * SIGMA_N,
                                  rise_rate=1e-7, p_max=0.4 * SIGMA_N)
-    res = protocols.run_controlled(client, ctl, duration=3000.0, every=10)
+    res = protocols.run_controlled(client, ctl, duration=3000.0, every=5.0)
     assert ctl.state == "red"  # latched: resume_after is infinite by default
     assert client.p_inj == pytest.approx(0.2 * SIGMA_N)
     assert res.series["velocity"][-1] < 1e-5  # slip stopped after shut-in

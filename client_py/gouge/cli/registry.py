@@ -1,0 +1,68 @@
+"""How a subcommand is declared, and what the server verbs share.
+
+Each subcommand is one function registered with @command; it receives the
+parsed arguments and returns an exit status (None = 0). Commands that talk to
+a server get ``--endpoint`` and ``--timeout`` and a connected client via
+``connect(args)``.
+"""
+from __future__ import annotations
+
+import json
+import socket
+from dataclasses import asdict
+from typing import Callable, Dict, List, Tuple
+from urllib.parse import urlparse
+
+from gouge.errors import GougeError
+
+DEFAULT_ENDPOINT = "tcp://127.0.0.1:5555"
+#: What to tell someone whose verb found no server.
+START_HINT = "start one with `python -m gouge serve --scene wet-1k` (or give --endpoint)"
+
+COMMANDS: Dict[str, Tuple[Callable, str, List[Tuple[tuple, dict]], bool]] = {}
+
+
+def arg(*flags, **options):
+    """One argparse argument of a subcommand."""
+    return flags, options
+
+
+def command(name: str, help: str, args=(), server: bool = True):
+    """Registers the decorated function as subcommand `name`. server=True adds
+    --endpoint/--timeout."""
+
+    def register(function):
+        COMMANDS[name] = (function, help, list(args), server)
+        return function
+
+    return register
+
+
+def _refuse_if_nobody_listens(endpoint: str, timeout: float):
+    """A ZeroMQ connect never fails, so without this a verb would wait its
+    whole reply timeout for a server that is not there. A TCP connect to a
+    closed local port is refused at once; anything else (a slow network, a
+    firewall that drops) is left to the reply timeout."""
+    url = urlparse(endpoint)
+    if url.scheme != "tcp" or not url.hostname or not url.port:
+        return
+    try:
+        with socket.create_connection((url.hostname, url.port), timeout=min(timeout, 2.0)):
+            pass
+    except ConnectionRefusedError:
+        raise GougeError(f"no server at {endpoint} (connection refused): {START_HINT}") from None
+    except OSError:
+        pass
+
+
+def connect(args):
+    from gouge.client import Client
+
+    _refuse_if_nobody_listens(args.endpoint, args.timeout)
+    return Client(args.endpoint, timeout=args.timeout)
+
+
+def print_json(value):
+    if hasattr(value, "__dataclass_fields__"):
+        value = asdict(value)
+    print(json.dumps(value, indent=2, default=str))
