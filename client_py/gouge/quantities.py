@@ -79,4 +79,6 @@ def describe(value: float, kind: str, units: Units) -> str:
     """`value` (nondimensional) as "x E (y Pa)" for messages."""
     size = {"stress": units.stress_pa, "time": units.time_s,
             "velocity": units.velocity_m_s, "length": units.length_m}[kind]
+    if kind == "stress":  # stresses of faults read best in MPa
+        return f"{value:.6g} E ({value * size / 1e6:.6g} MPa)"
     return f"{value:.6g} {_ND_NAME[kind]} ({value * size:.6g} {_SI_NAME[kind]})"

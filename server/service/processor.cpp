@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <sstream>
 
 #include "core/contacts.h"
 #include "core/load_check.h"
@@ -179,10 +180,16 @@ std::optional<v1::Error> Processor::set_load(const v1::SetLoadRequest& r, v1::Re
     // log read alone says what changed; the value is the ramp duration [t0].
     std::string detail;
     const Loads target = schedule_.target();
+    auto short_text = [](double x) {
+        std::ostringstream out;
+        out.precision(6);  // for reading; the exact values are in the event's loads
+        out << x;
+        return out.str();
+    };
     auto change = [&](const char* name, bool given, double was, double now) {
         if (!given) return;
-        detail += (detail.empty() ? "" : ", ") + std::string(name) + " " + number_text(was) +
-                  " → " + number_text(now) + " E";
+        detail += (detail.empty() ? "" : ", ") + std::string(name) + " " + short_text(was) + " → " +
+                  short_text(now) + " E";
     };
     change("tau", r.has_tau(), from.tau, target.tau);
     change("sigma_n", r.has_sigma_n(), from.sigma_n, target.sigma_n);

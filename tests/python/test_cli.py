@@ -26,4 +26,4 @@ def test_query_against_a_server(server):
     assert out.returncode == 0, out.stderr
     assert '"porosity"' in out.stdout
     out = _run("info", "--endpoint", "tcp://127.0.0.1:9", "--timeout", "0.3")
-    assert out.returncode == 1 and "no reply" in out.stderr
+    assert out.returncode == 1 and "no server at tcp://127.0.0.1:9" in out.stderr

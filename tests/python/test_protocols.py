@@ -168,6 +168,28 @@ def test_shut_in_reports_arrest():
     json.dumps(res.to_dict())
 
 
+def test_shut_in_arrest_time_is_the_end_of_the_quiet_window():
+    client = ToyClient(p_inj=0.2 * SIGMA_N)
+    res = protocols.shut_in(client, background=0.2 * SIGMA_N, trigger={"velocity_above": 1e-3},
+                            step=0.01 * SIGMA_N, hold=100.0, sample_every=5.0, arrest_window=50.0)
+    t, v = res.series["time"], res.series["velocity"]
+    quiet = protocols.window_mean_velocity(t, v, None, res.arrest_time - 50.0, res.arrest_time)
+    assert abs(quiet) < res.arrest_velocity and res.arrest_time - 50.0 >= res.trigger_time
+    earlier = protocols.window_mean_velocity(t, v, None, res.arrest_time - 55.0, res.arrest_time - 5.0)
+    assert abs(earlier) >= res.arrest_velocity  # the first such window
+    assert not res.failed_after_shut_in
+
+
+def test_shut_in_flags_a_failure_after_the_shut_in():
+    # The background itself is above the kinetic friction: shutting in does not stop the slide.
+    client = ToyClient(p_inj=0.3 * SIGMA_N)
+    res = protocols.shut_in(client, background=0.3 * SIGMA_N, trigger={"velocity_above": 2e-4},
+                            step=0.01 * SIGMA_N, hold=100.0, sample_every=5.0, max_after=1000.0)
+    assert res.triggered and not res.arrested
+    assert res.failed_after_shut_in and res.failure_time >= res.trigger_time + 50.0
+    assert client.p_inj == pytest.approx(0.3 * SIGMA_N)
+
+
 def test_shut_in_dilation_trigger():
     client = ToyClient(p_inj=0.2 * SIGMA_N)
     res = protocols.shut_in(client, background=0.2 * SIGMA_N, trigger={"dilation_above": 0.01},

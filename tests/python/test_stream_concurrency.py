@@ -56,6 +56,9 @@ def test_events(client):
     assert all(isinstance(e, Event) for e in events)
     assert "load_changed" in kinds and "run_started" in kinds and "run_finished" in kinds
     assert "failure" in kinds
+    change = [e for e in events if e.kind == "load_changed"][0]
+    assert change.detail.startswith("tau 0.0002 → 0.0005 E") and "step change" in change.detail
+    assert change.value == 0.0  # ramp duration [t0]
     finished = [e for e in events if e.kind == "run_finished"][0]
     assert finished.detail == "condition:failure"
 
