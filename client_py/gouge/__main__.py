@@ -11,6 +11,7 @@ import argparse
 import sys
 
 from gouge.cli import live, shut_in  # noqa: F401  (registers their commands)
+from gouge.dashboard import cli as dashboard_cli  # noqa: F401
 from gouge.cli.registry import COMMANDS, DEFAULT_ENDPOINT, START_HINT, arg, command
 
 _LOOP_ARGS = [

@@ -1,0 +1,9 @@
+"""The browser view: a thin client of the same protocol as every other.
+
+``python -m gouge dashboard`` runs a small web server on 127.0.0.1 (aiohttp)
+that subscribes to the server's PUB socket, forwards frames and events to the
+page over a WebSocket at most ``UPDATES_PER_SECOND`` times a second, and
+turns the page's controls into ordinary commands through a Client. It never
+touches the World any other way. ``bridge`` is the protocol side, ``web`` the
+HTTP side (token, Origin check, static page), ``cli`` the command.
+"""

@@ -1,0 +1,256 @@
+"""Between one gouge-server and any number of open pages.
+
+Frames and events arrive on a SUB socket (zmq.asyncio) as fast as the server
+publishes them; pages get the newest frame and the events since the last
+update at most UPDATES_PER_SECOND times a second, so a browser never sees
+(or slows) the server's cadence. Commands from the pages, the layer
+snapshots and the traffic-light controller's load changes all go through one
+Client on one worker thread: ZeroMQ sockets are not thread-safe, and one
+queue keeps the commands in the order people gave them.
+"""
+from __future__ import annotations
+
+import asyncio
+import concurrent.futures
+from dataclasses import asdict
+from typing import Any, Callable, Dict, List, Optional, Set
+
+import numpy as np
+import zmq
+import zmq.asyncio
+
+from gouge._protocol import pb
+from gouge.client import Client
+from gouge.errors import GougeError, ServerError
+from gouge.protocols import TrafficLight
+from gouge.types import State, loads_dict
+
+UPDATES_PER_SECOND = 10
+SNAPSHOT_SECONDS = 3.0     # the layer view is refreshed this often while a page is open
+STATUS_SECONDS = 1.0       # run status (idle, running, paused) polled this often
+MAX_CHAIN_CONTACTS = 4000  # strongest contacts drawn as force chains
+FRAME_FIELDS = ("step", "time", "tau", "sigma_n", "p_inj", "mu", "velocity", "slip", "dilation",
+                "porosity", "coordination", "mean_pressure", "top_pressure")
+
+
+def frame_message(state: State, seq: int) -> Dict[str, Any]:
+    """The values a page plots, nondimensional (the page converts with the units it got)."""
+    return {"seq": seq, **{name: getattr(state, name) for name in FRAME_FIELDS}}
+
+
+def snapshot_message(snap: Dict[str, np.ndarray]) -> Dict[str, Any]:
+    """Grains (x, z, radius [d̄], vx [d̄/t0], kind) and the strongest contacts
+    (pairs of grain indices, normal force [E·d̄²]), rounded for the wire."""
+    force = snap["contact_normal_force"]
+    strongest = np.argsort(force)[::-1][:MAX_CHAIN_CONTACTS]
+    return {"step": int(snap["step"]), "box_length": float(snap["box_length"]),
+            "x": np.round(snap["x"], 3).tolist(), "z": np.round(snap["z"], 3).tolist(),
+            "r": np.round(snap["radius"], 3).tolist(), "vx": snap["vx"].astype(np.float32).tolist(),
+            "kind": snap["kind"].tolist(),
+            "ci": snap["contact_i"][strongest].tolist(), "cj": snap["contact_j"][strongest].tolist(),
+            "cf": force[strongest].astype(np.float32).tolist()}
+
+
+def error_message(e: Exception) -> Dict[str, str]:
+    if isinstance(e, ServerError):
+        return {"field": e.field, "value": e.value, "allowed": e.allowed, "message": str(e)}
+    return {"field": "", "value": "", "allowed": "", "message": str(e)}
+
+
+class Bridge:
+    """Owns the subscription, the command client and the set of open pages.
+    ``send`` is how a page is written to (set by the web layer)."""
+
+    def __init__(self, endpoint: str, timeout: float = 10.0):
+        self.endpoint = endpoint
+        self._worker = concurrent.futures.ThreadPoolExecutor(max_workers=1,
+                                                             thread_name_prefix="gouge-commands")
+        self._client: Optional[Client] = None
+        self._timeout = timeout
+        self.info = self._call(self._connect)
+        self.pages: Set[Any] = set()
+        self.send: Optional[Callable[[Any, Dict[str, Any]], Any]] = None
+        self.frames_in = 0
+        self._latest: Optional[Dict[str, Any]] = None
+        self._sent_seq = -1
+        self._events: List[Dict[str, Any]] = []
+        self.recent_events: List[Dict[str, Any]] = []
+        self.status: Dict[str, Any] = {}
+        self.traffic: Optional[TrafficLight] = None
+        self._traffic_busy = False
+        self._tasks: List[asyncio.Task] = []
+        self._context = zmq.asyncio.Context()
+
+    # ------------------------------------------------------------ worker thread
+    def _connect(self):
+        self._client = Client(self.endpoint, timeout=self._timeout)
+        return self._client.info()
+
+    def _call(self, function, *args, **kwargs):
+        return self._worker.submit(function, *args, **kwargs).result()
+
+    async def run_in_worker(self, function, *args, **kwargs):
+        loop = asyncio.get_running_loop()
+        return await loop.run_in_executor(self._worker, lambda: function(*args, **kwargs))
+
+    def hello(self) -> Dict[str, Any]:
+        i = self.info
+        return {"type": "hello", "scene": i.scene_name, "wet": i.wet, "dt": i.dt,
+                "units": asdict(i.units), "loads": i.loads, "endpoint": self.endpoint,
+                "grains": i.grains, "updates_per_second": UPDATES_PER_SECOND,
+                "events": self.recent_events[-100:], "status": self.status,
+                "traffic": self._traffic_state()}
+
+    # ------------------------------------------------------------ lifecycle
+    async def start(self):
+        self._tasks = [asyncio.create_task(coroutine) for coroutine in
+                       (self._pump(), self._broadcast(), self._snapshots(), self._poll_status())]
+
+    async def stop(self):
+        for t in self._tasks:
+            t.cancel()
+        await asyncio.gather(*self._tasks, return_exceptions=True)
+        if self._client is not None:
+            await self.run_in_worker(self._client.close)
+        self._worker.shutdown(wait=True)
+        self._context.destroy(linger=0)
+
+    # ------------------------------------------------------------ PUB -> pages
+    async def _pump(self):
+        socket = self._context.socket(zmq.SUB)
+        socket.setsockopt(zmq.LINGER, 0)
+        socket.setsockopt(zmq.RCVHWM, 100000)
+        for topic in (b"frame", b"event"):
+            socket.setsockopt(zmq.SUBSCRIBE, topic)
+        socket.connect(self.info.pub_endpoint)
+        try:
+            while True:
+                topic, payload = await socket.recv_multipart()
+                if topic == b"frame":
+                    f = pb.Frame()
+                    f.ParseFromString(payload)
+                    state = State.from_observables(f.observables)
+                    self.frames_in += 1
+                    self._latest = frame_message(state, f.seq)
+                    if self.traffic is not None:
+                        self._drive_traffic_light(state)
+                else:
+                    e = pb.Event()
+                    e.ParseFromString(payload)
+                    event = {"seq": e.seq, "step": e.step, "time": e.time, "kind": e.kind,
+                             "detail": e.detail, "value": e.value, "run_id": e.run_id,
+                             "loads": loads_dict(e.loads)}
+                    self._events.append(event)
+                    self.recent_events = (self.recent_events + [event])[-500:]
+        finally:
+            socket.close(linger=0)
+
+    async def _broadcast(self):
+        while True:
+            await asyncio.sleep(1.0 / UPDATES_PER_SECOND)
+            fresh = self._latest is not None and self._latest["seq"] != self._sent_seq
+            if not self.pages or not (fresh or self._events):
+                continue
+            message = {"type": "update", "frame": self._latest if fresh else None,
+                       "events": self._events, "frames_in": self.frames_in,
+                       "traffic": self._traffic_state(), "status": self.status}
+            self._events = []
+            if fresh:
+                self._sent_seq = self._latest["seq"]
+            await self.to_pages(message)
+
+    async def to_pages(self, message: Dict[str, Any]):
+        for page in list(self.pages):
+            try:
+                await self.send(page, message)
+            except (ConnectionError, RuntimeError):
+                self.pages.discard(page)
+
+    async def _snapshots(self):
+        while True:
+            if self.pages:
+                try:
+                    snap = await self.run_in_worker(self._client.snapshot)
+                    await self.to_pages({"type": "snapshot", **snapshot_message(snap)})
+                except GougeError:
+                    pass
+            await asyncio.sleep(SNAPSHOT_SECONDS)
+
+    async def _poll_status(self):
+        while True:
+            if self.pages:
+                try:
+                    status = await self.run_in_worker(self._client.status)
+                    self.status = asdict(status)
+                except GougeError:
+                    self.status = {"state": "unreachable"}
+            await asyncio.sleep(STATUS_SECONDS)
+
+    # ------------------------------------------------------------ pages -> server
+    async def command(self, op: str, args: Dict[str, Any]) -> Dict[str, Any]:
+        """One control of the page: returns {"ok": True, "result": ...} or
+        {"ok": False, "error": {field, value, allowed, message}}."""
+        try:
+            return {"ok": True, "result": await self._dispatch(op, args or {})}
+        except (GougeError, ValueError, TypeError) as e:
+            return {"ok": False, "error": error_message(e)}
+
+    async def _dispatch(self, op: str, a: Dict[str, Any]):
+        c = self._client
+        if op == "set_load":
+            loads = {k: float(a[k]) for k in ("tau", "sigma_n", "p_inj") if a.get(k) is not None}
+            ramp = float(a["ramp"]) if a.get("ramp") else None
+            return await self.run_in_worker(c.set_load, ramp=ramp, **loads)
+        if op == "run":
+            duration = float(a["duration"])
+            return await self.run_in_worker(c.start_run, None, duration)
+        if op in ("pause", "resume", "stop"):
+            return asdict(await self.run_in_worker(getattr(c, op)))
+        if op == "shut_in":
+            # Shutting in also switches a running controller off: it would
+            # otherwise raise the pressure again at its next frame.
+            self.traffic = None
+            return await self.run_in_worker(c.set_load, p_inj=float(a["background"]))
+        if op == "traffic_light":
+            if not a.get("on"):
+                self.traffic = None
+                return self._traffic_state()
+            values = {k: float(a[k]) for k in ("amber", "red", "background", "rise_rate", "p_max")}
+            if not 0 < values["amber"] < values["red"]:
+                raise ValueError(f"traffic light: amber = {values['amber']:g} and red = "
+                                 f"{values['red']:g} d̄/t0: allowed 0 < amber < red")
+            if not 0 <= values["background"] <= values["p_max"]:
+                raise ValueError(f"traffic light: background = {values['background']:g} E and "
+                                 f"p_max = {values['p_max']:g} E: allowed 0 ≤ background ≤ p_max")
+            self.traffic = TrafficLight(**values)
+            return self._traffic_state()
+        raise ValueError(f"unknown control {op!r}; allowed set_load, run, pause, resume, stop, "
+                         "shut_in, traffic_light")
+
+    # ------------------------------------------------------------ traffic light
+    def _traffic_state(self):
+        t = self.traffic
+        if t is None:
+            return {"on": False}
+        return {"on": True, "state": t.state, "amber": t.amber, "red": t.red,
+                "background": t.background}
+
+    def _drive_traffic_light(self, state: State):
+        """Frame by frame, as they arrive (not lockstep: the run goes on while
+        the load change travels, as it would for a person). At most one load
+        change in flight, so a fast frame rate cannot queue up commands."""
+        loads = self.traffic(state)
+        if not loads or self._traffic_busy:
+            return
+        self._traffic_busy = True
+
+        def apply():
+            try:
+                self._client.set_load(**loads)
+            except GougeError as e:
+                self._events.append({"kind": "controller_error", "detail": str(e), "step": state.step,
+                                     "time": state.time, "value": 0.0})
+            finally:
+                self._traffic_busy = False
+
+        self._worker.submit(apply)

@@ -1,0 +1,57 @@
+"""A dashboard process and a headless Chromium, for the browser tests and the
+screenshot script. Debian's chromium and chromium-driver; selenium is given
+/usr/bin/chromedriver explicitly (its own driver manager would download one)."""
+import os
+import re
+import subprocess
+import sys
+import time
+from contextlib import contextmanager
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+CHROMEDRIVER = "/usr/bin/chromedriver"
+CHROMIUM = "/usr/bin/chromium"
+
+
+@contextmanager
+def dashboard_process(endpoint, port=0):
+    """`python -m gouge dashboard --connect endpoint`; yields its URL (with token)."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "client_py"), PYTHONUNBUFFERED="1")
+    process = subprocess.Popen([sys.executable, "-m", "gouge", "dashboard", "--connect", endpoint,
+                                "--port", str(port)], stdout=subprocess.PIPE,
+                               stderr=subprocess.STDOUT, text=True, env=env)
+    try:
+        url, seen, deadline = None, [], time.monotonic() + 30
+        while url is None and time.monotonic() < deadline:
+            line = process.stdout.readline()
+            if not line and process.poll() is not None:
+                break
+            seen.append(line)
+            match = re.search(r"(http://127\.0\.0\.1:\d+/\?token=\w+)", line)
+            url = match.group(1) if match else None
+        assert url, "dashboard did not print its URL:\n" + "".join(seen)
+        yield url
+    finally:
+        process.terminate()
+        try:
+            process.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+
+
+def chromium(width=1500, height=1000):
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    options = webdriver.ChromeOptions()
+    options.binary_location = CHROMIUM
+    for flag in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--disable-gpu",
+                 f"--window-size={width},{height}"):
+        options.add_argument(flag)
+    return webdriver.Chrome(service=Service(executable_path=CHROMEDRIVER), options=options)
+
+
+def browser_available() -> bool:
+    return Path(CHROMEDRIVER).exists() and Path(CHROMIUM).exists()
