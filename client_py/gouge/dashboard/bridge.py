@@ -1,9 +1,11 @@
 """Between one gouge-server and any number of open pages.
 
 Frames and events arrive on a SUB socket (zmq.asyncio) as fast as the server
-publishes them; pages get the newest frame and the events since the last
-update at most UPDATES_PER_SECOND times a second, so a browser never sees
-(or slows) the server's cadence. Commands from the pages, the layer
+publishes them; pages get one update at most UPDATES_PER_SECOND times a
+second, carrying the frames since the last one (thinned evenly to at most
+FRAMES_PER_UPDATE, the newest always kept, so the plots show the whole run)
+and the events (all of them), so a browser never sees (or slows) the
+server's cadence. Commands from the pages, the layer
 snapshots and the traffic-light controller's load changes all go through one
 Client on one worker thread: ZeroMQ sockets are not thread-safe, and one
 queue keeps the commands in the order people gave them.
@@ -26,6 +28,7 @@ from gouge.protocols import TrafficLight
 from gouge.types import State, loads_dict
 
 UPDATES_PER_SECOND = 10
+FRAMES_PER_UPDATE = 40     # frames since the last update, evenly thinned to at most this many
 SNAPSHOT_SECONDS = 3.0     # the layer view is refreshed this often while a page is open
 STATUS_SECONDS = 1.0       # run status (idle, running, paused) polled this often
 MAX_CHAIN_CONTACTS = 4000  # strongest contacts drawn as force chains
@@ -51,6 +54,14 @@ def snapshot_message(snap: Dict[str, np.ndarray]) -> Dict[str, Any]:
             "cf": force[strongest].astype(np.float32).tolist()}
 
 
+def thin(frames: List[Dict[str, Any]], at_most: int) -> List[Dict[str, Any]]:
+    """Every k-th frame so that at most `at_most` remain, the newest included."""
+    if len(frames) <= at_most:
+        return frames
+    step = -(-len(frames) // at_most)
+    return frames[::-1][::step][::-1]
+
+
 def error_message(e: Exception) -> Dict[str, str]:
     if isinstance(e, ServerError):
         return {"field": e.field, "value": e.value, "allowed": e.allowed, "message": str(e)}
@@ -71,8 +82,7 @@ class Bridge:
         self.pages: Set[Any] = set()
         self.send: Optional[Callable[[Any, Dict[str, Any]], Any]] = None
         self.frames_in = 0
-        self._latest: Optional[Dict[str, Any]] = None
-        self._sent_seq = -1
+        self._frames: List[Dict[str, Any]] = []
         self._events: List[Dict[str, Any]] = []
         self.recent_events: List[Dict[str, Any]] = []
         self.status: Dict[str, Any] = {}
@@ -131,7 +141,9 @@ class Bridge:
                     f.ParseFromString(payload)
                     state = State.from_observables(f.observables)
                     self.frames_in += 1
-                    self._latest = frame_message(state, f.seq)
+                    self._frames.append(frame_message(state, f.seq))
+                    if len(self._frames) > 20 * FRAMES_PER_UPDATE:  # no page is reading
+                        self._frames = thin(self._frames, FRAMES_PER_UPDATE)
                     if self.traffic is not None:
                         self._drive_traffic_light(state)
                 else:
@@ -148,15 +160,12 @@ class Bridge:
     async def _broadcast(self):
         while True:
             await asyncio.sleep(1.0 / UPDATES_PER_SECOND)
-            fresh = self._latest is not None and self._latest["seq"] != self._sent_seq
-            if not self.pages or not (fresh or self._events):
+            if not self.pages or not (self._frames or self._events):
                 continue
-            message = {"type": "update", "frame": self._latest if fresh else None,
+            message = {"type": "update", "frames": thin(self._frames, FRAMES_PER_UPDATE),
                        "events": self._events, "frames_in": self.frames_in,
                        "traffic": self._traffic_state(), "status": self.status}
-            self._events = []
-            if fresh:
-                self._sent_seq = self._latest["seq"]
+            self._frames, self._events = [], []
             await self.to_pages(message)
 
     async def to_pages(self, message: Dict[str, Any]):

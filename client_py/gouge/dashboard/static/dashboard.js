@@ -182,7 +182,7 @@ function connect() {
       onEvents(m.events || []);
       showLight(m.traffic);
     } else if (m.type === "update") {
-      if (m.frame) onFrame(m.frame);
+      for (const f of m.frames || []) onFrame(f);
       onEvents(m.events || []);
       $("frames_count").textContent = String(framesShown);
       if (m.status && m.status.state) $("status").textContent = m.status.state;
