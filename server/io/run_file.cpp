@@ -4,6 +4,9 @@
 
 #include <stdexcept>
 
+#include "io/dataset_units.h"
+#include "io/xdmf.h"
+
 namespace gouge {
 
 namespace {
@@ -124,6 +127,17 @@ void write_array(hid_t group, const std::string& name, hid_t type, const void* d
     if (n) H5Dwrite(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
 }
 
+void write_matrix(hid_t group, const std::string& name, hid_t type, const void* data, hsize_t rows,
+                  hsize_t columns) {
+    const hsize_t dims[2] = {rows, columns};
+    Handle space(H5Screate_simple(2, dims, nullptr), H5Sclose);
+    Handle set(
+        check(H5Dcreate2(group, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+              "cannot create dataset " + name),
+        H5Dclose);
+    if (rows && columns) H5Dwrite(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
+}
+
 // The series columns, in the order of the Observables they come from.
 struct SeriesColumn {
     const char* name;
@@ -159,6 +173,8 @@ constexpr SeriesColumn kSeries[] = {
 
 struct RunFile::Impl {
     hid_t file = -1;
+    Units units;
+    std::vector<XdmfSnapshot> xdmf;  // every snapshot written so far
     hid_t string = -1;
     std::unique_ptr<Handle> series_group, profiles_group, snapshots_group, journal_group,
         events_group;
@@ -237,6 +253,8 @@ RunFile::RunFile(const std::string& path, const RunFileHeader& header)
     m.event_kind = std::make_unique<Extendable>(e, "kind", m.string, m.string);
     m.event_detail = std::make_unique<Extendable>(e, "detail", m.string, m.string);
     m.event_value = std::make_unique<Extendable>(e, "value", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE);
+    m.units = header.units;
+    for (hid_t g : {hid_t(*m.series_group), j, e}) label_datasets(g, m.units);
     flush();
 }
 
@@ -276,6 +294,7 @@ void RunFile::append_profiles(long step, double time, const DepthProfiles& p) {
         if (p.pressure.size() == p.z.size())
             n.pressure = std::make_unique<Extendable>(*n.group, "pressure", H5T_IEEE_F64LE,
                                                       H5T_NATIVE_DOUBLE, w);
+        label_datasets(*n.group, m.units);
         it = m.profiles.emplace(bins, std::move(n)).first;
     }
     Impl::Profiles& g = it->second;
@@ -302,6 +321,29 @@ void RunFile::write_snapshot(const SnapshotColumns& s) {
     write_array(group, "kind", H5T_NATIVE_INT32, s.kind.data(), s.kind.size());
     for (const auto& [column, values] : s.columns)
         write_array(group, column, H5T_NATIVE_DOUBLE, values.data(), values.size());
+    std::vector<std::int32_t> pairs;
+    for (std::size_t k = 0; k < s.contact_i.size(); ++k)
+        pairs.insert(pairs.end(), {s.contact_i[k], s.contact_j[k]});
+    write_matrix(group, "contacts", H5T_NATIVE_INT32, pairs.data(), s.contact_i.size(), 2);
+    write_array(group, "contact_normal_force", H5T_NATIVE_DOUBLE, s.contact_normal.data(),
+                s.contact_normal.size());
+    write_array(group, "contact_tangential_force", H5T_NATIVE_DOUBLE, s.contact_tangential.data(),
+                s.contact_tangential.size());
+    const bool grid = s.pressure_nx > 0 && s.pressure.size() == std::size_t(s.pressure_nx) * s.pressure_nz;
+    if (grid) {
+        write_matrix(group, "pressure", H5T_NATIVE_DOUBLE, s.pressure.data(), s.pressure_nz,
+                     s.pressure_nx);
+        write_attribute(group, "pressure_dx", s.pressure_dx);
+        write_attribute(group, "pressure_dz", s.pressure_dz);
+        write_attribute(group, "pressure_z0", s.pressure_z0);
+    }
+    label_datasets(group, m.units);
+    m.xdmf.push_back({name, s.step, s.time, static_cast<long>(s.id.size()),
+                      static_cast<long>(s.contact_i.size()), grid ? s.pressure_nx : 0,
+                      grid ? s.pressure_nz : 0, s.pressure_dx, s.pressure_dz, s.pressure_z0});
+    const auto slash = path_.find_last_of('/');
+    write_xdmf(xdmf_path_for(path_), slash == std::string::npos ? path_ : path_.substr(slash + 1),
+               m.xdmf, m.units);
 }
 
 void RunFile::append_journal(const std::vector<JournalRow>& rows) {

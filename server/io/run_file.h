@@ -2,7 +2,9 @@
 // The run file: one HDF5 file per server run holding what happened, for
 // analysis after the fact (layout: docs/run-file.md). Time series, depth
 // profiles, the command journal and events are extendable chunked datasets
-// that grow by appending; snapshots are groups written on request.
+// that grow by appending; snapshots are groups written on request, each
+// also described in an XDMF file beside the run file (io/xdmf.h). Every
+// dataset carries its unit (io/dataset_units.h).
 //
 // Not thread-safe: one thread owns a RunFile (the service's recorder). The
 // caller decides when to flush(); after a flush a killed process leaves a file
@@ -49,6 +51,13 @@ struct SnapshotColumns {
     double time = 0;
     std::vector<std::int32_t> id, kind;
     std::map<std::string, std::vector<double>> columns;  // x, z, vx, ... [d̄, d̄/t0, rad]
+    // Touching pairs (grain ids = positions above) and their forces [E·d̄²].
+    std::vector<std::int32_t> contact_i, contact_j;
+    std::vector<double> contact_normal, contact_tangential;
+    // Pore-pressure grid of a wet scene (nz rows of nx nodes, row 0 at z0) [E, d̄].
+    int pressure_nx = 0, pressure_nz = 0;
+    double pressure_dx = 0, pressure_dz = 0, pressure_z0 = 0;
+    std::vector<double> pressure;
 };
 
 class RunFile {

@@ -299,7 +299,24 @@ void Processor::snapshot(const v1::SnapshotRequest& r, v1::Reply& reply) {
         s->add_contact_normal_force(c.normal);
         s->add_contact_tangential_force(c.tangential);
     }
-    if (r.record()) out_.snapshot(std::move(columns));
+    if (!r.record()) return;
+    // The recorded snapshot also keeps the contacts and the pressure grid, so
+    // the run file (and its XDMF description) hold the whole picture.
+    columns.contact_i = {s->contact_i().begin(), s->contact_i().end()};
+    columns.contact_j = {s->contact_j().begin(), s->contact_j().end()};
+    columns.contact_normal = {s->contact_normal_force().begin(), s->contact_normal_force().end()};
+    columns.contact_tangential = {s->contact_tangential_force().begin(),
+                                  s->contact_tangential_force().end()};
+    if (const PoreFluid* fluid = world_->pore_fluid()) {
+        const auto& grid = fluid->grid();
+        columns.pressure_nx = grid.nx;
+        columns.pressure_nz = grid.nz;
+        columns.pressure_dx = grid.dx();
+        columns.pressure_dz = grid.dz();
+        columns.pressure_z0 = grid.z0;
+        columns.pressure = fluid->state().pressure;
+    }
+    out_.snapshot(std::move(columns));
 }
 
 std::optional<v1::Error> Processor::stream(const v1::StreamRequest& r, v1::Reply& reply) {
