@@ -8,8 +8,13 @@ timed alternately without a dashboard and with one attached — the dashboard
 process running, a page connected over its WebSocket, so it polls the run
 status every second, takes a layer snapshot every 3 s and forwards frames.
 The figure is the CPU time of the server's simulation thread (the busiest
-thread, from /proc/<pid>/task/<tid>/schedstat, in ns), which other load on
-the machine barely changes. Prints each pair and the median ratio.
+thread, from /proc/<pid>/task/<tid>/schedstat, in ns). Prints each pair and
+the median ratio. On a loaded machine the pairs scatter by several per cent,
+more than the cost, so the script also measures the cost directly: the only
+work a page adds to the simulation thread is the dashboard's commands (a
+Snapshot every SNAPSHOT_SECONDS, a Query every STATUS_SECONDS; frames are
+published whether anyone listens or not), so it times those commands on that
+thread and divides by their period.
 """
 import argparse
 import asyncio
@@ -26,6 +31,7 @@ sys.path.insert(0, str(HERE.parents[1] / "client_py"))
 
 from dashboard_fixtures import dashboard_process  # noqa: E402
 from gouge import Server  # noqa: E402
+from gouge.dashboard.bridge import SNAPSHOT_SECONDS, STATUS_SECONDS  # noqa: E402
 
 
 def thread_cpu_ns(pid):
@@ -36,12 +42,24 @@ def thread_cpu_ns(pid):
 
 
 def simulation_thread_cpu(client, pid, steps, checkpoint):
-    """CPU seconds of the busiest server thread over a run of `steps` from `checkpoint`."""
+    """(CPU seconds, thread id) of the busiest server thread over a run of
+    `steps` from `checkpoint`."""
     client.restore(checkpoint)
     before = thread_cpu_ns(pid)
     client.run(steps=steps, timeout=None)
     after = thread_cpu_ns(pid)
-    return max(after[t] - before.get(t, 0) for t in after) / 1e9
+    tid = max(after, key=lambda t: after[t] - before.get(t, 0))
+    return (after[tid] - before.get(tid, 0)) / 1e9, tid
+
+
+def command_cpu(pid, tid, command, repeats=50):
+    """Median CPU seconds of `command()` on thread `tid` (the server idle)."""
+    costs = []
+    for _ in range(repeats):
+        before = int(Path(f"/proc/{pid}/task/{tid}/schedstat").read_text().split()[0])
+        command()
+        costs.append((int(Path(f"/proc/{pid}/task/{tid}/schedstat").read_text().split()[0]) - before) / 1e9)
+    return statistics.median(costs)
 
 
 class Page(threading.Thread):
@@ -85,18 +103,25 @@ def main():
         c.checkpoint(checkpoint)
         without, with_page = [], []
         for k in range(args.pairs):
-            without.append(simulation_thread_cpu(c, server.pid, args.steps, checkpoint))
+            cpu, tid = simulation_thread_cpu(c, server.pid, args.steps, checkpoint)
+            without.append(cpu)
             with dashboard_process(server.endpoint) as url:
                 page = Page(url)
                 page.start()
                 page.ready.wait(20)
                 time.sleep(1.0)
-                with_page.append(simulation_thread_cpu(c, server.pid, args.steps, checkpoint))
+                with_page.append(simulation_thread_cpu(c, server.pid, args.steps, checkpoint)[0])
                 page.done.set()
                 page.join(5)
             print(f"pair {k + 1}: without {without[-1]:.3f} s, with a page attached "
                   f"{with_page[-1]:.3f} s ({page.messages} messages to the page), "
                   f"ratio {with_page[-1] / without[-1]:.4f}", flush=True)
+        snapshot = command_cpu(server.pid, tid, c.snapshot)
+        status = command_cpu(server.pid, tid, c.status)
+        direct = snapshot / SNAPSHOT_SECONDS + status / STATUS_SECONDS
+        print(f"simulation-thread CPU per dashboard command: Snapshot {1e3 * snapshot:.3f} ms "
+              f"every {SNAPSHOT_SECONDS:g} s, Query {1e3 * status:.3f} ms every {STATUS_SECONDS:g} s: "
+              f"{100 * direct:.3f} % of a busy simulation thread")
         ratios = [w / o for w, o in zip(with_page, without)]
         print(f"{args.scene}, {args.steps} steps: simulation-thread CPU without "
               f"{statistics.median(without):.3f} s, with {statistics.median(with_page):.3f} s; "
