@@ -204,10 +204,13 @@ Scene parse_scene(const std::string& json_text) {
                          stress_scale;
     } catch (const SceneError& e) {
         // 1e7 meant as Pa is the usual mistake: say how the number was read.
-        if (s.written_in_si || !root["load"]["sigma_n"].is_number()) throw;
-        throw SceneError(e.key(), SceneReader::describe(root["load"]["sigma_n"]),
-                         "expected 0 < sigma_n ≤ 0.1 E [read in units of E because the scene has no "
-                         "\"units\" section; for Pa write \"units\": {\"system\": \"SI\", ...}]");
+        const nlohmann::json& given = root["load"]["sigma_n"];
+        if (s.written_in_si || !given.is_number() || !(given.get<double>() > 0.1)) throw;
+        const std::string what = e.what();
+        const std::string allowed = what.substr(what.find(": ", what.find("' = ")) + 2);
+        throw SceneError(e.key(), SceneReader::describe(given),
+                         allowed + " [read in units of E because the scene has no \"units\" "
+                                   "section; for Pa write \"units\": {\"system\": \"SI\", ...}]");
     }
     if (load.has("tau") && load.has("tau_over_sigma_n"))
         throw SceneError("load.tau", "(given with tau_over_sigma_n)", "give either tau or tau_over_sigma_n");
