@@ -251,6 +251,7 @@ void Processor::query(const v1::QueryRequest& r, v1::Reply& reply) const {
             grid->set_nz(fluid->grid().nz);
             grid->set_spacing(fluid->grid().dx());
             grid->set_spacing_z(fluid->grid().dz());
+            grid->set_z0(fluid->grid().z0);
             const auto& p = fluid->state().pressure;
             *grid->mutable_pressure() = {p.begin(), p.end()};
         }

@@ -133,6 +133,32 @@ def test_traffic_light_switches_on_and_refuses_bad_thresholds(browser, control):
     wait(browser, lambda d: text_of(d, "light") == "off")
 
 
+def test_traffic_light_shuts_in_on_red(browser, control):
+    control.set_load(tau=0.35e-3, p_inj=3e-4)  # mu = 0.5: the layer slides
+    type_into(browser, "tl_amber", "1e-4")  # m/s
+    type_into(browser, "tl_red", "2e-4")
+    type_into(browser, "tl_background", "1")  # MPa
+    type_into(browser, "tl_pmax", "5")
+    browser.find_element("id", "tl_on").click()
+    control.start_run(duration=1e6)
+    try:
+        wait(browser, lambda d: text_of(d, "light") == "red", message="the light never turned red")
+        wait(browser, lambda d: control.query().p_inj == pytest.approx(1e-4), message="not shut in")
+    finally:
+        browser.find_element("id", "tl_off").click()
+        control.stop()
+        control.set_load(tau=0.2e-3)
+    wait(browser, lambda d: text_of(d, "light") == "off")
+
+
+def test_layer_can_be_coloured_by_pore_pressure(browser):
+    browser.find_element("css selector", "input[name='colour'][value='pressure']").click()
+    wait(browser, lambda d: "MPa (red)" in text_of(d, "layer_scale"), timeout=10,
+         message="no pressure scale: the snapshot carried no pressure grid")
+    browser.find_element("css selector", "input[name='colour'][value='vx']").click()
+    assert "m/s (red)" in text_of(browser, "layer_scale")
+
+
 def test_closing_the_page_leaves_the_simulation_running(url, control):
     driver = chromium()
     driver.get(url)

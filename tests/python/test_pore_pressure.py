@@ -1,6 +1,7 @@
 """Pore pressure reaches the client and the run file of a wet scene."""
 import h5py
 import numpy as np
+import pytest
 
 from gouge import Server
 
@@ -27,6 +28,10 @@ def test_pressure_in_query_profiles_grid_and_run_file(wet_scene_file, cache_dir,
         # Row 0 of the grid is the bottom wall face, held at P_inj.
         assert np.allclose(grid["pressure"][0], p_inj, rtol=1e-12)
         assert grid["dx"] > 0 and grid["dz"] > 0
+        # z0: the bottom wall face, half a mean diameter above the bottom wall grains' mean z.
+        snap = c.snapshot()
+        bottom = snap["z"][snap["kind"] == 1]
+        assert grid["z0"] == pytest.approx(bottom.mean() + 0.5, rel=1e-12)
     with h5py.File(run_file, "r") as f:
         group = next(iter(f["profiles"].values()))
         assert group["pressure"].shape[1] == 8 and group["pressure"].shape[0] >= 2

@@ -29,7 +29,7 @@ from gouge.types import State, loads_dict
 
 UPDATES_PER_SECOND = 10
 FRAMES_PER_UPDATE = 40     # frames since the last update, evenly thinned to at most this many
-SNAPSHOT_SECONDS = 3.0     # the layer view is refreshed this often while a page is open
+SNAPSHOT_SECONDS = 3.0     # the layer view (snapshot, and the pressure grid) refreshed this often
 STATUS_SECONDS = 1.0       # run status (idle, running, paused) polled this often
 MAX_CHAIN_CONTACTS = 4000  # strongest contacts drawn as force chains
 FRAME_FIELDS = ("step", "time", "tau", "sigma_n", "p_inj", "mu", "velocity", "slip", "dilation",
@@ -52,6 +52,16 @@ def snapshot_message(snap: Dict[str, np.ndarray]) -> Dict[str, Any]:
             "kind": snap["kind"].tolist(),
             "ci": snap["contact_i"][strongest].tolist(), "cj": snap["contact_j"][strongest].tolist(),
             "cf": force[strongest].astype(np.float32).tolist()}
+
+
+def pressure_message(grid: Optional[Dict[str, Any]]) -> Optional[Dict[str, Any]]:
+    """The pore-pressure grid for colouring grains: values [E] row by row
+    (row 0 at z0 [d̄]), spacings dx, dz [d̄]."""
+    if grid is None:
+        return None
+    p = grid["pressure"]
+    return {"nx": int(p.shape[1]), "nz": int(p.shape[0]), "dx": grid["dx"], "dz": grid["dz"],
+            "z0": grid["z0"], "values": p.astype(np.float32).ravel().tolist()}
 
 
 def thin(frames: List[Dict[str, Any]], at_most: int) -> List[Dict[str, Any]]:
@@ -180,7 +190,11 @@ class Bridge:
             if self.pages:
                 try:
                     snap = await self.run_in_worker(self._client.snapshot)
-                    await self.to_pages({"type": "snapshot", **snapshot_message(snap)})
+                    message = {"type": "snapshot", **snapshot_message(snap)}
+                    if self.info.wet:
+                        grid = await self.run_in_worker(self._client.pressure_grid)
+                        message["pressure"] = pressure_message(grid)
+                    await self.to_pages(message)
                 except GougeError:
                     pass
             await asyncio.sleep(SNAPSHOT_SECONDS)

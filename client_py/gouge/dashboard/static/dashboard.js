@@ -23,7 +23,9 @@ const plots = {
                                 scatter: true, series: [{name: "P_inj rising", colour: "#e80"},
                                                         {name: "P_inj falling", colour: "#36c"}]}),
 };
-let lastPinj = null, branch = 0;
+let lastPinj = null, branch = 0, lastSnapshot = null;
+for (const radio of document.querySelectorAll('input[name="colour"]'))
+  radio.addEventListener("change", () => { if (lastSnapshot) drawLayer(lastSnapshot); });
 
 // ------------------------------------------------------------------ units
 const MPA = () => units.stress_pa / 1e6;           // one E in MPa
@@ -143,15 +145,28 @@ function drawLayer(s) {
   const scale = Math.min(W / s.box_length, H / (zmax - zmin));
   const X = x => (((x % s.box_length) + s.box_length) % s.box_length) * scale;
   const Y = z => H - (z - zmin) * scale;
-  const byVx = document.querySelector('input[name="colour"]:checked').value === "vx";
+  const mode = document.querySelector('input[name="colour"]:checked').value;
   const vmax = Math.max(1e-12, ...s.vx.map(Math.abs));
+  const p = s.pressure;
+  let pmin = 0, pmax = 1;
+  if (p) { pmin = Math.min(...p.values); pmax = Math.max(pmin + 1e-30, ...p.values); }
+  // Pressure at a grain: the nearest grid node (rows from z0, periodic columns).
+  const pressureAt = (x, z) => {
+    const j = Math.min(p.nz - 1, Math.max(0, Math.round((z - p.z0) / p.dz)));
+    const i = ((Math.round(x / p.dx) % p.nx) + p.nx) % p.nx;
+    return p.values[j * p.nx + i];
+  };
   for (let i = 0; i < s.x.length; i++) {
     let colour = "#bbb";
     if (s.kind[i] !== 0) colour = "#666";
-    else if (byVx) { const u = s.vx[i] / vmax; colour = `rgb(${Math.round(128 + 127 * u)},${Math.round(128 - 100 * Math.abs(u))},${Math.round(128 - 127 * u)})`; }
+    else if (mode === "vx") { const u = s.vx[i] / vmax; colour = `rgb(${Math.round(128 + 127 * u)},${Math.round(128 - 100 * Math.abs(u))},${Math.round(128 - 127 * u)})`; }
+    else if (mode === "pressure" && p) { const u = (pressureAt(s.x[i], s.z[i]) - pmin) / (pmax - pmin); colour = `rgb(${Math.round(40 + 215 * u)},${Math.round(80 + 60 * u)},${Math.round(220 - 200 * u)})`; }
     c.fillStyle = colour;
     c.beginPath(); c.arc(X(s.x[i]), Y(s.z[i]), Math.max(0.5, s.r[i] * scale), 0, 2 * Math.PI); c.fill();
   }
+  $("layer_scale").textContent = mode === "vx" ? `v_x from −${(vmax * MPS()).toPrecision(3)} (blue) to +${(vmax * MPS()).toPrecision(3)} m/s (red)`
+    : mode === "pressure" && p ? `P from ${(pmin * MPA()).toFixed(3)} (blue) to ${(pmax * MPA()).toFixed(3)} MPa (red)`
+    : mode === "pressure" ? "dry scene: no pore pressure" : "";
   const fmax = Math.max(1e-30, ...s.cf);
   c.strokeStyle = "rgba(0,0,0,0.7)";
   for (let k = 0; k < s.ci.length; k++) {
@@ -188,6 +203,7 @@ function connect() {
       if (m.status && m.status.state) $("status").textContent = m.status.state;
       showLight(m.traffic);
     } else if (m.type === "snapshot") {
+      lastSnapshot = m;
       drawLayer(m);
     } else if (m.type === "reply") {
       onReply(m);
