@@ -28,7 +28,7 @@ def main():
     args = parser.parse_args()
     with Server(scene=args.scene) as server, server.client(timeout=30) as c, \
             dashboard_process(server.endpoint) as url:
-        browser = chromium(1480, 1250)
+        browser = chromium(1640, 1250)
         try:
             browser.get(url)
             time.sleep(2)
@@ -44,10 +44,10 @@ def main():
                 if failed:
                     c.run(duration=300.0)
                     break
-                p += 0.05
+                p = round(p + 0.05, 6)  # no round-off in the loads set
             print(f"failure at P_inj = {p:.2f}·sigma_n" if failed else "no failure", flush=True)
             while failed and p > 0:
-                p -= 0.05
+                p = round(p - 0.05, 6)
                 c.set_load(p_inj=max(p, 0.0) * sigma_n)
                 r = c.run(duration=400.0)
                 if abs(c.query().velocity) < 1e-5:
