@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <sstream>
 
 #include "core/contacts.h"
 #include "core/load_check.h"
@@ -175,8 +176,26 @@ std::optional<v1::Error> Processor::set_load(const v1::SetLoadRequest& r, v1::Re
     to_proto(from, out->mutable_from());
     to_proto(schedule_.target(), out->mutable_target());
     out->set_ramp_steps(ramp_steps);
-    emit("load_changed",
-         ramp_steps ? "ramp over " + std::to_string(ramp_steps) + " steps" : "step");
+    // The detail names each load the request set, from → to in E, so an event
+    // log read alone says what changed; the value is the ramp duration [t0].
+    std::string detail;
+    const Loads target = schedule_.target();
+    auto short_text = [](double x) {
+        std::ostringstream out;
+        out.precision(6);  // for reading; the exact values are in the event's loads
+        out << x;
+        return out.str();
+    };
+    auto change = [&](const char* name, bool given, double was, double now) {
+        if (!given) return;
+        detail += (detail.empty() ? "" : ", ") + std::string(name) + " " + short_text(was) + " → " +
+                  short_text(now) + " E";
+    };
+    change("tau", r.has_tau(), from.tau, target.tau);
+    change("sigma_n", r.has_sigma_n(), from.sigma_n, target.sigma_n);
+    change("p_inj", r.has_p_inj(), from.p_inj, target.p_inj);
+    detail += ramp_steps ? ", ramp over " + std::to_string(ramp_steps) + " steps" : ", step change";
+    emit("load_changed", detail, ramp_steps * world_->dt());
     return std::nullopt;
 }
 
@@ -232,6 +251,7 @@ void Processor::query(const v1::QueryRequest& r, v1::Reply& reply) const {
             grid->set_nz(fluid->grid().nz);
             grid->set_spacing(fluid->grid().dx());
             grid->set_spacing_z(fluid->grid().dz());
+            grid->set_z0(fluid->grid().z0);
             const auto& p = fluid->state().pressure;
             *grid->mutable_pressure() = {p.begin(), p.end()};
         }
@@ -280,7 +300,24 @@ void Processor::snapshot(const v1::SnapshotRequest& r, v1::Reply& reply) {
         s->add_contact_normal_force(c.normal);
         s->add_contact_tangential_force(c.tangential);
     }
-    if (r.record()) out_.snapshot(std::move(columns));
+    if (!r.record()) return;
+    // The recorded snapshot also keeps the contacts and the pressure grid, so
+    // the run file (and its XDMF description) hold the whole picture.
+    columns.contact_i = {s->contact_i().begin(), s->contact_i().end()};
+    columns.contact_j = {s->contact_j().begin(), s->contact_j().end()};
+    columns.contact_normal = {s->contact_normal_force().begin(), s->contact_normal_force().end()};
+    columns.contact_tangential = {s->contact_tangential_force().begin(),
+                                  s->contact_tangential_force().end()};
+    if (const PoreFluid* fluid = world_->pore_fluid()) {
+        const auto& grid = fluid->grid();
+        columns.pressure_nx = grid.nx;
+        columns.pressure_nz = grid.nz;
+        columns.pressure_dx = grid.dx();
+        columns.pressure_dz = grid.dz();
+        columns.pressure_z0 = grid.z0;
+        columns.pressure = fluid->state().pressure;
+    }
+    out_.snapshot(std::move(columns));
 }
 
 std::optional<v1::Error> Processor::stream(const v1::StreamRequest& r, v1::Reply& reply) {
