@@ -100,6 +100,25 @@ def cmd_sweep(args):
     return sweep_main(args)
 
 
+@command("accuracy", "the speed knobs' price in accuracy: a battery over seeds at each knob setting "
+                     "against the reference (resumable sweeps)",
+         [arg("--out", required=True, help="folder of the battery's sweeps and its tables"),
+          arg("--seeds", type=int, default=8, help="seeds per setting (at least 8 for the published frontier)"),
+          arg("--members", nargs="+", help="battery members to run (default all)"),
+          arg("--knobs", nargs="+", help="knobs to vary (dotted scene keys; default all)"),
+          arg("--no-progress", action="store_true")], server=False)
+def cmd_accuracy(args):
+    from gouge import accuracy
+
+    try:
+        table = accuracy.run(args.out, seeds=args.seeds, members=args.members, knobs=args.knobs,
+                             progress=not args.no_progress)
+    except ValueError as e:
+        print(f"gouge accuracy: {e}", file=sys.stderr)
+        return 2
+    print(accuracy.format_table(table))
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="python -m gouge",

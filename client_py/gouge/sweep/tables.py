@@ -33,6 +33,7 @@ def case_rows(out: Path) -> List[Dict[str, Any]]:
                      "state": status.get("state", "pending"), "attempts": status.get("attempt", 0),
                      "wall_time_s": status.get("wall_time_s"), "error": status.get("error"),
                      "state_hash": results.get("state_hash"),
+                     "grain_steps_per_s": results.get("grain_steps_per_s"),
                      "scalars": results.get("scalars", {})})
     return rows
 
@@ -65,11 +66,11 @@ def write_cases_csv(rows: Sequence[dict], path: Path) -> Path:
     axes, scalars = axis_names(rows), scalar_names(rows)
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["case_id", *axes, "seed", "state", "attempts", "wall_time_s", "state_hash",
-                    *scalars, "error"])
+        w.writerow(["case_id", *axes, "seed", "state", "attempts", "wall_time_s", "grain_steps_per_s",
+                    "state_hash", *scalars, "error"])
         for r in rows:
             w.writerow([r["case_id"], *(r["axes"].get(a) for a in axes), r["seed"], r["state"],
-                        r["attempts"], _fmt(r["wall_time_s"]), r["state_hash"] or "",
+                        r["attempts"], _fmt(r["wall_time_s"]), _fmt(r["grain_steps_per_s"]), r["state_hash"] or "",
                         *(_fmt(r["scalars"].get(s)) for s in scalars), r["error"] or ""])
     return path
 

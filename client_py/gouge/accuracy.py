@@ -1,0 +1,240 @@
+"""What each speed knob costs in accuracy: a fixed battery of experiments run
+at each knob setting over an ensemble of seeds, compared with the reference
+setting, with standard errors.
+
+    python -m gouge accuracy --out DIR [--seeds 8] [--members NAME ...] [--knobs KEY ...]
+
+Each battery member is one sweep (gouge.sweep) with the knob values as axes,
+one knob at a time away from the reference setting, so DIR/<member>/ is an
+ordinary, resumable sweep folder. The error of a setting is |mean(setting) −
+mean(reference)| with the standard error of that difference (the two
+ensembles' standard errors in quadrature); its cost is the median
+grain-steps per second of its cases and their median wall time. Written:
+DIR/accuracy.json, DIR/accuracy.csv and one error-versus-cost figure per
+observable with the Pareto front (DIR/figures/).
+"""
+from __future__ import annotations
+
+import copy
+import csv
+import dataclasses
+import json
+import math
+from pathlib import Path
+from typing import Any, Callable, Dict, List, Optional, Sequence
+
+import numpy as np
+
+LOOP = {"cycles": 1, "hold": 4000, "max_hold": 12000, "window": 1500, "failure_hold": 25000}
+STEADY = {"tau_over_sigma_n": [0.40, 0.45, 0.50], "hold": 6000, "window": 3000, "sample_every": 50}
+
+
+@dataclasses.dataclass(frozen=True)
+class Member:
+    """One experiment of the battery: a scene, a protocol and the scalars it
+    is judged on, with the tolerance each is compared with (absolute, or
+    relative to the reference mean when ``relative``)."""
+    name: str
+    scene: Any
+    protocol: dict
+    observables: Dict[str, float]
+    relative: Sequence[str] = ()
+    wet: bool = False
+
+
+@dataclasses.dataclass(frozen=True)
+class Knob:
+    """A speed knob: a dotted scene key, its reference value and the values
+    tried (the reference among them); ``wet``: only for wet members."""
+    key: str
+    reference: Any
+    values: Sequence[Any]
+    wet: bool = False
+
+
+def _steady(f: float) -> Dict[str, float]:
+    return {f"velocity_d_per_t0_at_{f:g}": 0.10, f"porosity_at_{f:g}": 0.002}
+
+
+BATTERY = [
+    Member("steady-dry", "scenes/dry-600-lh1.json", {"name": "steady_shear", "settings": STEADY},
+           {k: v for f in STEADY["tau_over_sigma_n"] for k, v in _steady(f).items()},
+           relative=[f"velocity_d_per_t0_at_{f:g}" for f in STEADY["tau_over_sigma_n"]]),
+    Member("steady-wet", "default-wet", {"name": "steady_shear", "settings": STEADY},
+           {k: v for f in STEADY["tau_over_sigma_n"] for k, v in _steady(f).items()},
+           relative=[f"velocity_d_per_t0_at_{f:g}" for f in STEADY["tau_over_sigma_n"]], wet=True),
+    Member("loop-dry", "scenes/dry-600-lh1.json", {"name": "loop", "settings": dict(LOOP, setup="A")},
+           {"mu_static": 0.02, "mu_kinetic": 0.01, "delta_mu": 0.02, "branch3_lambda_t0": 0.10},
+           relative=["branch3_lambda_t0"]),
+    Member("loop-wet", "default-wet", {"name": "loop", "settings": dict(LOOP, setup="B")},
+           {"mu_static": 0.02, "mu_kinetic": 0.01, "delta_mu": 0.02, "branch3_lambda_t0": 0.10,
+            "failure_delay_t0": 0.25}, relative=["branch3_lambda_t0", "failure_delay_t0"], wet=True),
+]
+
+KNOBS = [
+    Knob("integration.c_dt", 0.05, [0.025, 0.05, 0.1, 0.2]),
+    Knob("integration.skin", 0.2, [0.1, 0.2, 0.4]),
+    Knob("fluid.n_f", 1, [1, 2, 4, 8], wet=True),
+    Knob("fluid.spacing", 2.0, [1.5, 2.0, 3.0], wet=True),
+]
+
+
+def member_spec(member: Member, knobs: Sequence[Knob], seeds: int, root: Path) -> dict:
+    """The sweep spec of one member: the reference setting everywhere, and
+    each knob's other values one at a time (a zipped axis per knob would
+    vary two at once)."""
+    scene = member.scene
+    if isinstance(scene, str) and scene.endswith(".json"):
+        scene = str((root / scene).resolve())
+    cases = []
+    active = [k for k in knobs if member.wet or not k.wet]
+    reference = {k.key: k.reference for k in active}
+    cases.append(dict(reference))
+    for k in active:
+        for v in k.values:
+            if v != k.reference:
+                cases.append(dict(reference, **{k.key: v}))
+    zipped = {key: [c[key] for c in cases] for key in reference}
+    return {"name": f"accuracy-{member.name}", "scene": scene, "axes": {"zip": zipped} if zipped else None,
+            "seeds": seeds, "protocol": copy.deepcopy(member.protocol), "checkpoint_every_s": 60}
+
+
+def _knob_of(axes: dict, knobs: Sequence[Knob]) -> tuple[str, Any]:
+    """Which knob a case moves away from the reference ("reference" if none)."""
+    for k in knobs:
+        if k.key in axes and axes[k.key] != k.reference:
+            return k.key, axes[k.key]
+    return "reference", None
+
+
+def analyse_member(member: Member, knobs: Sequence[Knob], out: Path) -> List[dict]:
+    """Rows of (knob, value, observable): mean ± se, error against the
+    reference ± se, tolerance, whether the error is within it, cost."""
+    from gouge.sweep.tables import _number, case_rows
+
+    rows = [r for r in case_rows(out) if r["state"] == "done"]
+    groups: Dict[tuple, List[dict]] = {}
+    for r in rows:
+        groups.setdefault(_knob_of(r["axes"], knobs), []).append(r)
+    ref = groups.get(("reference", None), [])
+    table = []
+    for (key, value), members in sorted(groups.items(), key=lambda kv: (kv[0][0], str(kv[0][1]))):
+        cost = float(np.median([_number(m.get("grain_steps_per_s")) for m in members])) if members else math.nan
+        wall = float(np.median([_number(m.get("wall_time_s")) for m in members])) if members else math.nan
+        for obs, tol in member.observables.items():
+            x = np.array([_number(m["scalars"].get(obs)) for m in members])
+            y = np.array([_number(m["scalars"].get(obs)) for m in ref])
+            x, y = x[np.isfinite(x)], y[np.isfinite(y)]
+            mx, sx = _mean_se(x)
+            my, sy = _mean_se(y)
+            scale = abs(my) if obs in member.relative else 1.0
+            error = abs(mx - my) / scale if scale else math.nan
+            se = math.hypot(sx, sy) / scale if scale else math.nan
+            table.append({"member": member.name, "knob": key, "value": value, "observable": obs,
+                          "n": len(x), "mean": mx, "stderr": sx, "error": error, "error_stderr": se,
+                          "relative": obs in member.relative, "tolerance": tol,
+                          "within": bool(error + se <= tol) if math.isfinite(error) else None,
+                          "grain_steps_per_s": cost, "wall_time_s": wall})
+    return table
+
+
+def _mean_se(x: np.ndarray) -> tuple[float, float]:
+    if len(x) == 0:
+        return math.nan, math.nan
+    return float(np.mean(x)), float(np.std(x, ddof=1) / math.sqrt(len(x))) if len(x) > 1 else math.nan
+
+
+def pareto_front(points: Sequence[tuple[float, float]]) -> List[int]:
+    """Indices of the points (cost as speed, error) no other point beats in
+    both: at least as fast and at least as accurate, better in one."""
+    front = []
+    for i, (si, ei) in enumerate(points):
+        if not (math.isfinite(si) and math.isfinite(ei)):
+            continue
+        dominated = any(sj >= si and ej <= ei and (sj > si or ej < ei)
+                        for j, (sj, ej) in enumerate(points) if j != i and math.isfinite(sj) and math.isfinite(ej))
+        if not dominated:
+            front.append(i)
+    return sorted(front, key=lambda i: points[i][0])
+
+
+def write_figures(table: Sequence[dict], folder: Path) -> List[Path]:
+    """One figure per (member, observable): error against speed, every
+    setting labelled, the Pareto front drawn, the tolerance as a line."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for member, obs in dict.fromkeys((r["member"], r["observable"]) for r in table):
+        rows = [r for r in table if r["member"] == member and r["observable"] == obs and r["knob"] != "reference"]
+        if not rows:
+            continue
+        fig, ax = plt.subplots(figsize=(5.2, 3.4))
+        for r in rows:
+            ax.errorbar(r["grain_steps_per_s"], r["error"], yerr=r["error_stderr"], fmt="o", capsize=3)
+            ax.annotate(f"{r['knob'].split('.')[-1]}={r['value']}", (r["grain_steps_per_s"], r["error"]),
+                        fontsize=6, xytext=(3, 3), textcoords="offset points")
+        points = [(r["grain_steps_per_s"], r["error"]) for r in rows]
+        front = pareto_front(points)
+        if len(front) > 1:
+            ax.plot([points[i][0] for i in front], [points[i][1] for i in front], "k--", lw=0.8, label="Pareto front")
+        ax.axhline(rows[0]["tolerance"], color="C3", lw=0.8, label="tolerance")
+        ax.set_xlabel("grain-steps per second")
+        ax.set_ylabel(f"|error| of {obs}" + (" (relative)" if rows[0]["relative"] else ""))
+        ax.set_title(member, fontsize=9)
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        path = folder / f"{member}_{obs}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
+    return paths
+
+
+def run(out: Path, seeds: int = 8, members: Optional[Sequence[str]] = None,
+        knobs: Optional[Sequence[str]] = None, cluster=None, root: Optional[Path] = None,
+        battery: Sequence[Member] = BATTERY, knob_table: Sequence[Knob] = KNOBS,
+        printer: Callable[[str], None] = print, progress: bool = True) -> List[dict]:
+    """Runs (or resumes) the battery into ``out`` and writes the tables and
+    figures; returns the rows."""
+    from gouge import sweep
+
+    root = Path(root or Path(__file__).resolve().parents[2])
+    chosen = [m for m in battery if not members or m.name in members]
+    unknown = set(members or []) - {m.name for m in battery}
+    if unknown:
+        raise ValueError(f"unknown battery members {sorted(unknown)}; allowed: {[m.name for m in battery]}")
+    active = [k for k in knob_table if not knobs or k.key in knobs]
+    unknown = set(knobs or []) - {k.key for k in knob_table}
+    if unknown:
+        raise ValueError(f"unknown knobs {sorted(unknown)}; allowed: {[k.key for k in knob_table]}")
+    out = Path(out)
+    table: List[dict] = []
+    for m in chosen:
+        spec = member_spec(m, active, seeds, root)
+        printer(f"battery member {m.name}")
+        sweep.run(spec, out / m.name, cluster=cluster, progress=progress, figures=False, printer=printer)
+        table += analyse_member(m, active, out / m.name)
+    (out / "accuracy.json").write_text(json.dumps(table, indent=2, default=str))
+    with open(out / "accuracy.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(table[0]) if table else ["member"])
+        w.writeheader()
+        w.writerows(table)
+    write_figures(table, out / "figures")
+    return table
+
+
+def format_table(table: Sequence[dict]) -> str:
+    """The rows as text: setting, observable, mean ± se, error ± se against
+    the tolerance, cost."""
+    lines = [f"{'member':11s} {'knob = value':28s} {'observable':30s} {'mean ± se':>20s} "
+             f"{'|error| ± se':>20s} {'tol':>6s} {'ok':>3s} {'grain-steps/s':>13s}"]
+    for r in table:
+        setting = "reference" if r["knob"] == "reference" else f"{r['knob']} = {r['value']}"
+        ok = {True: "yes", False: "no", None: "?"}[r["within"]] if r["knob"] != "reference" else ""
+        lines.append(f"{r['member']:11s} {setting:28s} {r['observable']:30s} "
+                     f"{r['mean']:>11.4g} ± {r['stderr']:<7.2g}{r['error']:>11.3g} ± {r['error_stderr']:<7.2g}"
+                     f"{r['tolerance']:>6g} {ok:>3s} {r['grain_steps_per_s']:>13.3g}")
+    return "\n".join(lines)
