@@ -28,3 +28,10 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/python AND NOT GOUGE_TESTS_ONLY)
         ENVIRONMENT "GOUGE_BUILD_DIR=${CMAKE_BINARY_DIR}"
         TIMEOUT 1800)
 endif()
+
+# The systemd unit, checked offline (no systemd needs to run).
+find_program(GOUGE_SYSTEMD_ANALYZE systemd-analyze)
+if(GOUGE_SYSTEMD_ANALYZE AND TARGET gouge-server)
+    add_test(NAME service_unit
+        COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/check_service_unit.sh $<TARGET_FILE:gouge-server>)
+endif()

@@ -35,7 +35,7 @@ def command(name: str, help: str, args=(), server: bool = True):
 def connect(args):
     from gouge.client import Client
 
-    return Client(args.endpoint, timeout=args.timeout)
+    return Client(args.endpoint, timeout=args.timeout, keys=args.keys)
 
 
 def _print(value):
@@ -121,13 +121,15 @@ def cmd_snapshot(args):
         np.savez(args.output, **c.snapshot(record=args.record))
 
 
-@command("checkpoint", "write the whole state to PATH (server side)", [arg("path")])
+@command("checkpoint", "write the whole state to NAME in the server's data directory",
+         [arg("path", metavar="NAME")])
 def cmd_checkpoint(args):
     with connect(args) as c:
         print(f"{c.checkpoint(args.path):016x}")
 
 
-@command("restore", "replace the state by a checkpoint", [arg("path")])
+@command("restore", "replace the state by checkpoint NAME in the server's data directory",
+         [arg("path", metavar="NAME")])
 def cmd_restore(args):
     with connect(args) as c:
         print(f"{c.restore(args.path):016x}")
@@ -155,7 +157,10 @@ def cmd_shutdown(args):
 
 @command("serve", "start build/bin/gouge-server in the foreground",
          [arg("--scene", required=True), arg("--run-file"), arg("--bind", default="tcp://127.0.0.1:5555"),
-          arg("--cache")], server=False)
+          arg("--cache"), arg("--data-dir", help="where checkpoint names live"),
+          arg("--keys", help="server key directory (CURVE)"),
+          arg("--allow-remote", action="store_true", help="bind a non-loopback address (needs --keys)")],
+         server=False)
 def cmd_serve(args):
     import os
     import subprocess
@@ -167,8 +172,37 @@ def cmd_serve(args):
         command_line += ["--run-file", args.run_file]
     if args.cache:
         command_line += ["--cache", args.cache]
+    if args.data_dir:
+        command_line += ["--data-dir", args.data_dir]
+    if args.keys:
+        command_line += ["--keys", args.keys]
+    if args.allow_remote:
+        command_line.append("--allow-remote")
     os.environ.setdefault("PYTHONUNBUFFERED", "1")
     return subprocess.call(command_line)
+
+
+@command("keygen", "write a CURVE key pair OUT/NAME.key and OUT/NAME.key_secret (0600)",
+         [arg("name", help="the key's name (a server's own pair is named server)"),
+          arg("--out", default=".", help="folder to write the pair into"),
+          arg("--server-keys", help="also list the public key in this server key directory "
+                                    "(under --role) and copy its server.key next to the pair"),
+          arg("--role", choices=["observe", "steer", "admin"], default="observe",
+              help="with --server-keys: what the key may do")], server=False)
+def cmd_keygen(args):
+    import shutil
+    from pathlib import Path
+
+    from gouge import keys
+
+    public, secret = keys.keygen(args.name, args.out)
+    print(f"wrote {public} and {secret} (mode 0600)")
+    if args.server_keys:
+        listed = keys.authorize(public, args.server_keys, args.role)
+        server_public = Path(args.server_keys) / "server.key"
+        keys.read_public(server_public)
+        shutil.copyfile(server_public, Path(args.out) / "server.key")
+        print(f"listed as {args.role} in {listed}; copied {server_public} to {args.out}")
 
 
 _LOOP_ARGS = [
@@ -256,6 +290,8 @@ def build_parser() -> argparse.ArgumentParser:
         if server:
             p.add_argument("--endpoint", default="tcp://127.0.0.1:5555", help="command socket")
             p.add_argument("--timeout", type=float, default=10.0, help="reply timeout [s]")
+            p.add_argument("--keys", help="client key folder (NAME.key_secret + server.key) "
+                                          "for a server started with --keys")
         for flags, options in arguments:
             p.add_argument(*flags, **options)
         p.set_defaults(function=function)

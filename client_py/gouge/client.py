@@ -18,6 +18,7 @@ import zmq
 
 from gouge._protocol import PROTOCOL_VERSION, pb
 from gouge.errors import ServerError, ServerTimeout
+from gouge.keys import KeySpec, load_client_keys, make_curve_client
 from gouge.types import (Event, Info, RunResult, RunStatus, State, Units, loads_dict,
                          profiles_to_arrays)
 
@@ -69,12 +70,18 @@ class Client:
 
     endpoint: the command socket, e.g. ``tcp://127.0.0.1:5555``.
     timeout: seconds to wait for any reply before raising ServerTimeout.
+    keys: for a server started with --keys: a folder holding this client's
+    NAME.key_secret and the server's server.key, a (secret file, server.key)
+    pair, or gouge.keys.ClientKeys. Both the commands and the diagnostics
+    stream are then authenticated and encrypted (CURVE). A key the server
+    does not list gets no reply at all (ServerTimeout).
     """
 
     def __init__(self, endpoint: str = "tcp://127.0.0.1:5555", timeout: float = 10.0,
-                 context: Optional[zmq.Context] = None):
+                 context: Optional[zmq.Context] = None, keys: Optional[KeySpec] = None):
         self.endpoint = endpoint
         self.timeout = float(timeout)
+        self._keys = None if keys is None else load_client_keys(keys)
         self._context = context or zmq.Context.instance()
         self._ids = itertools.count(int.from_bytes(os.urandom(3), "little") << 20)
         self._socket = None
@@ -87,6 +94,8 @@ class Client:
             self._socket.close(linger=0)
         self._socket = self._context.socket(zmq.DEALER)
         self._socket.setsockopt(zmq.LINGER, 0)
+        if self._keys is not None:
+            make_curve_client(self._socket, self._keys)
         self._socket.connect(self.endpoint)
 
     def close(self):
@@ -283,11 +292,15 @@ class Client:
         return out
 
     def checkpoint(self, path: Union[str, os.PathLike]) -> int:
-        """Writes the whole state to `path` (server side); returns its state hash."""
+        """Writes the whole state to `path`, a name inside the server's data
+        directory (its --data-dir, by default the run file's folder; e.g.
+        "a.state" or "runs/a.state"); returns its state hash. Absolute paths,
+        '..' and symlinks leading out are refused (ServerError invalid_path)."""
         return self.request(checkpoint=pb.CheckpointRequest(path=os.fspath(path))).checkpoint.state_hash
 
     def restore(self, path: Union[str, os.PathLike]) -> int:
-        """Replaces the state by a checkpoint's; ends any run. Returns the state hash."""
+        """Replaces the state by a checkpoint's, `path` named as for
+        checkpoint(); ends any run. Returns the state hash."""
         return self.request(restore=pb.RestoreRequest(path=os.fspath(path))).restore.state_hash
 
     def set_stream(self, every: Optional[int] = None, record_every: Optional[int] = None,
@@ -322,6 +335,8 @@ class Client:
         socket = self._context.socket(zmq.SUB)
         socket.setsockopt(zmq.LINGER, 0)
         socket.setsockopt(zmq.RCVHWM, 100000)
+        if self._keys is not None:
+            make_curve_client(socket, self._keys)
         if frames:
             socket.setsockopt(zmq.SUBSCRIBE, b"frame")
         if events:

@@ -39,13 +39,19 @@ class Server:
     scene: a built-in name, a path to a scene JSON file, or a dict (written to
     a temporary file). restore: start from a checkpoint instead. run_file: HDF5
     run file to record. cache: directory of prepared packings (default
-    $GOUGE_CACHE or <build>/cache). ``endpoint`` and ``pub_endpoint`` are set
-    once the server is ready; ``client()`` connects to it.
+    $GOUGE_CACHE or <build>/cache). data_dir: where clients' Checkpoint and
+    Restore names live (default: the run file's folder; none without a run
+    file). keys: the server's key directory (--keys: CURVE, clients need a
+    listed key); client_keys: the keys ``client()`` uses by default and
+    ``stop()`` shuts down with (without them, stop() sends SIGTERM).
+    ``endpoint`` and ``pub_endpoint`` are set once the server is ready;
+    ``client()`` connects to it.
     """
 
     def __init__(self, scene: Union[str, dict, os.PathLike, None] = None, run_file=None,
                  restore=None, cache=None, binary=None, args: Sequence[str] = (),
-                 startup_timeout: float = 120.0, flush_seconds: Optional[float] = None):
+                 startup_timeout: float = 120.0, flush_seconds: Optional[float] = None,
+                 data_dir=None, keys=None, client_keys=None):
         if (scene is None) == (restore is None):
             raise ValueError("give exactly one of scene and restore")
         self._scene = scene
@@ -57,6 +63,9 @@ class Server:
         self._args = list(args)
         self._startup_timeout = startup_timeout
         self._flush_seconds = flush_seconds
+        self.data_dir = None if data_dir is None else Path(data_dir)
+        self.keys = None if keys is None else Path(keys)
+        self.client_keys = client_keys
         self._tmp = None
         self.process: Optional[subprocess.Popen] = None
         self.endpoint = ""
@@ -88,6 +97,10 @@ class Server:
             command += ["--run-file", str(self.run_file)]
         if self._flush_seconds is not None:
             command += ["--flush-seconds", str(self._flush_seconds)]
+        if self.data_dir is not None:
+            command += ["--data-dir", str(self.data_dir)]
+        if self.keys is not None:
+            command += ["--keys", str(self.keys)]
         command += self._args
         self._log_path = tmp / "server.log"
         self._log = open(self._log_path, "wb")
@@ -107,8 +120,10 @@ class Server:
         self.endpoint, self.pub_endpoint = ports["command"], ports["pub"]
         return self
 
-    def client(self, timeout: float = 10.0) -> Client:
-        return Client(self.endpoint, timeout=timeout)
+    def client(self, timeout: float = 10.0, keys=None) -> Client:
+        """A client of this server, with `keys` or else the server's client_keys."""
+        return Client(self.endpoint, timeout=timeout,
+                      keys=keys if keys is not None else self.client_keys)
 
     def log(self) -> str:
         """The server's output so far (last 4 kB)."""
@@ -132,11 +147,14 @@ class Server:
         if self.process is None:
             return None
         if self.process.poll() is None:
-            try:
-                with Client(self.endpoint, timeout=min(timeout, 5.0)) as c:
-                    c.shutdown()
-            except GougeError:
-                pass
+            if self.keys is not None and self.client_keys is None:
+                self.process.terminate()  # no key to send Shutdown with; SIGTERM stops cleanly
+            else:
+                try:
+                    with self.client(timeout=min(timeout, 5.0)) as c:
+                        c.shutdown()
+                except GougeError:
+                    self.process.terminate()
             try:
                 self.process.wait(timeout=timeout)
             except subprocess.TimeoutExpired:

@@ -7,19 +7,25 @@
 #include <atomic>
 #include <csignal>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
+#include <optional>
 #include <string>
 
 #include "io/packing_cache.h"
 #include "io/state_file.h"
 #include "service/command_server.h"
+#include "service/curve_keys.h"
+#include "service/data_dir.h"
 #include "service/endpoint.h"
 #include "service/protocol.h"
 #include "service/publisher.h"
 #include "service/recorder.h"
 #include "service/server_outputs.h"
 #include "service/simulation_thread.h"
+#include "service/zap_handler.h"
 
 namespace {
 std::atomic<bool> g_stop{false};
@@ -27,17 +33,27 @@ void on_signal(int) { g_stop.store(true); }
 
 const char* kUsage =
     "usage: gouge-server (--scene NAME|FILE | --restore CHECKPOINT) [options]\n"
+    "       gouge-server --keygen NAME --keys DIR   write DIR/NAME.key and DIR/NAME.key_secret\n"
     "  --bind ENDPOINT      command socket (default tcp://127.0.0.1:5555; port 0 picks one)\n"
     "  --pub-bind ENDPOINT  diagnostics socket (default: same host, a free port)\n"
     "  --port-file PATH     write the bound endpoints there (JSON) once ready\n"
     "  --run-file PATH.h5   record the run (HDF5; docs/run-file.md)\n"
     "  --cache DIR          prepared packings (default build/cache)\n"
     "  --flush-seconds S    run-file flush period (default 1)\n"
-    "  --allow-remote       allow binding a non-loopback address (no authentication!)\n";
+    "  --data-dir DIR       where Checkpoint/Restore names live (default: the run file's folder)\n"
+    "  --keys DIR           CURVE: DIR/server.key_secret and client keys in DIR/{observe,steer,admin}/\n"
+    "  --allow-remote       allow binding a non-loopback address (needs --keys)\n";
+
+const char* kHowToMakeKeys =
+    "make keys with:\n"
+    "  python -m gouge keygen server --out KEYS\n"
+    "  python -m gouge keygen alice --out alice-keys --server-keys KEYS --role steer\n"
+    "then start with --keys KEYS (docs/deploy.md)\n";
 
 struct Options {
     std::string scene, restore, bind = "tcp://127.0.0.1:5555", pub_bind, port_file, run_file;
     std::string cache = "build/cache";
+    std::string data_dir, keys, keygen;
     double flush_seconds = 1.0;
     bool allow_remote = false;
 };
@@ -69,6 +85,12 @@ Options parse(int argc, char** argv) {
             o.cache = value();
         else if (a == "--flush-seconds")
             o.flush_seconds = std::atof(value().c_str());
+        else if (a == "--data-dir")
+            o.data_dir = value();
+        else if (a == "--keys")
+            o.keys = value();
+        else if (a == "--keygen")
+            o.keygen = value();
         else if (a == "--allow-remote")
             o.allow_remote = true;
         else if (a == "-h" || a == "--help") {
@@ -78,6 +100,13 @@ Options parse(int argc, char** argv) {
             std::cerr << "gouge-server: unknown argument '" << a << "'\n" << kUsage;
             std::exit(2);
         }
+    }
+    if (!o.keygen.empty()) {
+        if (o.keys.empty()) {
+            std::cerr << "gouge-server: --keygen NAME needs --keys DIR (where to write)\n";
+            std::exit(2);
+        }
+        return o;
     }
     if (o.scene.empty() == o.restore.empty()) {
         std::cerr << "gouge-server: give exactly one of --scene and --restore\n" << kUsage;
@@ -99,16 +128,70 @@ gouge::World initial_world(const Options& o) {
     }
     return gouge::load_or_prepare(gouge::scene_from_argument(o.scene), o.cache, log);
 }
+
+int keygen(const Options& o) {
+    try {
+        const std::string key = gouge::service::write_key_pair(o.keys, o.keygen);
+        std::cout << "wrote " << o.keys << "/" << o.keygen << ".key (public " << key << ") and "
+                  << o.keygen << ".key_secret (mode 0600)\n";
+        return 0;
+    } catch (const std::exception& e) {
+        std::cerr << "gouge-server: " << e.what() << "\n";
+        return 1;
+    }
+}
+
+// --data-dir, else the run file's folder, else none. The key directory may
+// not be inside it (an admin client could otherwise overwrite keys).
+gouge::service::DataDir data_directory(const Options& o) {
+    namespace fs = std::filesystem;
+    std::string root = o.data_dir;
+    if (root.empty() && !o.run_file.empty())
+        root = fs::absolute(o.run_file).parent_path().string();
+    if (root.empty()) return {};
+    gouge::service::DataDir dir(root, o.run_file);
+    if (!o.keys.empty()) {
+        const std::string keys = fs::weakly_canonical(o.keys).string();
+        auto within = [](const std::string& a, const std::string& b) {
+            return a == b || (a.size() > b.size() && a.compare(0, b.size(), b) == 0 &&
+                              a[b.size()] == '/');
+        };
+        if (within(keys, dir.root()) || within(dir.root(), keys))
+            throw std::runtime_error("the key directory " + keys + " and the data directory " +
+                                     dir.root() + " must not contain one another");
+    }
+    return dir;
+}
+
+gouge::service::KeyPair server_key_pair(const std::string& keys_dir) {
+    const std::string path = keys_dir + "/server.key_secret";
+    gouge::service::KeyPair keys = gouge::service::read_secret_key(path);
+    const auto allowed = gouge::service::read_allowed_keys(keys_dir);
+    std::cerr << "gouge-server: " << allowed.size() << " client key(s) in " << keys_dir << "\n";
+    return keys;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
     using namespace gouge::service;
     const Options options = parse(argc, argv);
+    if (!options.keygen.empty()) return keygen(options);
+    if (!options.keys.empty() && !curve_available()) {
+        std::cerr << "gouge-server: --keys needs CURVE, and this libzmq was built without it "
+                     "(zmq_has(\"curve\") is false; Debian's libzmq5 has it)\n";
+        return 2;
+    }
+    if (options.allow_remote && options.keys.empty()) {
+        std::cerr << "gouge-server: refusing --allow-remote without --keys: anyone who can "
+                     "reach the port could drive the server\n"
+                  << kHowToMakeKeys;
+        return 2;
+    }
     for (const std::string& e : {options.bind, options.pub_bind})
         if (!options.allow_remote && !is_loopback(e)) {
             std::cerr << "gouge-server: refusing to bind " << e
-                      << ": not a loopback address (the protocol has no authentication); "
-                         "pass --allow-remote to do it anyway\n";
+                      << ": not a loopback address; pass --allow-remote together with --keys\n"
+                      << kHowToMakeKeys;
             return 2;
         }
     // Malformed input is answered with an error reply; protobuf's own log
@@ -123,10 +206,17 @@ int main(int argc, char** argv) {
     std::signal(SIGPIPE, SIG_IGN);
 
     try {
+        const DataDir data_dir = data_directory(options);
+        std::optional<KeyPair> server_keys;
+        if (!options.keys.empty()) server_keys = server_key_pair(options.keys);
         gouge::World world = initial_world(options);
         zmq::context_t context(1);
-        CommandServer commands(context, options.bind);
-        Publisher publisher(context, options.pub_bind);
+        // The ZAP handler binds first, so that no handshake goes unchecked.
+        std::unique_ptr<ZapHandler> zap;
+        if (server_keys) zap = std::make_unique<ZapHandler>(context, options.keys);
+        const KeyPair* curve = server_keys ? &*server_keys : nullptr;
+        CommandServer commands(context, options.bind, curve);
+        Publisher publisher(context, options.pub_bind, curve);
 
         std::unique_ptr<Recorder> recorder;
         if (!options.run_file.empty()) {
@@ -142,14 +232,20 @@ int main(int argc, char** argv) {
                 std::chrono::milliseconds(static_cast<long>(options.flush_seconds * 1000)));
         }
         ServerOutputs outputs(&publisher, recorder.get());
-        Processor processor(std::move(world), outputs, {publisher.endpoint(), options.run_file});
+        Processor processor(std::move(world), outputs,
+                            {publisher.endpoint(), options.run_file, data_dir});
         if (!options.restore.empty()) processor.restore_checkpoint(options.restore);
         SimulationThread simulation(processor, context, commands.reply_endpoint());
 
         std::cout << "gouge-server " << server_version() << ": scene "
                   << processor.world().scene().name << "\n"
                   << "command endpoint " << commands.endpoint() << "\n"
-                  << "pub endpoint " << publisher.endpoint() << std::endl;
+                  << "pub endpoint " << publisher.endpoint() << "\n"
+                  << "data directory "
+                  << (data_dir.configured() ? data_dir.root() : "(none: no checkpoints)") << "\n"
+                  << "authentication "
+                  << (curve ? "CURVE, keys in " + options.keys : std::string("none (loopback)"))
+                  << std::endl;
         if (!options.port_file.empty()) {
             const std::string temporary = options.port_file + ".tmp";
             {
@@ -164,6 +260,7 @@ int main(int argc, char** argv) {
         simulation.stop();
         publisher.stop();
         if (recorder) recorder->stop();
+        if (zap) zap->stop();
         std::cout << "gouge-server: stopped at step " << processor.world().step_count()
                   << std::endl;
     } catch (const std::exception& e) {

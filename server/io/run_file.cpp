@@ -171,7 +171,7 @@ struct RunFile::Impl {
     };
     std::map<int, Profiles> profiles;  // by bin count
     std::unique_ptr<Extendable> journal_step, journal_time, journal_id, journal_command,
-        journal_request;
+        journal_request, journal_client;
     std::unique_ptr<Extendable> event_step, event_time, event_kind, event_detail, event_value;
 
     void close() {
@@ -179,7 +179,7 @@ struct RunFile::Impl {
         series_step.reset();
         profiles.clear();
         journal_step.reset(), journal_time.reset(), journal_id.reset(), journal_command.reset(),
-            journal_request.reset();
+            journal_request.reset(), journal_client.reset();
         event_step.reset(), event_time.reset(), event_kind.reset(), event_detail.reset(),
             event_value.reset();
         series_group.reset(), profiles_group.reset(), snapshots_group.reset(),
@@ -229,6 +229,7 @@ RunFile::RunFile(const std::string& path, const RunFileHeader& header)
     m.journal_id = std::make_unique<Extendable>(j, "request_id", H5T_STD_U64LE, H5T_NATIVE_UINT64);
     m.journal_command = std::make_unique<Extendable>(j, "command", m.string, m.string);
     m.journal_request = std::make_unique<Extendable>(j, "request", m.string, m.string);
+    m.journal_client = std::make_unique<Extendable>(j, "client", m.string, m.string);
 
     m.events_group = std::make_unique<Handle>(make_group(m.file, "events"), H5Gclose);
     hid_t e = *m.events_group;
@@ -310,8 +311,9 @@ void RunFile::append_journal(const std::vector<JournalRow>& rows) {
     std::vector<long> steps;
     std::vector<double> times;
     std::vector<std::uint64_t> ids;
-    std::vector<const char*> commands, requests;
+    std::vector<const char*> commands, requests, clients;
     for (const JournalRow& r : rows) {
+        clients.push_back(r.client.c_str());
         steps.push_back(r.step);
         times.push_back(r.time);
         ids.push_back(r.request_id);
@@ -323,6 +325,7 @@ void RunFile::append_journal(const std::vector<JournalRow>& rows) {
     m.journal_id->append(ids.data(), rows.size());
     m.journal_command->append(commands.data(), rows.size());
     m.journal_request->append(requests.data(), rows.size());
+    m.journal_client->append(clients.data(), rows.size());
 }
 
 void RunFile::append_events(const std::vector<EventRow>& rows) {
@@ -401,9 +404,13 @@ std::vector<JournalRow> read_journal(const std::string& path) {
     const auto ids = read_column<std::uint64_t>(group, "request_id", H5T_NATIVE_UINT64, n);
     const auto commands = read_strings(group, "command", n);
     const auto requests = read_strings(group, "request", n);
+    // Files written before the client column have none: their commands came
+    // from unauthenticated clients.
+    std::vector<std::string> clients(n);
+    if (H5Lexists(group, "client", H5P_DEFAULT) > 0) clients = read_strings(group, "client", n);
     std::vector<JournalRow> rows(n);
     for (hsize_t k = 0; k < n; ++k)
-        rows[k] = {steps[k], times[k], ids[k], commands[k], requests[k]};
+        rows[k] = {steps[k], times[k], ids[k], commands[k], requests[k], clients[k]};
     return rows;
 }
 

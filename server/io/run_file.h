@@ -34,6 +34,7 @@ struct JournalRow {
     std::uint64_t request_id = 0;
     std::string command;  // e.g. "set_load"
     std::string request;  // the whole request as JSON (protobuf JSON mapping)
+    std::string client;   // who sent it: the CURVE key's name, "" without keys
 };
 
 struct EventRow {

@@ -129,6 +129,10 @@ void fluid_records(Io& io, State& s) {
 void save_state(const std::string& path, const World& world,
                 const std::map<std::string, std::string>& extra) {
     const std::string temporary = path + ".tmp";
+    // A stale temporary (or a symlink planted under its name) is removed, not
+    // followed: unlink acts on the link itself, so the write stays where the
+    // caller resolved `path` to be.
+    std::remove(temporary.c_str());
     {
         std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
         if (!out) throw std::runtime_error("cannot write state file " + temporary);

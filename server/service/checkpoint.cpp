@@ -27,7 +27,7 @@ void Processor::save_checkpoint(const std::string& path) const {
                  settings_message(stream_, watch_.slip_velocity()).SerializeAsString()}});
 }
 
-void Processor::restore_checkpoint(const std::string& path) {
+void Processor::restore_checkpoint(const std::string& path, const std::string& shown) {
     // Everything is read and checked before anything is replaced.
     LoadedState loaded = load_state(path);
     std::optional<LoadSchedule> schedule;
@@ -53,7 +53,7 @@ void Processor::restore_checkpoint(const std::string& path) {
         if (settings->slip_velocity() > 0) watch_.set_slip_velocity(settings->slip_velocity());
     }
     paused_ = false;
-    emit("restored", path);
+    emit("restored", shown.empty() ? path : shown);
 }
 
 }  // namespace gouge::service

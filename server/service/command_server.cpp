@@ -4,6 +4,7 @@
 
 #include "service/endpoint.h"
 #include "service/protocol.h"
+#include "service/roles.h"
 #include "service/simulation_thread.h"
 
 namespace gouge::service {
@@ -14,8 +15,12 @@ namespace {
 constexpr std::int64_t kHardMessageLimit = 64 * static_cast<std::int64_t>(kMaxRequestBytes);
 }  // namespace
 
-CommandServer::CommandServer(zmq::context_t& context, const std::string& endpoint)
-    : router_(context, zmq::socket_type::router), replies_(context, zmq::socket_type::pair) {
+CommandServer::CommandServer(zmq::context_t& context, const std::string& endpoint,
+                             const KeyPair* curve)
+    : router_(context, zmq::socket_type::router),
+      replies_(context, zmq::socket_type::pair),
+      authenticated_(curve != nullptr) {
+    if (curve) make_curve_server(router_, *curve);
     router_.set(zmq::sockopt::maxmsgsize, kHardMessageLimit);
     router_.set(zmq::sockopt::linger, 1000);
     router_.set(zmq::sockopt::sndhwm, 10000);
@@ -83,8 +88,30 @@ void CommandServer::on_request(SimulationThread& simulation) {
         const zmq::message_t& payload = parts[payload_index];
         request = parse_request(payload.data(), payload.size(), error);
     }
+    std::string client;
+    if (request && authenticated_) {
+        // ZAP gave this connection "role/name"; every message carries it.
+        const char* id = nullptr;
+        try {
+            id = parts[payload_index].gets("User-Id");
+        } catch (const zmq::error_t&) {
+        }
+        const auto caller = parse_user_id(id ? id : "");
+        std::optional<v1::Error> refusal;
+        if (!caller)
+            refusal = make_error("forbidden", command_name(*request), "(no key identity)",
+                                 "a client key listed in the server's key directory");
+        else
+            refusal = check_role(*request, caller->role, caller->key_name);
+        if (refusal) {
+            error = error_reply(request->request_id(), *refusal);
+            request.reset();
+        } else {
+            client = caller->key_name;
+        }
+    }
     if (request) {
-        simulation.submit({std::move(route), std::move(*request)});
+        simulation.submit({std::move(route), std::move(*request), std::move(client)});
         return;
     }
     const std::string bytes = error.SerializeAsString();

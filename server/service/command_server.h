@@ -3,11 +3,15 @@
 // requests are refused here, without disturbing the simulation; valid ones go
 // to the simulation thread, and its replies come back over an inproc PAIR and
 // are routed to whoever asked. A client that vanished is simply not answered.
+// With CURVE keys, each request's key (its ZAP user id) decides what it may
+// do (service/roles.h); a command beyond the key's role is refused here.
 #include <atomic>
 #include <functional>
 #include <memory>
 #include <string>
 #include <zmq.hpp>
+
+#include "service/curve_keys.h"
 
 namespace gouge::service {
 
@@ -15,7 +19,10 @@ class SimulationThread;
 
 class CommandServer {
   public:
-    CommandServer(zmq::context_t& context, const std::string& endpoint);
+    // `curve`: the server's key pair, or null for an unauthenticated socket
+    // (every client may do everything: loopback only, see server_main).
+    CommandServer(zmq::context_t& context, const std::string& endpoint,
+                  const KeyPair* curve = nullptr);
     const std::string& endpoint() const { return endpoint_; }
     const std::string& reply_endpoint() const { return reply_endpoint_; }
 
@@ -31,6 +38,7 @@ class CommandServer {
     zmq::socket_t replies_;
     std::string endpoint_;
     std::string reply_endpoint_;
+    bool authenticated_ = false;
 };
 
 }  // namespace gouge::service

@@ -42,7 +42,7 @@ v1::Reply Processor::ok_reply(const v1::Request& request) const {
     return reply;
 }
 
-v1::Reply Processor::handle(const v1::Request& request) {
+v1::Reply Processor::handle(const v1::Request& request, const std::string& client) {
     v1::Reply reply = ok_reply(request);
     // Journal before executing so that the row carries the step at which the
     // command took effect and, for a restore, precedes the state it brings.
@@ -54,7 +54,7 @@ v1::Reply Processor::handle(const v1::Request& request) {
         refused.set_time(time);
         return refused;
     }
-    JournalRow row{step, time, request.request_id(), command_name(request), {}};
+    JournalRow row{step, time, request.request_id(), command_name(request), {}, client};
     google::protobuf::util::JsonPrintOptions options;
     options.preserve_proto_field_names = true;
     (void)google::protobuf::util::MessageToJsonString(request, &row.request, options);
@@ -91,31 +91,33 @@ std::optional<v1::Error> Processor::execute(const v1::Request& request, v1::Repl
             snapshot(request.snapshot(), reply);
             return std::nullopt;
         case v1::Request::kCheckpoint: {
-            const std::string& path = request.checkpoint().path();
-            if (auto e = validate_path("checkpoint.path", path)) return e;
+            const std::string& name = request.checkpoint().path();
+            auto resolved = info_.data_dir.resolve("checkpoint.path", name, DataDir::Use::write);
+            if (auto* e = std::get_if<v1::Error>(&resolved)) return *e;
             try {
-                save_checkpoint(path);
+                save_checkpoint(std::get<std::string>(resolved));
             } catch (const std::exception& e) {
-                return make_error("io_error", "checkpoint.path", path,
-                                  std::string("a writable path (") + e.what() + ")");
+                return make_error("io_error", "checkpoint.path", name,
+                                  std::string("a writable name (") + e.what() + ")");
             }
-            reply.mutable_checkpoint()->set_path(path);
+            reply.mutable_checkpoint()->set_path(name);
             reply.mutable_checkpoint()->set_state_hash(world_->state_hash());
             return std::nullopt;
         }
         case v1::Request::kRestore: {
-            const std::string& path = request.restore().path();
-            if (auto e = validate_path("restore.path", path)) return e;
+            const std::string& name = request.restore().path();
+            auto resolved = info_.data_dir.resolve("restore.path", name, DataDir::Use::read);
+            if (auto* e = std::get_if<v1::Error>(&resolved)) return *e;
             try {
-                restore_checkpoint(path);
+                restore_checkpoint(std::get<std::string>(resolved), name);
             } catch (const std::exception& e) {
                 return make_error(
-                    "io_error", "restore.path", path,
+                    "io_error", "restore.path", name,
                     std::string("a readable checkpoint written by Checkpoint (") + e.what() + ")");
             }
             reply.set_step(world_->step_count());
             reply.set_time(world_->time());
-            reply.mutable_restore()->set_path(path);
+            reply.mutable_restore()->set_path(name);
             reply.mutable_restore()->set_state_hash(world_->state_hash());
             reply.mutable_restore()->set_scene_name(world_->scene().name);
             return std::nullopt;

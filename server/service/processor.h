@@ -10,6 +10,7 @@
 #include "core/world.h"
 #include "gouge.pb.h"
 #include "service/conditions.h"
+#include "service/data_dir.h"
 #include "service/load_schedule.h"
 #include "service/outputs.h"
 #include "service/validate.h"
@@ -19,6 +20,7 @@ namespace gouge::service {
 struct ServiceInfo {
     std::string pub_endpoint;  // reported by Info
     std::string run_file;      // reported by Info ("" if none)
+    DataDir data_dir;          // where Checkpoint and Restore names live
 };
 
 // Diagnostics and recording cadence (StreamRequest in gouge.proto).
@@ -36,7 +38,8 @@ class Processor {
 
     // Executes one command at the current step boundary. A refused command
     // changes nothing; an accepted one is journaled.
-    v1::Reply handle(const v1::Request& request);
+    // `client` names who sent it (the key's name under CURVE) for the journal.
+    v1::Reply handle(const v1::Request& request, const std::string& client = "");
 
     // True while a run is in progress and not paused: the caller should step().
     bool wants_to_step() const { return run_.active && !paused_; }
@@ -50,9 +53,12 @@ class Processor {
     const LoadSchedule& schedule() const { return schedule_; }
     const StreamSettings& stream_settings() const { return stream_; }
 
-    // Checkpoint I/O, also used by the server at start (--restore) and exit.
+    // Checkpoint I/O on real paths, also used by the server at start
+    // (--restore, the operator's path); client names go through DataDir.
     void save_checkpoint(const std::string& path) const;
-    void restore_checkpoint(const std::string& path);  // throws; state untouched on failure
+    // Throws; state untouched on failure. `shown` names the file in the
+    // "restored" event (default: the path).
+    void restore_checkpoint(const std::string& path, const std::string& shown = "");
 
   private:
     struct Run {

@@ -9,8 +9,9 @@ constexpr std::size_t kQueueCapacity = 4096;  // ~ seconds of frames at any sane
 constexpr int kSendHighWaterMark = 10000;     // per subscriber, inside ZeroMQ
 }  // namespace
 
-Publisher::Publisher(zmq::context_t& context, const std::string& endpoint)
+Publisher::Publisher(zmq::context_t& context, const std::string& endpoint, const KeyPair* curve)
     : socket_(context, zmq::socket_type::pub), queue_(kQueueCapacity) {
+    if (curve) make_curve_server(socket_, *curve);
     socket_.set(zmq::sockopt::sndhwm, kSendHighWaterMark);
     socket_.set(zmq::sockopt::linger, 200);
     endpoint_ = bind_socket(socket_, endpoint);

@@ -9,13 +9,16 @@
 
 #include "gouge.pb.h"
 #include "service/bounded_queue.h"
+#include "service/curve_keys.h"
 
 namespace gouge::service {
 
 class Publisher {
   public:
     // Binds `endpoint` (a tcp port 0 picks a free one; see endpoint()).
-    Publisher(zmq::context_t& context, const std::string& endpoint);
+    // `curve`: the server's key pair (subscribers need a listed key), or null.
+    Publisher(zmq::context_t& context, const std::string& endpoint,
+              const KeyPair* curve = nullptr);
     ~Publisher();
     Publisher(const Publisher&) = delete;
     Publisher& operator=(const Publisher&) = delete;

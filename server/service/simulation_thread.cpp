@@ -30,7 +30,7 @@ void SimulationThread::stop() {
 
 void SimulationThread::execute(std::deque<PendingCommand>& batch) {
     for (PendingCommand& c : batch) {
-        const std::string payload = processor_.handle(c.request).SerializeAsString();
+        const std::string payload = processor_.handle(c.request, c.client).SerializeAsString();
         for (zmq::message_t& part : c.route) replies_.send(part, zmq::send_flags::sndmore);
         replies_.send(zmq::buffer(payload), zmq::send_flags::none);
     }

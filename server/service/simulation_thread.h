@@ -19,6 +19,7 @@ namespace gouge::service {
 struct PendingCommand {
     std::vector<zmq::message_t> route;  // ROUTER identity (+ empty delimiter)
     v1::Request request;
+    std::string client;  // the sender's key name for the journal ("" without keys)
 };
 
 class SimulationThread {

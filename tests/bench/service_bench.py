@@ -81,8 +81,8 @@ def main():
     p.add_argument("--cache", default=str(ROOT / "build" / "cache"))
     a = p.parse_args()
     tmp = tempfile.TemporaryDirectory()
-    checkpoint = os.path.join(tmp.name, "start.state")
-    with Server(scene=a.scene, cache=a.cache) as server, server.client(timeout=30) as c:
+    checkpoint = "start.state"  # a name in the server's data directory
+    with Server(scene=a.scene, cache=a.cache, data_dir=tmp.name) as server, server.client(timeout=30) as c:
         info = c.info()
         c.set_stream(record_every=NEVER)
         c.run(steps=2000)  # warm up

@@ -31,7 +31,7 @@ def test_random_bytes(client):
 
 
 def test_truncated_message(client):
-    data = _request(checkpoint=pb.CheckpointRequest(path="/tmp/a/rather/long/path.state")).SerializeToString()
+    data = _request(checkpoint=pb.CheckpointRequest(path="a/rather/long/path.state")).SerializeToString()
     error = _refused(client, client.send_raw(data[:-4]))
     assert error.code == "bad_message"
 
@@ -115,19 +115,22 @@ def test_p_inj_at_or_above_sigma_n(wet_scene_file, cache_dir):
 
 
 def test_unreadable_checkpoint(client, tmp_path):
+    """The server's data directory is tmp_path (the run file's folder)."""
     before = _hash(client)
-    for path in ["/nonexistent/dir/x.state", str(tmp_path)]:
+    (tmp_path / "folder").mkdir()
+    for name, rule in [("missing.state", "an existing file"), ("folder", "a regular file")]:
         with pytest.raises(ServerError) as e:
-            client.restore(path)
-        assert (e.value.code, e.value.field, e.value.value) == ("io_error", "restore.path", path)
-    junk = tmp_path / "junk.state"
-    junk.write_bytes(os.urandom(4000))
+            client.restore(name)
+        assert (e.value.code, e.value.field, e.value.value) == ("invalid_path", "restore.path", name)
+        assert rule in e.value.allowed
+    (tmp_path / "junk.state").write_bytes(os.urandom(4000))
     with pytest.raises(ServerError) as e:
-        client.restore(junk)
-    assert e.value.field == "restore.path"
+        client.restore("junk.state")
+    assert (e.value.code, e.value.field) == ("io_error", "restore.path")
     with pytest.raises(ServerError) as e:
-        client.checkpoint("/nonexistent/dir/x.state")
-    assert e.value.field == "checkpoint.path"
+        client.checkpoint("nonexistent/dir/x.state")
+    assert (e.value.code, e.value.field) == ("invalid_path", "checkpoint.path")
+    assert "existing folder" in e.value.allowed
     assert _hash(client) == before
 
 

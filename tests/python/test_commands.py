@@ -77,8 +77,9 @@ def test_profiles_and_snapshot(client):
 def test_checkpoint_restore_bit_identical(client, tmp_path):
     client.set_load(tau=0.4e-3)
     client.run(steps=300)
-    path = tmp_path / "a.state"
+    path = "a.state"  # in the data directory: the run file's folder, tmp_path
     saved = client.checkpoint(path)
+    assert (tmp_path / path).is_file()
     assert saved == client.query().state_hash
     client.run(steps=700)
     expected = client.query().state_hash

@@ -42,13 +42,13 @@ def test_dry_scene_has_no_pressure(client):
 def test_wet_checkpoint_restores_bit_for_bit(wet_scene_file, cache_dir, tmp_path):
     """Restoring a wet checkpoint and running N steps gives the state hash of
     running on without interruption (pressure field and grid included)."""
-    with Server(scene=wet_scene_file, cache=cache_dir) as s, s.client() as c:
+    with Server(scene=wet_scene_file, cache=cache_dir, data_dir=tmp_path) as s, s.client() as c:
         c.set_load(p_inj=0.3e-3)
         c.run(steps=300)
-        c.checkpoint(tmp_path / "wet.state")
+        c.checkpoint("wet.state")
         c.run(steps=400)
         straight = c.query().state_hash
-        c.restore(tmp_path / "wet.state")
+        c.restore("wet.state")
         c.run(steps=400)
         assert c.query().state_hash == straight
 

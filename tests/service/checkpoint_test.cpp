@@ -9,13 +9,14 @@ using testing::run_steps;
 
 TEST(Checkpoint, RoundTripIsBitIdentical) {
     Outputs none;
-    Processor live(testing::small_world(), none);
+    const ServiceInfo info = testing::with_data_dir();
+    Processor live(testing::small_world(), none, info);
     v1::Request load = request();
     load.mutable_set_load()->set_tau(4e-4);
     load.mutable_set_load()->set_ramp(200.0);  // [t0]: the checkpoint lands mid-ramp
     ASSERT_TRUE(live.handle(load).ok());
     run_steps(live, 300);
-    const std::string path = testing::temp_path("roundtrip.state");
+    const std::string path = testing::temp_name("roundtrip.state");
     v1::Request checkpoint = request();
     checkpoint.mutable_checkpoint()->set_path(path);
     const v1::Reply saved = live.handle(checkpoint);
@@ -23,7 +24,7 @@ TEST(Checkpoint, RoundTripIsBitIdentical) {
     EXPECT_EQ(saved.checkpoint().state_hash(), live.world().state_hash());
     run_steps(live, 1500);
 
-    Processor restored(testing::small_world(), none);
+    Processor restored(testing::small_world(), none, info);
     v1::Request restore = request();
     restore.mutable_restore()->set_path(path);
     const v1::Reply back = restored.handle(restore);
@@ -38,14 +39,14 @@ TEST(Checkpoint, RoundTripIsBitIdentical) {
 }
 
 TEST(Checkpoint, CorruptFileIsRefused) {
-    const std::string path = testing::temp_path("corrupt.state");
+    const std::string path = testing::temp_name("corrupt.state");
     {
-        std::FILE* f = std::fopen(path.c_str(), "wb");
+        std::FILE* f = std::fopen(testing::temp_path("corrupt.state").c_str(), "wb");
         std::fputs("GOUGEST1 garbage garbage garbage", f);
         std::fclose(f);
     }
     Outputs none;
-    Processor p(testing::small_world(), none);
+    Processor p(testing::small_world(), none, testing::with_data_dir());
     const std::uint64_t before = p.world().state_hash();
     v1::Request restore = request();
     restore.mutable_restore()->set_path(path);

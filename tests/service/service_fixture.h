@@ -40,10 +40,23 @@ inline v1::Reply run_steps(Processor& p, long steps) {
     return reply;
 }
 
-inline std::string temp_path(const std::string& name) {
+inline std::string temp_dir() {
     const auto dir = std::filesystem::temp_directory_path() / "gouge-service-tests";
     std::filesystem::create_directories(dir);
-    return (dir / (std::to_string(::getpid()) + "-" + name)).string();
+    return dir.string();
+}
+
+// A per-process name inside temp_dir(), and its full path.
+inline std::string temp_name(const std::string& name) {
+    return std::to_string(::getpid()) + "-" + name;
+}
+inline std::string temp_path(const std::string& name) { return temp_dir() + "/" + temp_name(name); }
+
+// A processor's service info whose data directory is temp_dir().
+inline ServiceInfo with_data_dir() {
+    ServiceInfo info;
+    info.data_dir = DataDir(temp_dir());
+    return info;
 }
 
 }  // namespace gouge::service::testing

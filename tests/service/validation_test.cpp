@@ -160,7 +160,7 @@ TEST(Run, Arguments) {
 
 TEST(Processor, RefusedCommandsLeaveTheStateUntouched) {
     Outputs none;
-    Processor p(testing::small_world(), none);
+    Processor p(testing::small_world(), none, testing::with_data_dir());
     testing::run_steps(p, 50);
     const std::uint64_t before = p.world().state_hash();
     const Loads loads = p.world().loads();
@@ -168,7 +168,7 @@ TEST(Processor, RefusedCommandsLeaveTheStateUntouched) {
     v1::Request bad_load = request();
     bad_load.mutable_set_load()->set_sigma_n(kNaN);
     v1::Request bad_restore = request();
-    bad_restore.mutable_restore()->set_path("/nonexistent/dir/checkpoint.state");
+    bad_restore.mutable_restore()->set_path("nonexistent/dir/checkpoint.state");
     v1::Request bad_checkpoint = request();
     bad_checkpoint.mutable_checkpoint()->set_path("/nonexistent/dir/checkpoint.state");
     v1::Request bad_stream = request();
@@ -179,7 +179,7 @@ TEST(Processor, RefusedCommandsLeaveTheStateUntouched) {
         EXPECT_FALSE(reply.error().field().empty());
         EXPECT_EQ(reply.step(), 50);
     }
-    EXPECT_EQ(p.handle(bad_restore).error().code(), "io_error");
+    EXPECT_EQ(p.handle(bad_restore).error().code(), "invalid_path");
     EXPECT_EQ(p.world().state_hash(), before);
     EXPECT_EQ(p.world().loads().tau, loads.tau);
     EXPECT_EQ(p.world().loads().sigma_n, loads.sigma_n);

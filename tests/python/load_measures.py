@@ -1,0 +1,188 @@
+"""Measures of a server under load, shared by tests/python/test_load.py (which
+asserts on them) and by `python tests/python/load_measures.py` (which prints
+the figures of docs/performance.md, "Load and abuse").
+
+CPU time per thread comes from /proc/PID/task/*/stat, so other programs on
+the machine (builds, other servers) barely disturb the ratios; the
+simulation thread is the thread that used the most CPU over a run.
+"""
+import os
+import statistics
+import threading
+import time
+from pathlib import Path
+
+import zmq
+
+from gouge._protocol import PROTOCOL_VERSION, pb
+
+
+def thread_cpu(pid):
+    """CPU seconds (utime + stime) of each thread of `pid`."""
+    out = {}
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        try:
+            fields = (task / "stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue  # a thread that just ended
+        out[task.name] = (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    return out
+
+
+def rss_kib(pid):
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1])
+    raise RuntimeError("no VmRSS")
+
+
+class Flood:
+    """A thread sending `rate` requests per second (made by `make_request`)
+    on its own connection and reading the replies, until stopped."""
+
+    def __init__(self, endpoint, make_request, rate=1000.0, keys=None):
+        self.endpoint, self.make_request, self.rate, self.keys = endpoint, make_request, rate, keys
+        self.sent = self.answered = 0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._loop, daemon=True)
+
+    def __enter__(self):
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self._stop.set()
+        self._thread.join()
+
+    def _loop(self):
+        socket = zmq.Context.instance().socket(zmq.DEALER)
+        socket.setsockopt(zmq.LINGER, 0)
+        socket.connect(self.endpoint)
+        start = time.perf_counter()
+        while not self._stop.is_set():
+            due = start + self.sent / self.rate
+            while socket.poll(max(0, int((due - time.perf_counter()) * 1000))):
+                socket.recv_multipart()
+                self.answered += 1
+            if time.perf_counter() >= due:
+                request = self.make_request()
+                request.protocol, request.request_id = PROTOCOL_VERSION, self.sent + 1
+                socket.send_multipart([b"", request.SerializeToString()])
+                self.sent += 1
+        socket.close()
+
+
+def query_request():
+    return pb.Request(query=pb.QueryRequest())
+
+
+def stream_change_request():
+    # The same cadence as the runs' own, so that only handling the change costs.
+    return pb.Request(stream=pb.StreamRequest(every=100, record_every=100))
+
+
+def simulation_cpu(server, client, steps, checkpoint, flood=None):
+    """Simulation-thread CPU seconds of a run of `steps` from `checkpoint`,
+    with a Flood (or a factory of requests) going on, and the flood's rate."""
+    client.restore(checkpoint)
+    client.set_stream(every=100, record_every=100)
+    if flood is None:
+        before = thread_cpu(server.pid)
+        client.run(steps=steps, timeout=600)
+        after = thread_cpu(server.pid)
+        rate = 0.0
+    else:
+        with Flood(server.endpoint, flood) as f:
+            time.sleep(0.1)
+            before = thread_cpu(server.pid)
+            t0, sent0 = time.perf_counter(), f.sent
+            client.run(steps=steps, timeout=600)
+            after = thread_cpu(server.pid)
+            rate = (f.sent - sent0) / (time.perf_counter() - t0)
+    return max(after[t] - before.get(t, 0.0) for t in after), rate
+
+
+def flood_slowdown(server, client, steps, repeats, checkpoint):
+    """{"query": ratio, "stream": ratio, ...}: medians over `repeats` of
+    simulation CPU with the flood / without, runs interleaved so that slow
+    drifts of the machine hit both."""
+    cpu = {"none": [], "query": [], "stream": []}
+    rates = {"query": [], "stream": []}
+    for _ in range(repeats):
+        cpu["none"].append(simulation_cpu(server, client, steps, checkpoint)[0])
+        for name, factory in (("query", query_request), ("stream", stream_change_request)):
+            c, r = simulation_cpu(server, client, steps, checkpoint, factory)
+            cpu[name].append(c)
+            rates[name].append(r)
+    base = statistics.median(cpu["none"])
+    return {"base_cpu_s": base,
+            "query": statistics.median(cpu["query"]) / base,
+            "stream": statistics.median(cpu["stream"]) / base,
+            "query_rate": statistics.median(rates["query"]),
+            "stream_rate": statistics.median(rates["stream"])}
+
+
+def connection_churn(server, cycles, clients=100, keys=None):
+    """`clients` connections at a time, each sending a Query and vanishing
+    (half of them before the reply came), `cycles` connections in all.
+    Returns RSS [KiB] after the first tenth and at the end."""
+    from gouge.keys import load_client_keys, make_curve_client
+    context = zmq.Context.instance()
+    request = pb.Request(protocol=PROTOCOL_VERSION, request_id=1, query=pb.QueryRequest())
+    payload = request.SerializeToString()
+    client_keys = None if keys is None else load_client_keys(keys)
+    rss = []
+    done = 0
+    while done < cycles:
+        sockets = []
+        for _ in range(clients):
+            s = context.socket(zmq.DEALER)
+            s.setsockopt(zmq.LINGER, 0)
+            if client_keys is not None:
+                make_curve_client(s, client_keys)
+            s.connect(server.endpoint)
+            s.send_multipart([b"", payload])
+            sockets.append(s)
+        for k, s in enumerate(sockets):
+            if k % 2 == 0:
+                s.poll(5000)
+            s.close()
+        done += clients
+        if not rss and done >= cycles // 10:
+            time.sleep(0.5)
+            rss.append(rss_kib(server.pid))
+    time.sleep(0.5)
+    rss.append(rss_kib(server.pid))
+    return rss[0], rss[-1]
+
+
+def main():
+    import argparse
+    import sys
+    import tempfile
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "client_py"))
+    from gouge import Server
+
+    p = argparse.ArgumentParser(description=__doc__)
+    p.add_argument("--scene", default="dry-1k")
+    p.add_argument("--steps", type=int, default=20000)
+    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--cycles", type=int, default=10000)
+    a = p.parse_args()
+    with tempfile.TemporaryDirectory() as tmp, \
+            Server(scene=a.scene, data_dir=tmp) as server, server.client(timeout=30) as c:
+        c.run(steps=1000)
+        c.checkpoint("start.state")
+        s = flood_slowdown(server, c, a.steps, a.repeats, "start.state")
+        print(f"scene {a.scene}, {a.steps} steps per run, medians of {a.repeats}: simulation "
+              f"thread CPU {s['base_cpu_s']:.3f} s without a flood; with Query at "
+              f"{s['query_rate']:.0f}/s x{s['query']:.4f}; with Stream changes at "
+              f"{s['stream_rate']:.0f}/s x{s['stream']:.4f}")
+        first, last = connection_churn(server, a.cycles)
+        print(f"{a.cycles} connect/query/vanish cycles, 100 at a time: RSS {first} KiB after "
+              f"{a.cycles // 10}, {last} KiB at the end ({last - first:+d} KiB)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,35 @@
+"""Load and abuse: floods of commands barely slow the simulation, clients
+that come and go leave no memory behind (figures: docs/performance.md)."""
+from gouge import Server
+
+from load_measures import connection_churn, flood_slowdown
+
+STEPS = 6000  # a few seconds of the small scene per run
+
+
+def test_query_and_stream_floods_slow_the_simulation_by_less_than_5_percent(server, client):
+    client.run(steps=500)
+    client.checkpoint("start.state")
+    s = flood_slowdown(server, client, STEPS, 3, "start.state")
+    # The floods really ran at about the asked rate.
+    assert s["query_rate"] > 800 and s["stream_rate"] > 800, s
+    assert s["query"] < 1.05 and s["stream"] < 1.05, s
+
+
+def test_ten_thousand_connections_leave_no_memory_behind(server, client):
+    first, last = connection_churn(server, 10_000)
+    # Allocator noise is a few hundred KiB; a leak of even 100 bytes per
+    # connection would show as 900 KiB here.
+    assert last - first < 900, (first, last)
+    assert client.query().step == 0  # and the server still answers
+
+
+def test_connections_under_curve_leave_no_memory_behind(scene_file, cache_dir, tmp_path):
+    from gouge import keys
+    keys.keygen("server", tmp_path / "keys")
+    public, _ = keys.keygen("churn", tmp_path / "client")
+    keys.authorize(public, tmp_path / "keys", "observe")
+    (tmp_path / "client" / "server.key").write_bytes((tmp_path / "keys" / "server.key").read_bytes())
+    with Server(scene=scene_file, cache=cache_dir, keys=tmp_path / "keys") as server:
+        first, last = connection_churn(server, 2_000, keys=tmp_path / "client")
+        assert last - first < 900, (first, last)
