@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Optional, Tuple, Union
 
 import zmq
+import zmq.utils.z85
 
 from gouge.errors import GougeError
 
@@ -51,7 +52,7 @@ def _z85(path: Path, value: Optional[str]) -> str:
         raise GougeError(f"key file {path}: not a 40-character Z85 CURVE key")
     try:
         zmq.utils.z85.decode(value.encode())
-    except Exception:
+    except (ValueError, KeyError):
         raise GougeError(f"key file {path}: not a 40-character Z85 CURVE key") from None
     return value
 

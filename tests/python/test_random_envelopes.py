@@ -92,5 +92,7 @@ def test_ten_thousand_random_envelopes(client):
     # Both outcomes happened often, and refusals came from many different checks.
     assert counts["accepted"] > 500 and counts["refused"] > 2000, counts
     assert len(refused_fields) > 10, refused_fields
+    # And the server still works normally (a Pause may have been accepted last).
+    client.resume()
     client.set_load(tau=2e-4)
-    assert client.run(steps=100).reason == "steps"
+    assert client.run(steps=100, timeout=60).reason == "steps"

@@ -93,7 +93,7 @@ TEST_F(DataDirTest, SymlinksLeadingOutsideAreRefused) {
     fs::create_symlink(outside() / "secret.txt", data() / "s.state");  // a file link
     fs::create_symlink(outside() / "new.state", data() / "dangling");  // to a file not yet there
     fs::create_symlink("/", data() / "rootlink");
-    fs::create_symlink("../outside", data() / "sub" / "up");  // relative, two levels
+    fs::create_symlink("../../outside", data() / "sub" / "up");  // relative, two levels up
     for (const char* name : {"out/secret.txt", "out/new.state", "s.state", "dangling",
                              "rootlink/etc/passwd", "sub/up/secret.txt"})
         for (DataDir::Use use : {DataDir::Use::write, DataDir::Use::read})
