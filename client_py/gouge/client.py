@@ -246,7 +246,9 @@ class Client:
 
     def query(self, profile_bins: int = 0) -> State:
         """Observables now (State, nondimensional; State.si(units) for SI).
-        profile_bins > 0 also returns depth profiles (State.profiles)."""
+        profile_bins > 0 also returns depth profiles (State.profiles).
+        state_hash is given while the layer stands still (no run, or paused)
+        and is 0 while a run steps: hashing costs more than ten steps."""
         r = self.request(query=pb.QueryRequest(profile_bins=profile_bins))
         q = r.query
         profiles = profiles_to_arrays(q.profiles) if profile_bins > 0 else None

@@ -107,7 +107,7 @@ class State:
     bottom_flux: float = 0.0     # [d̄/t0]
     diffusivity: float = 0.0     # [d̄²/t0]
     diffusion_time: float = 0.0  # [t0]
-    state_hash: int = 0
+    state_hash: int = 0          # World::state_hash; 0 while a run steps (idle or paused: exact)
     frames_dropped: int = 0
     status: Optional[RunStatus] = None
     profiles: Optional[Dict[str, np.ndarray]] = None

@@ -22,3 +22,8 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fluid_interval_main.cpp)
     add_executable(gouge-fluid-interval fluid_interval_main.cpp)
     target_link_libraries(gouge-fluid-interval PRIVATE gouge_core gouge_io)
 endif()
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/replay_main.cpp AND TARGET gouge_service)
+    add_executable(gouge-replay replay_main.cpp)
+    target_link_libraries(gouge-replay PRIVATE gouge_service)
+endif()

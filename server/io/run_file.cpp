@@ -2,7 +2,9 @@
 
 #include <hdf5.h>
 
+#include <algorithm>
 #include <stdexcept>
+#include <utility>
 
 namespace gouge {
 
@@ -411,6 +413,39 @@ std::vector<JournalRow> read_journal(const std::string& path) {
     std::vector<JournalRow> rows(n);
     for (hsize_t k = 0; k < n; ++k)
         rows[k] = {steps[k], times[k], ids[k], commands[k], requests[k], clients[k]};
+    return rows;
+}
+
+std::vector<std::pair<std::string, double Observables::*>> series_columns() {
+    std::vector<std::pair<std::string, double Observables::*>> out;
+    for (const SeriesColumn& c : kSeries) out.emplace_back(c.name, c.member);
+    return out;
+}
+
+std::vector<Observables> read_series(const std::string& path) {
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    Handle file(check(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "cannot open " + path),
+                H5Fclose);
+    Handle group(check(H5Gopen2(file, "series", H5P_DEFAULT), path + " has no series"), H5Gclose);
+    hsize_t n = 0;
+    const std::vector<long> steps = read_longs(group, "step", n);
+    std::vector<std::vector<double>> columns;
+    for (const SeriesColumn& c : kSeries) {
+        hsize_t length = 0;
+        {
+            Handle set(check(H5Dopen2(group, c.name, H5P_DEFAULT), std::string("no dataset ") + c.name),
+                       H5Dclose);
+            Handle space(H5Dget_space(set), H5Sclose);
+            H5Sget_simple_extent_dims(space, &length, nullptr);
+        }
+        columns.push_back(read_column<double>(group, c.name, H5T_NATIVE_DOUBLE, length));
+        n = std::min(n, length);
+    }
+    std::vector<Observables> rows(n);
+    for (hsize_t r = 0; r < n; ++r) {
+        rows[r].step = steps[r];
+        for (std::size_t c = 0; c < std::size(kSeries); ++c) rows[r].*kSeries[c].member = columns[c][r];
+    }
     return rows;
 }
 

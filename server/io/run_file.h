@@ -79,4 +79,12 @@ class RunFile {
 // Reads the journal back (replay, tests). Throws std::runtime_error.
 std::vector<JournalRow> read_journal(const std::string& path);
 
+// Reads the series back: step and the recorded Observables columns; other
+// members stay 0. If a killed writer left columns of unequal length, only
+// the rows every column holds. Throws std::runtime_error.
+std::vector<Observables> read_series(const std::string& path);
+
+// The recorded series columns, by name, for comparing Observables.
+std::vector<std::pair<std::string, double Observables::*>> series_columns();
+
 }  // namespace gouge

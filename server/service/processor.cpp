@@ -54,6 +54,12 @@ v1::Reply Processor::handle(const v1::Request& request, const std::string& clien
         refused.set_time(time);
         return refused;
     }
+    // Info and Query change nothing and come by the thousand (Client.wait
+    // polls with Query): journaling them let a query flood grow the run file
+    // and the recorder's memory without bound.
+    if (request.command_case() == v1::Request::kInfo ||
+        request.command_case() == v1::Request::kQuery)
+        return reply;
     JournalRow row{step, time, request.request_id(), command_name(request), {}, client};
     google::protobuf::util::JsonPrintOptions options;
     options.preserve_proto_field_names = true;
@@ -237,7 +243,12 @@ void Processor::query(const v1::QueryRequest& r, v1::Reply& reply) const {
             const auto& p = fluid->state().pressure;
             *grid->mutable_pressure() = {p.begin(), p.end()};
         }
-    q->set_state_hash(world_->state_hash());
+    // The hash walks every byte of the state (~0.1 ms for 300 grains, more
+    // than ten steps): computed for every Query of a running layer it let a
+    // Query flood slow the run by a tenth. A moving state's hash is stale on
+    // arrival anyway, so it is given only while the layer stands still (no
+    // run, or paused); 0 otherwise.
+    if (!wants_to_step()) q->set_state_hash(world_->state_hash());
     q->set_frames_dropped(out_.frames_dropped());
 }
 

@@ -37,7 +37,8 @@ class Processor {
     Processor(World world, Outputs& outputs, ServiceInfo info = {});
 
     // Executes one command at the current step boundary. A refused command
-    // changes nothing; an accepted one is journaled.
+    // changes nothing; an accepted one is journaled, except the pure reads
+    // Info and Query.
     // `client` names who sent it (the key's name under CURVE) for the journal.
     v1::Reply handle(const v1::Request& request, const std::string& client = "");
 

@@ -85,11 +85,14 @@ void Recorder::loop() {
     }
 }
 
+// The journal goes first: a server killed part-way through this burst then
+// leaves no series row recorded after a command whose journal row is
+// missing, so replaying the journal still reproduces every row kept.
 void Recorder::write(Buffers& b) {
+    file_->append_journal(b.journal);
     file_->append_series(b.series);
     for (const ProfileRow& p : b.profiles) file_->append_profiles(p.step, p.time, p.profiles);
     for (const SnapshotColumns& s : b.snapshots) file_->write_snapshot(s);
-    file_->append_journal(b.journal);
     file_->append_events(b.events);
     file_->flush();
 }

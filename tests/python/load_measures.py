@@ -102,24 +102,39 @@ def simulation_cpu(server, client, steps, checkpoint, flood=None):
     return max(after[t] - before.get(t, 0.0) for t in after), rate
 
 
+def steps_for_cpu_seconds(server, client, seconds, probe=5000):
+    """How many steps of this server's scene take about `seconds` of
+    simulation-thread CPU (from a probe run)."""
+    before = thread_cpu(server.pid)
+    client.run(steps=probe, timeout=600)
+    after = thread_cpu(server.pid)
+    used = max(after[t] - before.get(t, 0.0) for t in after)
+    return max(probe, int(probe * seconds / max(used, 0.01)))
+
+
 def flood_slowdown(server, client, steps, repeats, checkpoint):
-    """{"query": ratio, "stream": ratio, ...}: medians over `repeats` of
-    simulation CPU with the flood / without, runs interleaved so that slow
-    drifts of the machine hit both."""
-    cpu = {"none": [], "query": [], "stream": []}
+    """Simulation-thread CPU of a run with a flood over the same run without,
+    for a Query flood and a Stream-change flood at 1000/s: the median over
+    `repeats` of ratios between adjacent runs (so that the machine's drifts
+    hit both sides of each ratio alike), the median flood rates, and the
+    extra CPU per flooding request [µs]."""
+    ratios = {"query": [], "stream": []}
     rates = {"query": [], "stream": []}
+    extra = {"query": [], "stream": []}
+    bases = []
     for _ in range(repeats):
-        cpu["none"].append(simulation_cpu(server, client, steps, checkpoint)[0])
         for name, factory in (("query", query_request), ("stream", stream_change_request)):
-            c, r = simulation_cpu(server, client, steps, checkpoint, factory)
-            cpu[name].append(c)
-            rates[name].append(r)
-    base = statistics.median(cpu["none"])
-    return {"base_cpu_s": base,
-            "query": statistics.median(cpu["query"]) / base,
-            "stream": statistics.median(cpu["stream"]) / base,
-            "query_rate": statistics.median(rates["query"]),
-            "stream_rate": statistics.median(rates["stream"])}
+            base, _ = simulation_cpu(server, client, steps, checkpoint)
+            cpu, rate = simulation_cpu(server, client, steps, checkpoint, factory)
+            bases.append(base)
+            ratios[name].append(cpu / base)
+            rates[name].append(rate)
+            extra[name].append((cpu - base) / max(rate * cpu, 1.0) * 1e6)
+    med = statistics.median
+    return {"base_cpu_s": med(bases), "query": med(ratios["query"]),
+            "stream": med(ratios["stream"]), "query_rate": med(rates["query"]),
+            "stream_rate": med(rates["stream"]), "query_us": med(extra["query"]),
+            "stream_us": med(extra["stream"]), "steps": steps, "repeats": repeats}
 
 
 def connection_churn(server, cycles, clients=100, keys=None):
@@ -166,7 +181,7 @@ def main():
 
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--scene", default="dry-1k")
-    p.add_argument("--steps", type=int, default=20000)
+    p.add_argument("--steps", type=int, default=0, help="per run (default: ~3 s of CPU)")
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--cycles", type=int, default=10000)
     a = p.parse_args()
@@ -174,8 +189,9 @@ def main():
             Server(scene=a.scene, data_dir=tmp) as server, server.client(timeout=30) as c:
         c.run(steps=1000)
         c.checkpoint("start.state")
-        s = flood_slowdown(server, c, a.steps, a.repeats, "start.state")
-        print(f"scene {a.scene}, {a.steps} steps per run, medians of {a.repeats}: simulation "
+        steps = a.steps or steps_for_cpu_seconds(server, c, 3.0)
+        s = flood_slowdown(server, c, steps, a.repeats, "start.state")
+        print(f"scene {a.scene}, {steps} steps per run, medians of {a.repeats}: simulation "
               f"thread CPU {s['base_cpu_s']:.3f} s without a flood; with Query at "
               f"{s['query_rate']:.0f}/s x{s['query']:.4f}; with Stream changes at "
               f"{s['stream_rate']:.0f}/s x{s['stream']:.4f}")

@@ -2,15 +2,14 @@
 that come and go leave no memory behind (figures: docs/performance.md)."""
 from gouge import Server
 
-from load_measures import connection_churn, flood_slowdown
-
-STEPS = 6000  # a few seconds of the small scene per run
-
+from load_measures import connection_churn, flood_slowdown, steps_for_cpu_seconds
 
 def test_query_and_stream_floods_slow_the_simulation_by_less_than_5_percent(server, client):
     client.run(steps=500)
     client.checkpoint("start.state")
-    s = flood_slowdown(server, client, STEPS, 3, "start.state")
+    # Runs of about 1.5 s of simulation CPU: /proc counts in 10 ms ticks.
+    steps = steps_for_cpu_seconds(server, client, 1.5)
+    s = flood_slowdown(server, client, steps, 5, "start.state")
     # The floods really ran at about the asked rate.
     assert s["query_rate"] > 800 and s["stream_rate"] > 800, s
     assert s["query"] < 1.05 and s["stream"] < 1.05, s

@@ -124,7 +124,7 @@ TEST_F(DataDirTest, CheckpointsLandInsideAndRefusalsWriteNothing) {
         return p.handle(r);
     };
     fs::create_symlink(outside(), data() / "out");
-    for (const std::string name : {std::string("../outside/x.state"), std::string("out/x.state"),
+    for (const std::string& name : {std::string("../outside/x.state"), std::string("out/x.state"),
                                    (outside() / "x.state").string()}) {
         const v1::Reply reply = checkpoint(name);
         EXPECT_FALSE(reply.ok()) << name;
