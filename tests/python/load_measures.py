@@ -137,10 +137,12 @@ def flood_slowdown(server, client, steps, repeats, checkpoint):
             "stream_us": med(extra["stream"]), "steps": steps, "repeats": repeats}
 
 
-def connection_churn(server, cycles, clients=100, keys=None):
+def connection_churn(server, cycles, clients=100, keys=None, warmup=None):
     """`clients` connections at a time, each sending a Query and vanishing
     (half of them before the reply came), `cycles` connections in all.
-    Returns RSS [KiB] after the first tenth and at the end."""
+    Returns RSS [KiB] after `warmup` cycles (default a tenth: the heap of a
+    fresh server grows to its working size first) and at the end."""
+    warmup = cycles // 10 if warmup is None else warmup
     from gouge.keys import load_client_keys, make_curve_client
     context = zmq.Context.instance()
     request = pb.Request(protocol=PROTOCOL_VERSION, request_id=1, query=pb.QueryRequest())
@@ -163,7 +165,7 @@ def connection_churn(server, cycles, clients=100, keys=None):
                 s.poll(5000)
             s.close()
         done += clients
-        if not rss and done >= cycles // 10:
+        if not rss and done >= warmup:
             time.sleep(0.5)
             rss.append(rss_kib(server.pid))
     time.sleep(0.5)

@@ -30,5 +30,9 @@ def test_connections_under_curve_leave_no_memory_behind(scene_file, cache_dir, t
     keys.authorize(public, tmp_path / "keys", "observe")
     (tmp_path / "client" / "server.key").write_bytes((tmp_path / "keys" / "server.key").read_bytes())
     with Server(scene=scene_file, cache=cache_dir, keys=tmp_path / "keys") as server:
-        first, last = connection_churn(server, 2_000, keys=tmp_path / "client")
-        assert last - first < 900, (first, last)
+        # CURVE sessions take ~2000 connections to bring the heap to its
+        # working size (measured: +4 MB, then flat within ±0.5 MB over
+        # 14,000). A leaked session would hold several KiB (ZeroMQ session,
+        # pipes, CURVE buffers): 3000 of them would add more than 10 MB.
+        first, last = connection_churn(server, 5_000, keys=tmp_path / "client", warmup=2_000)
+        assert last - first < 2048, (first, last)

@@ -65,10 +65,11 @@ TEST(Replay, JournalReproducesTheRun) {
         file.close();
     }
     const std::vector<JournalRow> journal = read_journal(path);
-    ASSERT_GE(journal.size(), 6u);
-    EXPECT_EQ(journal[0].command, "query");
-    EXPECT_EQ(journal[2].command, "set_load");
-    EXPECT_EQ(journal[2].step, 400);
+    ASSERT_GE(journal.size(), 5u);
+    // The opening query is a pure read: not journaled.
+    EXPECT_EQ(journal[0].command, "run");
+    EXPECT_EQ(journal[1].command, "set_load");
+    EXPECT_EQ(journal[1].step, 400);
 
     Outputs none;
     Processor replayed(testing::small_world(), none);
