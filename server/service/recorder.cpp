@@ -1,5 +1,7 @@
 #include "service/recorder.h"
 
+#include <algorithm>
+
 #include <iostream>
 
 namespace gouge::service {
@@ -65,12 +67,17 @@ void Recorder::stop() {
 }
 
 void Recorder::loop() {
+    // Flushes start on a fixed beat, not a period after the last one ended,
+    // so the time a burst takes to write does not stretch the interval (and
+    // a SIGKILL loses at most one period plus one burst).
+    auto next = std::chrono::steady_clock::now() + period_;
     for (;;) {
         Buffers batch;
         bool last;
         {
             std::unique_lock<std::mutex> lock(mutex_);
-            wake_.wait_for(lock, period_, [&] { return stopping_; });
+            wake_.wait_until(lock, next, [&] { return stopping_; });
+            next = std::max(next + period_, std::chrono::steady_clock::now());
             std::swap(batch, pending_);
             last = stopping_;
         }

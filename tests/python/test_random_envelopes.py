@@ -92,6 +92,7 @@ def test_ten_thousand_random_envelopes(client):
     # Both outcomes happened often, and refusals came from many different checks.
     assert counts["accepted"] > 500 and counts["refused"] > 2000, counts
     assert len(refused_fields) > 10, refused_fields
+    print(f"random envelopes: {counts}, {len(refused_fields)} fields refused")
     # And the server still works normally (a Pause may have been accepted last).
     client.resume()
     client.set_load(tau=2e-4)
