@@ -16,10 +16,12 @@ def test_query_and_stream_floods_slow_the_simulation_by_less_than_5_percent(serv
 
 
 def test_ten_thousand_connections_leave_no_memory_behind(server, client):
-    first, last = connection_churn(server, 10_000)
-    # Allocator noise is a few hundred KiB; a leak of even 100 bytes per
-    # connection would show as 900 KiB here.
-    assert last - first < 900, (first, last)
+    # A fresh server's heap grows by ~3 MB over its first 2000 connections to
+    # its working size, then stays within a few hundred KiB (measured). A
+    # leaked connection would hold at least a ZeroMQ session and its pipes,
+    # over a KiB: 10,000 of them would add more than 10 MB.
+    first, last = connection_churn(server, 12_000, warmup=2_000)
+    assert last - first < 2048, (first, last)
     assert client.query().step == 0  # and the server still answers
 
 
