@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from gouge.cli import live, shut_in  # noqa: F401  (registers their commands)
+from gouge.cli import keygen, live, shut_in  # noqa: F401  (registers their commands)
 from gouge.dashboard import cli as dashboard_cli  # noqa: F401
 from gouge.cli.registry import COMMANDS, DEFAULT_ENDPOINT, START_HINT, arg, command
 
@@ -137,6 +137,8 @@ def build_parser() -> argparse.ArgumentParser:
             p.add_argument("--timeout", type=float, default=10.0,
                            help="reply timeout [s] (stream: longest silence; 0 = none) "
                                 "(default %(default)s)")
+            p.add_argument("--keys", help="client key folder (NAME.key_secret + server.key) "
+                                          "for a server started with --keys")
         for flags, options in arguments:
             p.add_argument(*flags, **options)
         p.set_defaults(function=function)

@@ -28,3 +28,8 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/scene_main.cpp)
     target_link_libraries(gouge-scene PRIVATE gouge_core gouge_io)
     target_compile_definitions(gouge-scene PRIVATE GOUGE_VERSION="${PROJECT_VERSION}")
 endif()
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/replay_main.cpp AND TARGET gouge_service)
+    add_executable(gouge-replay replay_main.cpp)
+    target_link_libraries(gouge-replay PRIVATE gouge_service)
+endif()

@@ -36,6 +36,7 @@ struct JournalRow {
     std::uint64_t request_id = 0;
     std::string command;  // e.g. "set_load"
     std::string request;  // the whole request as JSON (protobuf JSON mapping)
+    std::string client;   // who sent it: the CURVE key's name, "" without keys
 };
 
 struct EventRow {
@@ -86,5 +87,13 @@ class RunFile {
 
 // Reads the journal back (replay, tests). Throws std::runtime_error.
 std::vector<JournalRow> read_journal(const std::string& path);
+
+// Reads the series back: step and the recorded Observables columns; other
+// members stay 0. If a killed writer left columns of unequal length, only
+// the rows every column holds. Throws std::runtime_error.
+std::vector<Observables> read_series(const std::string& path);
+
+// The recorded series columns, by name, for comparing Observables.
+std::vector<std::pair<std::string, double Observables::*>> series_columns();
 
 }  // namespace gouge

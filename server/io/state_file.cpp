@@ -133,6 +133,10 @@ void save_state(const std::string& path, const World& world,
     // A name of this process's own: two servers preparing the same packing
     // into one cache must not write into each other's temporary file.
     const std::string temporary = path + ".tmp." + std::to_string(::getpid());
+    // A stale temporary (or a symlink planted under its name) is removed, not
+    // followed: unlink acts on the link itself, so the write stays where the
+    // caller resolved `path` to be.
+    std::remove(temporary.c_str());
     {
         std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
         if (!out) throw std::runtime_error("cannot write state file " + temporary);

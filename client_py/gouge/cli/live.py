@@ -205,7 +205,8 @@ def _state_file_reply(kind, reply, units, path):
             "time": {"t0": reply.time, "s": reply.time * units.time_s}}
 
 
-@command("checkpoint", "write the whole state to PATH (server side)", [arg("path")])
+@command("checkpoint", "write the whole state to NAME in the server's data directory",
+         [arg("path", metavar="NAME")])
 def cmd_checkpoint(args):
     from gouge._protocol import pb
 
@@ -214,7 +215,8 @@ def cmd_checkpoint(args):
         print_json(_state_file_reply("checkpoint", reply, c.info().units, args.path))
 
 
-@command("restore", "replace the state by a checkpoint (ends any run)", [arg("path")])
+@command("restore", "replace the state by checkpoint NAME in the server's data directory (ends any run)",
+         [arg("path", metavar="NAME")])
 def cmd_restore(args):
     from gouge._protocol import pb
 
@@ -284,7 +286,11 @@ def cmd_shutdown(args):
           arg("--run-file", help="HDF5 run file to record"),
           arg("--bind", default=DEFAULT_ENDPOINT, help="command socket (default %(default)s)"),
           arg("--cache", help="prepared packings (default: $GOUGE_CACHE, else cache/ beside the "
-                              "server's bin/ folder, as Server() uses)")], server=False)
+                              "server's bin/ folder, as Server() uses)"),
+          arg("--data-dir", help="where checkpoint names live (default: the run file's folder)"),
+          arg("--keys", help="server key directory (CURVE)"),
+          arg("--allow-remote", action="store_true", help="bind a non-loopback address (needs --keys)")],
+         server=False)
 def cmd_serve(args):
     import subprocess
 
@@ -295,6 +301,12 @@ def cmd_serve(args):
     command_line = [str(binary), "--scene", args.scene, "--bind", args.bind, "--cache", cache]
     if args.run_file:
         command_line += ["--run-file", args.run_file]
+    if args.data_dir:
+        command_line += ["--data-dir", args.data_dir]
+    if args.keys:
+        command_line += ["--keys", args.keys]
+    if args.allow_remote:
+        command_line.append("--allow-remote")
     print(f"gouge: serving {args.scene} on {args.bind} (packings cached in {cache})", flush=True)
     os.environ.setdefault("PYTHONUNBUFFERED", "1")
     return subprocess.call(command_line)

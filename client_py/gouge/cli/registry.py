@@ -59,7 +59,7 @@ def connect(args):
     from gouge.client import Client
 
     _refuse_if_nobody_listens(args.endpoint, args.timeout)
-    return Client(args.endpoint, timeout=args.timeout)
+    return Client(args.endpoint, timeout=args.timeout, keys=getattr(args, "keys", None))
 
 
 def print_json(value):

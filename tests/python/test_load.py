@@ -1,0 +1,40 @@
+"""Load and abuse: floods of commands barely slow the simulation, clients
+that come and go leave no memory behind (figures: docs/performance.md)."""
+from gouge import Server
+
+from load_measures import connection_churn, flood_slowdown, steps_for_cpu_seconds
+
+def test_query_and_stream_floods_slow_the_simulation_by_less_than_5_percent(server, client):
+    client.run(steps=500)
+    client.checkpoint("start.state")
+    # Runs of about 1.5 s of simulation CPU: /proc counts in 10 ms ticks.
+    steps = steps_for_cpu_seconds(server, client, 1.5)
+    s = flood_slowdown(server, client, steps, 5, "start.state")
+    # The floods really ran at about the asked rate.
+    assert s["query_rate"] > 800 and s["stream_rate"] > 800, s
+    assert s["query"] < 1.05 and s["stream"] < 1.05, s
+
+
+def test_ten_thousand_connections_leave_no_memory_behind(server, client):
+    # A fresh server's heap grows by ~3 MB over its first 2000 connections to
+    # its working size, then stays within a few hundred KiB (measured). A
+    # leaked connection would hold at least a ZeroMQ session and its pipes,
+    # over a KiB: 10,000 of them would add more than 10 MB.
+    first, last = connection_churn(server, 12_000, warmup=2_000)
+    assert last - first < 2048, (first, last)
+    assert client.query().step == 0  # and the server still answers
+
+
+def test_connections_under_curve_leave_no_memory_behind(scene_file, cache_dir, tmp_path):
+    from gouge import keys
+    keys.keygen("server", tmp_path / "keys")
+    public, _ = keys.keygen("churn", tmp_path / "client")
+    keys.authorize(public, tmp_path / "keys", "observe")
+    (tmp_path / "client" / "server.key").write_bytes((tmp_path / "keys" / "server.key").read_bytes())
+    with Server(scene=scene_file, cache=cache_dir, keys=tmp_path / "keys") as server:
+        # CURVE sessions take ~2000 connections to bring the heap to its
+        # working size (measured: +4 MB, then flat within ±0.5 MB over
+        # 14,000). A leaked session would hold several KiB (ZeroMQ session,
+        # pipes, CURVE buffers): 3000 of them would add more than 10 MB.
+        first, last = connection_churn(server, 5_000, keys=tmp_path / "client", warmup=2_000)
+        assert last - first < 2048, (first, last)
