@@ -4,6 +4,7 @@
 #include "service/data_dir.h"
 
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -133,8 +134,10 @@ TEST_F(DataDirTest, CheckpointsLandInsideAndRefusalsWriteNothing) {
     EXPECT_FALSE(fs::exists(outside() / "x.state"));
     EXPECT_FALSE(fs::exists(outside() / "x.state.tmp"));
 
-    // A symlink planted under the temporary's name is replaced, not followed.
-    fs::create_symlink(outside() / "secret.txt", data() / "a.state.tmp");
+    // A symlink planted under the temporary's name (the state file's name,
+    // ".tmp." and the writing process's id) is replaced, not followed.
+    const std::string temporary = "a.state.tmp." + std::to_string(::getpid());
+    fs::create_symlink(outside() / "secret.txt", data() / temporary);
     const v1::Reply saved = checkpoint("a.state");
     ASSERT_TRUE(saved.ok()) << saved.error().message();
     EXPECT_EQ(saved.checkpoint().path(), "a.state");
@@ -143,7 +146,7 @@ TEST_F(DataDirTest, CheckpointsLandInsideAndRefusalsWriteNothing) {
     secret >> text;
     EXPECT_EQ(text, "outside");
     EXPECT_TRUE(fs::is_regular_file(fs::symlink_status(data() / "a.state")));
-    EXPECT_FALSE(fs::exists(fs::symlink_status(data() / "a.state.tmp")));
+    EXPECT_FALSE(fs::exists(fs::symlink_status(data() / temporary)));
 
     v1::Request restore = testing::request();
     restore.mutable_restore()->set_path("a.state");
