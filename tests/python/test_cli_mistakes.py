@@ -119,10 +119,12 @@ def test_serve_and_server_share_the_cache_rule(tmp_path, monkeypatch):
 
 
 def test_checkpoint_prints_what_it_wrote(server, tmp_path):
-    out = gouge_cli("checkpoint", str(tmp_path / "a.state"), "--endpoint", server.endpoint)
+    # A name in the server's data directory (its run file's folder, tmp_path).
+    out = gouge_cli("checkpoint", "a.state", "--endpoint", server.endpoint)
     assert out.returncode == 0, out.stderr
     written = json.loads(out.stdout)
-    assert written["path"] == str(tmp_path / "a.state") and len(written["state_hash"]) == 16
+    assert written["path"] == "a.state" and len(written["state_hash"]) == 16
+    assert (tmp_path / "a.state").is_file()
     assert written["step"] >= 0 and set(written["time"]) == {"t0", "s"}
 
 
