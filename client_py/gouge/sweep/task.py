@@ -243,5 +243,8 @@ def _attempt(folder: Path, status: CaseStatus, binary: Optional[str], cache: Opt
         if wrapped is not None:
             wrapped.close()
         t_stop = time.monotonic()
-        server.stop(timeout=10)
-        status.update(teardown_s=time.monotonic() - t_stop)  # the server's shutdown, after the record
+        try:
+            server.stop(timeout=10)
+            status.update(teardown_s=time.monotonic() - t_stop)  # the server's shutdown, after the record
+        except Exception as e:  # a slow exit (a starved process) must not undo the case's record
+            status.update(teardown_s=time.monotonic() - t_stop, teardown_error=_one_line(e))
