@@ -20,6 +20,7 @@
 #include "service/recorder.h"
 #include "service/server_outputs.h"
 #include "service/simulation_thread.h"
+#include "threads_option.h"
 
 namespace {
 std::atomic<bool> g_stop{false};
@@ -33,13 +34,16 @@ const char* kUsage =
     "  --run-file PATH.h5   record the run (HDF5; docs/run-file.md)\n"
     "  --cache DIR          prepared packings (default build/cache)\n"
     "  --flush-seconds S    run-file flush period (default 1)\n"
-    "  --allow-remote       allow binding a non-loopback address (no authentication!)\n";
+    "  --allow-remote       allow binding a non-loopback address (no authentication!)\n"
+    "  --threads N          threads of the step (default: the scene's integration.threads,\n"
+    "                       else the machine's cores); any N gives the same results\n";
 
 struct Options {
     std::string scene, restore, bind = "tcp://127.0.0.1:5555", pub_bind, port_file, run_file;
     std::string cache = "build/cache";
     double flush_seconds = 1.0;
     bool allow_remote = false;
+    int threads = 0;  // 0: not given
 };
 
 Options parse(int argc, char** argv) {
@@ -71,6 +75,8 @@ Options parse(int argc, char** argv) {
             o.flush_seconds = std::atof(value().c_str());
         else if (a == "--allow-remote")
             o.allow_remote = true;
+        else if (a == "--threads")
+            o.threads = gouge::parse_threads_option(value(), "gouge-server");
         else if (a == "-h" || a == "--help") {
             std::cout << kUsage;
             std::exit(0);
@@ -95,9 +101,13 @@ gouge::World initial_world(const Options& o) {
     auto log = [](const std::string& line) { std::cerr << "gouge-server: " << line << "\n"; };
     if (!o.restore.empty()) {
         gouge::LoadedState loaded = gouge::load_state(o.restore);
-        return gouge::World(loaded.scene, std::move(loaded.state));
+        gouge::World world(loaded.scene, std::move(loaded.state));
+        world.set_threads(gouge::chosen_threads(o.threads, world.scene()));
+        return world;
     }
-    return gouge::load_or_prepare(gouge::scene_from_argument(o.scene), o.cache, log);
+    gouge::Scene scene = gouge::scene_from_argument(o.scene);
+    scene.integration.threads = gouge::chosen_threads(o.threads, scene);  // preparation too
+    return gouge::load_or_prepare(scene, o.cache, log);
 }
 }  // namespace
 

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/parallel/thread_pool.h"
+
 namespace gouge {
 
 namespace {
@@ -112,6 +114,112 @@ void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& la
         }
         first = last;
     }
+}
+
+// acc − a·b rounded as the serial pass 2 rounds its `ti -= ri·f_t`: GCC
+// contracts that into one fused multiply-add where the target has FMA. Written
+// plainly in the loops below, GCC vectorises the products and rounds them
+// apart, which changes the bits; so the fused form is asked for explicitly.
+static inline double minus_product(double acc, double a, double b) {
+#ifdef __FP_FAST_FMA
+    return std::fma(-a, b, acc);
+#else
+    return acc - a * b;
+#endif
+}
+
+// Rows [first, last) of pass 1 into the whole-list columns of `s`, with each
+// row's own sums (the serial pass 2's fxi, fzi, ti: from 0, in pair order).
+// Chunks as in the serial pass keep a chunk's pair forces in L1 for the sums.
+static void pass_one_rows(int first_row, int last_row, Grains& g, NeighbourList& list, const ContactLaw& law,
+                          double box_length, double dt, ContactScratch& s) {
+    const std::int32_t* __restrict row_start = list.row_start.data();
+    const double* __restrict radius = g.radius.data();
+    for (int first = first_row; first < last_row;) {
+        int last = first + 1;
+        while (last < last_row && row_start[last + 1] - row_start[first] <= kChunkPairs) ++last;
+        const int k0 = row_start[first], pairs = row_start[last] - k0;
+        pair_force_columns(pairs, box_length, dt, law.k_n, law.k_t, law.mu_g, g.x.data(), g.z.data(),
+                           g.vx.data(), g.vz.data(), g.omega.data(), radius, list.owner.data() + k0,
+                           list.partner.data() + k0, list.damping.data() + k0, list.shear.data() + k0,
+                           s.fcx.data() + k0, s.fcz.data() + k0, s.ft.data() + k0);
+        const double* __restrict cfx = s.fcx.data();
+        const double* __restrict cfz = s.fcz.data();
+        const double* __restrict cft = s.ft.data();
+        for (int i = first; i < last; ++i) {
+            const double ri = radius[i];
+            double fxi = 0.0, fzi = 0.0, ti = 0.0;
+            for (int k = row_start[i]; k < row_start[i + 1]; ++k) {
+                fxi += cfx[k];
+                fzi += cfz[k];
+                ti = minus_product(ti, ri, cft[k]);
+            }
+            s.own_fx[i] = fxi;
+            s.own_fz[i] = fzi;
+            s.own_torque[i] = ti;
+        }
+        first = last;
+    }
+}
+
+// Grains [begin, end): the serial pass 2 adds to grain j, starting from 0,
+// −f of every pair (i, j) in ascending row order (rows i < j come first), and
+// then, at its own row, the row's sum: the same operations in the same order.
+static void gather_grains(int begin, int end, Grains& g, const NeighbourList& list, const ContactScratch& s) {
+    const std::int32_t* __restrict in_start = list.incoming_start.data();
+    const std::int32_t* __restrict in_pair = list.incoming_pair.data();
+    const double* __restrict cfx = s.fcx.data();
+    const double* __restrict cfz = s.fcz.data();
+    const double* __restrict cft = s.ft.data();
+    for (int j = begin; j < end; ++j) {
+        const double rj = g.radius[j];
+        double fx = 0.0, fz = 0.0, torque = 0.0;
+        for (int t = in_start[j]; t < in_start[j + 1]; ++t) {
+            const int k = in_pair[t];
+            fx -= cfx[k];
+            fz -= cfz[k];
+            torque = minus_product(torque, rj, cft[k]);
+        }
+        g.fx[j] = fx + s.own_fx[j];
+        g.fz[j] = fz + s.own_fz[j];
+        g.torque[j] = torque + s.own_torque[j];
+    }
+}
+
+void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& law, double box_length,
+                            double dt, ThreadPool& pool, ContactScratch& s,
+                            const std::function<void(int, int)>& after) {
+    const int n = g.size();
+    if (pool.size() == 1) {
+        compute_contact_forces(g, list, law, box_length, dt);
+        if (after) after(0, n);
+        return;
+    }
+    if (list.owner.size() != list.partner.size()) index_pair_owners(list);
+    if (static_cast<int>(list.incoming_start.size()) != n + 1) index_incoming_pairs(list);
+    const int pairs = list.pairs();
+    for (auto* v : {&s.fcx, &s.fcz, &s.ft}) v->resize(pairs);
+    for (auto* v : {&s.own_fx, &s.own_fz, &s.own_torque}) v->resize(n);
+
+    // Pass 1 in parts of about equal pair counts; a few parts per thread
+    // balance a thread that another process slows down.
+    const int parts = std::min(n, 4 * pool.size());
+    s.part_rows.resize(parts + 1);
+    for (int p = 0; p <= parts; ++p) {
+        const long target = static_cast<long>(pairs) * p / parts;
+        s.part_rows[p] = p == parts ? n
+                                    : static_cast<int>(std::lower_bound(list.row_start.begin(),
+                                                                        list.row_start.begin() + n, target) -
+                                                       list.row_start.begin());
+    }
+    pool.run(parts, [&](int p) {
+        if (s.part_rows[p] < s.part_rows[p + 1])
+            pass_one_rows(s.part_rows[p], s.part_rows[p + 1], g, list, law, box_length, dt, s);
+    });
+    parallel_ranges(pool, n, [&](int begin, int end) {
+        gather_grains(begin, end, g, list, s);
+        if (after) after(begin, end);
+    });
 }
 
 std::vector<ContactForce> contact_forces(const Grains& g, const NeighbourList& list, const ContactLaw& law,

@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/parallel/thread_pool.h"
 #include "core/scene_reader.h"
 
 namespace gouge {
@@ -196,6 +197,8 @@ Scene parse_scene(const std::string& json_text) {
     }
     if (s.integration.c_dt >= c_limit)
         throw SceneError("integration.c_dt", std::to_string(s.integration.c_dt), "at or above " + limit_text);
+    s.integration.threads =
+        static_cast<int>(integration.integer("threads", 0, 1, ThreadPool::kMaxThreads));
     integration.finish();
 
     auto load = top.section("load");
@@ -250,6 +253,7 @@ std::string scene_to_json(const Scene& s) {
                     {"gamma_n", s.contact.gamma_n},
                     {"mu_g", s.contact.mu_g}};
     j["integration"] = {{"c_dt", s.integration.c_dt}, {"skin", s.integration.skin}};
+    if (s.integration.threads > 0) j["integration"]["threads"] = s.integration.threads;
     j["load"] = {{"sigma_n", s.load.sigma_n}, {"tau", s.load.tau}, {"p_inj", s.load.p_inj}};
     j["preparation"] = {{"damping", s.preparation.damping},
                         {"ke_per_grain", s.preparation.ke_per_grain},
@@ -262,6 +266,7 @@ std::uint64_t preparation_hash(const Scene& s) {
     nlohmann::json j = nlohmann::json::parse(scene_to_json(s));
     j.erase("name");
     j["load"].erase("tau");
+    j["integration"].erase("threads");
     j["load"].erase("p_inj");
     j.erase("fluid");
     j["preparation"]["algorithm"] = 2;  // bump when lay_out_layer or compact change
