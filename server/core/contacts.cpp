@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/parallel/thread_pool.h"
+#include "core/rounding.h"
 
 namespace gouge {
 
@@ -116,18 +117,9 @@ void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& la
     }
 }
 
-// acc − a·b rounded as the serial pass 2 rounds its `ti -= ri·f_t`: GCC
-// contracts that into one fused multiply-add where the target has FMA. Written
-// plainly in the loops below, GCC vectorises the products and rounds them
-// apart, which changes the bits; so the fused form is asked for explicitly.
-static inline double minus_product(double acc, double a, double b) {
-#ifdef __FP_FAST_FMA
-    return std::fma(-a, b, acc);
-#else
-    return acc - a * b;
-#endif
-}
-
+// The serial pass 2's `ti -= ri·f_t` is contracted into one fused
+// multiply-add; written plainly in the loops below GCC vectorises the products
+// and rounds them apart, which changes the bits: hence minus_product.
 // Rows [first, last) of pass 1 into the whole-list columns of `s`, with each
 // row's own sums (the serial pass 2's fxi, fzi, ti: from 0, in pair order).
 // Chunks as in the serial pass keep a chunk's pair forces in L1 for the sums.

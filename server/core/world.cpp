@@ -7,6 +7,7 @@
 #include "core/contacts.h"
 #include "core/pore_fluid.h"
 #include "core/integrate.h"
+#include "core/rounding.h"
 
 namespace gouge {
 
@@ -163,10 +164,12 @@ void World::kick_wall(double half_dt) {
     }
 }
 
+// Fused as GCC compiled this update inside the single-threaded step before
+// it was split into stages (core/rounding.h): the documented runs' bits.
 void World::drift_wall() {
     if (!wall_.held) {
-        wall_.x += dt_ * wall_.vx;
-        wall_.z += dt_ * wall_.vz;
+        wall_.x = plus_product(wall_.x, dt_, wall_.vx);
+        wall_.z = plus_product(wall_.z, dt_, wall_.vz);
     }
     place_top_wall_grains();
 }
