@@ -63,6 +63,17 @@ __attribute__((noinline)) void pair_force_columns(
 }
 }  // namespace
 
+// Rows [first, last) of the chunk that starts at `first`: at least one row,
+// at most kChunkPairs pairs if more. The threaded pass uses the same chunks:
+// the vectorised loop of pass 1 rounds a chunk's last few pairs (its scalar
+// remainder) differently from the rest, so a pair's bits depend on where its
+// chunk starts and ends.
+static int chunk_end(const std::int32_t* row_start, int first, int n) {
+    int last = first + 1;
+    while (last < n && row_start[last + 1] - row_start[first] <= kChunkPairs) ++last;
+    return last;
+}
+
 // Pass 2 adds each chunk's pair forces to both grains, row by row in pair
 // order: the same sums in the same order as a single loop over the rows.
 void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& law, double box_length,
@@ -82,8 +93,7 @@ void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& la
     static thread_local std::vector<double> chunk_fx, chunk_fz, chunk_ft;
 
     for (int first = 0; first < n;) {
-        int last = first + 1;  // rows [first, last): at least one, at most kChunkPairs pairs if more
-        while (last < n && row_start[last + 1] - row_start[first] <= kChunkPairs) ++last;
+        const int last = chunk_end(row_start, first, n);
         const int k0 = row_start[first], pairs = row_start[last] - k0;
         if (static_cast<int>(chunk_fx.size()) < pairs) {
             chunk_fx.resize(pairs);
@@ -120,37 +130,45 @@ void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& la
 // The serial pass 2's `ti -= ri·f_t` is contracted into one fused
 // multiply-add; written plainly in the loops below GCC vectorises the products
 // and rounds them apart, which changes the bits: hence minus_product.
-// Rows [first, last) of pass 1 into the whole-list columns of `s`, with each
-// row's own sums (the serial pass 2's fxi, fzi, ti: from 0, in pair order).
-// Chunks as in the serial pass keep a chunk's pair forces in L1 for the sums.
-static void pass_one_rows(int first_row, int last_row, Grains& g, NeighbourList& list, const ContactLaw& law,
-                          double box_length, double dt, ContactScratch& s) {
+// Chunks [first_chunk, last_chunk) of pass 1 into the whole-list columns of
+// `s`, with each row's own sums (the serial pass 2's fxi, fzi, ti: from 0,
+// in pair order). Each chunk is computed exactly as the serial pass computes
+// it, into a chunk buffer, and copied out while it is in L1.
+static void pass_one_chunks(int first_chunk, int last_chunk, Grains& g, NeighbourList& list,
+                            const ContactLaw& law, double box_length, double dt, ContactScratch& s) {
     const std::int32_t* __restrict row_start = list.row_start.data();
     const double* __restrict radius = g.radius.data();
-    for (int first = first_row; first < last_row;) {
-        int last = first + 1;
-        while (last < last_row && row_start[last + 1] - row_start[first] <= kChunkPairs) ++last;
+    static thread_local std::vector<double> chunk_fx, chunk_fz, chunk_ft;
+    for (int c = first_chunk; c < last_chunk; ++c) {
+        const int first = s.chunk_rows[c], last = s.chunk_rows[c + 1];
         const int k0 = row_start[first], pairs = row_start[last] - k0;
+        if (static_cast<int>(chunk_fx.size()) < pairs) {
+            chunk_fx.resize(pairs);
+            chunk_fz.resize(pairs);
+            chunk_ft.resize(pairs);
+        }
         pair_force_columns(pairs, box_length, dt, law.k_n, law.k_t, law.mu_g, g.x.data(), g.z.data(),
                            g.vx.data(), g.vz.data(), g.omega.data(), radius, list.owner.data() + k0,
                            list.partner.data() + k0, list.damping.data() + k0, list.shear.data() + k0,
-                           s.fcx.data() + k0, s.fcz.data() + k0, s.ft.data() + k0);
-        const double* __restrict cfx = s.fcx.data();
-        const double* __restrict cfz = s.fcz.data();
-        const double* __restrict cft = s.ft.data();
+                           chunk_fx.data(), chunk_fz.data(), chunk_ft.data());
+        std::copy(chunk_fx.begin(), chunk_fx.begin() + pairs, s.fcx.begin() + k0);
+        std::copy(chunk_fz.begin(), chunk_fz.begin() + pairs, s.fcz.begin() + k0);
+        std::copy(chunk_ft.begin(), chunk_ft.begin() + pairs, s.ft.begin() + k0);
+        const double* __restrict cfx = chunk_fx.data();
+        const double* __restrict cfz = chunk_fz.data();
+        const double* __restrict cft = chunk_ft.data();
         for (int i = first; i < last; ++i) {
             const double ri = radius[i];
             double fxi = 0.0, fzi = 0.0, ti = 0.0;
             for (int k = row_start[i]; k < row_start[i + 1]; ++k) {
-                fxi += cfx[k];
-                fzi += cfz[k];
-                ti = minus_product(ti, ri, cft[k]);
+                fxi += cfx[k - k0];
+                fzi += cfz[k - k0];
+                ti = minus_product(ti, ri, cft[k - k0]);
             }
             s.own_fx[i] = fxi;
             s.own_fz[i] = fzi;
             s.own_torque[i] = ti;
         }
-        first = last;
     }
 }
 
@@ -188,25 +206,30 @@ void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& la
         return;
     }
     if (list.owner.size() != list.partner.size()) index_pair_owners(list);
-    if (static_cast<int>(list.incoming_start.size()) != n + 1) index_incoming_pairs(list);
     const int pairs = list.pairs();
     for (auto* v : {&s.fcx, &s.fcz, &s.ft}) v->resize(pairs);
     for (auto* v : {&s.own_fx, &s.own_fz, &s.own_torque}) v->resize(n);
 
-    // Pass 1 in parts of about equal pair counts; a few parts per thread
-    // balance a thread that another process slows down.
-    const int parts = std::min(n, 4 * pool.size());
-    s.part_rows.resize(parts + 1);
-    for (int p = 0; p <= parts; ++p) {
+    // The serial pass's chunks, once per list (the incoming index marks a new one).
+    if (list.incoming_start.size() != static_cast<std::size_t>(n) + 1 || s.chunk_rows.empty() ||
+        s.chunk_rows.back() != n || s.chunk_pairs != pairs) {
+        index_incoming_pairs(list);
+        s.chunk_rows.assign(1, 0);
+        for (int first = 0; first < n;) s.chunk_rows.push_back(first = chunk_end(list.row_start.data(), first, n));
+        s.chunk_pairs = pairs;
+    }
+    // Pass 1 in parts of whole chunks and about equal pair counts; a few parts
+    // per thread balance a thread that another process slows down.
+    const int chunks = static_cast<int>(s.chunk_rows.size()) - 1;
+    const int parts = std::min(chunks, 4 * pool.size());
+    s.part_chunks.resize(parts + 1);
+    for (int p = 0, c = 0; p <= parts; ++p) {
         const long target = static_cast<long>(pairs) * p / parts;
-        s.part_rows[p] = p == parts ? n
-                                    : static_cast<int>(std::lower_bound(list.row_start.begin(),
-                                                                        list.row_start.begin() + n, target) -
-                                                       list.row_start.begin());
+        while (c < chunks && list.row_start[s.chunk_rows[c]] < target) ++c;
+        s.part_chunks[p] = p == parts ? chunks : c;
     }
     pool.run(parts, [&](int p) {
-        if (s.part_rows[p] < s.part_rows[p + 1])
-            pass_one_rows(s.part_rows[p], s.part_rows[p + 1], g, list, law, box_length, dt, s);
+        pass_one_chunks(s.part_chunks[p], s.part_chunks[p + 1], g, list, law, box_length, dt, s);
     });
     parallel_ranges(pool, n, [&](int begin, int end) {
         gather_grains(begin, end, g, list, s);

@@ -19,7 +19,9 @@ class ThreadPool;
 struct ContactScratch {
     std::vector<double> fcx, fcz, ft;                 // each pair's force on its row grain i
     std::vector<double> own_fx, own_fz, own_torque;   // each row's sum over its own pairs
-    std::vector<std::int32_t> part_rows;              // first row of each part of pass 1
+    std::vector<std::int32_t> chunk_rows;             // first row of each chunk of pass 1 (then n)
+    std::vector<std::int32_t> part_chunks;            // first chunk of each part of pass 1
+    int chunk_pairs = -1;                             // pair count the chunks were made for
 };
 
 // The same forces, bit for bit, on the threads of `pool` (with one thread it
