@@ -252,8 +252,11 @@ std::string scene_to_json(const Scene& s) {
     j["contact"] = {{"kt_over_kn", s.contact.kt_over_kn},
                     {"gamma_n", s.contact.gamma_n},
                     {"mu_g", s.contact.mu_g}};
+    // integration.threads is not written: it is how a run is executed, not what
+    // it computes (any count gives the same bits), so checkpoints, packings and
+    // run files stay readable by builds that predate it and a restored run
+    // takes its thread count from its own command line.
     j["integration"] = {{"c_dt", s.integration.c_dt}, {"skin", s.integration.skin}};
-    if (s.integration.threads > 0) j["integration"]["threads"] = s.integration.threads;
     j["load"] = {{"sigma_n", s.load.sigma_n}, {"tau", s.load.tau}, {"p_inj", s.load.p_inj}};
     j["preparation"] = {{"damping", s.preparation.damping},
                         {"ke_per_grain", s.preparation.ke_per_grain},
@@ -266,7 +269,6 @@ std::uint64_t preparation_hash(const Scene& s) {
     nlohmann::json j = nlohmann::json::parse(scene_to_json(s));
     j.erase("name");
     j["load"].erase("tau");
-    j["integration"].erase("threads");
     j["load"].erase("p_inj");
     j.erase("fluid");
     j["preparation"]["algorithm"] = 2;  // bump when lay_out_layer or compact change

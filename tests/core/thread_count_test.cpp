@@ -89,6 +89,10 @@ TEST(ThreadCount, SceneValueIsHonoured) {
     }
     // Not given: the core uses one thread (programs choose their own default).
     EXPECT_EQ(lay_out_layer(test::small_scene()).threads(), 1);
+    // Not part of the written scene (checkpoints, packings, run files).
+    const Scene two = parse_scene(R"({"integration": {"threads": 2}})");
+    EXPECT_EQ(scene_to_json(two).find("threads"), std::string::npos);
+    EXPECT_EQ(parse_scene(scene_to_json(two)).integration.threads, 0);
 }
 
 TEST(ThreadPool, OneThreadRunsOnTheCaller) {
