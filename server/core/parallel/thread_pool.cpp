@@ -50,9 +50,9 @@ void ThreadPool::take_parts(std::uint32_t generation) {
     std::uint64_t state = state_.load(std::memory_order_acquire);
     for (;;) {
         if (generation_of(state) != generation) return;
-        const int part = static_cast<int>(state & 0xffffffffu);
-        // Read as the job may end: a newer count only lets the CAS below fail on the generation.
-        if (part >= parts_.load(std::memory_order_relaxed)) return;
+        const int part = static_cast<int>(state & 0xffffu);
+        const int parts = static_cast<int>((state >> 16) & 0xffffu);
+        if (part >= parts) return;
         if (!state_.compare_exchange_weak(state, state + 1, std::memory_order_acq_rel, std::memory_order_acquire))
             continue;
         function_(context_, part);
@@ -64,10 +64,13 @@ void ThreadPool::take_parts(std::uint32_t generation) {
 void ThreadPool::dispatch(int parts, Function function, void* context) {
     function_ = function;
     context_ = context;
-    parts_.store(parts, std::memory_order_relaxed);
+    if (parts > kMaxParts)
+        throw std::invalid_argument("ThreadPool::run: " + std::to_string(parts) + " parts, at most " +
+                                    std::to_string(kMaxParts));
     done_parts_.store(0, std::memory_order_relaxed);
     const std::uint32_t generation = generation_of(state_.load(std::memory_order_relaxed)) + 1;
-    const std::uint64_t published = static_cast<std::uint64_t>(generation) << 32;
+    const std::uint64_t published =
+        static_cast<std::uint64_t>(generation) << 32 | static_cast<std::uint64_t>(parts) << 16;
     if (sleepers_.load(std::memory_order_acquire) > 0) {
         // Under the mutex, so a worker between its check and its wait cannot miss it.
         {

@@ -43,6 +43,8 @@ public:
 
     // The largest thread count a scene or command line may ask for.
     static constexpr int kMaxThreads = 256;
+    // The most parts one run() may have (they are counted in 16 bits).
+    static constexpr int kMaxParts = 0xffff;
     // The machine's hardware threads (at least 1).
     static int machine_threads();
 
@@ -55,14 +57,13 @@ private:
     std::vector<std::thread> workers_;
     // The current job, written before its generation is published in state_
     // (release) and read only by a thread that claimed one of its parts.
-    // parts_ is atomic: a worker may compare against it just as the job ends.
     Function function_ = nullptr;
     void* context_ = nullptr;
-    std::atomic<int> parts_{0};
-    // generation << 32 | next unclaimed part. A part is claimed by a CAS that
-    // names the generation, so a worker that wakes late cannot claim a part of
-    // the next job with the last one's function: run() returns only when every
-    // part is done, and only then writes the next job.
+    // generation << 32 | part count << 16 | next unclaimed part, in one word:
+    // a part is claimed by a CAS on all three, so a worker that wakes late can
+    // neither claim a part of the next job with the last one's function nor
+    // compare against the next job's part count (run() writes the next job
+    // only once every part of the last one is done).
     std::atomic<std::uint64_t> state_{0};
     std::atomic<int> done_parts_{0};
     std::atomic<bool> stopping_{false};
