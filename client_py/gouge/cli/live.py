@@ -199,30 +199,27 @@ def cmd_snapshot(args):
           "contact forces [E·d̄²])")
 
 
-def _state_file_reply(kind, reply, units, path):
-    result = getattr(reply, kind)
-    return {"path": result.path or path, "state_hash": f"{result.state_hash:016x}", "step": reply.step,
-            "time": {"t0": reply.time, "s": reply.time * units.time_s}}
+def _state_file_command(args, kind: str, request_type: str) -> None:
+    """Checkpoint or Restore of NAME; prints the name, state hash, step and time."""
+    from gouge._protocol import pb
+
+    with connect(args) as c:
+        reply = c.request(**{kind: getattr(pb, request_type)(path=os.fspath(args.path))})
+        result, units = getattr(reply, kind), c.info().units
+        print_json({"path": result.path or args.path, "state_hash": f"{result.state_hash:016x}",
+                    "step": reply.step, "time": {"t0": reply.time, "s": reply.time * units.time_s}})
 
 
 @command("checkpoint", "write the whole state to NAME in the server's data directory",
          [arg("path", metavar="NAME")])
 def cmd_checkpoint(args):
-    from gouge._protocol import pb
-
-    with connect(args) as c:
-        reply = c.request(checkpoint=pb.CheckpointRequest(path=os.fspath(args.path)))
-        print_json(_state_file_reply("checkpoint", reply, c.info().units, args.path))
+    _state_file_command(args, "checkpoint", "CheckpointRequest")
 
 
 @command("restore", "replace the state by checkpoint NAME in the server's data directory (ends any run)",
          [arg("path", metavar="NAME")])
 def cmd_restore(args):
-    from gouge._protocol import pb
-
-    with connect(args) as c:
-        reply = c.request(restore=pb.RestoreRequest(path=os.fspath(args.path)))
-        print_json(_state_file_reply("restore", reply, c.info().units, args.path))
+    _state_file_command(args, "restore", "RestoreRequest")
 
 
 @command("stream", "print diagnostics frames (and events) as JSON lines; ends after --count "
