@@ -174,13 +174,16 @@ class Client:
 
     def start_run(self, steps: Optional[int] = None, duration: Optional[float] = None,
                   until: Optional[Union[ConditionSpec, Iterable[ConditionSpec]]] = None,
-                  max_duration: Optional[float] = None) -> dict:
+                  max_duration: Optional[float] = None, continued: bool = False) -> dict:
         """Starts a run and returns at once: {run_id, start_step, max_steps}.
 
         steps [steps] or duration [t0], and/or until: a condition or a list
         (any one ends the run) — "failure", "arrest", "steady_state",
         ("velocity_above", v), ("velocity_below", v), ("dilation_above", d) or
         condition(...). max_duration [t0] caps a run given only conditions.
+        continued: another Run will continue this one (a client stepping in
+        chunks), so the run file shows one run_started/run_finished pair for
+        all the chunks; a run ended by anything but its bound closes anyway.
         """
         if until is None:
             conditions = []
@@ -190,7 +193,8 @@ class Client:
         else:
             conditions = [_to_condition(c) for c in until]
         r = self.request(run=pb.RunRequest(steps=int(steps or 0), duration=float(duration or 0.0),
-                                           until=conditions, max_duration=float(max_duration or 0.0)))
+                                           until=conditions, max_duration=float(max_duration or 0.0),
+                                           continued=bool(continued)))
         return {"run_id": r.run.run_id, "start_step": r.run.start_step,
                 "max_steps": r.run.max_steps}
 
@@ -222,10 +226,10 @@ class Client:
 
     def run(self, steps: Optional[int] = None, duration: Optional[float] = None,
             until=None, timeout: Optional[float] = None, max_duration: Optional[float] = None,
-            progress: bool = False) -> RunResult:
+            progress: bool = False, continued: bool = False) -> RunResult:
         """Runs and blocks until the run ends (see start_run for the arguments;
         timeout [s] of wall time, None = no limit; progress: a tqdm bar)."""
-        started = self.start_run(steps, duration, until, max_duration)
+        started = self.start_run(steps, duration, until, max_duration, continued)
         result = self.wait(started["run_id"], timeout=timeout, progress=progress)
         return RunResult(result.run_id, started["start_step"], result.end_step, result.reason)
 

@@ -19,6 +19,7 @@ Results are dataclasses with ``to_dict()`` for JSON.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 from typing import Any, Callable, Mapping, Sequence
@@ -535,8 +536,9 @@ def run_controlled(client: Any, controller: Controller, duration: float, every: 
     query, call ``controller(frame)``; a returned dict of loads (tau,
     sigma_n, p_inj [E], optional ramp [t0]) is applied before the next chunk.
     Deterministic: the controller sees exactly one frame per chunk, in order.
-    Each chunk is one server run, so the run file holds a run_started and a
-    run_finished event per chunk (docs/decisions.md says why)."""
+    Each chunk is one server run, but all but the last are sent as continued,
+    so the run file holds one run_started and one run_finished event for the
+    whole controlled run (docs/decisions.md says why it is chunked)."""
     if not every > 0:
         raise ValueError(f"every = {every!r}: allowed a positive duration [t0]")
     series = _Series()
@@ -544,15 +546,23 @@ def run_controlled(client: Any, controller: Controller, duration: float, every: 
     q = client.query()
     series.add(q)
     t_end = float(field(q, "time")) + duration
-    while float(field(q, "time")) + 1e-12 < t_end:
-        client.run(duration=every, timeout=timeout)
-        q = client.query()
-        series.add(q)
-        loads = controller(q)
-        if loads:
-            client.set_load(**dict(loads))
-            actions.append({"step": int(field(q, "step")), "time": float(field(q, "time")),
-                            "loads": dict(loads)})
+    try:
+        while float(field(q, "time")) + 1e-12 < t_end:
+            last = float(field(q, "time")) + every + 1e-12 >= t_end
+            client.run(duration=every, timeout=timeout, continued=not last)
+            q = client.query()
+            series.add(q)
+            loads = controller(q)
+            if loads:
+                client.set_load(**dict(loads))
+                actions.append({"step": int(field(q, "step")), "time": float(field(q, "time")),
+                                "loads": dict(loads)})
+    except BaseException:
+        # Close the continued run in the run file; if the server is gone too,
+        # the error worth seeing is the one being raised.
+        with contextlib.suppress(Exception):
+            client.stop()
+        raise
     return ControlledRun(every, duration, series.arrays(), actions)
 
 

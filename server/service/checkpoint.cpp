@@ -40,7 +40,7 @@ void Processor::restore_checkpoint(const std::string& path, const std::string& s
             throw std::runtime_error("state file " + path + ": corrupt stream settings");
     }
     auto world = std::make_unique<World>(loaded.scene, std::move(loaded.state));
-    if (run_.active) finish_run("restored");
+    end_run("restored");  // the restored state is not the run's
     world_ = std::move(world);
     schedule_ = schedule ? *schedule : LoadSchedule(world_->loads());
     watch_ = MotionWatch(world_->dt(), thresholds_);

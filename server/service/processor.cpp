@@ -87,7 +87,7 @@ std::optional<v1::Error> Processor::execute(const v1::Request& request, v1::Repl
             fill_status(reply.mutable_status());
             return std::nullopt;
         case v1::Request::kStop:
-            if (run_.active) finish_run("stopped");
+            end_run("stopped");
             fill_status(reply.mutable_status());
             return std::nullopt;
         case v1::Request::kQuery:
@@ -132,7 +132,7 @@ std::optional<v1::Error> Processor::execute(const v1::Request& request, v1::Repl
         case v1::Request::kStream:
             return stream(request.stream(), reply);
         case v1::Request::kShutdown:
-            if (run_.active) finish_run("shutdown");
+            end_run("shutdown");
             shutdown_ = true;
             fill_status(reply.mutable_status());
             return std::nullopt;
@@ -227,11 +227,13 @@ std::optional<v1::Error> Processor::start_run(const v1::RunRequest& r, v1::Reply
         run.bound_reason = "max_duration";
     }
     for (const v1::Condition& c : r.until()) run.until.emplace_back(c, world_->dt(), thresholds_);
+    run.continued = r.continued();
     run_ = std::move(run);
     reply.mutable_run()->set_run_id(run_.id);
     reply.mutable_run()->set_start_step(run_.start_step);
     reply.mutable_run()->set_max_steps(run_.max_steps);
-    emit("run_started", std::to_string(run_.max_steps) + " steps at most");
+    if (!continuation_open_) emit("run_started", std::to_string(run_.max_steps) + " steps at most");
+    continuation_open_ = false;
     return std::nullopt;
 }
 
@@ -427,7 +429,18 @@ void Processor::finish_run(const std::string& reason) {
     last_end_step_ = world_->step_count();
     run_.active = false;
     run_.until.clear();
-    emit("run_finished", reason);
+    continuation_open_ = run_.continued && reason == run_.bound_reason;
+    if (!continuation_open_) emit("run_finished", reason);
+}
+
+void Processor::end_run(const std::string& reason) {
+    if (run_.active) {
+        run_.continued = false;
+        finish_run(reason);
+    } else if (continuation_open_) {
+        continuation_open_ = false;
+        emit("run_finished", reason);
+    }
 }
 
 void Processor::emit(const std::string& kind, const std::string& detail, double value) {

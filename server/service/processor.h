@@ -68,6 +68,7 @@ class Processor {
         long start_step = 0, max_steps = 0, done = 0;
         std::vector<StopCondition> until;
         std::string bound_reason;  // why the run ends at max_steps
+        bool continued = false;    // the client will go on with another Run
     };
 
     v1::Reply ok_reply(const v1::Request& request) const;
@@ -82,6 +83,9 @@ class Processor {
     void fill_status(v1::RunStatus* status) const;
     void finish_run(const std::string& reason);
     void after_step();
+    // Ends the current run, or closes a continued one waiting for its next
+    // chunk, with a run_finished event either way.
+    void end_run(const std::string& reason);
     void emit(const std::string& kind, const std::string& detail, double value = 0);
     void journal(const v1::Request& request);
 
@@ -97,6 +101,9 @@ class Processor {
     std::uint64_t last_finished_ = 0;
     std::string last_reason_;
     long last_end_step_ = 0;
+    // A continued run ended by its bound: the next Run is its continuation
+    // (no run_started event). Restore and shutdown close it.
+    bool continuation_open_ = false;
     bool paused_ = false;
     bool shutdown_ = false;
 };

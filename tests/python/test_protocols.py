@@ -42,7 +42,7 @@ class ToyClient:
             self.p_inj = p_inj
         return {"step": self.step, "time": self.time}
 
-    def run(self, steps=None, duration=None, until=None, timeout=None):
+    def run(self, steps=None, duration=None, until=None, timeout=None, continued=False):
         n = int(steps) if steps else int(round(duration / self.dt))
         for _ in range(n):
             self._advance()

@@ -37,6 +37,26 @@ def test_contents_after_shutdown(scene_file, cache_dir, tmp_path):
         assert snap.attrs["step"] == 1000 and len(snap["x"]) == len(snap["id"])
 
 
+def test_a_chunked_controlled_run_is_one_run_in_the_file(scene_file, cache_dir, tmp_path):
+    # run_controlled steps in 20 chunks; the file shows one run, then a
+    # continued chunk closed by Stop, then an ordinary run.
+    from gouge import protocols
+    path = tmp_path / "run.h5"
+    with Server(scene=scene_file, cache=cache_dir, run_file=path) as s, s.client() as c:
+        c.set_load(tau=0.3e-3)
+        res = protocols.run_controlled(c, lambda frame: None, duration=20 * 2.0, every=2.0)
+        assert len(res.series["time"]) == 21
+        c.run(duration=2.0, continued=True)
+        c.stop()
+        c.run(steps=10)
+    with h5py.File(path, "r") as f:
+        kinds = [k.decode() for k in f["events/kind"][:]]
+        details = [d.decode() for d in f["events/detail"][:]]
+    runs = [(k, d) for k, d in zip(kinds, details) if k.startswith("run_")]
+    assert [k for k, _ in runs] == ["run_started", "run_finished"] * 3
+    assert [d for k, d in runs if k == "run_finished"] == ["duration", "stopped", "steps"]
+
+
 def test_sigkill_leaves_a_readable_file(scene_file, cache_dir, tmp_path):
     path = tmp_path / "killed.h5"
     s = Server(scene=scene_file, cache=cache_dir, run_file=path, flush_seconds=0.3)
