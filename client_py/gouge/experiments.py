@@ -15,7 +15,7 @@ import math
 import os
 import time
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
 
@@ -37,7 +37,11 @@ class LoopSettings:
     threshold) [d̄/t0]; failure_hold: minimum hold of the failure step [t0]
     (so that its acceleration is seen to the end); settle_max: longest
     settling at the starting loads before the first step [t0], reached over
-    preload_ramp [t0]; profile_every [steps] and profile_bins for the run
+    preload_ramp [t0]; settle_pressure_over_sigma_n: if set, settling also
+    waits until the top-wall pore pressure stays within this fraction of
+    sigma_n of P_inj over a window (a layer of low permeability is still
+    taking in fluid, or pressurising it by compaction, long after its
+    velocity has settled); profile_every [steps] and profile_bins for the run
     file's depth profiles; record_every [steps] for its series."""
     setup: str = "B"
     step_fraction: float = 0.01
@@ -51,6 +55,7 @@ class LoopSettings:
     event_velocity: float = 5e-4
     failure_hold: float = 0.0
     settle_max: float = 10000.0
+    settle_pressure_over_sigma_n: Optional[float] = None
     preload_ramp: float = 500.0
     profile_every: int = 700
     profile_bins: int = 16
@@ -65,6 +70,7 @@ class LoopSettings:
                 "arrest_velocity_d_per_t0": self.arrest_velocity,
                 "event_velocity_d_per_t0": self.event_velocity,
                 "failure_hold_t0": self.failure_hold, "settle_max_t0": self.settle_max,
+                "settle_pressure_of_sigma_n": self.settle_pressure_over_sigma_n,
                 "preload_ramp_t0": self.preload_ramp,
                 "profile_every_steps": self.profile_every, "profile_bins": self.profile_bins,
                 "record_every_steps": self.record_every}
@@ -127,27 +133,49 @@ def settle(client: Any, settings: LoopSettings) -> dict:
     """Brings the loads to the loop's starting point (setup A: as they are;
     B: tau = 0.2·sigma_n and p_inj = 0.2·sigma_n, ramped over preload_ramp
     [t0]) and runs until the window-mean velocity is below arrest_velocity
-    (at most settle_max [t0]): a freshly prepared layer creeps for a few d̄
-    under its first load, which would otherwise pass for failure at the first
-    step. Returns the settling time [t0], the slip [d̄] and whether it settled."""
+    and, with settle_pressure_over_sigma_n, the top-wall pressure has stayed
+    that close to P_inj over the window (at most settle_max [t0]): a freshly
+    prepared layer creeps for a few d̄ under its first load, which would
+    otherwise pass for failure at the first step, and one of low
+    permeability keeps drawing in fluid or pressurising it as it compacts.
+    Returns the settling time [t0], the slip [d̄], whether it settled, and
+    the top-wall pressure history over the settling (time [t0], P_top [E])
+    with its last excess over P_inj [E], so the drift before the first load
+    step can be shown."""
     q = client.query()
     if settings.setup.upper() == "B":
         client.set_load(tau=0.2 * q.sigma_n, p_inj=0.2 * q.sigma_n, ramp=settings.preload_ramp)
     t0, s0 = q.time, q.slip
-    t, sl = [q.time], [q.slip]
+    t, sl, p_top = [q.time], [q.slip], [_top_pressure(q)]
+    tolerance = (None if settings.settle_pressure_over_sigma_n is None
+                 else settings.settle_pressure_over_sigma_n * q.sigma_n)
+
+    def result(settled: bool) -> dict:
+        return {"settled": settled, "settle_time_t0": q.time - t0, "settle_slip_d": q.slip - s0,
+                "top_pressure_excess_E": p_top[-1] - float(q.p_inj or 0.0),
+                "history": {"time_t0": t, "top_pressure_E": p_top}}
+
     while True:
         client.run(duration=settings.sample_every, timeout=None)
         q = client.query()
         t.append(q.time)
         sl.append(q.slip)
+        p_top.append(_top_pressure(q))
         elapsed = q.time - t0
         if elapsed >= max(settings.window, settings.preload_ramp) + settings.window:
             ta, sa = np.asarray(t), np.asarray(sl)
             v = protocols.window_mean_velocity(ta, np.zeros_like(ta), sa, ta[-1] - settings.window, ta[-1])
-            if abs(v) < settings.arrest_velocity:
-                return {"settled": True, "settle_time_t0": elapsed, "settle_slip_d": q.slip - s0}
+            in_window = ta >= ta[-1] - settings.window
+            drift = float(np.max(np.abs(np.asarray(p_top)[in_window] - float(q.p_inj or 0.0))))
+            if abs(v) < settings.arrest_velocity and (tolerance is None or drift <= tolerance):
+                return result(True)
         if elapsed >= settings.settle_max:
-            return {"settled": False, "settle_time_t0": elapsed, "settle_slip_d": q.slip - s0}
+            return result(False)
+
+
+def _top_pressure(q: Any) -> float:
+    """Top-wall pore pressure [E]; 0 for a dry layer."""
+    return float(field(q, "top_pressure") or 0.0)
 
 
 def run_loop(client: Any, settings: LoopSettings) -> protocols.HysteresisResult:

@@ -6,6 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from gouge import Server, experiments, protocols
@@ -39,6 +40,32 @@ def test_setup_b_loop_fails_and_arrests_with_branches(wet_client):
     results = experiments.analyse(res, SETTINGS, wet_client.info())
     json.dumps(results)  # JSON-serialisable as written to results.json
     assert results["failure"]["failed"]
+
+
+def test_settling_waits_for_the_top_pressure_of_a_tight_layer(cache_dir, tmp_path):
+    # k_c = 1e-8 d̄²: the diffusion time 4h²/(π²D) of this 12 d̄ layer is
+    # ~2000 t0 and it compacts under its first load, pressurising its fluid
+    # (P_top above P_inj at first), then creeps, dilates and draws P_top
+    # down by up to 0.03 sigma_n. Settling by velocity alone ends early; with
+    # the pressure criterion it ends only when P_top has stayed within the
+    # tolerance over the last window, and not at all when that is impossible.
+    import dataclasses
+    scene = dict(experiments.QUICK_WET_SCENE, fluid={"k_c": 1e-8})
+    outcomes = {}
+    for tol in (None, 0.05, 1e-6):
+        settings = dataclasses.replace(SETTINGS, settle_max=8000.0, settle_pressure_over_sigma_n=tol)
+        with Server(scene=scene, cache=cache_dir) as s, s.client(timeout=30) as c:
+            sigma_n = c.query().sigma_n
+            outcomes[tol] = experiments.settle(c, settings)
+    by_velocity, waited, impossible = outcomes[None], outcomes[0.05], outcomes[1e-6]
+    assert by_velocity["settled"] and waited["settled"] and not impossible["settled"]
+    assert by_velocity["settle_time_t0"] < waited["settle_time_t0"] < impossible["settle_time_t0"]
+    assert impossible["settle_time_t0"] >= 8000.0
+    t = np.asarray(waited["history"]["time_t0"])
+    excess = np.asarray(waited["history"]["top_pressure_E"]) - 0.2 * sigma_n
+    assert np.all(np.abs(excess[t >= t[-1] - SETTINGS.window]) <= 0.05 * sigma_n)
+    assert waited["top_pressure_excess_E"] == pytest.approx(excess[-1])
+    json.dumps(waited)
 
 
 def test_shut_in_reports(wet_client):

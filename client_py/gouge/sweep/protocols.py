@@ -207,7 +207,10 @@ def loop_scalars(results: dict) -> Dict[str, Any]:
     transient = [t for t in results.get("transients", []) if t.get("label", "").startswith("failure")]
     scalars["failure_transient_lambda_t0"] = (finite_or_none(transient[0]["lambda_t0"])
                                               if transient and transient[0].get("resolved") else None)
-    scalars["settle_slip_d"] = finite_or_none(results["settling"]["settle_slip_d"])
+    settling = results["settling"]
+    scalars["settle_slip_d"] = finite_or_none(settling["settle_slip_d"])
+    scalars["settle_time_t0"] = finite_or_none(settling.get("settle_time_t0"))
+    scalars["settle_top_pressure_excess_E"] = finite_or_none(settling.get("top_pressure_excess_E"))
     scalars.update(_state_along_loop(results["steps"]))
     return scalars
 
