@@ -119,6 +119,25 @@ def cmd_accuracy(args):
     print(accuracy.format_table(table))
 
 
+@command("delay-study", "the wet failure delay against diffusion time / momentum time, from finished "
+                        "loop sweeps (tables, events and a figure)",
+         [arg("wet", nargs="+", help="wet setup-B sweep folders (any k_c; grouped by k_c)"),
+          arg("--dry", help="a dry setup-A sweep folder: its delay is drawn as the acceleration time"),
+          arg("--out", required=True, help="folder for delay_cases.csv, delay_events.csv, "
+                                           "delay_summary.csv, delay_vs_ratio.png")], server=False)
+def cmd_delay_study(args):
+    from pathlib import Path
+
+    from gouge import delay_study
+
+    try:
+        print(delay_study.run([Path(w) for w in args.wet], Path(args.dry) if args.dry else None,
+                              Path(args.out)))
+    except ValueError as e:
+        print(f"gouge delay-study: {e}", file=sys.stderr)
+        return 2
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="python -m gouge",

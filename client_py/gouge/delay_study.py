@@ -1,0 +1,232 @@
+"""The wet failure delay against the ratio of diffusion to momentum time,
+from finished loop sweeps (``python -m gouge delay-study``).
+
+For each case of each wet sweep folder (setup-B loops, any k_c):
+
+* the failure delay after the critical step [t0] and the arrested slip
+  events inside it (results.json, ``failure``);
+* the momentum time ζ_v [t0] of the failure step's transient (the fit of
+  v(t) = V_ss + B1·exp(−t/ζ_v); left out where it did not resolve);
+* the pore-pressure diffusion time 4h²/(π²D) [t0] at the start of the failure
+  step, from the run file's series (it follows the porosity through the
+  Carman–Kozeny permeability);
+* the top-wall pressure drift before the first load step: P_top − P_inj [E]
+  at the end of the settling.
+
+Cases are grouped by k_c; each group gives n, mean and standard error. The
+dry sweep's delay (setup A: the acceleration time of a layer with no fluid)
+is drawn beside as a band. Units nondimensional: t0, d̄, E.
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Sequence
+
+import numpy as np
+
+CASE_COLUMNS = ("sweep", "case_id", "k_c_d2", "seed", "failure_delay_t0", "events_in_delay",
+                "slip_events_before_failure", "dilation_before_failure_d", "zeta_v_t0",
+                "diffusion_time_t0", "diffusion_over_momentum", "settle_time_t0",
+                "settle_top_pressure_excess_E")
+EVENT_COLUMNS = ("sweep", "case_id", "k_c_d2", "seed", "onset_t0", "in_delay", "duration_t0",
+                 "slip_d", "peak_velocity_d_per_t0", "dilation_d", "top_pressure_drop_E")
+SUMMARY_QUANTITIES = ("failure_delay_t0", "events_in_delay", "slip_events_before_failure",
+                      "dilation_before_failure_d", "zeta_v_t0", "diffusion_time_t0",
+                      "diffusion_over_momentum", "settle_top_pressure_excess_E")
+
+
+def _number(x: Any) -> float:
+    return float(x) if isinstance(x, (int, float)) and not isinstance(x, bool) else math.nan
+
+
+def _failure_transient(results: dict) -> dict:
+    for t in results.get("transients", []):
+        if t.get("label", "").startswith("failure") and t.get("resolved"):
+            return t
+    return {}
+
+
+def _series_at(run_file: Path, name: str, t: float) -> float:
+    """The run file's series `name` at the first sample at or after t [t0]."""
+    import h5py
+
+    if not run_file.exists() or not math.isfinite(t):
+        return math.nan
+    with h5py.File(run_file, "r") as f:
+        if f"series/{name}" not in f:
+            return math.nan
+        time = f["series/time"][:]
+        i = int(np.searchsorted(time, t))
+        return float(f[f"series/{name}"][min(i, len(time) - 1)]) if len(time) else math.nan
+
+
+def _run_files(case: Path) -> List[Path]:
+    """The case's run files, last attempt first (a resumed case writes one per
+    attempt; the later one holds the failure)."""
+    return sorted(case.glob("run*.h5"), key=lambda p: (p.name != "run.h5", p.name), reverse=True)
+
+
+def case_rows(sweep_dir: Path) -> tuple[List[dict], List[dict]]:
+    """One row per finished case, and one per slip event before failure."""
+    rows, events = [], []
+    name = sweep_dir.name
+    for case in sorted((sweep_dir / "cases").iterdir()):
+        path = case / "results.json"
+        if not path.exists():
+            continue
+        results = json.loads(path.read_text())
+        scene = json.loads((case / "scene.json").read_text())
+        k_c = _number((scene.get("fluid") or {}).get("k_c"))
+        fail = results.get("failure", {})
+        onset_step = _number(fail.get("failure_step_start_t0"))
+        t_diff = math.nan
+        for run_file in _run_files(case):
+            t_diff = _series_at(run_file, "diffusion_time", onset_step)
+            if math.isfinite(t_diff):
+                break
+        zeta = _number(_failure_transient(results).get("zeta_v_t0"))
+        settling = results.get("settling", {})
+        row = {"sweep": name, "case_id": results.get("case_id", case.name), "k_c_d2": k_c,
+               "seed": results.get("seed"),
+               "failure_delay_t0": _number(fail.get("failure_delay_t0")),
+               "events_in_delay": _number(fail.get("events_in_delay")),
+               "slip_events_before_failure": float(len(fail.get("slip_events_before_failure", []))),
+               "dilation_before_failure_d": _number(fail.get("dilation_before_failure_from_loop_start_d")),
+               "zeta_v_t0": zeta, "diffusion_time_t0": t_diff,
+               "diffusion_over_momentum": t_diff / zeta if zeta > 0 else math.nan,
+               "settle_time_t0": _number(settling.get("settle_time_t0")),
+               "settle_top_pressure_excess_E": _number(settling.get("top_pressure_excess_E"))}
+        rows.append(row)
+        for e in fail.get("slip_events_before_failure", []):
+            onset = _number(e.get("onset_t0"))
+            events.append({"sweep": name, "case_id": row["case_id"], "k_c_d2": k_c, "seed": row["seed"],
+                           "onset_t0": onset, "in_delay": float(onset >= onset_step),
+                           **{k: _number(e.get(k)) for k in EVENT_COLUMNS[6:]}})
+    return rows, events
+
+
+def mean_se(values: Sequence[float]) -> tuple[int, float, float]:
+    """(n, mean, standard error) of the finite values; se NaN below 2."""
+    x = np.asarray([v for v in values if math.isfinite(v)], float)
+    if len(x) == 0:
+        return 0, math.nan, math.nan
+    return len(x), float(x.mean()), float(x.std(ddof=1) / math.sqrt(len(x))) if len(x) > 1 else math.nan
+
+
+def summarise(rows: List[dict]) -> List[dict]:
+    """Per k_c: n, mean and standard error of each quantity."""
+    out = []
+    for k_c in sorted({r["k_c_d2"] for r in rows}, reverse=True):
+        group = [r for r in rows if r["k_c_d2"] == k_c]
+        entry: Dict[str, Any] = {"k_c_d2": k_c, "cases": len(group)}
+        for q in SUMMARY_QUANTITIES:
+            n, m, se = mean_se([r[q] for r in group])
+            entry[q] = {"n": n, "mean": m, "se": se}
+        out.append(entry)
+    return out
+
+
+def _write_csv(path: Path, rows: List[dict], columns: Sequence[str]) -> None:
+    with path.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(columns))
+        w.writeheader()
+        for r in rows:
+            w.writerow({c: r.get(c) for c in columns})
+
+
+def _summary_rows(summary: List[dict]) -> List[dict]:
+    flat = []
+    for s in summary:
+        for q in SUMMARY_QUANTITIES:
+            flat.append({"k_c_d2": s["k_c_d2"], "quantity": q, **s[q]})
+    return flat
+
+
+def figure(summary: List[dict], rows: List[dict], dry: Optional[tuple[int, float, float]], path: Path) -> None:
+    """Delay against t_diff/ζ_v: each case (small points), each k_c's mean
+    with standard errors both ways, and the dry acceleration time as a band."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.4), dpi=100)
+    x = np.array([r["diffusion_over_momentum"] for r in rows])
+    y = np.array([r["failure_delay_t0"] for r in rows])
+    ok = np.isfinite(x) & np.isfinite(y)
+    ax.plot(x[ok], y[ok], ".", color="0.6", ms=5, label="one packing")
+    for s in summary:
+        r, d = s["diffusion_over_momentum"], s["failure_delay_t0"]
+        if not (math.isfinite(r["mean"]) and math.isfinite(d["mean"])):
+            continue
+        ax.errorbar(r["mean"], d["mean"], xerr=r["se"] if math.isfinite(r["se"]) else None,
+                    yerr=d["se"] if math.isfinite(d["se"]) else None, fmt="o", capsize=3,
+                    label=f"k_c = {s['k_c_d2']:.0e} d̄² (n = {d['n']})")
+    if dry is not None and dry[0] > 0:
+        n, m, se = dry
+        ax.axhspan(m - se, m + se, color="tab:red", alpha=0.2, lw=0)
+        ax.axhline(m, color="tab:red", lw=1, label=f"dry acceleration time (n = {n})")
+    ax.set_xscale("log")
+    ax.set_xlabel("diffusion time / momentum time ζ_v [-]")
+    ax.set_ylabel("failure delay after the critical step [t0]")
+    ax.set_title("mean ± standard error over packings", fontsize=8)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def _significant(x: float, digits: int) -> str:
+    """x to `digits` significant digits, without an exponent (1000, not 1e+03)."""
+    return np.format_float_positional(x, precision=digits, unique=False, fractional=False, trim="-")
+
+
+def format_table(summary: List[dict], dry: Optional[tuple[int, float, float]]) -> str:
+    """Markdown table: one row per k_c."""
+    def cell(q: dict, digits: int = 3) -> str:
+        if q["n"] == 0:
+            return "–"
+        se = f" ± {_significant(q['se'], 2)}" if math.isfinite(q["se"]) else ""
+        return f"{_significant(q['mean'], digits)}{se} ({q['n']})"
+
+    lines = ["| k_c [d̄²] | t_diff [t0] | ζ_v [t0] | t_diff/ζ_v | delay [t0] | arrested events in the delay "
+             "| slip events before failure | dilation before failure [d̄] | P_top − P_inj after settling [E] |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for s in summary:
+        lines.append(f"| {s['k_c_d2']:.0e} | {cell(s['diffusion_time_t0'])} | {cell(s['zeta_v_t0'])} "
+                     f"| {cell(s['diffusion_over_momentum'], 2)} | {cell(s['failure_delay_t0'])} "
+                     f"| {cell(s['events_in_delay'], 2)} | {cell(s['slip_events_before_failure'], 2)} "
+                     f"| {cell(s['dilation_before_failure_d'], 2)} | {cell(s['settle_top_pressure_excess_E'], 2)} |")
+    if dry is not None and dry[0] > 0:
+        lines.append(f"\ndry acceleration time (setup A): {_significant(dry[1], 3)} ± "
+                     f"{_significant(dry[2], 2)} t0 ({dry[0]})")
+    return "\n".join(lines)
+
+
+def run(wet: Sequence[Path], dry: Optional[Path], out: Path) -> str:
+    """Writes delay_cases.csv, delay_events.csv, delay_summary.csv and
+    delay_vs_ratio.png into `out`; returns the markdown table."""
+    for folder in [*wet, *([dry] if dry else [])]:
+        if not (folder / "sweep.json").exists():
+            raise ValueError(f"{folder} is not a sweep folder (no sweep.json)")
+    rows, events = [], []
+    for folder in wet:
+        r, e = case_rows(folder)
+        rows += r
+        events += e
+    if not rows:
+        raise ValueError("no finished case in the wet sweep folders")
+    dry_stats = None
+    if dry is not None:
+        dry_rows, _ = case_rows(dry)
+        dry_stats = mean_se([r["failure_delay_t0"] for r in dry_rows])
+    summary = summarise(rows)
+    out.mkdir(parents=True, exist_ok=True)
+    _write_csv(out / "delay_cases.csv", rows, CASE_COLUMNS)
+    _write_csv(out / "delay_events.csv", events, EVENT_COLUMNS)
+    _write_csv(out / "delay_summary.csv", _summary_rows(summary), ("k_c_d2", "quantity", "n", "mean", "se"))
+    figure(summary, rows, dry_stats, out / "delay_vs_ratio.png")
+    return format_table(summary, dry_stats)

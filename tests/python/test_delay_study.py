@@ -1,0 +1,80 @@
+"""The delay study's arithmetic on hand-made sweep folders whose answers are
+known: grouping by k_c, the diffusion time read from the run file at the
+failure step's start, the ratio to ζ_v, means and standard errors."""
+import csv
+import json
+import math
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+import pytest
+
+from gouge import delay_study
+
+
+def _case(folder, name, k_c, seed, delay, zeta, t_start, t_diff_at_start, events=()):
+    case = folder / "cases" / name
+    case.mkdir(parents=True)
+    (case / "scene.json").write_text(json.dumps({"fluid": {"k_c": k_c}} if k_c else {}))
+    results = {"case_id": name, "seed": seed,
+               "failure": {"failure_delay_t0": delay, "events_in_delay": len(events),
+                           "failure_step_start_t0": t_start,
+                           "dilation_before_failure_from_loop_start_d": 0.1,
+                           "slip_events_before_failure": [
+                               {"onset_t0": t_start + 10.0 * (i + 1), "duration_t0": 50.0, "slip_d": 0.2,
+                                "peak_velocity_d_per_t0": 6e-4, "dilation_d": 0.01,
+                                "top_pressure_drop_E": 2e-5} for i, _ in enumerate(events)]},
+               "transients": [{"label": "failure (branch 2)", "resolved": True, "zeta_v_t0": zeta}],
+               "settling": {"settle_time_t0": 3000.0, "top_pressure_excess_E": 1e-6}}
+    (case / "results.json").write_text(json.dumps(results))
+    if k_c:
+        with h5py.File(case / "run.h5", "w") as f:
+            time = np.arange(0.0, 2 * t_start, 50.0)
+            f["series/time"] = time
+            # The diffusion time steps at t_start: the sample at or after it is read.
+            f["series/diffusion_time"] = np.where(time >= t_start, t_diff_at_start, -1.0)
+
+
+def _sweep(folder):
+    folder.mkdir()
+    (folder / "sweep.json").write_text("{}")
+    return folder
+
+
+def test_groups_by_permeability_with_standard_errors(tmp_path):
+    wet = _sweep(tmp_path / "wet")
+    _case(wet, "a", 1e-6, 1, 2000.0, 10000.0, 5000.0, 100.0, events=[1])
+    _case(wet, "b", 1e-6, 2, 3000.0, 10000.0, 6000.0, 100.0)
+    _case(wet, "c", 1e-8, 1, 5000.0, 8000.0, 7000.0, 8000.0, events=[1, 2])
+    _case(wet, "d", 1e-8, 2, 7000.0, 8000.0, 9000.0, 8000.0)
+    dry = _sweep(tmp_path / "dry")
+    _case(dry, "e", None, 1, 900.0, 5000.0, 1000.0, 0.0)
+    _case(dry, "f", None, 2, 1100.0, 5000.0, 1000.0, 0.0)
+    table = delay_study.run([wet], dry, tmp_path / "out")
+    rows = {r["k_c_d2"]: r for r in csv.DictReader(open(tmp_path / "out" / "delay_summary.csv"))
+            if r["quantity"] == "failure_delay_t0"}
+    # mean of (2000, 3000) = 2500, se = std/√2 = 707.1/1.414 = 500
+    assert float(rows["1e-06"]["mean"]) == pytest.approx(2500.0)
+    assert float(rows["1e-06"]["se"]) == pytest.approx(500.0)
+    assert float(rows["1e-08"]["mean"]) == pytest.approx(6000.0)
+    ratios = {(r["k_c_d2"], r["seed"]): float(r["diffusion_over_momentum"])
+              for r in csv.DictReader(open(tmp_path / "out" / "delay_cases.csv"))}
+    assert ratios[("1e-06", "1")] == pytest.approx(0.01) and ratios[("1e-08", "2")] == pytest.approx(1.0)
+    events = list(csv.DictReader(open(tmp_path / "out" / "delay_events.csv")))
+    assert len(events) == 3 and all(e["in_delay"] == "1.0" for e in events)
+    assert "dry acceleration time (setup A): 1000 ± 100 t0 (2)" in table
+    assert (tmp_path / "out" / "delay_vs_ratio.png").stat().st_size > 10000
+
+
+def test_mean_se_leaves_out_what_is_not_finite():
+    n, m, se = delay_study.mean_se([1.0, math.nan, 3.0])
+    assert (n, m) == (2, 2.0) and se == pytest.approx(1.0)
+    assert math.isnan(delay_study.mean_se([5.0])[2])
+
+
+def test_command_refuses_a_folder_that_is_not_a_sweep(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "gouge", "delay-study", str(tmp_path), "--out",
+                        str(tmp_path / "out")], capture_output=True, text=True)
+    assert r.returncode == 2 and "is not a sweep folder" in r.stderr and "Traceback" not in r.stderr
