@@ -28,6 +28,7 @@ case of it is resumable.
 """
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 from typing import Any, Dict, List, Optional
@@ -182,10 +183,7 @@ def _decide(s: InjectionControlSettings, q: Any, shut: bool, background: float, 
     return None, False
 
 
-def injection_control(client: Any, settings: Optional[InjectionControlSettings] = None,
-                      **changes: Any) -> InjectionControlResult:
-    """Runs the closed-loop injection experiment on ``client`` (settings: an
-    InjectionControlSettings, or its fields as keywords)."""
+def _checked(settings: Optional[InjectionControlSettings], changes: dict) -> InjectionControlSettings:
     s = dataclasses.replace(settings or InjectionControlSettings(), **changes)
     if s.controller not in CONTROLLERS:
         raise ValueError(f"controller = {s.controller!r}: allowed {', '.join(CONTROLLERS)}")
@@ -193,54 +191,142 @@ def injection_control(client: Any, settings: Optional[InjectionControlSettings] 
             and s.step_over_sigma_n > 0):
         raise ValueError("need sample_every > 0, red_velocity > amber_velocity ≥ 0, reaction_time ≥ 0, "
                          "step_over_sigma_n > 0")
-    sigma_n = float(client.query().sigma_n)
-    background, step = s.background_over_sigma_n * sigma_n, s.step_over_sigma_n * sigma_n
-    p_cap = s.max_p_inj_over_sigma_n * sigma_n
-    run = _Run(s)
-    t_begin = float(client.query().time)
-    settled = _settle(client, s, sigma_n, run)
-    settle_time = float(client.query().time) - t_begin
-    client.set_load(p_inj=min(p_cap, background + step))  # the plan's first step
-    q = client.query()
-    t_step = q.time
-    trigger = action = math.nan
-    trigger_p = p_top = math.nan
-    shut = False
-    pending: Optional[tuple] = None  # (time it takes effect [t0], loads [E])
-    actions: List[dict] = []
-    while True:
+    return s
+
+
+class _Experiment:
+    """One closed-loop injection run, sample by sample: ``advance`` runs to
+    the next sample, ``act`` applies a controller's settings to it and says
+    whether the run is over. Between the two, the state (server and this
+    object) is where a family of controllers can branch."""
+
+    def __init__(self, client: Any, s: InjectionControlSettings):
+        self.client = client
+        self.sigma_n = float(client.query().sigma_n)
+        self.background = s.background_over_sigma_n * self.sigma_n
+        self.step = s.step_over_sigma_n * self.sigma_n
+        self.p_cap = s.max_p_inj_over_sigma_n * self.sigma_n
+        self.run = _Run(s)
+        t_begin = float(client.query().time)
+        self.settled = _settle(client, s, self.sigma_n, self.run)
+        self.settle_time = float(client.query().time) - t_begin
+        client.set_load(p_inj=min(self.p_cap, self.background + self.step))  # the plan's first step
+        self.q = client.query()
+        self.t_step = self.q.time
+        self.trigger = self.action = math.nan
+        self.trigger_p = self.p_top = math.nan
+        self.shut = False
+        self.pending: Optional[tuple] = None  # (time it takes effect [t0], loads [E])
+        self.actions: List[dict] = []
+
+    def advance(self, s: InjectionControlSettings) -> None:
+        q, pending = self.q, self.pending
         chunk = s.sample_every if pending is None else max(min(s.sample_every, pending[0] - q.time), 1e-6)
-        client.run(duration=chunk)
-        q = client.query()
-        run.add(q)
+        self.client.run(duration=chunk)
+        self.q = self.client.query()
+        self.run.add(self.q)
+
+    def act(self, s: InjectionControlSettings) -> bool:
+        """The controller `s` on the sample just taken; True when the run is over."""
+        client, q = self.client, self.q
         t = q.time
-        if math.isnan(trigger) and q.velocity >= s.red_velocity:
-            trigger, trigger_p, p_top = t, q.p_inj, q.top_pressure
-        loads, held = _decide(s, q, shut, background, step)
-        if loads is not None and pending is None:
-            pending = (t + s.reaction_time, loads)
-            shut = shut or s.controller == "traffic_light"
-        if pending is not None and t + 1e-9 >= pending[0]:  # due now (or no reaction time)
-            client.set_load(**pending[1])
-            actions.append({"time_t0": t, "loads_E": pending[1]})
-            action = t if math.isnan(action) else action
-            pending = None
-            q = client.query()
-        if pending is None and not held and t - t_step + 1e-9 >= s.hold and q.p_inj + step <= p_cap + 1e-15:
-            client.set_load(p_inj=q.p_inj + step)
-            t_step = t
-        if math.isfinite(trigger):
-            ref = action if math.isfinite(action) else trigger
-            arrest = run.arrest_time(ref)
-            failure = run.failure_time(trigger)
-            if (t >= trigger + s.observe_after
-                    or (s.controller == "traffic_light" and pending is None and math.isfinite(arrest)
+        if math.isnan(self.trigger) and q.velocity >= s.red_velocity:
+            self.trigger, self.trigger_p, self.p_top = t, q.p_inj, q.top_pressure
+        loads, held = _decide(s, q, self.shut, self.background, self.step)
+        if loads is not None and self.pending is None:
+            self.pending = (t + s.reaction_time, loads)
+            self.shut = self.shut or s.controller == "traffic_light"
+        if self.pending is not None and t + 1e-9 >= self.pending[0]:  # due now (or no reaction time)
+            client.set_load(**self.pending[1])
+            self.actions.append({"time_t0": t, "loads_E": self.pending[1]})
+            self.action = t if math.isnan(self.action) else self.action
+            self.pending = None
+            q = self.q = client.query()
+        if (self.pending is None and not held and t - self.t_step + 1e-9 >= s.hold
+                and q.p_inj + self.step <= self.p_cap + 1e-15):
+            client.set_load(p_inj=q.p_inj + self.step)
+            self.t_step = t
+        if math.isfinite(self.trigger):
+            ref = self.action if math.isfinite(self.action) else self.trigger
+            arrest = self.run.arrest_time(ref)
+            failure = self.run.failure_time(self.trigger)
+            return (t >= self.trigger + s.observe_after
+                    or (s.controller == "traffic_light" and self.pending is None and math.isfinite(arrest)
                         and t >= arrest + s.arrest_window)
-                    or (math.isfinite(failure) and t >= failure + s.failure_window)):
-                break
-        elif q.p_inj + step > p_cap + 1e-15 and t - t_step >= s.hold + s.observe_after:
-            break  # the plan ran out and the layer never crept
-    return _outcome(s, run, settled, settle_time, trigger, trigger_p, p_top, action, actions)
+                    or (math.isfinite(failure) and t >= failure + s.failure_window))
+        # the plan ran out and the layer never crept
+        return q.p_inj + self.step > self.p_cap + 1e-15 and t - self.t_step >= s.hold + s.observe_after
+
+    def outcome(self, s: InjectionControlSettings) -> InjectionControlResult:
+        return _outcome(s, self.run, self.settled, self.settle_time, self.trigger, self.trigger_p,
+                        self.p_top, self.action, self.actions)
+
+
+def injection_control(client: Any, settings: Optional[InjectionControlSettings] = None,
+                      **changes: Any) -> InjectionControlResult:
+    """Runs the closed-loop injection experiment on ``client`` (settings: an
+    InjectionControlSettings, or its fields as keywords)."""
+    s = _checked(settings, changes)
+    experiment = _Experiment(client, s)
+    while True:
+        experiment.advance(s)
+        if experiment.act(s):
+            return experiment.outcome(s)
+
+
+#: What may differ between the members of a family: the controller and its
+#: thresholds. Everything else (loads, plan, windows) is the shared run's.
+VARIANT_FIELDS = ("controller", "amber_velocity", "red_velocity", "reaction_time", "drop_over_sigma_n")
+
+
+def _first_difference_velocity(s: InjectionControlSettings) -> float:
+    """The lowest V [d̄/t0] at which controller `s` does anything a run
+    without action would not: the traffic light holds the plan at amber;
+    every controller (and the trigger time of "none") starts at red."""
+    return min(s.amber_velocity, s.red_velocity) if s.controller == "traffic_light" else s.red_velocity
+
+
+def injection_control_family(client: Any, settings: InjectionControlSettings, variants: List[dict],
+                             branch_checkpoint: str = "branch.state") -> dict:
+    """Several controllers on one packing, sharing the run up to the branch
+    point: the first sample at which any of them would act differently from
+    the others (V reaching the lowest amber or red velocity among them). The
+    server state there is checkpointed to ``branch_checkpoint`` (in its data
+    directory) and each variant restores it and goes on alone, so each
+    result is the one a run of that controller alone would give — bit for
+    bit, since the checkpoint is exact — for the price of one shared run.
+    ``variants``: dicts of VARIANT_FIELDS. Returns {"branch_time_t0",
+    "branch_state_hash", "variants": [{"settings", "result"}]}."""
+    if not variants:
+        raise ValueError("variants: allowed a non-empty list of controller settings")
+    members = []
+    for v in variants:
+        extra = sorted(set(v) - set(VARIANT_FIELDS))
+        if extra:
+            raise ValueError(f"variant {v}: {', '.join(extra)} cannot differ between variants "
+                             f"(allowed: {', '.join(VARIANT_FIELDS)})")
+        members.append(_checked(settings, dict(v)))
+    shared = members[0]
+    branch_velocity = min(_first_difference_velocity(m) for m in members)
+    experiment = _Experiment(client, shared)
+    while True:
+        experiment.advance(shared)
+        if experiment.q.velocity >= branch_velocity:
+            break
+        if experiment.act(shared):  # the plan ran out before any controller had to act
+            return {"branch_time_t0": None, "branch_state_hash": None,
+                    "variants": [{"settings": dataclasses.asdict(m), "result": experiment.outcome(m)}
+                                 for m in members]}
+    branch_hash = client.checkpoint(branch_checkpoint)
+    at_branch = copy.deepcopy({k: v for k, v in vars(experiment).items() if k != "client"})
+    out = []
+    for m in members:
+        client.restore(branch_checkpoint)
+        vars(experiment).update(copy.deepcopy(at_branch))
+        while not experiment.act(m):
+            experiment.advance(m)
+        out.append({"settings": dataclasses.asdict(m), "result": experiment.outcome(m)})
+    return {"branch_time_t0": float(at_branch["q"].time), "branch_state_hash": branch_hash, "variants": out}
 
 
 def _outcome(s, run, settled, settle_time, trigger, trigger_p, p_top, action, actions) -> InjectionControlResult:

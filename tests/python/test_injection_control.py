@@ -52,3 +52,45 @@ def test_settings_are_checked(wet):
         injection_control(wet, controller="stoplight")
     with pytest.raises(ValueError, match="red_velocity > amber_velocity"):
         injection_control(wet, red_velocity=1e-5, amber_velocity=1e-4)
+
+
+def test_a_family_gives_each_controller_the_run_it_would_have_alone(cache_dir, tmp_path):
+    # The shared run is checkpointed where the first controller would act;
+    # each variant restores it. Each variant's samples must equal, bit for
+    # bit, those of that controller run alone on a fresh server.
+    from gouge.injection_control import InjectionControlSettings, injection_control_family
+    settings = InjectionControlSettings(**QUICK)
+    variants = [{"controller": "none"}, {"controller": "traffic_light", "reaction_time": 100.0},
+                {"controller": "ceiling", "drop_over_sigma_n": 0.02}]
+    with Server(scene=experiments.QUICK_WET_SCENE, cache=cache_dir, run_file=tmp_path / "family.h5") as s, \
+            s.client() as c:
+        family = injection_control_family(c, settings, variants)
+    assert family["branch_time_t0"] > 0 and len(family["variants"]) == 3
+    for variant, member in zip(variants, family["variants"]):
+        with Server(scene=experiments.QUICK_WET_SCENE, cache=cache_dir) as s, s.client() as c:
+            alone = injection_control(c, settings, **variant)
+        got = member["result"]
+        assert got.controller == variant["controller"]
+        for key in alone.series:
+            assert np.array_equal(got.series[key], alone.series[key]), (variant, key)
+        assert got.actions == alone.actions and got.scalars() == alone.scalars()
+    # The branch point comes before any variant's trigger.
+    assert all(m["result"].trigger_time >= family["branch_time_t0"] for m in family["variants"])
+
+
+def test_a_family_refuses_variants_that_differ_in_the_shared_run(wet):
+    from gouge.injection_control import InjectionControlSettings, injection_control_family
+    with pytest.raises(ValueError, match="hold cannot differ between variants"):
+        injection_control_family(wet, InjectionControlSettings(**QUICK), [{"controller": "none", "hold": 10.0}])
+
+
+def test_the_family_protocol_of_a_sweep_case_reports_each_variant(cache_dir, tmp_path):
+    from gouge.sweep.protocols import ProtocolSpec, run_protocol
+    variants = [{"controller": "none"}, {"controller": "traffic_light", "red_velocity": 1e-3}]
+    spec = ProtocolSpec(name="injection_control_family", settings=dict(QUICK, variants=variants))
+    with Server(scene=experiments.QUICK_WET_SCENE, cache=cache_dir, run_file=tmp_path / "run.h5") as s, \
+            s.client() as c:
+        out = run_protocol(c, spec, log=lambda line: None)
+    assert [m["label"] for m in out["variants"]] == ["none", "traffic_light,red_velocity=0.001"]
+    assert out["scalars"]["none:triggered"] == 1.0 and out["scalars"]["branch_time_t0"] > 0
+    assert out["scalars"]["traffic_light,red_velocity=0.001:actions"] == 1

@@ -67,6 +67,23 @@ def test_loop_protocol_needs_a_setup_and_known_settings():
     assert parse_spec(dict(GOOD, protocol={"name": "loop", "settings": {"setup": "B"}})).protocol.name == "loop"
 
 
+def test_a_controller_family_names_what_its_variants_may_change():
+    def family(**settings):
+        return dict(GOOD, protocol={"name": "injection_control_family", "settings": settings})
+    with pytest.raises(SpecError, match="protocol.settings.variants.*non-empty list"):
+        parse_spec(family())
+    with pytest.raises(SpecError, match=r"protocol.settings.variants\[1\].hold.*the rest is shared"):
+        parse_spec(family(variants=[{"controller": "none"}, {"hold": 10}]))
+    with pytest.raises(SpecError, match="protocol.settings.controller.*one of none, traffic_light, ceiling"):
+        parse_spec(family(variants=[{"controller": "stoplight"}]))
+    with pytest.raises(SpecError, match="differ from each other"):
+        parse_spec(family(variants=[{"controller": "none"}, {"controller": "none"}]))
+    with pytest.raises(SpecError, match="protocol.settings.holdd.*unknown setting"):
+        parse_spec(family(variants=[{"controller": "none"}], holdd=1))
+    spec = parse_spec(family(variants=[{"controller": "none"}, {"red_velocity": 1e-3}], hold=100))
+    assert spec.protocol.name == "injection_control_family"
+
+
 def test_function_protocol_must_name_an_importable_function():
     with pytest.raises(SpecError, match="protocol.function.*cannot be imported"):
         parse_spec(dict(GOOD, protocol={"name": "function", "function": "no_such_module:f"}))

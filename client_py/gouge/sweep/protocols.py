@@ -4,7 +4,9 @@ Built in: ``loop`` (hysteresis loop, setup A or B: gouge.experiments),
 ``steady_shear`` (steady sliding at a list of tau/sigma_n'), ``shut_in``
 (raise P_inj until a trigger, shut in, watch for arrest: gouge.protocols),
 ``injection_control`` (an injection plan under a traffic light or a
-slip-rate ceiling, or none: gouge.injection_control), and ``function`` ("module:function" called as f(client, **settings)).
+slip-rate ceiling, or none: gouge.injection_control),
+``injection_control_family`` (several of those controllers branching from
+one shared run where the first of them acts), and ``function`` ("module:function" called as f(client, **settings)).
 
 A protocol is a plain function of a live client and returns a dict whose
 ``scalars`` (numbers, units in the keys) become the columns of cases.csv;
@@ -25,7 +27,8 @@ import numpy as np
 from gouge import experiments
 from gouge import protocols as gp
 from gouge.analysis import finite_or_none
-from gouge.injection_control import CONTROLLERS, InjectionControlSettings, injection_control
+from gouge.injection_control import (CONTROLLERS, VARIANT_FIELDS, InjectionControlSettings, injection_control,
+                                     injection_control_family)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -75,12 +78,41 @@ class ShutInSettings:
 
 _SETTINGS = {"loop": experiments.LoopSettings, "steady_shear": SteadyShearSettings,
              "shut_in": ShutInSettings, "injection_control": InjectionControlSettings}
-NAMES = (*_SETTINGS, "function")
+NAMES = (*_SETTINGS, "injection_control_family", "function")
+
+
+def _check_family(settings: dict, error: Callable) -> None:
+    """injection_control's settings for the shared run, and ``variants``: a
+    list of the controller settings (VARIANT_FIELDS) that branch from it."""
+    variants = settings.get("variants")
+    allowed = "a non-empty list of controller settings with keys among " + ", ".join(VARIANT_FIELDS)
+    if not isinstance(variants, list) or not variants:
+        raise error("protocol.settings.variants", variants, allowed)
+    for i, variant in enumerate(variants):
+        if not isinstance(variant, dict) or not variant:
+            raise error(f"protocol.settings.variants[{i}]", variant, allowed)
+        for key, value in variant.items():
+            if key not in VARIANT_FIELDS:
+                raise error(f"protocol.settings.variants[{i}].{key}", value,
+                            "one of " + ", ".join(VARIANT_FIELDS) + " (the rest is shared: set it beside variants)")
+        check_settings("injection_control", variant, error)
+    if len({variant_label(v) for v in variants}) != len(variants):
+        raise error("protocol.settings.variants", variants, "variants that differ from each other")
+    check_settings("injection_control", {k: v for k, v in settings.items() if k != "variants"}, error)
+
+
+def variant_label(variant: dict) -> str:
+    """A family member's name in the scalars: its controller and what it sets,
+    e.g. "traffic_light,red_velocity=0.0001,reaction_time=1000"."""
+    return ",".join([variant.get("controller", "traffic_light"),
+                     *(f"{k}={variant[k]:g}" for k in VARIANT_FIELDS[1:] if k in variant)])
 
 
 def check_settings(name: str, settings: dict, error: Callable) -> None:
     """Refuses (with ``error(key, value, allowed)``) a setting ``name``'s protocol does not have or
     a value of the wrong kind."""
+    if name == "injection_control_family":
+        return _check_family(settings, error)
     cls = _SETTINGS[name]
     fields = {f.name: f for f in dataclasses.fields(cls)}
     defaults = cls()
@@ -298,6 +330,22 @@ def run_injection_control(client: Any, settings: dict, log: Callable[[str], None
     return out
 
 
+def run_injection_control_family(client: Any, settings: dict, log: Callable[[str], None]) -> dict:
+    shared = InjectionControlSettings(**{k: v for k, v in settings.items() if k != "variants"})
+    family = injection_control_family(client, shared, settings["variants"])
+    log(f"branched at t = {family['branch_time_t0']} t0 into {len(family['variants'])} controllers")
+    members, scalars = [], {}
+    for variant, member in zip(settings["variants"], family["variants"]):
+        r, label = member["result"], variant_label(variant)
+        log(f"{label}: triggered {r.triggered}, arrested {r.arrested}, failed {r.failed}, "
+            f"slip after trigger {r.slip_after_trigger:.4g} d̄")
+        members.append({"label": label, "variant": variant, "result": r.to_dict()})
+        scalars.update({f"{label}:{k}": v for k, v in r.scalars().items()})
+    scalars["branch_time_t0"] = finite_or_none(family["branch_time_t0"])
+    return {"branch_time_t0": family["branch_time_t0"], "branch_state_hash": family["branch_state_hash"],
+            "variants": members, "scalars": scalars}
+
+
 def run_function(client: Any, spec: ProtocolSpec, log: Callable[[str], None]) -> dict:
     out = resolve_function(spec.function)(client, **spec.settings)
     if not isinstance(out, dict):
@@ -313,5 +361,6 @@ def run_protocol(client: Any, spec: ProtocolSpec, log: Callable[[str], None]) ->
     if spec.name == "function":
         return run_function(client, spec, log)
     runner = {"loop": run_loop, "steady_shear": run_steady_shear, "shut_in": run_shut_in,
-              "injection_control": run_injection_control}[spec.name]
+              "injection_control": run_injection_control,
+              "injection_control_family": run_injection_control_family}[spec.name]
     return runner(client, spec.settings, log)
