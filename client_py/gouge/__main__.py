@@ -138,6 +138,23 @@ def cmd_delay_study(args):
         return 2
 
 
+@command("shut-in-study", "closed-loop shut-in outcomes over packings (arrest probability, slip, "
+                          "peak V, pressure) from finished injection_control_family sweeps",
+         [arg("folders", nargs="+", help="injection_control_family sweep folders"),
+          arg("--out", required=True, help="folder for shut_in_cases.csv, shut_in_summary.csv, "
+                                           "slip_vs_threshold.png")], server=False)
+def cmd_shut_in_study(args):
+    from pathlib import Path
+
+    from gouge import shut_in_study
+
+    try:
+        print(shut_in_study.run([Path(f) for f in args.folders], Path(args.out)))
+    except ValueError as e:
+        print(f"gouge shut-in-study: {e}", file=sys.stderr)
+        return 2
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="python -m gouge",

@@ -19,13 +19,14 @@ is drawn beside as a band. Units nondimensional: t0, d̄, E.
 """
 from __future__ import annotations
 
-import csv
 import json
 import math
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence
 
 import numpy as np
+
+from gouge.study_tables import mean_se, significant as _significant, write_csv as _write_csv
 
 CASE_COLUMNS = ("sweep", "case_id", "k_c_d2", "seed", "failure_delay_t0", "events_in_delay",
                 "slip_events_before_failure", "dilation_before_failure_d", "zeta_v_t0",
@@ -108,14 +109,6 @@ def case_rows(sweep_dir: Path) -> tuple[List[dict], List[dict]]:
     return rows, events
 
 
-def mean_se(values: Sequence[float]) -> tuple[int, float, float]:
-    """(n, mean, standard error) of the finite values; se NaN below 2."""
-    x = np.asarray([v for v in values if math.isfinite(v)], float)
-    if len(x) == 0:
-        return 0, math.nan, math.nan
-    return len(x), float(x.mean()), float(x.std(ddof=1) / math.sqrt(len(x))) if len(x) > 1 else math.nan
-
-
 def summarise(rows: List[dict]) -> List[dict]:
     """Per k_c: n, mean and standard error of each quantity."""
     out = []
@@ -127,14 +120,6 @@ def summarise(rows: List[dict]) -> List[dict]:
             entry[q] = {"n": n, "mean": m, "se": se}
         out.append(entry)
     return out
-
-
-def _write_csv(path: Path, rows: List[dict], columns: Sequence[str]) -> None:
-    with path.open("w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(columns))
-        w.writeheader()
-        for r in rows:
-            w.writerow({c: r.get(c) for c in columns})
 
 
 def _summary_rows(summary: List[dict]) -> List[dict]:
@@ -177,11 +162,6 @@ def figure(summary: List[dict], rows: List[dict], dry: Optional[tuple[int, float
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
-
-
-def _significant(x: float, digits: int) -> str:
-    """x to `digits` significant digits, without an exponent (1000, not 1e+03)."""
-    return np.format_float_positional(x, precision=digits, unique=False, fractional=False, trim="-")
 
 
 def format_table(summary: List[dict], dry: Optional[tuple[int, float, float]]) -> str:

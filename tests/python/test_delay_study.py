@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from gouge import delay_study
+from gouge.study_tables import mean_se, proportion_se
 
 
 def _case(folder, name, k_c, seed, delay, zeta, t_start, t_diff_at_start, events=()):
@@ -69,9 +70,10 @@ def test_groups_by_permeability_with_standard_errors(tmp_path):
 
 
 def test_mean_se_leaves_out_what_is_not_finite():
-    n, m, se = delay_study.mean_se([1.0, math.nan, 3.0])
+    n, m, se = mean_se([1.0, math.nan, 3.0])
     assert (n, m) == (2, 2.0) and se == pytest.approx(1.0)
-    assert math.isnan(delay_study.mean_se([5.0])[2])
+    assert math.isnan(mean_se([5.0])[2])
+    assert proportion_se(3, 4) == (0.75, pytest.approx(math.sqrt(0.75 * 0.25 / 4)))
 
 
 def test_command_refuses_a_folder_that_is_not_a_sweep(tmp_path):

@@ -94,3 +94,14 @@ def test_the_family_protocol_of_a_sweep_case_reports_each_variant(cache_dir, tmp
     assert [m["label"] for m in out["variants"]] == ["none", "traffic_light,red_velocity=0.001"]
     assert out["scalars"]["none:triggered"] == 1.0 and out["scalars"]["branch_time_t0"] > 0
     assert out["scalars"]["traffic_light,red_velocity=0.001:actions"] == 1
+    # What the case writes is what shut-in-study reads.
+    import json
+    from gouge import shut_in_study
+    case = tmp_path / "sweep" / "cases" / "one"
+    case.mkdir(parents=True)
+    (tmp_path / "sweep" / "sweep.json").write_text("{}")
+    (case / "scene.json").write_text(json.dumps(experiments.QUICK_WET_SCENE))
+    (case / "results.json").write_text(json.dumps(dict(out, case_id="one", seed=3), default=float))
+    rows = shut_in_study.case_rows(tmp_path / "sweep")
+    assert [r["label"] for r in rows] == ["none", "traffic_light,red_velocity=0.001"]
+    assert rows[0]["triggered"] and rows[0]["slip_after_trigger_d"] > 0
