@@ -9,7 +9,8 @@ For each case of each wet sweep folder (setup-B loops, any k_c):
   v(t) = V_ss + B1·exp(−t/ζ_v); left out where it did not resolve);
 * the pore-pressure diffusion time 4h²/(π²D) [t0] at the start of the failure
   step, from the run file's series (it follows the porosity through the
-  Carman–Kozeny permeability);
+  Carman–Kozeny permeability); a group's ratio t_diff/ζ_v is the ratio of
+  its means;
 * the top-wall pressure drift before the first load step: P_top − P_inj [E]
   at the end of the settling.
 
@@ -118,6 +119,13 @@ def summarise(rows: List[dict]) -> List[dict]:
         for q in SUMMARY_QUANTITIES:
             n, m, se = mean_se([r[q] for r in group])
             entry[q] = {"n": n, "mean": m, "se": se}
+        # The group's ratio is the ratio of the means (a mean of per-case
+        # ratios is dominated by the packings whose transient barely resolved
+        # a short ζ_v); its se by propagation of the two relative errors.
+        t, z = entry["diffusion_time_t0"], entry["zeta_v_t0"]
+        ratio = t["mean"] / z["mean"] if z["n"] and z["mean"] > 0 else math.nan
+        rel = math.sqrt(sum((q["se"] / q["mean"]) ** 2 for q in (t, z) if math.isfinite(q["se"]) and q["mean"]))
+        entry["diffusion_over_momentum"] = {"n": min(t["n"], z["n"]), "mean": ratio, "se": ratio * rel}
         out.append(entry)
     return out
 

@@ -63,6 +63,9 @@ def test_groups_by_permeability_with_standard_errors(tmp_path):
     ratios = {(r["k_c_d2"], r["seed"]): float(r["diffusion_over_momentum"])
               for r in csv.DictReader(open(tmp_path / "out" / "delay_cases.csv"))}
     assert ratios[("1e-06", "1")] == pytest.approx(0.01) and ratios[("1e-08", "2")] == pytest.approx(1.0)
+    ratio = [r for r in csv.DictReader(open(tmp_path / "out" / "delay_summary.csv"))
+             if r["quantity"] == "diffusion_over_momentum" and r["k_c_d2"] == "1e-08"][0]
+    assert float(ratio["mean"]) == pytest.approx(1.0) and float(ratio["se"]) == pytest.approx(0.0)
     events = list(csv.DictReader(open(tmp_path / "out" / "delay_events.csv")))
     assert len(events) == 3 and all(e["in_delay"] == "1.0" for e in events)
     assert "dry acceleration time (setup A): 1000 ± 100 t0 (2)" in table
