@@ -142,6 +142,10 @@ def _run_file(folder: Path, attempt: int) -> Path:
     return folder / ("run.h5" if attempt == 1 else f"run.attempt-{attempt}.h5")
 
 
+#: Reply timeout [s] of a case's client to its own server (see _attempt).
+CLIENT_TIMEOUT_S = 120.0
+
+
 def run_case(folder: str, binary: Optional[str] = None, cache: Optional[str] = None) -> dict:
     """Runs (or resumes, or finds finished) the case in ``folder``; returns
     {"id", "state": done|failed, "error", "wall_time_s", "attempt", "skipped"}."""
@@ -204,7 +208,12 @@ def _attempt(folder: Path, status: CaseStatus, binary: Optional[str], cache: Opt
         watchdog.start()
         server.start()
         status.update(server_pid=server.pid, run_files=[p.name for p in sorted(folder.glob("run*.h5"))])
-        with server.client(timeout=10) as client:
+        # The case's own local server: a slow reply means a machine loaded by
+        # other work (a server at nice 19 under a full load went over 10 s
+        # without answering a Query), not a lost server. So the reply timeout
+        # waits out a busy machine; the price is that a server that crashed
+        # mid-request fails its case after this long rather than at once.
+        with server.client(timeout=CLIENT_TIMEOUT_S) as client:
             replay = []
             if resume is not None:
                 restored = client.query().state_hash
