@@ -2,7 +2,7 @@
 # Build, test or run the Gouge demo on Debian 12.
 #
 #   deploy/quickstart.sh demo [extra args]   build, then run the demo (output in build/demo)
-#   deploy/quickstart.sh test [extra args]   build, run all tests, then the sanitizer unit tests
+#   deploy/quickstart.sh test [extra args]   build, run all tests, then the sanitizer builds' tests
 #
 # Extra args go to the demo, or to ctest for "test". Safe to re-run.
 set -euo pipefail
@@ -10,7 +10,7 @@ set -euo pipefail
 usage() {
     echo "usage: deploy/quickstart.sh demo|test [extra args]" >&2
     echo "  demo  build and run the demo (output in build/demo)" >&2
-    echo "  test  build, run ctest, then the ASan/UBSan unit-test build (build/asan)" >&2
+    echo "  test  build, run ctest, then the ASan/UBSan (build/asan) and ThreadSanitizer (build/tsan) test builds" >&2
     exit 2
 }
 
@@ -119,6 +119,19 @@ cmake --build build/asan -j"$JOBS"
 header "test (asan)"
 GOUGE_SANITIZER_BUILD=1 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
     ctest --test-dir build/asan --output-on-failure -j"$JOBS" "$@" || status=1
+
+# ThreadSanitizer: the threaded step (core tests, on 1-4 threads) and the
+# service's threads (service tests). Its own build: TSan cannot be combined
+# with ASan. The pool is plain std::thread and atomics, so TSan sees every
+# synchronisation (no uninstrumented OpenMP runtime, no suppressions).
+header "configure (tsan)"
+cmake -S . -B build/tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGOUGE_TSAN=ON \
+    -DGOUGE_NATIVE=OFF -DGOUGE_PYTHON="$VENV/bin/python" >/dev/null
+header "build (tsan)"
+cmake --build build/tsan -j"$JOBS" --target gouge_core_tests gouge_service_tests
+header "test (tsan)"
+GOUGE_SANITIZER_BUILD=1 TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
+    ctest --test-dir build/tsan --output-on-failure -j"$JOBS" -E '^pytest$' "$@" || status=1
 
 if [[ $status -ne 0 ]]; then
     header "FAILED"

@@ -1,5 +1,5 @@
 // gouge-bench: throughput of World::step() on a prepared layer.
-//   gouge-bench --scene NAME|FILE --steps N [--warmup W] [--json] [--cache DIR]
+//   gouge-bench --scene NAME|FILE --steps N [--warmup W] [--json] [--cache DIR] [--threads N]
 // Grains count wall grains too (as LAMMPS counts atoms), so figures compare.
 #include <chrono>
 #include <cstdio>
@@ -11,6 +11,7 @@
 #include "core/observe.h"
 #include "core/pore_fluid.h"
 #include "io/packing_cache.h"
+#include "threads_option.h"
 
 namespace {
 // Peak resident memory of this process [bytes], from /proc (0 if unavailable).
@@ -29,7 +30,9 @@ double peak_rss_bytes() {
 }
 
 void usage() {
-    std::cerr << "usage: gouge-bench --scene NAME|FILE --steps N [--warmup W] [--json] [--cache DIR]\n"
+    std::cerr << "usage: gouge-bench --scene NAME|FILE --steps N [--warmup W] [--json] [--cache DIR] [--threads N]\n"
+                 "  --threads N: threads of the step (default: the scene's integration.threads, else the\n"
+                 "  machine's cores)\n"
                  "  built-in scenes: "
               << gouge::builtin_scene_names() << "\n";
 }
@@ -39,6 +42,7 @@ int main(int argc, char** argv) {
     std::string scene_arg, cache = "build/cache";
     long steps = 10000, warmup = 2000;
     bool json = false;
+    int threads = 0;
     for (int k = 1; k < argc; ++k) {
         const std::string a = argv[k];
         auto value = [&]() -> std::string {
@@ -53,6 +57,7 @@ int main(int argc, char** argv) {
         else if (a == "--warmup") warmup = std::atol(value().c_str());
         else if (a == "--cache") cache = value();
         else if (a == "--json") json = true;
+        else if (a == "--threads") threads = gouge::parse_threads_option(value(), "gouge-bench");
         else if (scene_arg.empty() && a[0] != '-') scene_arg = a;
         else {
             usage();
@@ -64,10 +69,12 @@ int main(int argc, char** argv) {
         return 2;
     }
     try {
-        const gouge::Scene scene = gouge::scene_from_argument(scene_arg);
+        gouge::Scene scene = gouge::scene_from_argument(scene_arg);
+        scene.integration.threads = gouge::chosen_threads(threads, scene);
         gouge::World world = gouge::load_or_prepare(scene, cache, [](const std::string& line) {
             std::cerr << line << "\n";
         });
+        world.set_threads(scene.integration.threads);
         world.run(warmup);  // not timed, as the LAMMPS peer's warm-up run
         world.timer().reset();
         const auto start = std::chrono::steady_clock::now();
@@ -81,10 +88,10 @@ int main(int argc, char** argv) {
             std::printf("{\"scene\": \"%s\", \"grains\": %d, \"interior_grains\": %d, \"steps\": %ld, "
                         "\"wall_s\": %.6f, \"grain_steps_per_s\": %.6e, \"wall_velocity_end\": %.6e, "
                         "\"neighbour_builds\": %ld, \"peak_rss_bytes_per_grain\": %.1f, \"state_hash\": \"%016llx\", "
-                        "\"stages\": {",
+                        "\"threads\": %d, \"stages\": {",
                         scene.name.c_str(), grains, world.grains().n_interior, steps, wall_s, rate, o.velocity,
                         world.neighbours().builds, peak_rss_bytes() / grains,
-                        static_cast<unsigned long long>(world.state_hash()));
+                        static_cast<unsigned long long>(world.state_hash()), world.threads());
             for (int s = 0; s < static_cast<int>(gouge::Stage::count); ++s)
                 std::printf("%s\"%s\": %.4f", s ? ", " : "", gouge::stage_name(static_cast<gouge::Stage>(s)),
                             timer.seconds(static_cast<gouge::Stage>(s)) / wall_s);
@@ -98,8 +105,8 @@ int main(int argc, char** argv) {
             }
             std::printf("}\n");
         } else {
-            std::printf("scene %s: %d grains (%d interior), %ld steps in %.3f s\n", scene.name.c_str(), grains,
-                        world.grains().n_interior, steps, wall_s);
+            std::printf("scene %s: %d grains (%d interior), %ld steps in %.3f s on %d thread(s)\n",
+                        scene.name.c_str(), grains, world.grains().n_interior, steps, wall_s, world.threads());
             std::printf("  %.4g grain-steps/s, wall velocity %.4g d/t0 at the end\n", rate, o.velocity);
             std::printf("  peak memory %.0f bytes per grain (whole process)\n", peak_rss_bytes() / grains);
             for (int s = 0; s < static_cast<int>(gouge::Stage::count); ++s)

@@ -26,6 +26,7 @@
 #include "service/server_outputs.h"
 #include "service/simulation_thread.h"
 #include "service/zap_handler.h"
+#include "threads_option.h"
 
 namespace {
 std::atomic<bool> g_stop{false};
@@ -42,7 +43,9 @@ const char* kUsage =
     "  --flush-seconds S    run-file flush period (default 1)\n"
     "  --data-dir DIR       where Checkpoint/Restore names live (default: the run file's folder)\n"
     "  --keys DIR           CURVE: DIR/server.key_secret and client keys in DIR/{observe,steer,admin}/\n"
-    "  --allow-remote       allow binding a non-loopback address (needs --keys)\n";
+    "  --allow-remote       allow binding a non-loopback address (needs --keys)\n"
+    "  --threads N          threads of the step (default: the scene's integration.threads,\n"
+    "                       else the machine's cores); any N gives the same results\n";
 
 const char* kHowToMakeKeys =
     "make keys with:\n"
@@ -56,6 +59,7 @@ struct Options {
     std::string data_dir, keys, keygen;
     double flush_seconds = 1.0;
     bool allow_remote = false;
+    int threads = 0;  // 0: not given
 };
 
 Options parse(int argc, char** argv) {
@@ -93,6 +97,8 @@ Options parse(int argc, char** argv) {
             o.keygen = value();
         else if (a == "--allow-remote")
             o.allow_remote = true;
+        else if (a == "--threads")
+            o.threads = gouge::parse_threads_option(value(), "gouge-server");
         else if (a == "-h" || a == "--help") {
             std::cout << kUsage;
             std::exit(0);
@@ -124,9 +130,13 @@ gouge::World initial_world(const Options& o) {
     auto log = [](const std::string& line) { std::cerr << "gouge-server: " << line << "\n"; };
     if (!o.restore.empty()) {
         gouge::LoadedState loaded = gouge::load_state(o.restore);
-        return gouge::World(loaded.scene, std::move(loaded.state));
+        gouge::World world(loaded.scene, std::move(loaded.state));
+        world.set_threads(gouge::chosen_threads(o.threads, world.scene()));
+        return world;
     }
-    return gouge::load_or_prepare(gouge::scene_from_argument(o.scene), o.cache, log);
+    gouge::Scene scene = gouge::scene_from_argument(o.scene);
+    scene.integration.threads = gouge::chosen_threads(o.threads, scene);  // preparation too
+    return gouge::load_or_prepare(scene, o.cache, log);
 }
 
 int keygen(const Options& o) {

@@ -88,16 +88,20 @@ double top_face_z(const TopWall& wall) {
     return wall.z + (wall.grain_dz.empty() ? 0.0 : sum / wall.grain_dz.size()) - 0.5;
 }
 
-void locate_grains(const FluidGrid& grid, const Grains& g, GrainStencils& out) {
+void locate_grains(const FluidGrid& grid, const Grains& g, GrainStencils& out, ThreadPool* pool) {
     const int n = g.n_interior;
     out.k00.resize(n);
     out.k10.resize(n);
     out.fx.resize(n);
     out.fz.resize(n);
     out.volume.resize(n);
-    locate_columns(n, grid.nx, grid.nz, grid.nx / grid.length, grid.z0, (grid.nz - 1) / grid.height,
-                   g.x.data(), g.z.data(), g.radius.data(), out.k00.data(), out.k10.data(),
-                   out.fx.data(), out.fz.data(), out.volume.data());
+    auto body = [&](int b, int e) {
+        locate_columns(e - b, grid.nx, grid.nz, grid.nx / grid.length, grid.z0, (grid.nz - 1) / grid.height,
+                       g.x.data() + b, g.z.data() + b, g.radius.data() + b, out.k00.data() + b,
+                       out.k10.data() + b, out.fx.data() + b, out.fz.data() + b, out.volume.data() + b);
+    };
+    if (pool) parallel_ranges(*pool, n, body);
+    else body(0, n);
 }
 
 void deposit_grains(const FluidGrid& grid, const Grains& g, const TopWall& wall,

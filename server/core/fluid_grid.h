@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/grains.h"
+#include "core/parallel/thread_pool.h"
 #include "core/walls.h"
 
 namespace gouge {
@@ -64,6 +65,7 @@ struct GridDeposit {
 // `stencils` holds locate_grains() of the grains at this instant.
 void deposit_grains(const FluidGrid& grid, const Grains& grains, const TopWall& wall,
                     const GrainStencils& stencils, GridDeposit& out);
-void locate_grains(const FluidGrid& grid, const Grains& grains, GrainStencils& out);
+// On the threads of `pool` when given (each grain is independent).
+void locate_grains(const FluidGrid& grid, const Grains& grains, GrainStencils& out, ThreadPool* pool = nullptr);
 
 }  // namespace gouge

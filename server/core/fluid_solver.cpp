@@ -129,6 +129,22 @@ double weighted_dot(int n, const double* __restrict d, const double* __restrict 
 }
 }  // namespace
 
+// A max does not depend on the order: any partition gives the same answer.
+template <class Part>
+double FluidSolver::parallel_max(int n, Part&& part) const {
+    const int parts = pool_ && n >= 64 ? pool_->size() : 1;
+    if (parts == 1) return part(0, n);
+    part_max_.assign(parts, 0.0);
+    pool_->run(parts, [&](int p) {
+        int b, e;
+        range_of_part(n, parts, p, 8, b, e);
+        if (b < e) part_max_[p] = part(b, e);
+    });
+    double m = 0.0;
+    for (double v : part_max_) m = std::max(m, v);
+    return m;
+}
+
 // tx[k]: to the right neighbour (periodic), tz[k]: to the node above; txl and
 // tzd are the same faces seen from the other node (left, below), so the
 // per-node loops need no index arithmetic.
@@ -246,20 +262,25 @@ bool FluidSolver::relax_implicit(const FluidGrid& g, const FluidCoefficients& c,
     // the increment (0 on a Dirichlet row).
     for (auto* v : {&padded_old_, &iterate_, &next_}) v->assign(n + 2 * nx, 0.0);
     double* ratio = next_.data();  // scratch until the iterations start
-    scaled_stencil_columns(m, 1.0 / dt, c.storage.data() + first, c.q.data() + first,
-                           c.s.data() + first, tx_.data() + first, txl_.data() + first,
-                           tz_.data() + first, tzd_.data() + first, b_.data() + first,
-                           ae_.data() + first, aw_.data() + first, an_.data() + first,
-                           as_.data() + first, ratio, diagonal_.data() + first);
-    const double rho = max_abs(m, ratio);
+    ranges(m, [&](int lo, int hi) {
+        const int f = first + lo;
+        scaled_stencil_columns(hi - lo, 1.0 / dt, c.storage.data() + f, c.q.data() + f, c.s.data() + f,
+                               tx_.data() + f, txl_.data() + f, tz_.data() + f, tzd_.data() + f,
+                               b_.data() + f, ae_.data() + f, aw_.data() + f, an_.data() + f,
+                               as_.data() + f, ratio + lo, diagonal_.data() + f);
+    });
+    const double rho = parallel_max(m, [&](int lo, int hi) { return max_abs(hi - lo, ratio + lo); });
     if (!(rho < 1.0)) return false;  // no storage: leave it to the direct solver
     std::fill(next_.begin(), next_.end(), 0.0);
     std::copy(old_.begin(), old_.end(), padded_old_.begin() + nx);
     const double* old = padded_old_.data() + nx;
     row_ends_.clear();
     for (int row = first; row < n; row += nx) row_ends_.push_back({b_[row], b_[row + nx - 1]});
-    add_flow_columns(m, nx, ae_.data() + first, aw_.data() + first, an_.data() + first,
-                     as_.data() + first, old + first, b_.data() + first);
+    ranges(m, [&](int lo, int hi) {
+        const int f = first + lo;
+        add_flow_columns(hi - lo, nx, ae_.data() + f, aw_.data() + f, an_.data() + f, as_.data() + f, old + f,
+                         b_.data() + f);
+    });
     for (int row = first, r = 0; row < n; row += nx, ++r) {
         b_[row] = row_ends_[r].first + periodic_flow(nx, row, row, old);
         b_[row + nx - 1] = row_ends_[r].second + periodic_flow(nx, row + nx - 1, row, old);
@@ -302,11 +323,15 @@ int FluidSolver::jacobi_sweeps(int nx, int first, int n, double rho, double tole
     double* nxt = next_.data() + nx;
     const double bound_factor = rho / (1.0 - rho);
     for (int sweep = 0; sweep < kMaxSweeps; ++sweep) {
-        jacobi_columns(m, nx, b_.data() + first, ae_.data() + first, aw_.data() + first,
-                       an_.data() + first, as_.data() + first, cur + first, nxt + first);
+        ranges(m, [&](int lo, int hi) {
+            const int f = first + lo;
+            jacobi_columns(hi - lo, nx, b_.data() + f, ae_.data() + f, aw_.data() + f, an_.data() + f,
+                           as_.data() + f, cur + f, nxt + f);
+        });
         for (int row = first; row < n; row += nx)
             for (int k : {row, row + nx - 1}) nxt[k] = b_[k] + periodic_sum(nx, k, row, cur);
-        const double change = max_abs_difference(m, nxt + first, cur + first);
+        const double change = parallel_max(
+            m, [&](int lo, int hi) { return max_abs_difference(hi - lo, nxt + first + lo, cur + first + lo); });
         std::swap(cur, nxt);
         if (bound_factor * change <= tolerance) {
             increment = cur;
@@ -334,25 +359,33 @@ int FluidSolver::conjugate_gradients(int nx, int first, int n, double rho, doubl
     double rz = weighted_dot(m, diag + first, z + first, z + first);
     const double bound_factor = 1.0 / (1.0 - rho);
     for (int it = 0; it < kMaxConjugateIterations; ++it) {
-        if (bound_factor * max_abs(m, z + first) <= tolerance) {
+        if (bound_factor * parallel_max(m, [&](int lo, int hi) { return max_abs(hi - lo, z + first + lo); }) <=
+            tolerance) {
             increment = d;
             return it;
         }
-        scaled_matrix_columns(m, nx, ae_.data() + first, aw_.data() + first, an_.data() + first,
-                              as_.data() + first, dir + first, w + first);
+        ranges(m, [&](int lo, int hi) {
+            const int f = first + lo;
+            scaled_matrix_columns(hi - lo, nx, ae_.data() + f, aw_.data() + f, an_.data() + f, as_.data() + f,
+                                  dir + f, w + f);
+        });
         for (int row = first; row < n; row += nx)
             for (int k : {row, row + nx - 1}) w[k] = dir[k] - periodic_sum(nx, k, row, dir);
         const double curvature = weighted_dot(m, diag + first, dir + first, w + first);
         if (!(curvature > 0)) return -1;
         const double alpha = rz / curvature;
-        for (int k = first; k < n; ++k) {
-            d[k] += alpha * dir[k];
-            z[k] -= alpha * w[k];
-        }
+        ranges(m, [&](int lo, int hi) {
+            for (int k = first + lo; k < first + hi; ++k) {
+                d[k] += alpha * dir[k];
+                z[k] -= alpha * w[k];
+            }
+        });
         const double rz_next = weighted_dot(m, diag + first, z + first, z + first);
         const double beta = rz_next / rz;
         rz = rz_next;
-        for (int k = first; k < n; ++k) dir[k] = z[k] + beta * dir[k];
+        ranges(m, [&](int lo, int hi) {
+            for (int k = first + lo; k < first + hi; ++k) dir[k] = z[k] + beta * dir[k];
+        });
     }
     return -1;
 }

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "core/fluid_grid.h"
+#include "core/parallel/thread_pool.h"
 
 namespace gouge {
 
@@ -55,6 +56,9 @@ class FluidSolver {
     // iterations in all (sweeps or CG iterations).
     long iterative_solves() const { return iterative_solves_; }
     long sweeps() const { return sweeps_; }
+    // Threads for the elementwise loops and max reductions of the sweeps and
+    // conjugate gradients (the inner products stay in one fixed order).
+    void use_pool(ThreadPool* pool) { pool_ = pool; }
     // Tests: always use the direct solver.
     void set_direct_only(bool direct) { direct_only_ = direct; }
     long pattern_analyses() const { return analyses_; }
@@ -73,6 +77,17 @@ class FluidSolver {
     void solve_direct(const FluidGrid& grid, const FluidCoefficients& c, bool drained,
                       double p_bottom, double dt, std::vector<double>& p);
 
+    template <class Body>
+    void ranges(int n, Body&& body) const {
+        if (pool_) parallel_ranges(*pool_, n, body);
+        else body(0, n);
+    }
+    // max over [0, n) of part(begin, end), each part a max over its range.
+    template <class Part>
+    double parallel_max(int n, Part&& part) const;
+
+    ThreadPool* pool_ = nullptr;
+    mutable std::vector<double> part_max_;
     // Face transmissibilities: tx[k] to the right neighbour, tz[k] to the node
     // above; txl[k] = tx[left of k], tzd[k] = tz[below k] (0 on row 0).
     std::vector<double> tx_, tz_, txl_, tzd_;

@@ -26,6 +26,11 @@ struct NeighbourList : Fields<NeighbourList> {
     // owner[k]: the row i of pair k, derived from row_start (not stored): lets
     // the contact law run as one flat, vectorised loop over pairs.
     std::vector<std::int32_t> owner;
+    // The transposed list, derived like owner: the pairs in which grain g is
+    // the partner are incoming_pair[incoming_start[g] .. incoming_start[g+1]),
+    // ascending (so by ascending row). Lets the threaded force sum gather per
+    // grain, in the serial sum's order (contacts.cpp). Empty until needed.
+    std::vector<std::int32_t> incoming_start, incoming_pair;
     long builds = 0;
 
     int pairs() const { return static_cast<int>(partner.size()); }
@@ -51,6 +56,8 @@ public:
     void rebuild(Grains& g, NeighbourList& list, const ContactLaw& law);
 
     double skin() const { return skin_; }
+    // A rebuild is due when the largest squared displacement exceeds this.
+    double rebuild_threshold() const { return 0.25 * skin_ * skin_; }
 
 private:
     double box_length_;
@@ -64,6 +71,9 @@ private:
 // at every build; compute_contact_forces does it when the sizes disagree (a
 // list restored from a file).
 void index_pair_owners(NeighbourList& list);
+// Fills list.incoming_* from row_start and partner (index_pair_owners clears
+// them, so they are rebuilt after every build or restore).
+void index_incoming_pairs(NeighbourList& list);
 
 // Shortest periodic image of a separation along x.
 inline double periodic_dx(double dx, double box_length, double inv_box_length) {

@@ -87,11 +87,16 @@ PoreFluid::PoreFluid(const Scene& scene, const Grains& grains, const TopWall& wa
     }
 }
 
+void PoreFluid::use_pool(ThreadPool* pool) {
+    pool_ = pool;
+    solver_.use_pool(pool);
+}
+
 void PoreFluid::reset(const Grains& grains, const TopWall& wall, double p) {
     const double z0 = bottom_face_z(grains);
     grid_ = FluidGrid::build(grid_.length, z0, std::max(kMinHeight, top_face_z(wall) - z0),
                              spec_.spacing);
-    locate_grains(grid_, grains, stencils_);
+    locate_grains(grid_, grains, stencils_, pool_);
     deposit_grains(grid_, grains, wall, stencils_, deposit_);
     state_.grain_fx.clear();  // the next step pushes afresh
     state_.grain_fz.clear();
@@ -126,7 +131,7 @@ void PoreFluid::advance(const Grains& grains, const TopWall& wall, double p_bott
                         double dt_fluid) {
     grid_.height = layer_height(grid_, wall);  // the rows stretch with the top wall
     state_.height = grid_.height;
-    locate_grains(grid_, grains, stencils_);
+    locate_grains(grid_, grains, stencils_, pool_);
     stencils_fresh_ = true;  // the grains do not move before add_forces
     deposit_grains(grid_, grains, wall, stencils_, deposit_);
     state_.porosity = deposit_.phi;
@@ -187,21 +192,26 @@ void PoreFluid::apply(Grains& grains, TopWall& wall, const Loads& loads, double,
 }
 
 void PoreFluid::add_forces(Grains& g, TopWall& wall) {
-    if (!stencils_fresh_) locate_grains(grid_, g, stencils_);
+    if (!stencils_fresh_) locate_grains(grid_, g, stencils_, pool_);
     stencils_fresh_ = false;
     if (spec_.n_f == 1) {  // every step is a fluid step: nothing to hold
         state_.grain_fx.clear();
         state_.grain_fz.clear();
-        grain_force_columns<false>(g.n_interior, cells_.data(), stencils_.k00.data(), stencils_.fx.data(),
-                                   stencils_.fz.data(), stencils_.volume.data(), g.id.data(), g.fx.data(),
-                                   g.fz.data());
+        ranges(g.n_interior, [&](int b, int e) {
+            grain_force_columns<false>(e - b, cells_.data(), stencils_.k00.data() + b, stencils_.fx.data() + b,
+                                       stencils_.fz.data() + b, stencils_.volume.data() + b, g.id.data() + b,
+                                       g.fx.data() + b, g.fz.data() + b);
+        });
     } else {
         // Ids run over 0 .. size−1 (Grains::add); wall grains' entries stay 0.
         state_.grain_fx.assign(g.size(), 0.0);
         state_.grain_fz.assign(g.size(), 0.0);
-        grain_force_columns<true>(g.n_interior, cells_.data(), stencils_.k00.data(), stencils_.fx.data(),
-                                  stencils_.fz.data(), stencils_.volume.data(), g.id.data(),
-                                  state_.grain_fx.data(), state_.grain_fz.data());
+        // Stored by grain id: every id once, so the ranges write disjoint entries.
+        ranges(g.n_interior, [&](int b, int e) {
+            grain_force_columns<true>(e - b, cells_.data(), stencils_.k00.data() + b, stencils_.fx.data() + b,
+                                      stencils_.fz.data() + b, stencils_.volume.data() + b, g.id.data() + b,
+                                      state_.grain_fx.data(), state_.grain_fz.data());
+        });
         add_held_forces(g);
     }
     const auto& p = state_.pressure;
@@ -211,8 +221,10 @@ void PoreFluid::add_forces(Grains& g, TopWall& wall) {
 }
 
 void PoreFluid::add_held_forces(Grains& g) const {
-    add_by_id(g.n_interior, g.id.data(), state_.grain_fx.data(), state_.grain_fz.data(), g.fx.data(),
-              g.fz.data());
+    ranges(g.n_interior, [&](int b, int e) {
+        add_by_id(e - b, g.id.data() + b, state_.grain_fx.data(), state_.grain_fz.data(), g.fx.data() + b,
+                  g.fz.data() + b);
+    });
 }
 
 double PoreFluid::explicit_limit() const {

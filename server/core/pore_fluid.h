@@ -24,6 +24,7 @@ class PoreFluid : public Coupling {
     PoreFluid(const Scene& scene, const Grains& grains, const TopWall& wall, double box_length,
               const FluidState& restored = FluidState{});
 
+    void use_pool(ThreadPool* pool) override;
     void apply(Grains& grains, TopWall& wall, const Loads& loads, double box_length, double dt,
                long step) override;
 
@@ -71,6 +72,14 @@ class PoreFluid : public Coupling {
     // Adds the held forces (a step between two fluid steps).
     void add_held_forces(Grains& grains) const;
 
+    // body(begin, end) over ranges of [0, n) on the pool (elementwise loops).
+    template <class Body>
+    void ranges(int n, Body&& body) const {
+        if (pool_) parallel_ranges(*pool_, n, body);
+        else body(0, n);
+    }
+
+    ThreadPool* pool_ = nullptr;
     FluidSpec spec_;
     const PermeabilityLaw* law_;
     FluidScheme scheme_;

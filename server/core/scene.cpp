@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/parallel/thread_pool.h"
 #include "core/scene_reader.h"
 
 namespace gouge {
@@ -196,6 +197,8 @@ Scene parse_scene(const std::string& json_text) {
     }
     if (s.integration.c_dt >= c_limit)
         throw SceneError("integration.c_dt", std::to_string(s.integration.c_dt), "at or above " + limit_text);
+    s.integration.threads =
+        static_cast<int>(integration.integer("threads", 0, 1, ThreadPool::kMaxThreads));
     integration.finish();
 
     auto load = top.section("load");
@@ -260,6 +263,10 @@ std::string scene_to_json(const Scene& s) {
     j["contact"] = {{"kt_over_kn", s.contact.kt_over_kn},
                     {"gamma_n", s.contact.gamma_n},
                     {"mu_g", s.contact.mu_g}};
+    // integration.threads is not written: it is how a run is executed, not what
+    // it computes (any count gives the same bits), so checkpoints, packings and
+    // run files stay readable by builds that predate it and a restored run
+    // takes its thread count from its own command line.
     j["integration"] = {{"c_dt", s.integration.c_dt}, {"skin", s.integration.skin}};
     j["load"] = {{"sigma_n", s.load.sigma_n}, {"tau", s.load.tau}, {"p_inj", s.load.p_inj}};
     j["preparation"] = {{"damping", s.preparation.damping},

@@ -46,6 +46,10 @@ struct ContactSpec {
 struct IntegrationSpec {
     double c_dt = 0.1;            // dt = c_dt·sqrt(m_min/k_n)
     double skin = 0.2;            // Verlet skin [d̄]
+    // Threads of the step (0: not given; the program chooses, the core uses 1).
+    // Not physics: any count gives the same bits, so it is in no hash and not
+    // in scene_to_json.
+    int threads = 0;
 };
 
 struct LoadSpec {

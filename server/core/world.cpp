@@ -7,6 +7,7 @@
 #include "core/contacts.h"
 #include "core/pore_fluid.h"
 #include "core/integrate.h"
+#include "core/rounding.h"
 
 namespace gouge {
 
@@ -19,7 +20,8 @@ World::World(const Scene& scene, Grains grains, TopWall wall)
       builder_(scene.box_length(), scene.integration.skin, scene.grains.d_max),
       loads_{scene.load.sigma_n, scene.load.tau, scene.load.p_inj},
       box_length_(scene.box_length()),
-      dt_(scene.dt()) {
+      dt_(scene.dt()),
+      pool_(std::make_unique<ThreadPool>(scene.integration.threads > 0 ? scene.integration.threads : 1)) {
     set_reference();
     place_top_wall_grains();
     builder_.rebuild(grains_, list_, law_);
@@ -27,7 +29,7 @@ World::World(const Scene& scene, Grains grains, TopWall wall)
     if (scene_.fluid) {  // a wet scene: the pore fluid starts at p_initial and pushes at once
         auto fluid = std::make_unique<PoreFluid>(scene_, grains_, wall_, box_length_);
         fluid->add_forces(grains_, wall_);
-        coupling_ = std::move(fluid);
+        set_coupling(std::move(fluid));
     }
     sum_top_wall_forces();
 }
@@ -46,9 +48,22 @@ World::World(const Scene& scene, WorldState state)
       step_(state.step),
       time_(state.time),
       reference_x_(state.reference_x),
-      reference_z_(state.reference_z) {
+      reference_z_(state.reference_z),
+      pool_(std::make_unique<ThreadPool>(scene.integration.threads > 0 ? scene.integration.threads : 1)) {
     // Forces were saved with the state; the fluid continues from its own (or starts fresh).
-    if (scene_.fluid) coupling_ = std::make_unique<PoreFluid>(scene_, grains_, wall_, box_length_, state.fluid);
+    if (scene_.fluid)
+        set_coupling(std::make_unique<PoreFluid>(scene_, grains_, wall_, box_length_, state.fluid));
+}
+
+void World::set_coupling(std::unique_ptr<Coupling> coupling) {
+    coupling_ = std::move(coupling);
+    if (coupling_) coupling_->use_pool(pool_.get());
+}
+
+void World::set_threads(int threads) {
+    if (threads == pool_->size()) return;
+    pool_ = std::make_unique<ThreadPool>(threads);
+    if (coupling_) coupling_->use_pool(pool_.get());
 }
 
 WorldState World::export_state() const {
@@ -61,20 +76,37 @@ const PoreFluid* World::pore_fluid() const { return dynamic_cast<const PoreFluid
 PoreFluid* World::mutable_pore_fluid() { return dynamic_cast<PoreFluid*>(coupling_.get()); }
 
 // One velocity-Verlet step; each stage is timed (gouge-bench prints the shares).
+// The interior grains' loops run on the pool in ranges of grains; every
+// per-grain result is computed exactly as by one thread, and the walls (one
+// body) are done on the calling thread between the parallel loops.
 void World::step() {
+    const int n = grains_.n_interior;
     {
         StageTimer::Scope t(timer_, Stage::integrate);
-        kick(0.5 * dt_);
-        drift();
+        parallel_ranges(*pool_, n, [&](int begin, int end) {
+            kick_interior(begin, end, 0.5 * dt_);
+            drift_interior(begin, end);
+        });
+        kick_wall(0.5 * dt_);
+        drift_wall();
     }
     {
         StageTimer::Scope t(timer_, Stage::neighbours);
-        if (builder_.needs_rebuild(grains_)) builder_.rebuild(grains_, list_, law_);
+        if (needs_rebuild()) builder_.rebuild(grains_, list_, law_);
     }
     {
+        // A dry step's second kick of the interior grains joins the contact
+        // loop: a grain's force is final once gathered (the top wall's sum
+        // and kick below read only wall grains).
         StageTimer::Scope t(timer_, Stage::contacts);
-        compute_contact_forces(grains_, list_, law_, box_length_, dt_);
-        if (damping_rate_ > 0) apply_damping();
+        const bool kick_here = !coupling_;
+        compute_contact_forces(grains_, list_, law_, box_length_, dt_, *pool_, contact_scratch_,
+                               [&](int begin, int end) {
+                                   const int last = std::min(end, n);
+                                   if (begin >= last) return;
+                                   if (damping_rate_ > 0) damp_interior(begin, last);
+                                   if (kick_here) kick_interior(begin, last, 0.5 * dt_);
+                               });
     }
     if (coupling_) {
         StageTimer::Scope t(timer_, Stage::fluid);
@@ -86,29 +118,58 @@ void World::step() {
     }
     {
         StageTimer::Scope t(timer_, Stage::integrate);
-        kick(0.5 * dt_);
+        if (coupling_) parallel_ranges(*pool_, n, [&](int begin, int end) { kick_interior(begin, end, 0.5 * dt_); });
+        kick_wall(0.5 * dt_);
     }
     ++step_;
     time_ += dt_;
 }
 
-void World::kick(double half_dt) {
+// The largest displacement over ranges of grains, then the largest of those:
+// a max does not depend on the order, so any partition gives the same answer.
+bool World::needs_rebuild() {
+    const int n = grains_.size();
+    const int parts = pool_->size();
+    part_max_.assign(parts, 0.0);
+    const Grains& g = grains_;
+    pool_->run(parts, [&](int p) {
+        int begin, end;
+        range_of_part(n, parts, p, 8, begin, end);
+        if (begin < end)
+            part_max_[p] = max_displacement_squared(end - begin, box_length_, g.x.data() + begin, g.z.data() + begin,
+                                                    g.x_ref.data() + begin, g.z_ref.data() + begin);
+    });
+    double largest = 0.0;
+    for (double m : part_max_) largest = std::max(largest, m);
+    return largest > builder_.rebuild_threshold();
+}
+
+void World::kick_interior(int begin, int end, double half_dt) {
     Grains& g = grains_;
-    kick_columns(g.n_interior, half_dt, g.vx.data(), g.vz.data(), g.omega.data(), g.fx.data(), g.fz.data(),
-                 g.torque.data(), g.inv_mass.data(), g.inv_inertia.data());
+    kick_columns(end - begin, half_dt, g.vx.data() + begin, g.vz.data() + begin, g.omega.data() + begin,
+                 g.fx.data() + begin, g.fz.data() + begin, g.torque.data() + begin, g.inv_mass.data() + begin,
+                 g.inv_inertia.data() + begin);
+}
+
+void World::drift_interior(int begin, int end) {
+    Grains& g = grains_;
+    drift_columns(end - begin, dt_, g.x.data() + begin, g.z.data() + begin, g.theta.data() + begin,
+                  g.vx.data() + begin, g.vz.data() + begin, g.omega.data() + begin);
+}
+
+void World::kick_wall(double half_dt) {
     if (!wall_.held) {
         wall_.vx += half_dt * wall_.fx / wall_.mass;
         wall_.vz += half_dt * wall_.fz / wall_.mass;
     }
 }
 
-void World::drift() {
-    Grains& g = grains_;
-    drift_columns(g.n_interior, dt_, g.x.data(), g.z.data(), g.theta.data(), g.vx.data(), g.vz.data(),
-                  g.omega.data());
+// Fused as GCC compiled this update inside the single-threaded step before
+// it was split into stages (core/rounding.h): the documented runs' bits.
+void World::drift_wall() {
     if (!wall_.held) {
-        wall_.x += dt_ * wall_.vx;
-        wall_.z += dt_ * wall_.vz;
+        wall_.x = plus_product(wall_.x, dt_, wall_.vx);
+        wall_.z = plus_product(wall_.z, dt_, wall_.vz);
     }
     place_top_wall_grains();
 }
@@ -130,10 +191,10 @@ void World::place_top_wall_grains() {
 // field of the walls (v_wall·(z − z_b)/(Z − z_b)), so it calms the packing
 // without resisting its compaction; the top wall's own velocity is damped in
 // sum_top_wall_forces, which caps its approach speed at sigma_n·l/(rate·M).
-void World::apply_damping() {
+void World::damp_interior(int begin, int end) {
     const double z_b = grains_.n_bottom ? grains_.z[grains_.bottom_begin()] : 0.0;
     const double inv_span = 1.0 / std::max(wall_.z - z_b, 1.0);
-    for (int i = 0; i < grains_.n_interior; ++i) {
+    for (int i = begin; i < end; ++i) {
         const double s = std::clamp((grains_.z[i] - z_b) * inv_span, 0.0, 1.0);
         grains_.fx[i] -= damping_rate_ * grains_.mass[i] * (grains_.vx[i] - s * wall_.vx);
         grains_.fz[i] -= damping_rate_ * grains_.mass[i] * (grains_.vz[i] - s * wall_.vz);

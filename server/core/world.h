@@ -1,14 +1,17 @@
 #pragma once
 // One simulated layer: grains, walls, contact history, loads and clock.
 // World::step() advances it by one velocity-Verlet step; loads may change
-// between any two steps. No I/O and no threads here.
+// between any two steps. No I/O here. The step may run on several threads
+// (set_threads): every result is the same bits for any thread count.
 #include <cstdint>
 #include <memory>
 
 #include "core/contact_law.h"
+#include "core/contacts.h"
 #include "core/fluid_state.h"
 #include "core/grains.h"
 #include "core/neighbours.h"
+#include "core/parallel/thread_pool.h"
 #include "core/scene.h"
 #include "core/stage_timer.h"
 #include "core/walls.h"
@@ -21,6 +24,8 @@ class PoreFluid;
 class Coupling {
 public:
     virtual ~Coupling() = default;
+    // The threads its loops may use (owned by the World, which outlives it).
+    virtual void use_pool(ThreadPool* pool) = 0;
     // Adds forces to grains and to the top wall (wall.fz) for the current state.
     virtual void apply(Grains& grains, TopWall& wall, const Loads& loads, double box_length, double dt,
                        long step) = 0;
@@ -80,7 +85,12 @@ public:
     void rebuild_neighbours();
     // Viscous damping -rate·m·v on interior grains and the top wall (preparation only).
     void set_damping(double rate) { damping_rate_ = rate; }
-    void set_coupling(std::unique_ptr<Coupling> coupling) { coupling_ = std::move(coupling); }
+    void set_coupling(std::unique_ptr<Coupling> coupling);
+    // Threads of the step, the caller's included (1 to ThreadPool::kMaxThreads;
+    // the scene's integration.threads, else 1). Any count gives the same bits.
+    void set_threads(int threads);
+    int threads() const { return pool_->size(); }
+    ThreadPool& pool() const { return *pool_; }
     // Overwrites grain velocities (tests and preparation).
     Grains& mutable_grains() { return grains_; }
     TopWall& mutable_top_wall() { return wall_; }
@@ -91,10 +101,13 @@ public:
     std::uint64_t state_hash() const;
 
 private:
-    void kick(double half_dt);
-    void drift();
+    void kick_wall(double half_dt);
+    void drift_wall();
+    void kick_interior(int begin, int end, double half_dt);
+    void drift_interior(int begin, int end);
+    void damp_interior(int begin, int end);
+    bool needs_rebuild();
     void place_top_wall_grains();
-    void apply_damping();
     void sum_top_wall_forces();
 
     Scene scene_;
@@ -111,6 +124,9 @@ private:
     double damping_rate_ = 0.0;
     double reference_x_ = 0.0, reference_z_ = 0.0;
     StageTimer timer_;
+    std::unique_ptr<ThreadPool> pool_;
+    ContactScratch contact_scratch_;
+    std::vector<double> part_max_;  // per-part largest displacement (rebuild check)
     std::unique_ptr<Coupling> coupling_;
 };
 

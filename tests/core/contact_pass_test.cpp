@@ -13,6 +13,7 @@
 
 #include "core/contacts.h"
 #include "core/packing.h"
+#include "core/parallel/thread_pool.h"
 #include "test_support.h"
 
 namespace gouge {
@@ -97,6 +98,40 @@ TEST(ContactPass, MatchesTheLawPairByPairOnASlidingLayer) {
     EXPECT_LE(worst, 1e-12 * scale);
     EXPECT_GT(total.sliding, 0);  // the capped branch is exercised
     EXPECT_GT(total.broken, 0);   // and the forgetting of broken springs
+}
+
+}  // namespace
+}  // namespace gouge
+
+namespace gouge {
+namespace {
+
+// The threaded pass (pass 1 by blocks of rows, each grain gathering its
+// forces) against the single-thread pass: the same bits for every grain and
+// spring (no tolerance: the gather repeats the serial sum's operations in its
+// order), on 2, 3 and 4 threads, on several states of a sliding layer.
+TEST(ContactPass, ThreadedPassIsTheSerialPassBitForBit) {
+    const Scene scene = parse_scene(
+        R"({"grains": {"interior": 1200, "seed": 5}, "load": {"sigma_n": 1e-3, "tau_over_sigma_n": 0.45}})");
+    World world = prepare_layer(scene);
+    for (int round = 0; round < 4; ++round) {
+        world.run(test::sanitizer_build() ? 50 : 400);
+        Grains serial = world.grains();
+        NeighbourList serial_list = world.neighbours();
+        compute_contact_forces(serial, serial_list, world.law(), world.box_length(), world.dt());
+        for (int threads : {2, 3, 4}) {
+            ThreadPool pool(threads);
+            ContactScratch scratch;
+            Grains threaded = world.grains();
+            NeighbourList threaded_list = world.neighbours();
+            compute_contact_forces(threaded, threaded_list, world.law(), world.box_length(), world.dt(), pool,
+                                   scratch);
+            EXPECT_EQ(serial.fx, threaded.fx) << threads << " threads";
+            EXPECT_EQ(serial.fz, threaded.fz) << threads << " threads";
+            EXPECT_EQ(serial.torque, threaded.torque) << threads << " threads";
+            EXPECT_EQ(serial_list.shear, threaded_list.shear) << threads << " threads";
+        }
+    }
 }
 
 }  // namespace

@@ -97,6 +97,13 @@ TEST(SceneValidation, TimeStepAtOrAboveStabilityLimit) {
     EXPECT_NEAR(soft.c_dt_limit(), std::sqrt(2.0) * (std::sqrt(1.0625) - 0.25), 1e-15);
     expect_refused(R"({"integration": {"dt": 1.0}})", "integration.dt", {"1.0", "stability limit"});
     expect_refused(R"({"integration": {"dt": 0.05, "c_dt": 0.1}})", "integration.dt", {"not both"});
+    // Threads: an integer from 1 to 256 (the value and the range in the message).
+    expect_refused(R"({"integration": {"threads": 0}})", "integration.threads", {"0", "from 1 to 256"});
+    expect_refused(R"({"integration": {"threads": 257}})", "integration.threads", {"257", "from 1 to 256"});
+    expect_refused(R"({"integration": {"threads": 2.5}})", "integration.threads", {"2.5", "integer"});
+    expect_refused(R"({"integration": {"threads": "2"}})", "integration.threads", {"integer"});
+    EXPECT_EQ(parse_scene(R"({"integration": {"threads": 1}})").integration.threads, 1);
+    EXPECT_EQ(parse_scene("{}").integration.threads, 0);
 }
 
 TEST(SceneValidation, BoxTooSmall) {

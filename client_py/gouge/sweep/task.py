@@ -142,6 +142,15 @@ def _run_file(folder: Path, attempt: int) -> Path:
     return folder / ("run.h5" if attempt == 1 else f"run.attempt-{attempt}.h5")
 
 
+def case_threads(folder: Path) -> int:
+    """Threads of a case's server: its scene's integration.threads, else 1 —
+    cases of a sweep run side by side, one core each, unless told otherwise.
+    (The server's own default would be every core of the machine.)"""
+    scene = read_json(folder / "scene.json") if (folder / "scene.json").exists() else {}
+    threads = (scene.get("integration") or {}).get("threads") if isinstance(scene, dict) else None
+    return threads if isinstance(threads, int) and not isinstance(threads, bool) and threads >= 1 else 1
+
+
 def run_case(folder: str, binary: Optional[str] = None, cache: Optional[str] = None) -> dict:
     """Runs (or resumes, or finds finished) the case in ``folder``; returns
     {"id", "state": done|failed, "error", "wall_time_s", "attempt", "skipped"}."""
@@ -192,6 +201,7 @@ def _attempt(folder: Path, status: CaseStatus, binary: Optional[str], cache: Opt
                                                             f"from {resume.checkpoint}"))
     server_kwargs = dict(run_file=_run_file(folder, attempt), cache=cache, binary=binary,
                          log_path=folder / "server.log", own_group=True, cwd=folder,
+                         args=["--threads", str(case_threads(folder))],
                          startup_timeout=float(limits.get("wall_time_s") or 3600.0))
     if resume is None:
         server = Server(scene=folder / "scene.json", **server_kwargs)

@@ -1,0 +1,33 @@
+#pragma once
+// The --threads option of the programs that step a world: the command line
+// wins, then the scene's integration.threads, then the machine's cores.
+#include <cstdlib>
+#include <iostream>
+#include <string>
+
+#include "core/parallel/thread_pool.h"
+#include "core/scene.h"
+
+namespace gouge {
+
+// The value of --threads; exits with status 2 and a message naming the option,
+// the value and what is allowed when it is not an integer in range.
+inline int parse_threads_option(const std::string& text, const char* program) {
+    char* end = nullptr;
+    const long n = std::strtol(text.c_str(), &end, 10);
+    if (text.empty() || *end != '\0' || n < 1 || n > ThreadPool::kMaxThreads) {
+        std::cerr << program << ": --threads " << text << ": expected an integer from 1 to "
+                  << ThreadPool::kMaxThreads << "\n";
+        std::exit(2);
+    }
+    return static_cast<int>(n);
+}
+
+// cli: 0 when --threads was not given.
+inline int chosen_threads(int cli, const Scene& scene) {
+    if (cli > 0) return cli;
+    if (scene.integration.threads > 0) return scene.integration.threads;
+    return ThreadPool::machine_threads();
+}
+
+}  // namespace gouge

@@ -1,0 +1,142 @@
+// The step gives the same bits on any number of threads (docs/decisions.md,
+// "Threads with the same answer"): state_hash after thousands of steps, from
+// the same state, on 1, 2, 3 and 4 threads. Tolerance: none — the hash covers
+// every bit of the dynamic state, so one ulp anywhere fails. 3 and 4 threads
+// on a 2-core machine still test it: which thread does which part is not
+// fixed, and the partitions differ from 1 and 2 threads.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <set>
+#include <thread>
+
+#include "core/packing.h"
+#include "core/parallel/thread_pool.h"
+#include "core/pore_fluid.h"
+#include "test_support.h"
+
+namespace gouge {
+namespace {
+
+// Runs `steps` from `state` on each thread count; all hashes must be equal.
+void expect_same_hash_for_any_thread_count(const Scene& scene, const WorldState& state, long steps,
+                                           const char* what) {
+    std::uint64_t first = 0;
+    for (int threads : {1, 2, 3, 4}) {
+        World world(scene, state);
+        world.set_threads(threads);
+        ASSERT_EQ(world.threads(), threads);
+        const long builds = world.neighbours().builds;
+        world.run(steps);
+        const std::uint64_t hash = world.state_hash();
+        std::printf("[ measured ] %-20s %d thread(s): state_hash %016llx after %ld steps (%ld rebuilds)\n", what,
+                    threads, static_cast<unsigned long long>(hash), steps, world.neighbours().builds - builds);
+        if (threads == 1) {
+            first = hash;
+            EXPECT_GT(world.neighbours().builds - builds, 3) << "the run must rebuild the neighbour list";
+        } else {
+            EXPECT_EQ(hash, first) << what << " on " << threads << " threads";
+        }
+    }
+}
+
+// Loose layouts of the built-in layers compacting under sigma_n and sheared
+// by tau: grains collide, walls move and the list is rebuilt every few steps.
+// The sanitizer builds (5-15x slower) take fewer steps and skip 16k.
+long steps_for(int grains) {
+    if (test::sanitizer_build()) return grains > 2000 ? 300 : 1000;
+    return 5000;
+}
+
+TEST(ThreadCount, Dry1kSameBits) {
+    const Scene scene = parse_scene(*builtin_scene_json("dry-1k"));
+    expect_same_hash_for_any_thread_count(scene, lay_out_layer(scene).export_state(), steps_for(1000), "dry-1k");
+}
+
+// 16k: the partitions of every loop differ most from the single thread's.
+TEST(ThreadCount, Dry16kSameBits) {
+    if (test::sanitizer_build()) GTEST_SKIP() << "16k is covered by the Release build";
+    const Scene scene = parse_scene(*builtin_scene_json("dry-16k"));
+    expect_same_hash_for_any_thread_count(scene, lay_out_layer(scene).export_state(), steps_for(16000),
+                                          "dry-16k");
+}
+
+// Wet, the fluid stepped every 4 DEM steps (conjugate gradients, held forces).
+TEST(ThreadCount, Wet4kSameBits) {
+    const Scene scene = parse_scene(*builtin_scene_json("wet-4k"));
+    expect_same_hash_for_any_thread_count(scene, lay_out_layer(scene).export_state(), steps_for(4000), "wet-4k");
+}
+
+// One step of a setup-B loop on the demo's prepared wet layer (fluid every
+// step: Jacobi sweeps): tau = 0.2·sigma_n and P_inj stepped up to 0.6·sigma_n.
+TEST(ThreadCount, ShearedLoopStepSameBits) {
+    const Scene scene = parse_scene(*builtin_scene_json("default-wet"));
+    World prepared = prepare_layer(scene);
+    Loads loads = prepared.loads();
+    loads.tau = 0.2 * loads.sigma_n;
+    loads.p_inj = 0.6 * loads.sigma_n;
+    prepared.set_loads(loads);
+    expect_same_hash_for_any_thread_count(scene, prepared.export_state(), test::sanitizer_build() ? 1000 : 5000,
+                                          "loop step");
+}
+
+TEST(ThreadCount, SceneValueIsHonoured) {
+    for (int threads : {1, 2, 3}) {
+        const Scene scene = parse_scene(R"({"grains": {"interior": 200}, "integration": {"threads": )" +
+                                        std::to_string(threads) + "}}");
+        EXPECT_EQ(scene.integration.threads, threads);
+        EXPECT_EQ(lay_out_layer(scene).threads(), threads);
+    }
+    // Not given: the core uses one thread (programs choose their own default).
+    EXPECT_EQ(lay_out_layer(test::small_scene()).threads(), 1);
+    // Not part of the written scene (checkpoints, packings, run files).
+    const Scene two = parse_scene(R"({"integration": {"threads": 2}})");
+    EXPECT_EQ(scene_to_json(two).find("threads"), std::string::npos);
+    EXPECT_EQ(parse_scene(scene_to_json(two)).integration.threads, 0);
+}
+
+TEST(ThreadPool, OneThreadRunsOnTheCaller) {
+    ThreadPool pool(1);
+    EXPECT_EQ(pool.size(), 1);
+    std::set<std::thread::id> ran_on;
+    pool.run(5, [&](int) { ran_on.insert(std::this_thread::get_id()); });
+    EXPECT_EQ(ran_on, std::set<std::thread::id>{std::this_thread::get_id()});
+}
+
+TEST(ThreadPool, EveryPartExactlyOnce) {
+    for (int threads : {2, 3, 4}) {
+        ThreadPool pool(threads);
+        for (int round = 0; round < 200; ++round) {
+            const int parts = 1 + round % 37;
+            std::vector<int> count(parts, 0);  // each part writes only its own entry
+            pool.run(parts, [&](int p) { ++count[p]; });
+            for (int p = 0; p < parts; ++p) ASSERT_EQ(count[p], 1) << "part " << p << " of " << parts;
+        }
+    }
+}
+
+TEST(ThreadPool, RangesCoverWithoutOverlap) {
+    for (int n : {0, 1, 7, 8, 100, 1001})
+        for (int parts : {1, 2, 3, 4, 9}) {
+            int expected_begin = 0;
+            for (int p = 0; p < parts; ++p) {
+                int begin, end;
+                range_of_part(n, parts, p, 8, begin, end);
+                EXPECT_EQ(begin, expected_begin);
+                EXPECT_LE(begin, end);
+                if (end < n) {
+                    EXPECT_EQ(end % 8, 0);
+                }
+                expected_begin = end;
+            }
+            EXPECT_EQ(expected_begin, n);
+        }
+}
+
+TEST(ThreadPool, RefusesCountsOutOfRange) {
+    EXPECT_THROW(ThreadPool(0), std::invalid_argument);
+    EXPECT_THROW(ThreadPool(ThreadPool::kMaxThreads + 1), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace gouge
