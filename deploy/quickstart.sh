@@ -120,9 +120,12 @@ header "test (asan)"
 GOUGE_SANITIZER_BUILD=1 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
     ctest --test-dir build/asan --output-on-failure -j"$JOBS" "$@" || status=1
 
-# ThreadSanitizer: the threaded step (core tests, on 1-4 threads) and the
-# service's threads (service tests). Its own build: TSan cannot be combined
-# with ASan. The pool is plain std::thread and atomics, so TSan sees every
+# ThreadSanitizer: the tests whose code runs on several threads — the
+# threaded step (thread-count and pool tests, the threaded contact pass) and
+# every service test (simulation thread, sockets, run-file writer). The rest
+# of the core tests step on one thread, where TSan has nothing to watch, and
+# the ASan build runs them. Its own build: TSan cannot be combined with ASan.
+# The pool is plain std::thread and atomics, so TSan sees every
 # synchronisation (no uninstrumented OpenMP runtime, no suppressions).
 header "configure (tsan)"
 cmake -S . -B build/tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGOUGE_TSAN=ON \
@@ -130,8 +133,11 @@ cmake -S . -B build/tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGOUGE_TSAN=ON \
 header "build (tsan)"
 cmake --build build/tsan -j"$JOBS" --target gouge_core_tests gouge_service_tests
 header "test (tsan)"
-GOUGE_SANITIZER_BUILD=1 TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
-    ctest --test-dir build/tsan --output-on-failure -j"$JOBS" -E '^pytest$' "$@" || status=1
+export GOUGE_SANITIZER_BUILD=1 TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1"
+ctest --test-dir build/tsan --output-on-failure -j"$JOBS" -L core \
+    -R '^(ThreadCount|ThreadPool|ContactPass\.Threaded)' "$@" || status=1
+ctest --test-dir build/tsan --output-on-failure -j"$JOBS" -L service "$@" || status=1
+unset GOUGE_SANITIZER_BUILD TSAN_OPTIONS
 
 if [[ $status -ne 0 ]]; then
     header "FAILED"

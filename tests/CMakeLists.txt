@@ -8,7 +8,7 @@ if(GOUGE_TEST_SOURCES)
     add_executable(gouge_core_tests ${GOUGE_TEST_SOURCES})
     target_link_libraries(gouge_core_tests PRIVATE gouge_core gouge_io GTest::gtest_main)
     target_compile_definitions(gouge_core_tests PRIVATE GOUGE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-    gtest_discover_tests(gouge_core_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+    gtest_discover_tests(gouge_core_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS core)
 endif()
 
 # Service tests need server/service, which GOUGE_TESTS_ONLY (the sanitizer build) leaves out.
@@ -17,7 +17,7 @@ if(GOUGE_SERVICE_TEST_SOURCES AND TARGET gouge_service)
     add_executable(gouge_service_tests ${GOUGE_SERVICE_TEST_SOURCES})
     target_link_libraries(gouge_service_tests PRIVATE gouge_service GTest::gtest_main)
     target_compile_definitions(gouge_service_tests PRIVATE GOUGE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-    gtest_discover_tests(gouge_service_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+    gtest_discover_tests(gouge_service_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS service)
 endif()
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/python AND NOT GOUGE_TESTS_ONLY)

@@ -9,7 +9,7 @@
 #include <string>
 
 #include "core/observe.h"
-#include "core/pore_fluid.h"
+#include "core/fluid/pore_fluid.h"
 #include "io/packing_cache.h"
 #include "threads_option.h"
 

@@ -18,7 +18,7 @@
 #include <vector>
 
 #include "core/observe.h"
-#include "core/pore_fluid.h"
+#include "core/fluid/pore_fluid.h"
 #include "io/packing_cache.h"
 
 namespace {

@@ -13,7 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "core/scene.h"
+#include "core/scene/scene.h"
 #include "io/packing_cache.h"
 
 namespace {

@@ -6,7 +6,7 @@
 #include <string>
 
 #include "core/parallel/thread_pool.h"
-#include "core/scene.h"
+#include "core/scene/scene.h"
 
 namespace gouge {
 

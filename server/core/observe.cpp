@@ -2,8 +2,8 @@
 
 #include <cmath>
 
-#include "core/contacts.h"
-#include "core/pore_fluid.h"
+#include "core/grains/contacts.h"
+#include "core/fluid/pore_fluid.h"
 
 namespace gouge {
 

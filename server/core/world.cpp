@@ -4,9 +4,9 @@
 #include <cmath>
 #include <cstring>
 
-#include "core/contacts.h"
-#include "core/pore_fluid.h"
-#include "core/integrate.h"
+#include "core/grains/contacts.h"
+#include "core/fluid/pore_fluid.h"
+#include "core/grains/integrate.h"
 #include "core/rounding.h"
 
 namespace gouge {

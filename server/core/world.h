@@ -6,15 +6,15 @@
 #include <cstdint>
 #include <memory>
 
-#include "core/contact_law.h"
-#include "core/contacts.h"
-#include "core/fluid_state.h"
-#include "core/grains.h"
-#include "core/neighbours.h"
+#include "core/grains/contact_law.h"
+#include "core/grains/contacts.h"
+#include "core/fluid/fluid_state.h"
+#include "core/grains/grains.h"
+#include "core/grains/neighbours.h"
 #include "core/parallel/thread_pool.h"
-#include "core/scene.h"
+#include "core/scene/scene.h"
 #include "core/stage_timer.h"
-#include "core/walls.h"
+#include "core/grains/walls.h"
 
 namespace gouge {
 

@@ -6,7 +6,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "core/packing.h"
+#include "core/scene/packing.h"
 #include "io/state_file.h"
 
 namespace gouge {

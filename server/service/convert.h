@@ -2,7 +2,7 @@
 // Core values to their protobuf messages (one place for field mapping).
 #include "core/observe.h"
 #include "core/units.h"
-#include "core/walls.h"
+#include "core/grains/walls.h"
 #include "gouge.pb.h"
 
 namespace gouge::service {

@@ -6,7 +6,7 @@
 // a replayed journal or a restored checkpoint reproduces it bit for bit.
 #include <string>
 
-#include "core/walls.h"
+#include "core/grains/walls.h"
 
 namespace gouge::service {
 

@@ -7,10 +7,10 @@
 #include <numeric>
 #include <sstream>
 
-#include "core/contacts.h"
-#include "core/load_check.h"
+#include "core/grains/contacts.h"
+#include "core/scene/load_check.h"
 #include "core/observe.h"
-#include "core/pore_fluid.h"
+#include "core/fluid/pore_fluid.h"
 #include "service/convert.h"
 #include "service/protocol.h"
 #include "service/validate.h"

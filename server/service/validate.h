@@ -4,15 +4,15 @@
 // the value received and what is allowed.
 #include <optional>
 
-#include "core/scene.h"
-#include "core/walls.h"
+#include "core/scene/scene.h"
+#include "core/grains/walls.h"
 #include "gouge.pb.h"
 
 namespace gouge::service {
 
 struct ValidationContext {
     Loads target;                // loads after any ramp in progress [E]
-    const Scene* scene = nullptr;  // the running scene (its load rules: core/load_check.h)
+    const Scene* scene = nullptr;  // the running scene (its load rules: core/scene/load_check.h)
     double dt = 0;               // [t0]
 };
 

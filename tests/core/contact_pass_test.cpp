@@ -11,8 +11,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "core/contacts.h"
-#include "core/packing.h"
+#include "core/grains/contacts.h"
+#include "core/scene/packing.h"
 #include "core/parallel/thread_pool.h"
 #include "test_support.h"
 

@@ -9,8 +9,8 @@
 #include <cmath>
 #include <vector>
 
-#include "core/contacts.h"
-#include "core/neighbours.h"
+#include "core/grains/contacts.h"
+#include "core/grains/neighbours.h"
 #include "test_support.h"
 
 namespace gouge {

@@ -8,7 +8,7 @@
 #include <filesystem>
 #include <string>
 
-#include "core/packing.h"
+#include "core/scene/packing.h"
 #include "io/packing_cache.h"
 #include "io/state_file.h"
 #include "test_support.h"

@@ -8,8 +8,8 @@
 #include <nlohmann/json.hpp>
 
 #include "core/observe.h"
-#include "core/packing.h"
-#include "core/pore_fluid.h"
+#include "core/scene/packing.h"
+#include "core/fluid/pore_fluid.h"
 
 namespace gouge {
 namespace {

@@ -8,7 +8,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "core/fluid_solver.h"
+#include "core/fluid/fluid_solver.h"
 
 namespace gouge {
 namespace {

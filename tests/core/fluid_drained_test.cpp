@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "core/observe.h"
-#include "core/packing.h"
-#include "core/pore_fluid.h"
+#include "core/scene/packing.h"
+#include "core/fluid/pore_fluid.h"
 #include "test_support.h"
 
 namespace gouge {

@@ -1,13 +1,13 @@
 // Runtime refusal of loads and of an unstable explicit fluid state
-// (core/load_check.h), as the service applies them between steps.
+// (core/scene/load_check.h), as the service applies them between steps.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <nlohmann/json.hpp>
 
-#include "core/load_check.h"
-#include "core/packing.h"
-#include "core/pore_fluid.h"
+#include "core/scene/load_check.h"
+#include "core/scene/packing.h"
+#include "core/fluid/pore_fluid.h"
 #include "test_support.h"
 
 namespace gouge {

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "core/packing.h"
+#include "core/scene/packing.h"
 #include "test_support.h"
 
 namespace gouge {

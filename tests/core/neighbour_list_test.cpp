@@ -9,9 +9,9 @@
 #include <map>
 #include <utility>
 
-#include "core/contacts.h"
+#include "core/grains/contacts.h"
 #include "core/observe.h"
-#include "core/packing.h"
+#include "core/scene/packing.h"
 #include "test_support.h"
 
 namespace gouge {

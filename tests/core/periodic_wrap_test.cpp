@@ -8,8 +8,8 @@
 #include <cmath>
 #include <string>
 
-#include "core/contacts.h"
-#include "core/neighbours.h"
+#include "core/grains/contacts.h"
+#include "core/grains/neighbours.h"
 #include "test_support.h"
 
 namespace gouge {

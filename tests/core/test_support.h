@@ -6,8 +6,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "core/grains.h"
-#include "core/scene.h"
+#include "core/grains/grains.h"
+#include "core/scene/scene.h"
 
 namespace gouge::test {
 

@@ -10,9 +10,9 @@
 #include <set>
 #include <thread>
 
-#include "core/packing.h"
+#include "core/scene/packing.h"
 #include "core/parallel/thread_pool.h"
-#include "core/pore_fluid.h"
+#include "core/fluid/pore_fluid.h"
 #include "test_support.h"
 
 namespace gouge {
@@ -33,7 +33,12 @@ void expect_same_hash_for_any_thread_count(const Scene& scene, const WorldState&
                     threads, static_cast<unsigned long long>(hash), steps, world.neighbours().builds - builds);
         if (threads == 1) {
             first = hash;
-            EXPECT_GT(world.neighbours().builds - builds, 3) << "the run must rebuild the neighbour list";
+            // The rebuilds (and the re-sort) must be inside the compared run.
+            // The sanitizer builds take a fifth of the steps, and their
+            // trajectory (no -march=native, so other fused multiply-adds)
+            // rebuilds less often: one rebuild is what they must see.
+            const long at_least = test::sanitizer_build() ? 1 : 4;
+            EXPECT_GE(world.neighbours().builds - builds, at_least) << "the run must rebuild the neighbour list";
         } else {
             EXPECT_EQ(hash, first) << what << " on " << threads << " threads";
         }

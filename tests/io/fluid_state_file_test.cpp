@@ -8,8 +8,8 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
-#include "core/packing.h"
-#include "core/pore_fluid.h"
+#include "core/scene/packing.h"
+#include "core/fluid/pore_fluid.h"
 #include "io/state_file.h"
 
 namespace gouge {

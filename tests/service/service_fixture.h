@@ -6,8 +6,8 @@
 #include <filesystem>
 #include <string>
 
-#include "core/packing.h"
-#include "core/scene.h"
+#include "core/scene/packing.h"
+#include "core/scene/scene.h"
 #include "gouge.pb.h"
 #include "service/processor.h"
 

@@ -5,8 +5,8 @@
 #include <nlohmann/json.hpp>
 #include <vector>
 
-#include "core/packing.h"
-#include "core/pore_fluid.h"
+#include "core/scene/packing.h"
+#include "core/fluid/pore_fluid.h"
 #include "../core/test_support.h"
 #include "service/processor.h"
 #include "service_fixture.h"

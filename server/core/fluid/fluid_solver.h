@@ -13,7 +13,7 @@
 #include <utility>
 #include <vector>
 
-#include "core/fluid_grid.h"
+#include "core/fluid/fluid_grid.h"
 #include "core/parallel/thread_pool.h"
 
 namespace gouge {

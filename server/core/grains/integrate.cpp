@@ -1,4 +1,4 @@
-#include "core/integrate.h"
+#include "core/grains/integrate.h"
 
 #include <algorithm>
 #include <cmath>

@@ -11,7 +11,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "core/fluid_spec.h"
+#include "core/fluid/fluid_spec.h"
 #include "core/units.h"
 
 namespace gouge {

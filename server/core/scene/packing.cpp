@@ -1,4 +1,4 @@
-#include "core/packing.h"
+#include "core/scene/packing.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <stdexcept>
 
 #include "core/observe.h"
-#include "core/pore_fluid.h"
+#include "core/fluid/pore_fluid.h"
 #include "core/rng.h"
 
 namespace gouge {

@@ -1,9 +1,9 @@
-#include "core/neighbours.h"
+#include "core/grains/neighbours.h"
 
 #include <algorithm>
 #include <cmath>
 
-#include "core/integrate.h"
+#include "core/grains/integrate.h"
 
 namespace gouge {
 

@@ -6,8 +6,8 @@
 #include <optional>
 #include <string>
 
-#include "core/scene.h"
-#include "core/walls.h"
+#include "core/scene/scene.h"
+#include "core/grains/walls.h"
 
 namespace gouge {
 

@@ -1,9 +1,9 @@
-#include "core/load_check.h"
+#include "core/scene/load_check.h"
 
 #include <cmath>
 #include <sstream>
 
-#include "core/pore_fluid.h"
+#include "core/fluid/pore_fluid.h"
 #include "core/world.h"
 
 namespace gouge {

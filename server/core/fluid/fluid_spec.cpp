@@ -5,9 +5,9 @@
 #include <set>
 #include <sstream>
 
-#include "core/fluid_grid.h"
-#include "core/permeability.h"
-#include "core/scene_reader.h"
+#include "core/fluid/fluid_grid.h"
+#include "core/fluid/permeability.h"
+#include "core/scene/scene_reader.h"
 
 namespace gouge {
 

@@ -1,4 +1,4 @@
-#include "core/pore_fluid.h"
+#include "core/fluid/pore_fluid.h"
 
 #include <algorithm>
 #include <cmath>

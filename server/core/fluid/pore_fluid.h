@@ -8,11 +8,11 @@
 #include <cstdint>
 #include <vector>
 
-#include "core/fluid_grid.h"
-#include "core/fluid_solver.h"
-#include "core/fluid_state.h"
-#include "core/permeability.h"
-#include "core/scene.h"
+#include "core/fluid/fluid_grid.h"
+#include "core/fluid/fluid_solver.h"
+#include "core/fluid/fluid_state.h"
+#include "core/fluid/permeability.h"
+#include "core/scene/scene.h"
 #include "core/world.h"
 
 namespace gouge {

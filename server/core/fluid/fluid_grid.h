@@ -9,9 +9,9 @@
 // the grid are exact balances.
 #include <vector>
 
-#include "core/grains.h"
+#include "core/grains/grains.h"
 #include "core/parallel/thread_pool.h"
-#include "core/walls.h"
+#include "core/grains/walls.h"
 
 namespace gouge {
 

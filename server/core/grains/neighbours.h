@@ -13,8 +13,8 @@
 
 #include "core/fields.h"
 
-#include "core/contact_law.h"
-#include "core/grains.h"
+#include "core/grains/contact_law.h"
+#include "core/grains/grains.h"
 
 namespace gouge {
 

@@ -1,9 +1,9 @@
-#include "core/fluid_grid.h"
+#include "core/fluid/fluid_grid.h"
 
 #include <algorithm>
 #include <cmath>
 
-#include "core/permeability.h"
+#include "core/fluid/permeability.h"
 
 namespace gouge {
 

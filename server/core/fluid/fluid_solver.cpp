@@ -1,4 +1,4 @@
-#include "core/fluid_solver.h"
+#include "core/fluid/fluid_solver.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "core/permeability.h"
+#include "core/fluid/permeability.h"
 
 namespace gouge {
 

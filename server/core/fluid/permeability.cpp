@@ -1,4 +1,4 @@
-#include "core/permeability.h"
+#include "core/fluid/permeability.h"
 
 #include <algorithm>
 

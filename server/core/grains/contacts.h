@@ -4,9 +4,9 @@
 #include <functional>
 #include <vector>
 
-#include "core/contact_law.h"
-#include "core/grains.h"
-#include "core/neighbours.h"
+#include "core/grains/contact_law.h"
+#include "core/grains/grains.h"
+#include "core/grains/neighbours.h"
 
 namespace gouge {
 

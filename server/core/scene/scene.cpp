@@ -1,4 +1,4 @@
-#include "core/scene.h"
+#include "core/scene/scene.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,7 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/parallel/thread_pool.h"
-#include "core/scene_reader.h"
+#include "core/scene/scene_reader.h"
 
 namespace gouge {
 

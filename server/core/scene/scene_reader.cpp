@@ -1,4 +1,4 @@
-#include "core/scene_reader.h"
+#include "core/scene/scene_reader.h"
 
 #include <sstream>
 

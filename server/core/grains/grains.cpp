@@ -1,4 +1,4 @@
-#include "core/grains.h"
+#include "core/grains/grains.h"
 
 namespace gouge {
 

@@ -1,4 +1,4 @@
-#include "core/contacts.h"
+#include "core/grains/contacts.h"
 
 #include <algorithm>
 #include <cmath>
