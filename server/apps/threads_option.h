@@ -1,6 +1,6 @@
 #pragma once
 // The --threads option of the programs that step a world: the command line
-// wins, then the scene's integration.threads, then the machine's cores.
+// wins, then the scene's integration.threads, then a default by layer size.
 #include <cstdlib>
 #include <iostream>
 #include <string>
@@ -23,11 +23,17 @@ inline int parse_threads_option(const std::string& text, const char* program) {
     return static_cast<int>(n);
 }
 
+// Layers from this many interior grains get every core by default; smaller
+// ones one thread. Measured on 2 cores (docs/performance.md, "One run on both
+// cores"): 2 threads gave 1.16-1.19x at 16k and 64k grains but 0.99x at 4k,
+// 0.75x on wet-4k and 0.67x at 1k, where a step is too short for the pool.
+constexpr int kAllCoresFromGrains = 16000;
+
 // cli: 0 when --threads was not given.
 inline int chosen_threads(int cli, const Scene& scene) {
     if (cli > 0) return cli;
     if (scene.integration.threads > 0) return scene.integration.threads;
-    return ThreadPool::machine_threads();
+    return scene.grains.interior >= kAllCoresFromGrains ? ThreadPool::machine_threads() : 1;
 }
 
 }  // namespace gouge

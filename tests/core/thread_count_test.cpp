@@ -10,6 +10,7 @@
 #include <set>
 #include <thread>
 
+#include "apps/threads_option.h"
 #include "core/scene/packing.h"
 #include "core/parallel/thread_pool.h"
 #include "core/fluid/pore_fluid.h"
@@ -141,6 +142,19 @@ TEST(ThreadPool, RangesCoverWithoutOverlap) {
 TEST(ThreadPool, RefusesCountsOutOfRange) {
     EXPECT_THROW(ThreadPool(0), std::invalid_argument);
     EXPECT_THROW(ThreadPool(ThreadPool::kMaxThreads + 1), std::invalid_argument);
+}
+
+
+// Without --threads or integration.threads, small layers run on one thread
+// (two were measured slower there) and large ones on every core.
+TEST(ThreadCount, DefaultFollowsTheLayerSize) {
+    const Scene small = parse_scene(R"({"grains": {"interior": 4000}})");
+    const Scene large = parse_scene(R"({"grains": {"interior": 16000}})");
+    const Scene asked = parse_scene(R"({"grains": {"interior": 4000}, "integration": {"threads": 3}})");
+    EXPECT_EQ(chosen_threads(0, small), 1);
+    EXPECT_EQ(chosen_threads(0, large), ThreadPool::machine_threads());
+    EXPECT_EQ(chosen_threads(0, asked), 3);
+    EXPECT_EQ(chosen_threads(2, asked), 2);  // the command line wins
 }
 
 }  // namespace
