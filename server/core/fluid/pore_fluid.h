@@ -8,11 +8,11 @@
 #include <cstdint>
 #include <vector>
 
-#include "core/fluid_grid.h"
-#include "core/fluid_solver.h"
-#include "core/fluid_state.h"
-#include "core/permeability.h"
-#include "core/scene.h"
+#include "core/fluid/fluid_grid.h"
+#include "core/fluid/fluid_solver.h"
+#include "core/fluid/fluid_state.h"
+#include "core/fluid/permeability.h"
+#include "core/scene/scene.h"
 #include "core/world.h"
 
 namespace gouge {
@@ -24,6 +24,7 @@ class PoreFluid : public Coupling {
     PoreFluid(const Scene& scene, const Grains& grains, const TopWall& wall, double box_length,
               const FluidState& restored = FluidState{});
 
+    void use_pool(ThreadPool* pool) override;
     void apply(Grains& grains, TopWall& wall, const Loads& loads, double box_length, double dt,
                long step) override;
 
@@ -71,6 +72,14 @@ class PoreFluid : public Coupling {
     // Adds the held forces (a step between two fluid steps).
     void add_held_forces(Grains& grains) const;
 
+    // body(begin, end) over ranges of [0, n) on the pool (elementwise loops).
+    template <class Body>
+    void ranges(int n, Body&& body) const {
+        if (pool_) parallel_ranges(*pool_, n, body);
+        else body(0, n);
+    }
+
+    ThreadPool* pool_ = nullptr;
     FluidSpec spec_;
     const PermeabilityLaw* law_;
     FluidScheme scheme_;
