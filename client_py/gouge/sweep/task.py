@@ -12,16 +12,18 @@ from __future__ import annotations
 
 import datetime
 import fcntl
+import functools
 import os
 import socket
+import subprocess
 import threading
 import time
 import traceback
 from pathlib import Path
-from typing import Any, Callable, Optional
+from typing import Any, Callable, List, Optional
 
 from gouge.errors import GougeError
-from gouge.server import Server
+from gouge.server import Server, find_server_binary
 from gouge.sweep import journal
 from gouge.sweep.cases import status_of
 from gouge.sweep.files import read_json, write_json_atomic
@@ -155,6 +157,23 @@ def case_threads(folder: Path) -> int:
     return threads if isinstance(threads, int) and not isinstance(threads, bool) and threads >= 1 else 1
 
 
+@functools.lru_cache(maxsize=None)
+def _takes_threads_option(binary: str) -> bool:
+    """Whether this gouge-server has --threads: a sweep resumed with the
+    executable frozen for it (the case id names the executable) may run one
+    from before the threaded step, which refuses unknown options."""
+    try:
+        out = subprocess.run([binary, "--help"], capture_output=True, text=True, timeout=30)
+    except (OSError, subprocess.TimeoutExpired):
+        return False
+    return "--threads" in out.stdout + out.stderr
+
+
+def _threads_args(binary: Optional[str], threads: int) -> List[str]:
+    path = str(binary) if binary else str(find_server_binary())
+    return ["--threads", str(threads)] if _takes_threads_option(path) else []
+
+
 def run_case(folder: str, binary: Optional[str] = None, cache: Optional[str] = None) -> dict:
     """Runs (or resumes, or finds finished) the case in ``folder``; returns
     {"id", "state": done|failed, "error", "wall_time_s", "attempt", "skipped"}."""
@@ -205,7 +224,7 @@ def _attempt(folder: Path, status: CaseStatus, binary: Optional[str], cache: Opt
                                                             f"from {resume.checkpoint}"))
     server_kwargs = dict(run_file=_run_file(folder, attempt), cache=cache, binary=binary,
                          log_path=folder / "server.log", own_group=True, cwd=folder,
-                         args=["--threads", str(case_threads(folder))],
+                         args=_threads_args(binary, case_threads(folder)),
                          startup_timeout=float(limits.get("wall_time_s") or 3600.0))
     if resume is None:
         server = Server(scene=folder / "scene.json", **server_kwargs)
