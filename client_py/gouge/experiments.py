@@ -464,8 +464,12 @@ def write_figures(records: Sequence[Any], results: dict, out: Path, settings: Lo
     st = run_records.space_time(run_file) if run_file is not None and run_file.exists() else None
     if st is not None:
         paths.append(figures.space_time(*st[:3], out / "space_time.png", pressure=st[3]))
-        onset = results.get("failure", {}).get("failure_onset_t0")
-        near = (st[0] >= onset - 4000.0) & (st[0] <= onset + 2000.0) if onset else None
+        # Through the whole delay: from the start of the failure step (or
+        # 4000 t0 before the onset, whichever is earlier) to 2000 t0 after it.
+        fail = results.get("failure", {})
+        onset, step_start = fail.get("failure_onset_t0"), fail.get("failure_step_start_t0")
+        begin = min(onset - 4000.0, step_start - 500.0) if onset and step_start else (onset or 0.0) - 4000.0
+        near = (st[0] >= begin) & (st[0] <= onset + 2000.0) if onset else None
         if near is not None and np.count_nonzero(near) > 2:
             paths.append(figures.space_time(
                 st[0][near], st[1], st[2][:, near], out / "space_time_failure.png",
