@@ -68,7 +68,45 @@ def test_a_protocol_that_calls_differently_on_replay_is_caught(client, tmp_path)
 
 def test_calls_a_sweep_protocol_must_not_make_are_refused(client, tmp_path):
     wrapped = journal.JournaledClient(client, tmp_path, checkpoint_every=1e9)
-    for name in ("stream", "checkpoint", "restore", "shutdown"):
+    for name in ("stream", "shutdown"):
         with pytest.raises(GougeError, match=f"Client.{name}\\(\\) is not available"):
             getattr(wrapped, name)
+    for name in ("checkpoint", "restore"):
+        with pytest.raises(GougeError, match="checkpoint-N.state are the sweep's own"):
+            getattr(wrapped, name)("checkpoint-3.state")
     wrapped.close()
+
+
+def test_a_protocol_branch_point_replays_and_goes_on_live(client, tmp_path, scene_file, cache_dir):
+    # A protocol that checkpoints a branch point, runs on, then restores it.
+    # Interrupted before the restore, it resumes: the calls up to there are
+    # answered from the journal, and the live restore finds the branch file
+    # the first attempt wrote. The end state is the uninterrupted run's.
+    def branching(c, interrupted=False):
+        c.set_load(tau=3e-4)
+        c.run(duration=10.0)
+        at_branch = c.checkpoint("branch.state")
+        c.run(duration=10.0)
+        if interrupted:
+            return None
+        assert c.restore("branch.state") == at_branch
+        c.run(duration=10.0)
+        return c.query()
+
+    whole = tmp_path / "whole"
+    whole.mkdir()
+    with Server(scene=scene_file, cache=cache_dir, run_file=whole / "run.h5", cwd=whole) as s, s.client() as c:
+        uninterrupted = branching(journal.JournaledClient(c, whole, checkpoint_every=1e9))
+
+    recorder = journal.JournaledClient(client, tmp_path, checkpoint_every=0.0)
+    branching(recorder, interrupted=True)
+    recorder.close()
+    point = journal.read_resume_point(tmp_path)
+    assert point.calls == 4 and (tmp_path / "branch.state").exists()
+    with Server(restore=tmp_path / point.checkpoint, cache=cache_dir, cwd=tmp_path,
+                run_file=tmp_path / "again.h5") as s, s.client() as live:
+        replayer = journal.JournaledClient(live, tmp_path, 1e9, journal.read_records(tmp_path, point), point)
+        resumed = branching(replayer)
+        assert replayer.replayed == 4 and replayer.calls == 7
+        replayer.close()
+    assert resumed.state_hash == uninterrupted.state_hash and resumed.step == uninterrupted.step

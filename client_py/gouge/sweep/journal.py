@@ -19,13 +19,17 @@ holds the same state, and the case continues as if never interrupted.
 Files (all in the case folder): ``calls.log`` (length-prefixed pickled
 records), ``resume.json`` (written atomically after the checkpoint and the
 journal are on disk), ``checkpoint-N.state`` (the current one and the one
-before).
+before). A protocol may checkpoint and restore states of its own (under
+other names): those calls are journaled like any other, so on resume they
+are answered from the journal, and the files they wrote in the earlier
+attempt are still in the case folder for the calls made live.
 """
 from __future__ import annotations
 
 import json
 import os
 import pickle
+import re
 import struct
 import time
 from dataclasses import dataclass
@@ -39,14 +43,15 @@ _LENGTH = struct.Struct("<Q")
 
 #: Client calls a protocol may make; each is recorded with its reply.
 RECORDED = ("info", "query", "status", "set_load", "run", "start_run", "wait", "pause", "resume",
-            "stop", "set_stream", "snapshot", "profiles", "pressure_grid")
+            "stop", "set_stream", "snapshot", "profiles", "pressure_grid", "checkpoint", "restore")
 #: Calls whose reply depends on more than the simulated state, or that
 #: would step outside the case folder: refused inside a sweep protocol.
 REFUSED = {"stream": "frames arrive at wall-clock moments; query() between runs instead",
-           "checkpoint": "the sweep takes checkpoints itself",
-           "restore": "a case starts from its scene; resume is the sweep's",
            "shutdown": "the sweep owns the server", "request": "use the typed calls",
            "send_raw": "use the typed calls"}
+#: The sweep's own checkpoint names: a protocol may checkpoint and restore
+#: states of its own (a branch point, say), under any other name.
+SWEEP_CHECKPOINT = re.compile(r"checkpoint-\d+\.state")
 
 
 class JournalDiverged(GougeError):
@@ -140,6 +145,11 @@ class JournaledClient:
         method = getattr(self._client, name)
 
         def call(*args, **kwargs):
+            if name in ("checkpoint", "restore"):
+                path = str(args[0] if args else kwargs.get("path", ""))
+                if SWEEP_CHECKPOINT.fullmatch(os.path.basename(path)):
+                    raise GougeError(f"Client.{name}({path!r}): names like checkpoint-N.state are the "
+                                     "sweep's own resume points; use another name")
             return self._call(name, method, args, kwargs)
 
         return call
