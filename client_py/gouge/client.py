@@ -11,13 +11,13 @@ import itertools
 import os
 import time as _time
 from dataclasses import dataclass
-from typing import Any, Dict, Iterable, Iterator, Optional, Union
+from typing import Any, Callable, Dict, Iterable, Iterator, Optional, Union
 
 import numpy as np
 import zmq
 
 from gouge._protocol import PROTOCOL_VERSION, pb
-from gouge.errors import ServerError, ServerTimeout
+from gouge.errors import ServerError, ServerExited, ServerTimeout
 from gouge.keys import KeySpec, load_client_keys, make_curve_client
 from gouge.types import (Event, Info, RunResult, RunStatus, State, Units, loads_dict,
                          profiles_to_arrays)
@@ -78,9 +78,15 @@ class Client:
     """
 
     def __init__(self, endpoint: str = "tcp://127.0.0.1:5555", timeout: float = 10.0,
-                 context: Optional[zmq.Context] = None, keys: Optional[KeySpec] = None):
+                 context: Optional[zmq.Context] = None, keys: Optional[KeySpec] = None,
+                 server_alive: Optional[Callable[[], bool]] = None):
+        """server_alive: for a client of a server this program started, a test
+        that its process still runs; a reply is then waited for only while it
+        does (a dead server is reported within half a second, not at the
+        timeout)."""
         self.endpoint = endpoint
         self.timeout = float(timeout)
+        self._server_alive = server_alive
         self._keys = None if keys is None else load_client_keys(keys)
         self._context = context or zmq.Context.instance()
         self._ids = itertools.count(int.from_bytes(os.urandom(3), "little") << 20)
@@ -120,10 +126,16 @@ class Client:
         deadline = _time.monotonic() + (self.timeout if timeout is None else timeout)
         while True:
             remaining = deadline - _time.monotonic()
-            if remaining <= 0 or not self._socket.poll(int(remaining * 1000) + 1):
+            wait = remaining if self._server_alive is None else min(remaining, 0.5)
+            if remaining <= 0 or not self._socket.poll(int(wait * 1000) + 1):
+                exited = self._server_alive is not None and not self._server_alive()
+                if remaining > wait and not exited:
+                    continue  # still within the timeout, and the server still runs
                 # Drop whatever is queued for the dead peer; later replies to this
                 # request would be stale.
                 self._connect()
+                if exited:
+                    raise ServerExited(f"the server at {self.endpoint} exited before replying")
                 raise ServerTimeout(f"no reply from {self.endpoint} within "
                                     f"{self.timeout if timeout is None else timeout:g} s")
             frames = self._socket.recv_multipart()

@@ -159,7 +159,8 @@ class Server:
     def client(self, timeout: float = 10.0, keys=None) -> Client:
         """A client of this server, with `keys` or else the server's client_keys."""
         return Client(self.endpoint, timeout=timeout,
-                      keys=keys if keys is not None else self.client_keys)
+                      keys=keys if keys is not None else self.client_keys,
+                      server_alive=lambda: self.process is not None and self.process.poll() is None)
 
     def log(self) -> str:
         """This server's output so far (last 4 kB)."""

@@ -115,3 +115,18 @@ def test_shutdown(server):
         c.run(steps=100)
         assert c.shutdown() == 100
     assert server.process.wait(timeout=10) == 0
+
+
+def test_a_client_of_a_server_that_dies_mid_request_says_so_at_once(scene_file, cache_dir):
+    # The client of a server it started watches the process: a reply that
+    # will never come is reported within a second, not at the reply timeout.
+    import time
+    from gouge import Server
+    from gouge.errors import ServerExited
+    with Server(scene=scene_file, cache=cache_dir) as s, s.client(timeout=60) as c:
+        c.start_run(steps=10**9)
+        s.process.kill()
+        t0 = time.monotonic()
+        with pytest.raises(ServerExited, match="exited before replying"):
+            c.query()
+        assert time.monotonic() - t0 < 5

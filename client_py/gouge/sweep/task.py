@@ -240,8 +240,9 @@ def _attempt(folder: Path, status: CaseStatus, binary: Optional[str], cache: Opt
         # The case's own local server: a slow reply means a machine loaded by
         # other work (a server at nice 19 under a full load went over 10 s
         # without answering a Query), not a lost server. So the reply timeout
-        # waits out a busy machine; the price is that a server that crashed
-        # mid-request fails its case after this long rather than at once.
+        # waits out a busy machine; a server that exits (a crash, or killed at
+        # a limit) is still noticed within half a second, since this client
+        # watches its process.
         with server.client(timeout=CLIENT_TIMEOUT_S) as client:
             replay = []
             if resume is not None:
