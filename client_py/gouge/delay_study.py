@@ -27,7 +27,7 @@ from typing import Any, Dict, List, Optional, Sequence
 
 import numpy as np
 
-from gouge.study_tables import mean_se, significant as _significant, write_csv as _write_csv
+from gouge.study_tables import cell as table_cell, mean_se, significant as _significant, write_csv as _write_csv
 
 CASE_COLUMNS = ("sweep", "case_id", "k_c_d2", "seed", "failure_delay_t0", "events_in_delay",
                 "slip_events_before_failure", "dilation_before_failure_d", "zeta_v_t0",
@@ -175,10 +175,7 @@ def figure(summary: List[dict], rows: List[dict], dry: Optional[tuple[int, float
 def format_table(summary: List[dict], dry: Optional[tuple[int, float, float]]) -> str:
     """Markdown table: one row per k_c."""
     def cell(q: dict, digits: int = 3) -> str:
-        if q["n"] == 0:
-            return "–"
-        se = f" ± {_significant(q['se'], 2)}" if math.isfinite(q["se"]) else ""
-        return f"{_significant(q['mean'], digits)}{se} ({q['n']})"
+        return table_cell(q, digits, with_n=True)
 
     lines = ["| k_c [d̄²] | t_diff [t0] | ζ_v [t0] | t_diff/ζ_v | delay [t0] | arrested events in the delay "
              "| slip events before failure | dilation before failure [d̄] | P_top − P_inj after settling [E] |",

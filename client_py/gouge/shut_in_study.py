@@ -16,7 +16,7 @@ import math
 from pathlib import Path
 from typing import Any, Dict, List, Sequence
 
-from gouge.study_tables import mean_se, proportion_se, significant, write_csv
+from gouge.study_tables import cell, mean_se, proportion_se, write_csv
 
 OUTCOMES = ("slip_after_trigger_d", "time_to_arrest_t0", "peak_velocity_after_trigger_d_per_t0",
             "top_pressure_min_after_trigger_E", "trigger_p_inj_E")
@@ -127,11 +127,7 @@ def figure(summary: List[dict], path: Path) -> None:
 
 
 def format_table(summary: List[dict]) -> str:
-    def cell(q: dict, digits: int = 3) -> str:
-        if q["n"] == 0 or not math.isfinite(q["mean"]):
-            return "–"
-        se = f" ± {significant(q['se'], 2)}" if math.isfinite(q["se"]) else ""
-        return f"{significant(q['mean'], digits)}{se}"
+    """Markdown table: one row per k_c and controller."""
 
     lines = ["| k_c [d̄²] | controller | triggered / cases | P(arrest) | P(failure) | slip after trigger [d̄] "
              "| trigger → arrest [t0] | peak V after trigger [d̄/t0] | lowest P_top after trigger [E] |",

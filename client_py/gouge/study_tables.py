@@ -41,3 +41,12 @@ def significant(x: float, digits: int) -> str:
     return np.format_float_positional(x, precision=digits, unique=False, fractional=False, trim="-")
 
 
+
+
+def cell(q: dict, digits: int = 3, with_n: bool = False) -> str:
+    """A table cell of a {"n", "mean", "se"} summary: "mean ± se" (and "(n)")
+    to `digits` significant digits; "–" when nothing was measured."""
+    if q["n"] == 0 or not math.isfinite(q["mean"]):
+        return "–"
+    se = f" ± {significant(q['se'], 2)}" if math.isfinite(q["se"]) else ""
+    return f"{significant(q['mean'], digits)}{se}" + (f" ({q['n']})" if with_n else "")
