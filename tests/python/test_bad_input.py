@@ -183,8 +183,16 @@ def test_timeout_on_silent_endpoint():
 
 
 def test_timeout_on_killed_server(server):
-    c = server.client(timeout=1.0)
-    c.info()
+    # A client that only knows the endpoint waits out its timeout; the
+    # server's own client sees the process gone and says so.
+    from gouge.errors import ServerExited
+    plain, own = Client(server.endpoint, timeout=1.0), server.client(timeout=30.0)
+    plain.info()
+    own.info()
     server.kill()
     with pytest.raises(ServerTimeout):
-        c.query()
+        plain.query()
+    with pytest.raises(ServerExited):
+        own.query()
+    plain.close()
+    own.close()
