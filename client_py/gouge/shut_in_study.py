@@ -16,16 +16,13 @@ import math
 from pathlib import Path
 from typing import Any, Dict, List, Sequence
 
-from gouge.study_tables import cell, mean_se, proportion_se, write_csv
+from gouge.study_tables import cell, mean_se, number as _number, proportion_se, write_csv
 
 OUTCOMES = ("slip_after_trigger_d", "time_to_arrest_t0", "peak_velocity_after_trigger_d_per_t0",
             "top_pressure_min_after_trigger_E", "trigger_p_inj_E")
 CASE_COLUMNS = ("sweep", "case_id", "k_c_d2", "seed", "label", "controller", "red_velocity",
                 "reaction_time", "triggered", "arrested", "failed", *OUTCOMES)
 
-
-def _number(x: Any) -> float:
-    return float(x) if isinstance(x, (int, float)) and not isinstance(x, bool) else math.nan
 
 
 def case_rows(sweep_dir: Path) -> List[dict]:

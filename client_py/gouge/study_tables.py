@@ -10,6 +10,12 @@ from typing import List, Sequence
 import numpy as np
 
 
+def number(x) -> float:
+    """A JSON value as a float; NaN for a missing or non-numeric one (and for
+    booleans, which are not measurements)."""
+    return float(x) if isinstance(x, (int, float)) and not isinstance(x, bool) else math.nan
+
+
 def mean_se(values: Sequence[float]) -> tuple[int, float, float]:
     """(n, mean, standard error) of the finite values; se NaN below 2."""
     x = np.asarray([v for v in values if math.isfinite(v)], float)
