@@ -1,8 +1,12 @@
 #include "core/world.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
+#include <stdexcept>
+#include <string>
 
 #include "core/grains/contacts.h"
 #include "core/fluid/pore_fluid.h"
@@ -83,12 +87,19 @@ void World::step() {
     const int n = grains_.n_interior;
     {
         StageTimer::Scope t(timer_, Stage::integrate);
+        const double skin_speed = builder_.skin() / dt_;
+        std::atomic<int> too_fast{0};
         parallel_ranges(*pool_, n, [&](int begin, int end) {
             kick_interior(begin, end, 0.5 * dt_);
             drift_interior(begin, end);
+            const Grains& g = grains_;
+            if (int c = count_not_slower_than(end - begin, skin_speed, g.vx.data() + begin, g.vz.data() + begin))
+                too_fast += c;
         });
         kick_wall(0.5 * dt_);
         drift_wall();
+        if (too_fast > 0 || count_not_slower_than(1, skin_speed, &wall_.vx, &wall_.vz) > 0)
+            throw std::runtime_error(describe_motion_beyond_skin());
     }
     {
         StageTimer::Scope t(timer_, Stage::neighbours);
@@ -123,6 +134,36 @@ void World::step() {
     }
     ++step_;
     time_ += dt_;
+}
+
+// Why a step was refused by the skin guard: the fastest body (an interior
+// grain or the top wall) and how far it went. Past the skin in one step, the
+// neighbour list and the contact springs no longer describe the packing, and
+// the next rebuild would bin whatever positions the blow-up produced.
+std::string World::describe_motion_beyond_skin() const {
+    const Grains& g = grains_;
+    std::string what = "the top wall";
+    double speed = std::hypot(wall_.vx, wall_.vz);
+    for (int i = 0; i < g.n_interior; ++i) {
+        const double s = std::hypot(g.vx[i], g.vz[i]);
+        if (!(s <= speed)) {
+            speed = s;
+            what = "grain " + std::to_string(g.id[i]);
+            if (!std::isfinite(s)) break;
+        }
+    }
+    char text[400];
+    if (!std::isfinite(speed))
+        std::snprintf(text, sizeof text, "%s has a non-finite velocity at step %ld", what.c_str(), step_);
+    else
+        std::snprintf(text, sizeof text,
+                      "%s moved %.3g d̄ in step %ld, more than the neighbour skin integration.skin = %.3g d̄ "
+                      "allows in one step (its speed %.3g d̄/t0 against skin/dt = %.3g d̄/t0): the motion "
+                      "is beyond what the time step resolves; lower integration.c_dt (now %.3g) or "
+                      "change the load in smaller steps",
+                      what.c_str(), speed * dt_, step_, builder_.skin(), speed, builder_.skin() / dt_,
+                      scene_.integration.c_dt);
+    return text;
 }
 
 // The largest displacement over ranges of grains, then the largest of those:

@@ -5,6 +5,7 @@
 // (set_threads): every result is the same bits for any thread count.
 #include <cstdint>
 #include <memory>
+#include <string>
 
 #include "core/grains/contact_law.h"
 #include "core/grains/contacts.h"
@@ -107,6 +108,7 @@ private:
     void drift_interior(int begin, int end);
     void damp_interior(int begin, int end);
     bool needs_rebuild();
+    std::string describe_motion_beyond_skin() const;
     void place_top_wall_grains();
     void sum_top_wall_forces();
 

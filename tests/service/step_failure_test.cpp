@@ -55,5 +55,31 @@ TEST(Processor, AStepBeyondTheFluidLimitEndsTheRunNotTheServer) {
     EXPECT_EQ(reply.query().status().last_reason(), "error");
 }
 
+// A grain flung past the neighbour skin in one step (as an unstable time step
+// or an abrupt load would) ends the run at that step with an error event that
+// names the knob; the server answers afterwards and its state can be restored.
+TEST(Processor, AGrainPastTheSkinInOneStepEndsTheRunNotTheServer) {
+    EventLog log;
+    World world = testing::small_world();
+    const int i = world.grains().n_interior / 3;
+    world.mutable_grains().vx[i] = 3.0 * world.scene().integration.skin / world.dt();
+    Processor p(std::move(world), log);
+    testing::run_steps(p, 100);
+    bool error_event = false;
+    for (const v1::Event& e : log.events)
+        if (e.kind() == "error") {
+            error_event = true;
+            EXPECT_NE(e.detail().find("integration.skin"), std::string::npos) << e.detail();
+            EXPECT_NE(e.detail().find("restore a checkpoint"), std::string::npos) << e.detail();
+        }
+    EXPECT_TRUE(error_event);
+    v1::Request query = testing::request();
+    query.mutable_query();
+    const v1::Reply reply = p.handle(query);
+    ASSERT_TRUE(reply.ok());
+    EXPECT_EQ(reply.query().status().last_reason(), "error");
+    EXPECT_EQ(reply.step(), 0) << "the refused step is not counted";
+}
+
 }  // namespace
 }  // namespace gouge::service

@@ -24,6 +24,13 @@ void drift_columns(int n, double dt, double* __restrict x, double* __restrict z,
     }
 }
 
+int count_not_slower_than(int n, double speed, const double* __restrict vx, const double* __restrict vz) {
+    const double limit = speed * speed;
+    int count = 0;
+    for (int i = 0; i < n; ++i) count += !(vx[i] * vx[i] + vz[i] * vz[i] < limit);
+    return count;
+}
+
 double max_displacement_squared(int n, double box_length, const double* __restrict x,
                                 const double* __restrict z, const double* __restrict x_ref,
                                 const double* __restrict z_ref) {

@@ -13,6 +13,10 @@ void kick_columns(int n, double h, double* __restrict vx, double* __restrict vz,
 void drift_columns(int n, double dt, double* __restrict x, double* __restrict z, double* __restrict theta,
                    const double* __restrict vx, const double* __restrict vz, const double* __restrict omega);
 
+// How many of n velocities are not below `speed` (NaN counts): a count, not a
+// max, so that a non-finite velocity cannot hide in the comparison.
+int count_not_slower_than(int n, double speed, const double* __restrict vx, const double* __restrict vz);
+
 // Largest squared displacement since the last neighbour build (x periodic).
 double max_displacement_squared(int n, double box_length, const double* __restrict x,
                                 const double* __restrict z, const double* __restrict x_ref,
