@@ -324,11 +324,21 @@ class Client:
 
     def set_stream(self, every: Optional[int] = None, record_every: Optional[int] = None,
                    profile_every: Optional[int] = None, profile_bins: Optional[int] = None,
-                   profiles: Optional[bool] = None, slip_velocity: Optional[float] = None) -> dict:
+                   profiles: Optional[bool] = None, slip_velocity: Optional[float] = None,
+                   contacts: Optional[bool] = None) -> dict:
         """Diagnostics cadence [steps] (every: PUB frames; record_every: run-file
         series; profile_every: run-file profiles, -1 never), profile bins, whether
-        frames carry profiles, slip-event threshold [d̄/t0]. None = unchanged."""
-        fields = [] if profiles is None else (["observables", "profiles"] if profiles else ["observables"])
+        frames carry profiles, whether they carry the coordination (`contacts`:
+        about half a step's work per frame; NaN in frames without it; run-file
+        rows and queries always have it), slip-event threshold [d̄/t0].
+        None = unchanged."""
+        fields = []
+        if profiles is not None or contacts is not None:
+            now = set(self.request(stream=pb.StreamRequest()).stream.fields)
+            for name, wanted in (("contacts", contacts), ("profiles", profiles)):
+                if wanted is not None:
+                    now = now | {name} if wanted else now - {name}
+            fields = ["observables"] + [n for n in ("contacts", "profiles") if n in now]
         r = self.request(stream=pb.StreamRequest(
             every=every or 0, record_every=record_every or 0, profile_every=profile_every or 0,
             profile_bins=profile_bins or 0, fields=fields, slip_velocity=slip_velocity or 0.0))

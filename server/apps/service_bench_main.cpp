@@ -1,9 +1,12 @@
 // gouge-service-bench: what diagnostics cost the simulation thread.
 //   gouge-service-bench [--scene NAME|FILE] [--steps N] [--every K] [--repeats R] [--cache DIR]
+//                       [--contacts yes|no]
 // Runs the same N steps from the same state with PUB frames off and every K
 // steps (a real PUB socket; subscribers are irrelevant to this thread by
 // design), alternating, and reports medians of the simulation thread's CPU
 // time (CLOCK_THREAD_CPUTIME_ID), which other load on the machine barely affects.
+// --contacts no: frames without the coordination (StreamRequest.fields), the
+// saving of a viewer that does not plot it.
 #include <algorithm>
 #include <cstdlib>
 #include <ctime>
@@ -34,6 +37,7 @@ int main(int argc, char** argv) {
     std::string scene_arg = "dry-1k", cache = "build/cache";
     long steps = 20000, every = 100;
     int repeats = 5;
+    bool contacts = true;
     for (int k = 1; k + 1 < argc; k += 2) {
         const std::string a = argv[k], v = argv[k + 1];
         if (a == "--scene")
@@ -46,9 +50,11 @@ int main(int argc, char** argv) {
             repeats = std::atoi(v.c_str());
         else if (a == "--cache")
             cache = v;
+        else if (a == "--contacts" && (v == "yes" || v == "no"))
+            contacts = v == "yes";
         else {
             std::cerr << "usage: gouge-service-bench [--scene S] [--steps N] [--every K] "
-                         "[--repeats R] [--cache DIR]\n";
+                         "[--repeats R] [--cache DIR] [--contacts yes|no]\n";
             return 2;
         }
     }
@@ -64,6 +70,8 @@ int main(int argc, char** argv) {
         stream.set_protocol(v1::PROTOCOL_VERSION);
         stream.mutable_stream()->set_every(cadence);
         stream.mutable_stream()->set_record_every(1L << 40);
+        stream.mutable_stream()->add_fields("observables");
+        if (contacts) stream.mutable_stream()->add_fields("contacts");
         p.handle(stream);
         v1::Request run;
         run.set_protocol(v1::PROTOCOL_VERSION);
@@ -85,7 +93,7 @@ int main(int argc, char** argv) {
               << " steps, medians of " << repeats << " (simulation-thread CPU time)\n"
               << "  frames off        " << m_off << " s (" << grains * steps / m_off
               << " grain-steps/s)\n"
-              << "  frames every " << every << "  " << m_on << " s\n"
+              << "  frames every " << every << (contacts ? "" : " (no contacts)") << "  " << m_on << " s\n"
               << "  streaming cost    " << 100.0 * (m_on / m_off - 1.0) << " %\n"
               << "  frames dropped    " << publisher.dropped() << "\n";
     return 0;

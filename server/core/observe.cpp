@@ -21,7 +21,7 @@ double top_row_z(const Grains& g) {
 }
 }  // namespace
 
-Observables observe(const World& world) {
+Observables observe(const World& world, ContactCount contacts) {
     const Grains& g = world.grains();
     const TopWall& wall = world.top_wall();
     const Loads& loads = world.loads();
@@ -58,6 +58,11 @@ Observables observe(const World& world) {
         o.bottom_flux = f.bottom_flux;
         o.diffusivity = f.diffusivity;
         o.diffusion_time = f.diffusion_time;
+    }
+
+    if (contacts == ContactCount::skipped) {
+        o.coordination = o.coordination_no_rattlers = o.rattler_fraction = std::nan("");
+        return o;
     }
 
     // Coordination: touching pairs per interior grain (wall contacts count).

@@ -36,7 +36,11 @@ struct Observables {
     double diffusion_time = 0;    // 4h²/(pi²·D) [t0]
 };
 
-Observables observe(const World& world);
+// The coordination pass (coordination, coordination_no_rattlers,
+// rattler_fraction) reads every neighbour pair, about half a step's work; a
+// caller that does not need it skips it and gets NaN in those fields.
+enum class ContactCount { measured, skipped };
+Observables observe(const World& world, ContactCount contacts = ContactCount::measured);
 
 struct DepthProfiles {
     std::vector<double> z;           // bin centres, height above the bottom wall face [d̄]

@@ -13,8 +13,7 @@ v1::StreamRequest settings_message(const StreamSettings& s, double slip_velocity
     m.set_record_every(s.record_every);
     m.set_profile_every(s.profile_every);
     m.set_profile_bins(s.profile_bins);
-    m.add_fields("observables");
-    if (s.frame_profiles) m.add_fields("profiles");
+    for (const std::string& name : frame_fields(s)) m.add_fields(name);
     m.set_slip_velocity(slip_velocity);
     return m;
 }
@@ -24,7 +23,8 @@ void Processor::save_checkpoint(const std::string& path) const {
     save_state(path, *world_,
                {{"service.load_schedule", schedule_.serialize()},
                 {"service.stream",
-                 settings_message(stream_, watch_.slip_velocity()).SerializeAsString()}});
+                 settings_message(stream_, watch_.slip_velocity()).SerializeAsString()},
+                {"service.stream_fields", "complete"}});
 }
 
 void Processor::restore_checkpoint(const std::string& path, const std::string& shown) {
@@ -49,7 +49,14 @@ void Processor::restore_checkpoint(const std::string& path, const std::string& s
         stream_.record_every = std::max<long>(1, settings->record_every());
         stream_.profile_every = settings->profile_every();
         stream_.profile_bins = std::max(1, settings->profile_bins());
-        stream_.frame_profiles = settings->fields_size() > 1;
+        auto listed = [&](const char* name) {
+            return std::find(settings->fields().begin(), settings->fields().end(), name) !=
+                   settings->fields().end();
+        };
+        stream_.frame_profiles = listed("profiles");
+        // A checkpoint from before frames could leave the coordination out
+        // lists no "contacts" but had it in every frame; later ones say so.
+        stream_.frame_contacts = listed("contacts") || !loaded.extra.count("service.stream_fields");
         if (settings->slip_velocity() > 0) watch_.set_slip_velocity(settings->slip_velocity());
     }
     paused_ = false;

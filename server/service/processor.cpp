@@ -341,17 +341,20 @@ std::optional<v1::Error> Processor::stream(const v1::StreamRequest& r, v1::Reply
     if (r.record_every() > 0) stream_.record_every = r.record_every();
     if (r.profile_every() != 0) stream_.profile_every = r.profile_every();
     if (r.profile_bins() > 0) stream_.profile_bins = r.profile_bins();
-    if (r.fields_size() > 0)
-        stream_.frame_profiles =
-            std::find(r.fields().begin(), r.fields().end(), "profiles") != r.fields().end();
+    if (r.fields_size() > 0) {
+        auto listed = [&](const char* name) {
+            return std::find(r.fields().begin(), r.fields().end(), name) != r.fields().end();
+        };
+        stream_.frame_profiles = listed("profiles");
+        stream_.frame_contacts = listed("contacts");
+    }
     if (r.slip_velocity() > 0) watch_.set_slip_velocity(r.slip_velocity());
     v1::StreamReply* s = reply.mutable_stream();
     s->set_every(stream_.every);
     s->set_record_every(stream_.record_every);
     s->set_profile_every(stream_.profile_every);
     s->set_profile_bins(stream_.profile_bins);
-    s->add_fields("observables");
-    if (stream_.frame_profiles) s->add_fields("profiles");
+    for (const std::string& name : frame_fields(stream_)) s->add_fields(name);
     s->set_slip_velocity(watch_.slip_velocity());
     return std::nullopt;
 }
@@ -409,7 +412,10 @@ void Processor::after_step() {
     const bool record_due = step % stream_.record_every == 0;
     const bool profiles_due = stream_.profile_every > 0 && step % stream_.profile_every == 0;
     if (!frame_due && !record_due && !profiles_due) return;
-    const Observables o = observe(*world_);
+    // The run file's rows carry the coordination; a frame only if asked.
+    const Observables o = observe(*world_, record_due || (frame_due && stream_.frame_contacts)
+                                               ? ContactCount::measured
+                                               : ContactCount::skipped);
     std::optional<DepthProfiles> profiles;
     if (profiles_due || (frame_due && stream_.frame_profiles))
         profiles = depth_profiles(*world_, stream_.profile_bins);
@@ -418,6 +424,12 @@ void Processor::after_step() {
     if (frame_due) {
         v1::Frame frame;
         to_proto(o, frame.mutable_observables());
+        if (!stream_.frame_contacts) {  // the same frames whether or not a row was due
+            v1::Observables* f = frame.mutable_observables();
+            f->set_coordination(std::nan(""));
+            f->set_coordination_no_rattlers(std::nan(""));
+            f->set_rattler_fraction(std::nan(""));
+        }
         if (stream_.frame_profiles) to_proto(*profiles, frame.mutable_profiles());
         out_.frame(std::move(frame));
     }

@@ -30,7 +30,16 @@ struct StreamSettings {
     long profile_every = -1;  // run-file depth profiles; -1 = never
     int profile_bins = 20;
     bool frame_profiles = false;
+    bool frame_contacts = true;  // coordination in frames ("contacts" field)
 };
+
+// The frame parts in force, as StreamRequest.fields names them.
+inline std::vector<std::string> frame_fields(const StreamSettings& s) {
+    std::vector<std::string> names{"observables"};
+    if (s.frame_contacts) names.push_back("contacts");
+    if (s.frame_profiles) names.push_back("profiles");
+    return names;
+}
 
 class Processor {
   public:

@@ -107,9 +107,9 @@ std::optional<v1::Error> validate_stream(const v1::StreamRequest& r) {
     if (r.profile_bins() < 0 || r.profile_bins() > kMaxProfileBins)
         return invalid("stream.profile_bins", std::to_string(r.profile_bins()), "0 to 10000");
     for (int k = 0; k < r.fields_size(); ++k)
-        if (r.fields(k) != "observables" && r.fields(k) != "profiles")
+        if (r.fields(k) != "observables" && r.fields(k) != "contacts" && r.fields(k) != "profiles")
             return invalid("stream.fields[" + std::to_string(k) + "]", r.fields(k),
-                           "observables, profiles");
+                           "observables, contacts, profiles");
     if (auto e = finite("stream.slip_velocity", r.slip_velocity())) return e;
     if (r.slip_velocity() < 0)
         return invalid("stream.slip_velocity", number_text(r.slip_velocity()), "≥ 0 d̄/t0");

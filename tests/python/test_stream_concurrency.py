@@ -140,3 +140,29 @@ def test_query_round_trip_is_fast_during_a_run(client):
     client.stop()
     times.sort()
     assert times[len(times) // 2] < 0.005  # generous here; docs/performance.md has the figure
+
+
+def test_frames_leave_the_coordination_out_when_asked_and_the_run_file_keeps_it(server, client):
+    import math
+    import h5py
+    s = client.set_stream(every=20, record_every=40, contacts=False)
+    assert s["fields"] == ["observables"]
+    frames = []
+    listener = type(client)(client.endpoint, timeout=10)
+    t = threading.Thread(target=lambda: frames.extend(
+        f for _, f in zip(range(20), listener.stream(timeout=10))))
+    t.start()
+    time.sleep(0.3)
+    client.run(steps=1000)
+    t.join(timeout=20)
+    listener.close()
+    assert len(frames) == 20
+    assert all(math.isnan(f.state.coordination) for f in frames)
+    assert all(math.isfinite(f.state.porosity) for f in frames)  # the rest is there
+    assert client.query().coordination > 2  # a query always counts contacts
+    assert client.set_stream(contacts=True)["fields"] == ["observables", "contacts"]
+    client.shutdown()
+    server.process.wait(timeout=10)
+    with h5py.File(server.run_file, "r") as f:
+        z = f["series/coordination"][:]
+    assert len(z) >= 20 and all(math.isfinite(v) and v > 2 for v in z)
