@@ -69,7 +69,8 @@ class RunStatus:
 _OBSERVABLES = ("sigma_eff", "mu", "velocity", "velocity_z", "slip", "dilation", "thickness",
                 "shear_rate", "porosity", "coordination", "coordination_no_rattlers",
                 "rattler_fraction", "kinetic_energy", "wall_contact_fx", "wall_contact_fz",
-                "mean_pressure", "top_pressure", "bottom_flux", "diffusivity", "diffusion_time")
+                "mean_pressure", "top_pressure", "bottom_flux", "diffusivity", "diffusion_time",
+                "clamped_porosity_nodes")
 
 
 @dataclass(frozen=True)
@@ -107,6 +108,7 @@ class State:
     bottom_flux: float = 0.0     # [d̄/t0]
     diffusivity: float = 0.0     # [d̄²/t0]
     diffusion_time: float = 0.0  # [t0]
+    clamped_porosity_nodes: float = 0.0  # fluid-grid nodes at a porosity clamp bound [1]
     state_hash: int = 0          # World::state_hash; 0 while a run steps (idle or paused: exact)
     frames_dropped: int = 0
     status: Optional[RunStatus] = None
@@ -148,6 +150,7 @@ STATE_UNITS = {
     "wall_contact_fx": ("E·d̄²", "N"), "wall_contact_fz": ("E·d̄²", "N"),
     "mean_pressure": ("E", "Pa"), "top_pressure": ("E", "Pa"), "bottom_flux": ("d̄/t0", "m/s"),
     "diffusivity": ("d̄²/t0", "m²/s"), "diffusion_time": ("t0", "s"),
+    "clamped_porosity_nodes": ("1", "1"),
 }
 
 

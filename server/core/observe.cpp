@@ -58,6 +58,7 @@ Observables observe(const World& world, ContactCount contacts) {
         o.bottom_flux = f.bottom_flux;
         o.diffusivity = f.diffusivity;
         o.diffusion_time = f.diffusion_time;
+        o.clamped_porosity_nodes = f.clamped_porosity_nodes;
     }
 
     if (contacts == ContactCount::skipped) {

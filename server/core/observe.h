@@ -34,6 +34,7 @@ struct Observables {
     double bottom_flux = 0;       // Darcy flux into the layer through the bottom [d̄/t0]
     double diffusivity = 0;       // hydraulic diffusivity of the current state [d̄²/t0]
     double diffusion_time = 0;    // 4h²/(pi²·D) [t0]
+    double clamped_porosity_nodes = 0;  // grid nodes at a porosity clamp bound (permeability.h)
 };
 
 // The coordination pass (coordination, coordination_no_rattlers,

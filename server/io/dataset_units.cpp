@@ -20,7 +20,7 @@ const std::map<std::string, std::string>& unit_of_name() {
         {"coordination_no_rattlers", "1"}, {"rattler_fraction", "1"},
         {"kinetic_energy", "E·d̄³"}, {"wall_contact_fx", "E·d̄²"}, {"wall_contact_fz", "E·d̄²"},
         {"mean_pressure", "E"},    {"top_pressure", "E"},   {"bottom_flux", "d̄/t0"},
-        {"diffusivity", "d̄²/t0"},  {"diffusion_time", "t0"},
+        {"diffusivity", "d̄²/t0"},  {"diffusion_time", "t0"},   {"clamped_porosity_nodes", "1"},
         // profiles
         {"z", "d̄"},                {"velocity_x", "d̄/t0"},  {"pressure", "E"},
         // snapshots

@@ -170,6 +170,7 @@ constexpr SeriesColumn kSeries[] = {
     {"bottom_flux", &Observables::bottom_flux},
     {"diffusivity", &Observables::diffusivity},
     {"diffusion_time", &Observables::diffusion_time},
+    {"clamped_porosity_nodes", &Observables::clamped_porosity_nodes},
 };
 }  // namespace
 

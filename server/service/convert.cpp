@@ -32,6 +32,7 @@ void to_proto(const Observables& o, v1::Observables* out) {
     out->set_bottom_flux(o.bottom_flux);
     out->set_diffusivity(o.diffusivity);
     out->set_diffusion_time(o.diffusion_time);
+    out->set_clamped_porosity_nodes(o.clamped_porosity_nodes);
 }
 
 void to_proto(const DepthProfiles& p, v1::DepthProfiles* out) {

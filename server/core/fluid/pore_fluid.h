@@ -104,6 +104,10 @@ struct FluidObservables {
     double bottom_flux = 0;        // Darcy flux into the layer through the bottom face [d̄/t0]
     double diffusivity = 0;        // D = k_eff/(eta·beta·phi_mean) [d̄²/t0]
     double diffusion_time = 0;     // 4h²/(pi²·D) [t0]
+    // Nodes whose 3D or 2D porosity was clamped to a bound of permeability.h
+    // at the last deposit: there the law is evaluated at the bound, not at the
+    // packing's value.
+    int clamped_porosity_nodes = 0;
 };
 
 // k_eff is the series (harmonic) mean over rows of each row's mean k.
