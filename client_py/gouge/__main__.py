@@ -155,6 +155,29 @@ def cmd_shut_in_study(args):
         return 2
 
 
+@command("extremes", "the extremes battery: layers and loads at the edges of what is accepted, each "
+                     "ending finite throughout or refused naming its rule",
+         [arg("--out", required=True, help="folder of the cases' run files, extremes.json and extremes.md"),
+          arg("--full", action="store_true", help="also the cases that take minutes (100k grains, 1e5 steps)"),
+          arg("--case", nargs="+", dest="only", help="run only these cases"),
+          arg("--cache", help="packing cache directory")], server=False)
+def cmd_extremes(args):
+    from pathlib import Path
+
+    from gouge import extremes
+
+    try:
+        outcomes = extremes.run(Path(args.out), full=args.full, only=args.only, cache=args.cache)
+    except ValueError as e:
+        print(f"gouge extremes: {e}", file=sys.stderr)
+        return 2
+    print(extremes.format_table(outcomes))
+    failed = [o.name for o in outcomes if not o.passed]
+    if failed:
+        print(f"gouge extremes: {len(failed)} case(s) failed: {', '.join(failed)}", file=sys.stderr)
+        return 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="python -m gouge",

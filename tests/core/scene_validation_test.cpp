@@ -81,20 +81,21 @@ TEST(SceneValidation, NonFiniteNumbers) {
 TEST(SceneValidation, TimeStepAtOrAboveStabilityLimit) {
     const Scene defaults = parse_scene("{}");
     const double limit = defaults.c_dt_limit();
-    // The limit of the default law (gamma_n 0.5, k_t/k_n 0.5) is the tangential
-    // one, sqrt(2)/sqrt(3.5·0.5) = 1.069; closed form to rounding.
-    EXPECT_NEAR(limit, std::sqrt(2.0 / 1.75), 1e-15);
+    // The limit of the default law (gamma_n 0.5, k_t/k_n 0.5) is the normal one
+    // of a chain of the smallest grains, sqrt(1 + 1/8) − 1/sqrt(8) = 1/sqrt(2)
+    // exactly; closed form to rounding.
+    EXPECT_NEAR(limit, std::sqrt(0.5), 1e-15);
     char at[64], above[64], below[64];
     std::snprintf(at, sizeof at, R"({"integration": {"c_dt": %.17g}})", limit);
     std::snprintf(above, sizeof above, R"({"integration": {"c_dt": %.17g}})", 1.5 * limit);
     std::snprintf(below, sizeof below, R"({"integration": {"c_dt": %.17g}})", 0.999 * limit);
-    expect_refused(at, "integration.c_dt", {"at or above", "stability limit", "c_dt < 1.069"});
-    expect_refused(above, "integration.c_dt", {"1.603", "stability limit"});
+    expect_refused(at, "integration.c_dt", {"at or above", "stability limit", "c_dt < 0.707"});
+    expect_refused(above, "integration.c_dt", {"1.06", "stability limit"});
     EXPECT_NEAR(parse_scene(below).integration.c_dt, 0.999 * limit, 1e-15);
-    // The normal limit takes over for a soft tangential spring, and dt given
-    // in time units is checked the same way.
-    const Scene soft = parse_scene(R"({"contact": {"kt_over_kn": 0.1, "gamma_n": 0.5}})");
-    EXPECT_NEAR(soft.c_dt_limit(), std::sqrt(2.0) * (std::sqrt(1.0625) - 0.25), 1e-15);
+    // The tangential limit takes over for a stiff tangential spring, and dt
+    // given in time units is checked the same way.
+    const Scene stiff = parse_scene(R"({"contact": {"kt_over_kn": 2.0, "gamma_n": 0.5}})");
+    EXPECT_NEAR(stiff.c_dt_limit(), std::sqrt(2.0 / 14.0), 1e-15);
     expect_refused(R"({"integration": {"dt": 1.0}})", "integration.dt", {"1.0", "stability limit"});
     expect_refused(R"({"integration": {"dt": 0.05, "c_dt": 0.1}})", "integration.dt", {"not both"});
     // Threads: an integer from 1 to 256 (the value and the range in the message).

@@ -64,14 +64,18 @@ double Scene::m_min() const { return grains.d_min * grains.d_min * grains.d_min;
 double Scene::dt() const { return integration.c_dt * std::sqrt(m_min() / contact.k_n); }
 
 double Scene::c_dt_limit() const {
-    // Stiffest pair: two smallest grains, m_ij = m_min/2. Velocity Verlet on a damped
-    // oscillator is stable for dt < (2/w0)(sqrt(1+z²) - z), z = gamma_n/2. The
-    // tangential spring with free rotation oscillates at w_t² = 3.5·k_t/m_ij (solid
-    // spheres, I = m d²/10), undamped: dt < 2/w_t. In units of sqrt(m_min/k_n):
-    const double zeta = 0.5 * contact.gamma_n;
-    const double normal = std::sqrt(2.0) * (std::sqrt(1.0 + zeta * zeta) - zeta);
+    // The fastest mode of a packing, not of a pair: in a chain of the smallest
+    // grains, neighbours moving in antiphase each feel two springs, w0² = 4·k_n/m_min
+    // (twice the pair's 2·k_n/m_min), with damping ratio zeta = gamma_n/sqrt(2).
+    // Velocity Verlet on a damped oscillator is stable for dt < (2/w0)(sqrt(1+z²) − z).
+    // The tangential spring with free rotation oscillates at 3.5·k_t/m_ij for a pair
+    // (solid spheres, I = m d²/10), twice that in the chain: dt < 2/w_t. The pair
+    // limits let packings at 0.72–0.99 of them heat up or blow up (docs/extremes.md);
+    // these are 1/sqrt(2) of them at gamma_n = 0. In units of sqrt(m_min/k_n):
+    const double zeta = contact.gamma_n / std::sqrt(2.0);
+    const double normal = std::sqrt(1.0 + zeta * zeta) - zeta;
     const double tangential =
-        contact.kt_over_kn > 0 ? std::sqrt(2.0) / std::sqrt(3.5 * contact.kt_over_kn) : kInf;
+        contact.kt_over_kn > 0 ? std::sqrt(2.0) / std::sqrt(7.0 * contact.kt_over_kn) : kInf;
     return std::min(normal, tangential);
 }
 
