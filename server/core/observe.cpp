@@ -51,7 +51,11 @@ Observables observe(const World& world, ContactCount contacts) {
     o.porosity = 1.0 - area / (world.box_length() * o.thickness);
     o.wall_contact_fx = wall.contact_fx;
     o.wall_contact_fz = wall.contact_fz;
-    if (const PoreFluid* fluid = world.pore_fluid()) {
+    if (world.scene().fluid && world.scene().fluid->model == "drained") {
+        // P = P_inj throughout: the excess pressure at the top face and on
+        // average is P_inj; no flux is modelled and diffusion is instant.
+        o.mean_pressure = o.top_pressure = loads.p_inj;
+    } else if (const PoreFluid* fluid = world.pore_fluid()) {
         const FluidObservables f = observe_fluid(*fluid);
         o.mean_pressure = f.mean_pressure;
         o.top_pressure = f.top_pressure;

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "core/grains/contacts.h"
+#include "core/fluid/drained_fluid.h"
 #include "core/fluid/pore_fluid.h"
 #include "core/grains/integrate.h"
 #include "core/rounding.h"
@@ -30,7 +31,10 @@ World::World(const Scene& scene, Grains grains, TopWall wall)
     place_top_wall_grains();
     builder_.rebuild(grains_, list_, law_);
     compute_contact_forces(grains_, list_, law_, box_length_, 0.0);
-    if (scene_.fluid) {  // a wet scene: the pore fluid starts at p_initial and pushes at once
+    if (scene_.fluid && scene_.fluid->model == "drained") {
+        DrainedFluid::push_on_wall(wall_, loads_, box_length_);
+        set_coupling(std::make_unique<DrainedFluid>());
+    } else if (scene_.fluid) {  // a wet scene: the pore fluid starts at p_initial and pushes at once
         auto fluid = std::make_unique<PoreFluid>(scene_, grains_, wall_, box_length_);
         fluid->add_forces(grains_, wall_);
         set_coupling(std::move(fluid));
@@ -55,7 +59,9 @@ World::World(const Scene& scene, WorldState state)
       reference_z_(state.reference_z),
       pool_(std::make_unique<ThreadPool>(scene.integration.threads > 0 ? scene.integration.threads : 1)) {
     // Forces were saved with the state; the fluid continues from its own (or starts fresh).
-    if (scene_.fluid)
+    if (scene_.fluid && scene_.fluid->model == "drained")
+        set_coupling(std::make_unique<DrainedFluid>());
+    else if (scene_.fluid)
         set_coupling(std::make_unique<PoreFluid>(scene_, grains_, wall_, box_length_, state.fluid));
 }
 
@@ -106,11 +112,11 @@ void World::step() {
         if (needs_rebuild()) builder_.rebuild(grains_, list_, law_);
     }
     {
-        // A dry step's second kick of the interior grains joins the contact
-        // loop: a grain's force is final once gathered (the top wall's sum
-        // and kick below read only wall grains).
+        // When nothing else pushes on the grains (dry, drained) their second kick
+        // joins the contact loop: a grain's force is final once gathered (the top
+        // wall's sum and kick below read only wall grains).
         StageTimer::Scope t(timer_, Stage::contacts);
-        const bool kick_here = !coupling_;
+        const bool kick_here = !coupling_ || !coupling_->acts_on_grains();
         compute_contact_forces(grains_, list_, law_, box_length_, dt_, *pool_, contact_scratch_,
                                [&](int begin, int end) {
                                    const int last = std::min(end, n);
@@ -129,7 +135,8 @@ void World::step() {
     }
     {
         StageTimer::Scope t(timer_, Stage::integrate);
-        if (coupling_) parallel_ranges(*pool_, n, [&](int begin, int end) { kick_interior(begin, end, 0.5 * dt_); });
+        if (coupling_ && coupling_->acts_on_grains())
+            parallel_ranges(*pool_, n, [&](int begin, int end) { kick_interior(begin, end, 0.5 * dt_); });
         kick_wall(0.5 * dt_);
     }
     ++step_;

@@ -27,6 +27,9 @@ public:
     virtual ~Coupling() = default;
     // The threads its loops may use (owned by the World, which outlives it).
     virtual void use_pool(ThreadPool* pool) = 0;
+    // False when it only pushes on the top wall: the step then kicks the grains
+    // inside the contact pass, as for a dry world.
+    virtual bool acts_on_grains() const { return true; }
     // Adds forces to grains and to the top wall (wall.fz) for the current state.
     virtual void apply(Grains& grains, TopWall& wall, const Loads& loads, double box_length, double dt,
                        long step) = 0;

@@ -50,6 +50,7 @@ FluidSpec read_fluid_spec(SceneReader& reader, const Units& units, bool si) {
                                           : std::numeric_limits<double>::quiet_NaN();
     if (!reader.has("p_initial")) reader.accept("p_initial");
     f.allow_opening = reader.flag("allow_opening", f.allow_opening);
+    f.model = reader.text("model", f.model, {"coupled", "drained"});
     return f;
 }
 
@@ -70,7 +71,7 @@ void finish_fluid_spec(Scene& s) {
                              "at or above sigma_n = " + number_text(s.load.sigma_n * p_unit) +
                                  unit + "; set fluid.allow_opening = true to allow it");
     }
-    if (f.solver == "explicit") {
+    if (f.solver == "explicit" && f.model == "coupled") {
         // Worst case over the porosity clamp range and the smallest node spacing
         // the grid can have (round() to the node count shrinks it by up to 1/3).
         const PermeabilityLaw* law = find_permeability_law(f.permeability);
@@ -98,7 +99,7 @@ void finish_fluid_spec(Scene& s) {
 }
 
 nlohmann::json fluid_spec_to_json(const FluidSpec& f) {
-    return {{"beta", f.beta},
+    nlohmann::json j = {{"beta", f.beta},
             {"eta", f.eta},
             {"k_c", f.k_c},
             {"permeability", f.permeability},
@@ -107,6 +108,10 @@ nlohmann::json fluid_spec_to_json(const FluidSpec& f) {
             {"n_f", f.n_f},
             {"p_initial", f.p_initial},
             {"allow_opening", f.allow_opening}};
+    // Written only when not the default, so that every scene from before the
+    // choice existed keeps its text (and what is hashed from it).
+    if (f.model != "coupled") j["model"] = f.model;
+    return j;
 }
 
 }  // namespace gouge

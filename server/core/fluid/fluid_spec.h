@@ -18,6 +18,11 @@ struct FluidSpec {
     int n_f = 1;                                 // fluid step every n_f DEM steps
     double p_initial = 0.0;      // initial uniform excess pressure [E] (scene default: load.p_inj)
     bool allow_opening = false;  // accept P_inj ≥ sigma_n (the layer may open)
+    // "coupled": the pore-pressure field on its grid (pore_fluid.h). "drained":
+    // the limit of fast diffusion, P = P_inj everywhere at every step, so the
+    // grains feel no gradient and the top wall carries sigma_n − P_inj; no grid,
+    // the cost of a dry step (drained_fluid.h).
+    std::string model = "coupled";
 };
 
 }  // namespace gouge

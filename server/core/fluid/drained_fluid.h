@@ -1,0 +1,25 @@
+#pragma once
+// The drained limit of the pore fluid: diffusion so fast against the grains'
+// motion that the pore pressure is P_inj everywhere at every step. A uniform
+// pressure has no gradient, so no grain feels it; the top wall's face carries
+// P_inj·l against sigma_n·l, and the contacts carry sigma_n − P_inj. No grid,
+// no state of its own: the cost of a dry step. The coupled model
+// (pore_fluid.h) tends to this one as t_diff/ζ_v → 0 (docs/fluid.md).
+#include "core/world.h"
+
+namespace gouge {
+
+class DrainedFluid : public Coupling {
+public:
+    void use_pool(ThreadPool*) override {}
+    bool acts_on_grains() const override { return false; }
+    void apply(Grains&, TopWall& wall, const Loads& loads, double box_length, double, long) override {
+        push_on_wall(wall, loads, box_length);
+    }
+    // The fluid's force on the top wall: P_inj at its face × l × d̄ of depth.
+    static void push_on_wall(TopWall& wall, const Loads& loads, double box_length) {
+        wall.fluid_fz = loads.p_inj * box_length;
+    }
+};
+
+}  // namespace gouge
