@@ -165,7 +165,8 @@ class Client:
         self._info = Info(i.server_version, i.protocol, i.scene_name, i.scene_json,
                           Units.from_proto(i.units), i.dt, i.grains, i.interior_grains,
                           i.box_length, i.wet, i.pub_endpoint, i.run_file, list(i.capabilities),
-                          loads_dict(i.loads), r.step)
+                          loads_dict(i.loads), r.step, i.fluid_model, i.diffusion_over_momentum,
+                          i.fluid_model_note, i.fluid_model_poor)
         return self._info
 
     def set_load(self, tau: Optional[float] = None, sigma_n: Optional[float] = None,

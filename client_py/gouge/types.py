@@ -47,6 +47,12 @@ class Info:
     capabilities: List[str]
     loads: Dict[str, float]  # current tau, sigma_n, p_inj [E]
     step: int
+    # Wet scenes: the fluid model in force, t_diff/zeta_v of the layer now,
+    # and a line saying which model applies (docs/fluid.md); "" / 0 when dry.
+    fluid_model: str = ""
+    diffusion_over_momentum: float = 0.0
+    fluid_model_note: str = ""
+    fluid_model_poor: bool = False
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,7 @@
 #include <optional>
 #include <string>
 
+#include "core/fluid/model_choice.h"
 #include "io/packing_cache.h"
 #include "io/state_file.h"
 #include "service/command_server.h"
@@ -256,6 +257,11 @@ int main(int argc, char** argv) {
                   << "authentication "
                   << (curve ? "CURVE, keys in " + options.keys : std::string("none (loopback)"))
                   << std::endl;
+        if (processor.world().scene().fluid) {
+            const gouge::FluidModelChoice choice = gouge::assess_fluid_model(processor.world());
+            (choice.poor ? std::cerr : std::cout) << (choice.poor ? "gouge-server: warning: " : "")
+                                                  << choice.note << std::endl;
+        }
         if (!options.port_file.empty()) {
             const std::string temporary = options.port_file + ".tmp";
             {

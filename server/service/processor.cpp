@@ -11,6 +11,7 @@
 #include "core/scene/load_check.h"
 #include "core/observe.h"
 #include "core/fluid/pore_fluid.h"
+#include "core/fluid/model_choice.h"
 #include "service/convert.h"
 #include "service/protocol.h"
 #include "service/validate.h"
@@ -157,6 +158,13 @@ void Processor::info(v1::Reply& reply) const {
     i->set_interior_grains(world_->grains().n_interior);
     i->set_box_length(world_->box_length());
     i->set_wet(s.fluid.has_value());
+    if (s.fluid) {
+        const FluidModelChoice choice = assess_fluid_model(*world_);
+        i->set_fluid_model(choice.model);
+        i->set_diffusion_over_momentum(choice.ratio);
+        i->set_fluid_model_note(choice.note);
+        i->set_fluid_model_poor(choice.poor);
+    }
     i->set_pub_endpoint(info_.pub_endpoint);
     i->set_run_file(info_.run_file);
     for (const char* c : {"ramp", "until.velocity_above", "until.velocity_below",

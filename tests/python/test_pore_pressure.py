@@ -81,3 +81,27 @@ def test_snapshot_carries_contact_forces(client):
         on_top = s["kind"][j] == 2  # wall grains are always the second of a pair
         ratios.append(-np.sum(force_z_on_i[on_top]) / (client.query().sigma_n * s["box_length"]))
     assert abs(np.mean(ratios) - 1.0) < 0.02, ratios
+
+
+def test_info_says_which_fluid_model_applies(wet_scene_file, cache_dir):
+    # At the test layer's permeability the pressure lags the grains measurably
+    # (t_diff/zeta_v above 1e-3): coupled fits, drained is flagged as poor; at
+    # a permeability 1e4 times higher the drained limit applies.
+    import json
+    from gouge import Server
+    base = json.loads(open(wet_scene_file).read())
+    base.setdefault("fluid", {})
+    notes = {}
+    for name, fluid in (("coupled", {}), ("drained", {"model": "drained"}),
+                        ("fast-drained", {"model": "drained", "k_c": 1e-2})):
+        scene = dict(base, fluid=dict(base["fluid"], **fluid))
+        with Server(scene=scene, cache=cache_dir) as s, s.client() as c:
+            notes[name] = c.info()
+    assert notes["coupled"].fluid_model == "coupled" and not notes["coupled"].fluid_model_poor
+    assert notes["drained"].fluid_model == "drained"
+    ratio = notes["drained"].diffusion_over_momentum
+    assert notes["drained"].fluid_model_poor == (ratio > 1e-3), notes["drained"].fluid_model_note
+    assert "t_diff" in notes["drained"].fluid_model_note and "zeta_v" in notes["drained"].fluid_model_note
+    fast = notes["fast-drained"]
+    assert fast.diffusion_over_momentum < 1e-3 and not fast.fluid_model_poor
+    assert "drained limit applies" in fast.fluid_model_note

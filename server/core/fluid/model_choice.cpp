@@ -1,0 +1,47 @@
+#include "core/fluid/model_choice.h"
+
+#include <cmath>
+#include <cstdio>
+
+#include "core/fluid/pore_fluid.h"
+#include "core/observe.h"
+
+namespace gouge {
+
+FluidModelChoice assess_fluid_model(const World& world) {
+    FluidModelChoice c;
+    const Scene& scene = world.scene();
+    if (!scene.fluid) return c;
+    c.model = scene.fluid->model;
+    // The coupled model measures its own diffusion time; for the drained one
+    // the grid it does not keep is built once, for this estimate only.
+    if (const PoreFluid* fluid = world.pore_fluid()) {
+        c.diffusion_time = observe_fluid(*fluid).diffusion_time;
+    } else {
+        const PoreFluid probe(scene, world.grains(), world.top_wall(), world.box_length());
+        c.diffusion_time = observe_fluid(probe).diffusion_time;
+    }
+    const Observables o = observe(world, ContactCount::skipped);
+    const double rho_s = 6.0 / M_PI;  // m̄ = rho_s·pi·d̄³/6 = 1
+    const double sigma_eff = o.sigma_eff > 0 ? o.sigma_eff : scene.load.sigma_n;
+    c.momentum_time = 4.0 * rho_s * (1.0 - o.porosity) * o.thickness * o.thickness /
+                      (M_PI * M_PI * sigma_eff * kAssumedLambda);
+    c.ratio = c.diffusion_time / c.momentum_time;
+    const bool drained_fits = c.ratio < kDrainedRatioLimit;
+    c.poor = c.model == "drained" && !drained_fits;
+    char text[480];
+    std::snprintf(text, sizeof text,
+                  "fluid.model %s: t_diff = %.3g t0 against zeta_v ~ %.3g t0 (lambda %.0f t0 assumed), "
+                  "ratio %.2g; %s",
+                  c.model.c_str(), c.diffusion_time, c.momentum_time, kAssumedLambda, c.ratio,
+                  c.poor ? "the drained model is a poor choice here: the pore pressure lags the grains "
+                           "(dilatancy hardening, delayed failure) and only \"coupled\" shows it"
+                  : drained_fits && c.model == "coupled"
+                      ? "\"drained\" would give the same at a dry step's cost (ratio below 1e-3)"
+                      : drained_fits ? "the drained limit applies (ratio below 1e-3)"
+                                     : "the pressure lags the grains here: \"coupled\" is the model");
+    c.note = text;
+    return c;
+}
+
+}  // namespace gouge

@@ -1,0 +1,34 @@
+#pragma once
+// Which fluid model suits a layer: the ratio of its diffusion time to its
+// momentum time. Far below one the pore pressure keeps up with the grains and
+// the drained model (no grid, a dry step's cost) gives what the coupled one
+// does; near or above one the pressure lags the grains — dilatancy hardening,
+// the failure delay of docs/results.md — and only the coupled model shows it.
+#include <string>
+
+#include "core/world.h"
+
+namespace gouge {
+
+// The rate-strengthening coefficient assumed for the momentum time before a
+// loop has measured it: branch-3 lambda of the 600-grain ensembles is 39–52 t0
+// (docs/results.md).
+constexpr double kAssumedLambda = 45.0;  // [t0]
+// Above this t_diff/zeta_v the drained model is a poor choice: at 7e-3
+// (k_c = 1e-6 d̄², setup B) the coupled failure delay is already 1.8 times the
+// one at 1e-4 (docs/results.md, "The delay against permeability").
+constexpr double kDrainedRatioLimit = 1e-3;
+
+struct FluidModelChoice {
+    std::string model;         // the model in force ("" for a dry scene)
+    double diffusion_time = 0; // t_diff = 4h²/(pi²·D) of the layer now [t0]
+    double momentum_time = 0;  // zeta_v = 4·rho_s·nu·h²/(pi²·sigma'·lambda), lambda assumed [t0]
+    double ratio = 0;          // t_diff / zeta_v
+    bool poor = false;         // the model in force is a poor choice at this ratio
+    std::string note;          // one line saying which model applies, for Info and the log
+};
+
+// For a wet world (a dry one gets an empty model and note).
+FluidModelChoice assess_fluid_model(const World& world);
+
+}  // namespace gouge
