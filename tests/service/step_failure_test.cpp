@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+#include <initializer_list>
 #include <vector>
 
 #include "core/scene/packing.h"
@@ -35,24 +36,32 @@ World unstable_explicit_world() {
     return World(scene, state);
 }
 
+// The run ended with an error event whose detail holds every one of `words`,
+// and the server still answers, with "error" as the last run's reason.
+// Returns the step count the server reports.
+long expect_error_ending(Processor& p, const EventLog& log, std::initializer_list<const char*> words) {
+    bool error_event = false;
+    for (const v1::Event& e : log.events)
+        if (e.kind() == "error") {
+            error_event = true;
+            for (const char* w : words) EXPECT_NE(e.detail().find(w), std::string::npos) << e.detail();
+        }
+    EXPECT_TRUE(error_event);
+    v1::Request query = testing::request();
+    query.mutable_query();
+    const v1::Reply reply = p.handle(query);
+    EXPECT_TRUE(reply.ok());
+    EXPECT_EQ(reply.query().status().last_reason(), "error");
+    return reply.step();
+}
+
 TEST(Processor, AStepBeyondTheFluidLimitEndsTheRunNotTheServer) {
     EventLog log;
     Processor p(unstable_explicit_world(), log);
     const std::uint64_t before = p.world().state_hash();
     testing::run_steps(p, 100);  // returns once the run has ended
     EXPECT_EQ(p.world().state_hash(), before);  // refused before anything moved
-    bool error_event = false;
-    for (const v1::Event& e : log.events)
-        if (e.kind() == "error") {
-            error_event = true;
-            EXPECT_NE(e.detail().find("stability limit"), std::string::npos) << e.detail();
-        }
-    EXPECT_TRUE(error_event);
-    v1::Request query = testing::request();
-    query.mutable_query();
-    const v1::Reply reply = p.handle(query);
-    ASSERT_TRUE(reply.ok());
-    EXPECT_EQ(reply.query().status().last_reason(), "error");
+    expect_error_ending(p, log, {"stability limit"});
 }
 
 // A grain flung past the neighbour skin in one step (as an unstable time step
@@ -65,20 +74,8 @@ TEST(Processor, AGrainPastTheSkinInOneStepEndsTheRunNotTheServer) {
     world.mutable_grains().vx[i] = 3.0 * world.scene().integration.skin / world.dt();
     Processor p(std::move(world), log);
     testing::run_steps(p, 100);
-    bool error_event = false;
-    for (const v1::Event& e : log.events)
-        if (e.kind() == "error") {
-            error_event = true;
-            EXPECT_NE(e.detail().find("integration.skin"), std::string::npos) << e.detail();
-            EXPECT_NE(e.detail().find("restore a checkpoint"), std::string::npos) << e.detail();
-        }
-    EXPECT_TRUE(error_event);
-    v1::Request query = testing::request();
-    query.mutable_query();
-    const v1::Reply reply = p.handle(query);
-    ASSERT_TRUE(reply.ok());
-    EXPECT_EQ(reply.query().status().last_reason(), "error");
-    EXPECT_EQ(reply.step(), 0) << "the refused step is not counted";
+    EXPECT_EQ(expect_error_ending(p, log, {"integration.skin", "restore a checkpoint"}), 0)
+        << "the refused step is not counted";
 }
 
 }  // namespace
