@@ -100,14 +100,14 @@ void finish_fluid_spec(Scene& s) {
 
 nlohmann::json fluid_spec_to_json(const FluidSpec& f) {
     nlohmann::json j = {{"beta", f.beta},
-            {"eta", f.eta},
-            {"k_c", f.k_c},
-            {"permeability", f.permeability},
-            {"spacing", f.spacing},
-            {"solver", f.solver},
-            {"n_f", f.n_f},
-            {"p_initial", f.p_initial},
-            {"allow_opening", f.allow_opening}};
+                        {"eta", f.eta},
+                        {"k_c", f.k_c},
+                        {"permeability", f.permeability},
+                        {"spacing", f.spacing},
+                        {"solver", f.solver},
+                        {"n_f", f.n_f},
+                        {"p_initial", f.p_initial},
+                        {"allow_opening", f.allow_opening}};
     // Written only when not the default, so that every scene from before the
     // choice existed keeps its text (and what is hashed from it).
     if (f.model != "coupled") j["model"] = f.model;
