@@ -24,9 +24,8 @@ ClosedForm closed_form(double gamma_n, double k_n, double m_ij) {
     const double zeta = 0.5 * gamma_n;
     const double w0 = std::sqrt(k_n / m_ij);
     const double root = std::sqrt(1.0 - zeta * zeta);
-    const double wd = w0 * root;
-    const double phase = M_PI - std::atan2(2.0 * zeta * root, 1.0 - 2.0 * zeta * zeta);
-    const double t_star = phase / wd;
+    const double t_star = binary_contact_time(k_n, gamma_n, m_ij);  // checked against the collisions below
+    const double phase = t_star * w0 * root;
     const double decay = std::exp(-zeta * w0 * t_star);
     const double rate = decay * (std::cos(phase) - zeta / root * std::sin(phase));  // delta'/v0
     return {t_star, -rate};

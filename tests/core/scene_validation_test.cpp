@@ -3,6 +3,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "core/grains/contact_law.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -98,6 +100,15 @@ TEST(SceneValidation, TimeStepAtOrAboveStabilityLimit) {
     EXPECT_NEAR(stiff.c_dt_limit(), std::sqrt(2.0 / 14.0), 1e-15);
     expect_refused(R"({"integration": {"dt": 1.0}})", "integration.dt", {"1.0", "stability limit"});
     expect_refused(R"({"integration": {"dt": 0.05, "c_dt": 0.1}})", "integration.dt", {"not both"});
+    // Steps per binary collision of the smallest grains, the DEM rule of thumb:
+    // 50 gives dt = t_c/50 exactly; one step per collision is past the limit.
+    const Scene by_collision = parse_scene(R"({"integration": {"steps_per_collision": 50}})");
+    const double t_c = binary_contact_time(1.0, 0.5, 0.5 * by_collision.m_min());
+    EXPECT_NEAR(by_collision.dt(), t_c / 50, 1e-15 * t_c);
+    expect_refused(R"({"integration": {"steps_per_collision": 1}})", "integration.steps_per_collision",
+                   {"steps per collision", "stability limit"});
+    expect_refused(R"({"integration": {"steps_per_collision": 50, "c_dt": 0.1}})",
+                   "integration.steps_per_collision", {"not both"});
     // Threads: an integer from 1 to 256 (the value and the range in the message).
     expect_refused(R"({"integration": {"threads": 0}})", "integration.threads", {"0", "from 1 to 256"});
     expect_refused(R"({"integration": {"threads": 257}})", "integration.threads", {"257", "from 1 to 256"});

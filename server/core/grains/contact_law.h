@@ -35,6 +35,18 @@ inline double tangential_force(double k_t, double mu_g, double f_n, double v_t, 
     return capped;
 }
 
+// Duration of a binary collision of reduced mass m_ij under this law: from
+// first touch to the instant k_n·delta − c·v_n returns to zero and the grains
+// part (before the overlap itself closes; docs/contact-law.md), for
+// gamma_n < 2. With zeta = gamma_n/2 and w_d = w0·sqrt(1 − zeta²):
+// t_c = (pi − atan2(2·zeta·sqrt(1 − zeta²), 1 − 2·zeta²)) / w_d.
+inline double binary_contact_time(double k_n, double gamma_n, double m_ij) {
+    const double zeta = 0.5 * gamma_n;
+    const double root = std::sqrt(1.0 - zeta * zeta);
+    const double w_d = std::sqrt(k_n / m_ij) * root;
+    return (M_PI - std::atan2(2.0 * zeta * root, 1.0 - 2.0 * zeta * zeta)) / w_d;
+}
+
 // Damping coefficient of a pair with reduced mass m_ij.
 inline double pair_damping(const ContactLaw& law, double m_ij) {
     return law.gamma_n * std::sqrt(law.k_n * m_ij);

@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/grains/contact_law.h"
 #include "core/parallel/thread_pool.h"
 #include "core/scene/scene_reader.h"
 
@@ -183,8 +184,9 @@ Scene parse_scene(const std::string& json_text) {
 
     auto integration = top.section("integration");
     s.integration.skin = integration.number("skin", s.integration.skin, 0.0, 2.0, true);
-    if (integration.has("c_dt") && integration.has("dt"))
-        throw SceneError("integration.dt", "(given with c_dt)", "give either dt or c_dt, not both");
+    if (integration.has("c_dt") + integration.has("dt") + integration.has("steps_per_collision") > 1)
+        throw SceneError(integration.has("dt") ? "integration.dt" : "integration.steps_per_collision",
+                         "(given with another)", "give one of c_dt, dt and steps_per_collision, not both");
     const double c_limit = s.c_dt_limit();
     const std::string limit_text = "the stability limit for this contact law is c_dt < " +
                                    std::to_string(c_limit) + " (dt < " +
@@ -198,6 +200,21 @@ Scene parse_scene(const std::string& json_text) {
                              "at or above " + limit_text);
     } else {
         integration.accept("dt");
+    }
+    if (integration.has("steps_per_collision")) {
+        // The rule of thumb of DEM codes ("dt = t_c/50"): t_c of the two
+        // smallest grains, the shortest collision in the layer.
+        const double t_c = binary_contact_time(s.contact.k_n, s.contact.gamma_n, 0.5 * s.m_min());
+        const double n = integration.number("steps_per_collision", 0.0, 1.0, kInf);
+        s.integration.c_dt = t_c / n / std::sqrt(s.m_min() / s.contact.k_n);
+        if (s.integration.c_dt >= c_limit)
+            throw SceneError("integration.steps_per_collision",
+                             SceneReader::describe(root["integration"]["steps_per_collision"]),
+                             "more than " + std::to_string(t_c / (c_limit * std::sqrt(s.m_min() / s.contact.k_n))) +
+                                 " steps per collision of the smallest grains (t_c = " + std::to_string(t_c) +
+                                 " t0): fewer is at or above " + limit_text);
+    } else {
+        integration.accept("steps_per_collision");
     }
     if (s.integration.c_dt >= c_limit)
         throw SceneError("integration.c_dt", std::to_string(s.integration.c_dt), "at or above " + limit_text);
