@@ -14,11 +14,10 @@ namespace {
 // Below this diagonal dominance the matrix-free path is used: each Jacobi
 // sweep shrinks the error (max norm) at least by this factor.
 constexpr double kIterativeDominance = 0.5;
-// Stop when the error bound of the iterate is below kIncrementTolerance of
-// the step's pressure increment (the part the DEM forcing drives), but never
-// ask for less than kRoundingTolerance·max|P| (the rounding of P itself).
-// docs/fluid.md: why these values.
-constexpr double kIncrementTolerance = 1e-5;
+// Stop when the error bound of the iterate is below the increment tolerance
+// (fluid.tolerance, default 1e-5) of the step's pressure increment (the part
+// the DEM forcing drives), but never ask for less than kRoundingTolerance·max|P|
+// (the rounding of P itself). docs/fluid.md: why these values.
 constexpr double kRoundingTolerance = 1e-16;
 constexpr int kMaxSweeps = 60;
 // Conjugate gradients beyond this count cost more than a refactorisation on
@@ -288,7 +287,7 @@ bool FluidSolver::relax_implicit(const FluidGrid& g, const FluidCoefficients& c,
     // The first Jacobi iterate from d = 0 is b: the step's increment to within rho.
     const double scale = std::max(std::abs(p_bottom), max_abs(m, old + first));
     const double tolerance =
-        std::max(kRoundingTolerance * scale, kIncrementTolerance * max_abs(m, b_.data() + first));
+        std::max(kRoundingTolerance * scale, increment_tolerance_ * max_abs(m, b_.data() + first));
     double* increment = nullptr;
     const int used = rho < kIterativeDominance
                          ? jacobi_sweeps(nx, first, n, rho, tolerance, increment)

@@ -59,6 +59,8 @@ class FluidSolver {
     // Threads for the elementwise loops and max reductions of the sweeps and
     // conjugate gradients (the inner products stay in one fixed order).
     void use_pool(ThreadPool* pool) { pool_ = pool; }
+    // Relative error bound at which the matrix-free solves stop (fluid.tolerance).
+    void set_increment_tolerance(double tolerance) { increment_tolerance_ = tolerance; }
     // Tests: always use the direct solver.
     void set_direct_only(bool direct) { direct_only_ = direct; }
     long pattern_analyses() const { return analyses_; }
@@ -109,6 +111,7 @@ class FluidSolver {
     Eigen::VectorXd rhs_, solution_;
     std::vector<double> old_;
     FluidBudget budget_;
+    double increment_tolerance_ = 1e-5;
     long factorisations_ = 0, analyses_ = 0, iterative_solves_ = 0, sweeps_ = 0;
     bool direct_only_ = false;
 };

@@ -51,6 +51,7 @@ FluidSpec read_fluid_spec(SceneReader& reader, const Units& units, bool si) {
     if (!reader.has("p_initial")) reader.accept("p_initial");
     f.allow_opening = reader.flag("allow_opening", f.allow_opening);
     f.model = reader.text("model", f.model, {"coupled", "drained"});
+    f.tolerance = reader.number("tolerance", f.tolerance, 1e-12, 0.1);
     return f;
 }
 
@@ -111,6 +112,7 @@ nlohmann::json fluid_spec_to_json(const FluidSpec& f) {
     // Written only when not the default, so that every scene from before the
     // choice existed keeps its text (and what is hashed from it).
     if (f.model != "coupled") j["model"] = f.model;
+    if (f.tolerance != 1e-5) j["tolerance"] = f.tolerance;
     return j;
 }
 

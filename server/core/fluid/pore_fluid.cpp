@@ -64,6 +64,7 @@ PoreFluid::PoreFluid(const Scene& scene, const Grains& grains, const TopWall& wa
       scheme_(scene.fluid->solver == "explicit" ? FluidScheme::explicit_euler
                                                 : FluidScheme::implicit) {
     if (!law_) throw std::invalid_argument("unknown permeability law " + spec_.permeability);
+    solver_.set_increment_tolerance(spec_.tolerance);
     const double z0 = bottom_face_z(grains);
     grid_ = FluidGrid::build(box_length, z0, std::max(kMinHeight, top_face_z(wall) - z0),
                              spec_.spacing);
