@@ -69,6 +69,11 @@ BATTERY = [
     Member("loop-wet", "default-wet", {"name": "loop", "settings": dict(LOOP, setup="B")},
            {"mu_static": 0.02, "mu_kinetic": 0.01, "delta_mu": 0.02, "branch3_lambda_t0": 0.10,
             "failure_delay_t0": 0.25}, relative=["branch3_lambda_t0", "failure_delay_t0"], wet=True),
+    # The diffusion time within 5 % (the goal of the fast preset), on the
+    # curve's half rise and its late-time constant.
+    Member("pressure-step", "default-wet", {"name": "pressure_step", "settings": {}},
+           {"half_rise_t0": 0.05, "time_constant_t0": 0.05}, relative=["half_rise_t0", "time_constant_t0"],
+           wet=True),
 ]
 
 KNOBS = [

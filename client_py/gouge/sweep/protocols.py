@@ -6,7 +6,9 @@ Built in: ``loop`` (hysteresis loop, setup A or B: gouge.experiments),
 ``injection_control`` (an injection plan under a traffic light or a
 slip-rate ceiling, or none: gouge.injection_control),
 ``injection_control_family`` (several of those controllers branching from
-one shared run where the first of them acts), and ``function`` ("module:function" called as f(client, **settings)).
+one shared run where the first of them acts), ``pressure_step`` (a P_inj
+step on a layer at rest against the series solution: gouge.pressure_step),
+and ``function`` ("module:function" called as f(client, **settings)).
 
 A protocol is a plain function of a live client and returns a dict whose
 ``scalars`` (numbers, units in the keys) become the columns of cases.csv;
@@ -27,6 +29,7 @@ import numpy as np
 from gouge import experiments
 from gouge import protocols as gp
 from gouge.analysis import finite_or_none
+from gouge.pressure_step import PressureStepSettings, pressure_step
 from gouge.injection_control import (CONTROLLERS, VARIANT_FIELDS, InjectionControlSettings, injection_control,
                                      injection_control_family)
 
@@ -77,7 +80,8 @@ class ShutInSettings:
 
 
 _SETTINGS = {"loop": experiments.LoopSettings, "steady_shear": SteadyShearSettings,
-             "shut_in": ShutInSettings, "injection_control": InjectionControlSettings}
+             "shut_in": ShutInSettings, "injection_control": InjectionControlSettings,
+             "pressure_step": PressureStepSettings}
 NAMES = (*_SETTINGS, "injection_control_family", "function")
 
 
@@ -346,6 +350,10 @@ def run_injection_control_family(client: Any, settings: dict, log: Callable[[str
             "variants": members, "scalars": scalars}
 
 
+def run_pressure_step(client: Any, settings: dict, log: Callable[[str], None]) -> dict:
+    return pressure_step(client, PressureStepSettings(**settings), log)
+
+
 def run_function(client: Any, spec: ProtocolSpec, log: Callable[[str], None]) -> dict:
     out = resolve_function(spec.function)(client, **spec.settings)
     if not isinstance(out, dict):
@@ -362,5 +370,6 @@ def run_protocol(client: Any, spec: ProtocolSpec, log: Callable[[str], None]) ->
         return run_function(client, spec, log)
     runner = {"loop": run_loop, "steady_shear": run_steady_shear, "shut_in": run_shut_in,
               "injection_control": run_injection_control,
-              "injection_control_family": run_injection_control_family}[spec.name]
+              "injection_control_family": run_injection_control_family,
+              "pressure_step": run_pressure_step}[spec.name]
     return runner(client, spec.settings, log)

@@ -1,0 +1,136 @@
+"""A step of P_inj on a wet layer brought to rest, against the series
+solution of 1D diffusion through a layer sealed at the top:
+
+    P_top(t)/ΔP = 1 − Σ_n 4(−1)^n/((2n+1)π) · exp(−(2n+1)²·t/t_diff),
+
+t_diff = 4h²/(π²D) the layer's diffusion time (the observable
+``diffusion_time``, rigid-skeleton D). The measured curve differs from it
+where the grains move: compaction or dilation pumps the fluid, and a step
+that launches the layer's elastic mode makes the top pressure overshoot
+(docs/accuracy.md). What the protocol reports is the curve itself and the
+numbers a knob's error is measured on: the half-rise time, the late-time
+constant of the approach and the overshoot, each beside its series value.
+Units: time t0, pressure E.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any, Callable, Dict, Sequence
+
+import numpy as np
+
+from . import experiments
+from .analysis import finite_or_none
+
+
+@dataclasses.dataclass
+class PressureStepSettings:
+    """The layer is first brought to rest at tau = tau_over_sigma_n·sigma_n
+    and P_inj = background_over_sigma_n·sigma_n (setup B's preload, the top
+    pressure within settle_pressure_over_sigma_n·sigma_n of P_inj, at most
+    settle_max [t0]); then P_inj rises by step_over_sigma_n·sigma_n over
+    ``ramp`` [t0] (0: one step) and the top pressure is sampled
+    samples_per_diffusion_time times per t_diff for diffusion_times t_diff."""
+    step_over_sigma_n: float = 0.05
+    ramp: float = 0.0
+    diffusion_times: float = 4.0
+    samples_per_diffusion_time: int = 40
+    settle_max: float = 20000.0
+    settle_pressure_over_sigma_n: float = 0.02
+
+
+def series_fraction(t: np.ndarray, t_diff: float, terms: int = 200) -> np.ndarray:
+    """P_top/ΔP of the series solution at times t [t0] after the step."""
+    t = np.asarray(t, dtype=float)
+    n = np.arange(terms)[:, None]
+    m = 2 * n + 1
+    decay = np.exp(-(m ** 2) * np.clip(t, 0.0, None)[None, :] / t_diff)
+    return 1.0 - np.sum(np.where(n % 2, -4.0, 4.0) / (m * math.pi) * decay, axis=0)
+
+
+def series_half_rise(t_diff: float) -> float:
+    """When the series solution reaches half the step [t0] (bisection)."""
+    lo, hi = 0.0, 4.0 * t_diff
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if series_fraction(np.array([mid]), t_diff)[0] < 0.5 else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def _half_rise(t: np.ndarray, f: np.ndarray) -> float:
+    above = np.nonzero(f >= 0.5)[0]
+    if above.size == 0:
+        return math.nan
+    k = above[0]
+    if k == 0:
+        return float(t[0])
+    return float(t[k - 1] + (0.5 - f[k - 1]) * (t[k] - t[k - 1]) / (f[k] - f[k - 1]))
+
+
+def _late_time_constant(t: np.ndarray, f: np.ndarray) -> float:
+    """The time constant of 1 − f over the samples where one mode is left
+    (0.6 < f < 0.97, monotone part): −1/slope of log(1 − f) against t."""
+    sel = (f > 0.6) & (f < 0.97)
+    if np.count_nonzero(sel) < 3:
+        return math.nan
+    slope = np.polyfit(t[sel], np.log(1.0 - f[sel]), 1)[0]
+    return -1.0 / slope if slope < 0 else math.nan
+
+
+def analyse(t: Sequence[float], top_excess: Sequence[float], step: float, t_diff: float) -> Dict[str, Any]:
+    """The step's numbers from the top-pressure rise above its value before
+    the step [E] at times t after it [t0]."""
+    t, f = np.asarray(t, float), np.asarray(top_excess, float) / step
+    series = series_fraction(t, t_diff)
+    half, half_series = _half_rise(t, f), series_half_rise(t_diff)
+    tau_fit = _late_time_constant(t, f)
+    return {"diffusion_time_t0": t_diff, "half_rise_t0": half, "series_half_rise_t0": half_series,
+            "half_rise_error": half / half_series - 1.0, "time_constant_t0": tau_fit,
+            "time_constant_error": tau_fit / t_diff - 1.0, "overshoot": float(np.max(f)) - 1.0,
+            "max_deviation": float(np.max(np.abs(f - series)))}
+
+
+def pressure_step(client: Any, settings: PressureStepSettings,
+                  log: Callable[[str], None] = lambda s: None) -> dict:
+    """Settles the layer, steps P_inj and watches the top pressure rise."""
+    s = settings
+    settle = experiments.settle(client, dataclasses.replace(
+        experiments.DEMO_SETTINGS, setup="B", settle_max=s.settle_max,
+        settle_pressure_over_sigma_n=s.settle_pressure_over_sigma_n))
+    q = client.query()
+    t_diff = float(q.diffusion_time)
+    step = s.step_over_sigma_n * float(q.sigma_n)
+    t_step, p_before = float(q.time), float(q.top_pressure)
+    client.set_load(p_inj=float(q.p_inj) + step, ramp=s.ramp or None)
+    if not t_diff > 0:
+        # The drained model: P is P_inj at every step, nothing diffuses. Its
+        # rise is instant, which is its error on this member.
+        client.run(duration=max(s.ramp, 1.0), timeout=None)
+        q = client.query()
+        numbers = {"diffusion_time_t0": 0.0, "half_rise_t0": 0.0, "series_half_rise_t0": math.nan,
+                   "half_rise_error": math.nan, "time_constant_t0": 0.0, "time_constant_error": math.nan,
+                   "overshoot": (float(q.top_pressure) - p_before) / step - 1.0, "max_deviation": math.nan}
+        log(f"P_inj step of {step:.3g} E on a drained layer: the top pressure follows at once")
+        return _result(numbers, settle, [], [], step, t_diff)
+    every = t_diff / s.samples_per_diffusion_time
+    t, rise = [], []
+    while not t or t[-1] < s.diffusion_times * t_diff:
+        client.run(duration=every, timeout=None)
+        q = client.query()
+        t.append(float(q.time) - t_step)
+        rise.append(float(q.top_pressure) - p_before)
+    numbers = analyse(t, rise, step, t_diff)
+    log(f"P_inj step of {step:.3g} E: half rise {numbers['half_rise_t0']:.4g} t0 "
+        f"(series {numbers['series_half_rise_t0']:.4g}), time constant {numbers['time_constant_t0']:.4g} t0 "
+        f"(t_diff {t_diff:.4g}), overshoot {numbers['overshoot']:+.3f}")
+    return _result(numbers, settle, t, rise, step, t_diff)
+
+
+def _result(numbers: dict, settle: dict, t: list, rise: list, step: float, t_diff: float) -> dict:
+    scalars = {k: finite_or_none(v) for k, v in numbers.items()}
+    scalars["settled"] = bool(settle["settled"])
+    scalars["settle_top_pressure_excess_E"] = finite_or_none(settle["top_pressure_excess_E"])
+    series = series_fraction(np.asarray(t), t_diff).tolist() if t_diff > 0 else []
+    return {"scalars": scalars, "step_E": step,
+            "series": {"time_after_step_t0": t, "top_pressure_rise_E": rise, "series_fraction": series}}

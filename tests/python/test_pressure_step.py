@@ -1,0 +1,56 @@
+"""The P_inj step protocol: its analysis against the series solution it is
+measured by, and one live step on the wet test layer."""
+import math
+
+import numpy as np
+import pytest
+
+from gouge import Server
+from gouge.pressure_step import PressureStepSettings, analyse, pressure_step, series_fraction, series_half_rise
+
+
+def test_the_series_solution_is_the_diffusion_curve():
+    t_diff = 100.0
+    # At t = t_diff one mode is left: 1 − (4/pi)·e^{-1} to 1e-4 (the next term
+    # is (4/(3pi))·e^{-9}).
+    assert series_fraction(np.array([t_diff]), t_diff)[0] == pytest.approx(1 - 4 / math.pi / math.e, abs=1e-4)
+    assert series_fraction(np.array([0.0]), t_diff)[0] == pytest.approx(0.0, abs=0.01)
+    half = series_half_rise(t_diff)
+    assert series_fraction(np.array([half]), t_diff)[0] == pytest.approx(0.5, abs=1e-9)
+
+
+def test_a_curve_that_is_the_series_has_no_error_and_a_slower_one_shows_it():
+    t_diff, step = 80.0, 5e-5
+    t = np.linspace(2.0, 320.0, 160)
+    exact = analyse(t, step * series_fraction(t, t_diff), step, t_diff)
+    # Sampling every 2 t0 and linear interpolation: 1e-3 on the half rise; the
+    # late-time fit over 0.6 < f < 0.97 still sees the second mode (e^{-8t/t_diff}
+    # relative): 3 %.
+    assert abs(exact["half_rise_error"]) < 1e-3
+    assert abs(exact["time_constant_error"]) < 0.03
+    assert exact["max_deviation"] < 1e-12 and exact["overshoot"] < 1e-3
+    slower = analyse(t, step * series_fraction(t, 1.25 * t_diff), step, t_diff)
+    assert slower["half_rise_error"] == pytest.approx(0.25, abs=0.01)
+    assert slower["time_constant_error"] == pytest.approx(0.25, abs=0.05)
+
+
+def test_a_live_step_on_the_wet_test_layer(wet_scene_file, cache_dir):
+    with Server(scene=wet_scene_file, cache=cache_dir) as s, s.client(timeout=60) as c:
+        out = pressure_step(c, PressureStepSettings(diffusion_times=3.0, settle_max=3000.0))
+    sc = out["scalars"]
+    assert sc["diffusion_time_t0"] > 0
+    assert all(math.isfinite(sc[k]) for k in ("half_rise_t0", "series_half_rise_t0", "overshoot"))
+    rise = np.asarray(out["series"]["top_pressure_rise_E"])
+    assert rise[-1] > 0.5 * out["step_E"]  # the step reached the top after three diffusion times
+    print({k: round(v, 4) if isinstance(v, float) else v for k, v in sc.items()})
+
+
+def test_a_drained_layer_follows_the_step_at_once(wet_scene_file, cache_dir):
+    import json
+    scene = json.loads(open(wet_scene_file).read())
+    scene["fluid"] = dict(scene.get("fluid", {}), model="drained")
+    with Server(scene=scene, cache=cache_dir) as s, s.client(timeout=60) as c:
+        out = pressure_step(c, PressureStepSettings(settle_max=2000.0))
+    sc = out["scalars"]
+    assert sc["half_rise_t0"] == 0.0 and sc["time_constant_t0"] == 0.0
+    assert sc["overshoot"] == pytest.approx(0.0, abs=1e-12)  # P_top is P_inj exactly
