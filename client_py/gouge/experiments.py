@@ -42,7 +42,8 @@ class LoopSettings:
     sigma_n of P_inj over a window (a layer of low permeability is still
     taking in fluid, or pressurising it by compaction, long after its
     velocity has settled); profile_every [steps] and profile_bins for the run
-    file's depth profiles; record_every [steps] for its series."""
+    file's depth profiles; record_every [steps] for its series; unload:
+    False ends the loop at the failure step (no way down)."""
     setup: str = "B"
     step_fraction: float = 0.01
     cycles: int = 1
@@ -60,6 +61,7 @@ class LoopSettings:
     profile_every: int = 700
     profile_bins: int = 16
     record_every: int = 50
+    unload: bool = True
 
     def to_json(self) -> dict:
         """The settings with their units in the keys."""
@@ -73,7 +75,7 @@ class LoopSettings:
                 "settle_pressure_of_sigma_n": self.settle_pressure_over_sigma_n,
                 "preload_ramp_t0": self.preload_ramp,
                 "profile_every_steps": self.profile_every, "profile_bins": self.profile_bins,
-                "record_every_steps": self.record_every}
+                "record_every_steps": self.record_every, "unload": self.unload}
 
 
 #: The demo's loop on the default-wet scene: two cycles, steps of 0.01·sigma_n
@@ -187,7 +189,8 @@ def run_loop(client: Any, settings: LoopSettings) -> protocols.HysteresisResult:
                   hold=settings.hold, max_hold=settings.max_hold,
                   sample_every=settings.sample_every, window=settings.window,
                   failure_velocity=settings.failure_velocity,
-                  arrest_velocity=settings.arrest_velocity, failure_hold=settings.failure_hold)
+                  arrest_velocity=settings.arrest_velocity, failure_hold=settings.failure_hold,
+                  unload=settings.unload)
     if settings.setup.upper() == "A":
         return protocols.setup_a(client, **kwargs)
     if settings.setup.upper() == "B":

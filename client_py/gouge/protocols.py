@@ -248,7 +248,7 @@ def hysteresis_loop(client: Any, drive: str = "tau", start: float | None = None,
                     arrest_velocity: float = 1e-5, rel_tol: float = 0.02,
                     max_load: float | None = None, min_load: float = 0.0,
                     ramp: float | None = None, timeout: float | None = None,
-                    failure_hold: float = 0.0) -> HysteresisResult:
+                    failure_hold: float = 0.0, unload: bool = True) -> HysteresisResult:
     """Step ``drive`` ("tau" or "p_inj") [E] up by ``step`` [E] from ``start``
     [E] (default: its current value) until the layer fails, then down until it
     arrests; repeat ``cycles`` times, each cycle restarting from ``start``.
@@ -267,6 +267,9 @@ def hysteresis_loop(client: Any, drive: str = "tau", start: float | None = None,
     must exceed the expected failure delay of a wet layer; otherwise a delayed
     failure is credited to a later, higher step. A step that looks like
     failure is held at least ``failure_hold`` [t0] (see _confirm_failure).
+    With ``unload`` False the loop ends at the failure step: for a layer
+    whose way down would not arrest in any affordable time, where only the
+    way up is wanted (the failure delay, the slip events before failure).
     """
     if drive not in ("tau", "p_inj"):
         raise ValueError(f"drive must be 'tau' or 'p_inj', got {drive!r}")
@@ -288,7 +291,7 @@ def hysteresis_loop(client: Any, drive: str = "tau", start: float | None = None,
     for c in range(cycles):
         up = _cycle_up(client, c, drive, start, step, max_load, s, ramp, records)
         failed.append(up)
-        if not up:
+        if not up or not unload:
             arrested.append(False)
             break
         down = _cycle_down(client, c, drive, records[-1].load, step, min_load, s, ramp,

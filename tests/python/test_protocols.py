@@ -150,6 +150,17 @@ def test_setup_b_wet_with_failure_delay():
     assert res.amplitude.mu_kinetic[0] > 0.26 and res.amplitude.mu_static[0] > 0.295
 
 
+def test_a_loop_without_unloading_ends_at_the_failure_step():
+    client = ToyClient(delay=60.0)
+    res = protocols.setup_b(client, step_fraction=0.01, unload=False, **HOLD)
+    assert res.failed == [True] and res.arrested == [False]
+    assert res.records[-1].branch == 2 and not [r for r in res.records if r.phase == "down"]
+    # The way up is the same as with unloading.
+    full = protocols.setup_b(ToyClient(delay=60.0), step_fraction=0.01, **HOLD)
+    assert [r.load for r in res.records] == [r.load for r in full.records if r.phase == "up"]
+    assert res.records[-1].failure_delay == full.records[len(res.records) - 1].failure_delay
+
+
 def test_no_failure_within_max_load():
     client = ToyClient(mu_s=2.0)  # never fails below tau = sigma_n
     res = protocols.hysteresis_loop(client, drive="tau", step=0.2 * SIGMA_N, **HOLD)
