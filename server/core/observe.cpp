@@ -51,7 +51,7 @@ Observables observe(const World& world, ContactCount contacts) {
     o.porosity = 1.0 - area / (world.box_length() * o.thickness);
     o.wall_contact_fx = wall.contact_fx;
     o.wall_contact_fz = wall.contact_fz;
-    if (world.scene().fluid && world.scene().fluid->model == "drained") {
+    if (world.scene().fluid && world.scene().fluid->drained()) {
         // P = P_inj throughout: the excess pressure at the top face and on
         // average is P_inj; no flux is modelled and diffusion is instant.
         o.mean_pressure = o.top_pressure = loads.p_inj;

@@ -16,6 +16,17 @@
 
 namespace gouge {
 
+namespace {
+// The coupling a wet scene's fluid model asks for (none for a dry scene);
+// the pore fluid continues from `restored` when that holds a state.
+std::unique_ptr<Coupling> make_coupling(const Scene& scene, const Grains& grains, const TopWall& wall,
+                                        double box_length, const FluidState& restored) {
+    if (!scene.fluid) return nullptr;
+    if (scene.fluid->drained()) return std::make_unique<DrainedFluid>();
+    return std::make_unique<PoreFluid>(scene, grains, wall, box_length, restored);
+}
+}  // namespace
+
 World::World(const Scene& scene, Grains grains, TopWall wall)
     : scene_(scene),
       law_{scene.contact.k_n, scene.contact.kt_over_kn * scene.contact.k_n, scene.contact.gamma_n,
@@ -31,13 +42,10 @@ World::World(const Scene& scene, Grains grains, TopWall wall)
     place_top_wall_grains();
     builder_.rebuild(grains_, list_, law_);
     compute_contact_forces(grains_, list_, law_, box_length_, 0.0);
-    if (scene_.fluid && scene_.fluid->model == "drained") {
-        DrainedFluid::push_on_wall(wall_, loads_, box_length_);
-        set_coupling(std::make_unique<DrainedFluid>());
-    } else if (scene_.fluid) {  // a wet scene: the pore fluid starts at p_initial and pushes at once
-        auto fluid = std::make_unique<PoreFluid>(scene_, grains_, wall_, box_length_);
-        fluid->add_forces(grains_, wall_);
-        set_coupling(std::move(fluid));
+    // A wet scene: the pore fluid starts at p_initial and pushes at once.
+    if (auto coupling = make_coupling(scene_, grains_, wall_, box_length_, FluidState{})) {
+        coupling->push_at_once(grains_, wall_, loads_, box_length_);
+        set_coupling(std::move(coupling));
     }
     sum_top_wall_forces();
 }
@@ -59,10 +67,8 @@ World::World(const Scene& scene, WorldState state)
       reference_z_(state.reference_z),
       pool_(std::make_unique<ThreadPool>(scene.integration.threads > 0 ? scene.integration.threads : 1)) {
     // Forces were saved with the state; the fluid continues from its own (or starts fresh).
-    if (scene_.fluid && scene_.fluid->model == "drained")
-        set_coupling(std::make_unique<DrainedFluid>());
-    else if (scene_.fluid)
-        set_coupling(std::make_unique<PoreFluid>(scene_, grains_, wall_, box_length_, state.fluid));
+    if (auto coupling = make_coupling(scene_, grains_, wall_, box_length_, state.fluid))
+        set_coupling(std::move(coupling));
 }
 
 void World::set_coupling(std::unique_ptr<Coupling> coupling) {
@@ -151,12 +157,11 @@ std::string World::describe_motion_beyond_skin() const {
     const Grains& g = grains_;
     std::string what = "the top wall";
     double speed = std::hypot(wall_.vx, wall_.vz);
-    for (int i = 0; i < g.n_interior; ++i) {
+    for (int i = 0; i < g.n_interior && std::isfinite(speed); ++i) {
         const double s = std::hypot(g.vx[i], g.vz[i]);
         if (!(s <= speed)) {
             speed = s;
             what = "grain " + std::to_string(g.id[i]);
-            if (!std::isfinite(s)) break;
         }
     }
     char text[400];

@@ -27,6 +27,9 @@ public:
     virtual ~Coupling() = default;
     // The threads its loops may use (owned by the World, which outlives it).
     virtual void use_pool(ThreadPool* pool) = 0;
+    // Puts the forces of the current state on the grains and the top wall at
+    // once (a world built from a packing, before its first step).
+    virtual void push_at_once(Grains& grains, TopWall& wall, const Loads& loads, double box_length) = 0;
     // False when it only pushes on the top wall: the step then kicks the grains
     // inside the contact pass, as for a dry world.
     virtual bool acts_on_grains() const { return true; }

@@ -49,14 +49,10 @@ void Processor::restore_checkpoint(const std::string& path, const std::string& s
         stream_.record_every = std::max<long>(1, settings->record_every());
         stream_.profile_every = settings->profile_every();
         stream_.profile_bins = std::max(1, settings->profile_bins());
-        auto listed = [&](const char* name) {
-            return std::find(settings->fields().begin(), settings->fields().end(), name) !=
-                   settings->fields().end();
-        };
-        stream_.frame_profiles = listed("profiles");
+        set_frame_fields(settings->fields(), stream_);
         // A checkpoint from before frames could leave the coordination out
         // lists no "contacts" but had it in every frame; later ones say so.
-        stream_.frame_contacts = listed("contacts") || !loaded.extra.count("service.stream_fields");
+        if (!loaded.extra.count("service.stream_fields")) stream_.frame_contacts = true;
         if (settings->slip_velocity() > 0) watch_.set_slip_velocity(settings->slip_velocity());
     }
     paused_ = false;

@@ -349,13 +349,7 @@ std::optional<v1::Error> Processor::stream(const v1::StreamRequest& r, v1::Reply
     if (r.record_every() > 0) stream_.record_every = r.record_every();
     if (r.profile_every() != 0) stream_.profile_every = r.profile_every();
     if (r.profile_bins() > 0) stream_.profile_bins = r.profile_bins();
-    if (r.fields_size() > 0) {
-        auto listed = [&](const char* name) {
-            return std::find(r.fields().begin(), r.fields().end(), name) != r.fields().end();
-        };
-        stream_.frame_profiles = listed("profiles");
-        stream_.frame_contacts = listed("contacts");
-    }
+    if (r.fields_size() > 0) set_frame_fields(r.fields(), stream_);
     if (r.slip_velocity() > 0) watch_.set_slip_velocity(r.slip_velocity());
     v1::StreamReply* s = reply.mutable_stream();
     s->set_every(stream_.every);

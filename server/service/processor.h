@@ -2,6 +2,7 @@
 // The command processor: owns the World between steps, executes commands at
 // step boundaries and advances runs. Single-threaded and socket-free, so the
 // same code serves the server's simulation thread, tests and journal replay.
+#include <algorithm>
 #include <memory>
 #include <optional>
 #include <string>
@@ -32,6 +33,13 @@ struct StreamSettings {
     bool frame_profiles = false;
     bool frame_contacts = true;  // coordination in frames ("contacts" field)
 };
+
+// Takes the frame parts from a StreamRequest.fields list (the whole set).
+inline void set_frame_fields(const google::protobuf::RepeatedPtrField<std::string>& fields, StreamSettings& s) {
+    auto listed = [&](const char* name) { return std::find(fields.begin(), fields.end(), name) != fields.end(); };
+    s.frame_profiles = listed("profiles");
+    s.frame_contacts = listed("contacts");
+}
 
 // The frame parts in force, as StreamRequest.fields names them.
 inline std::vector<std::string> frame_fields(const StreamSettings& s) {

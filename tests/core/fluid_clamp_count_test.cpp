@@ -20,8 +20,7 @@ Scene wet_scene() {
 int count_at_bounds(const FluidState& s) {
     int n = 0;
     for (std::size_t k = 0; k < s.porosity.size(); ++k)
-        n += s.porosity[k] == kPhiMin || s.porosity[k] == kPhiMax || s.porosity_2d[k] == kPhi2Min ||
-             s.porosity_2d[k] == kPhi2Max;
+        n += porosity_clamped(s.porosity[k], s.porosity_2d[k]);
     return n;
 }
 

@@ -13,9 +13,14 @@ class DrainedFluid : public Coupling {
 public:
     void use_pool(ThreadPool*) override {}
     bool acts_on_grains() const override { return false; }
+    void push_at_once(Grains&, TopWall& wall, const Loads& loads, double box_length) override {
+        push_on_wall(wall, loads, box_length);
+    }
     void apply(Grains&, TopWall& wall, const Loads& loads, double box_length, double, long) override {
         push_on_wall(wall, loads, box_length);
     }
+
+private:
     // The fluid's force on the top wall: P_inj at its face × l × d̄ of depth.
     static void push_on_wall(TopWall& wall, const Loads& loads, double box_length) {
         wall.fluid_fz = loads.p_inj * box_length;

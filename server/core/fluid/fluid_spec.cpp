@@ -72,7 +72,7 @@ void finish_fluid_spec(Scene& s) {
                              "at or above sigma_n = " + number_text(s.load.sigma_n * p_unit) +
                                  unit + "; set fluid.allow_opening = true to allow it");
     }
-    if (f.solver == "explicit" && f.model == "coupled") {
+    if (f.solver == "explicit" && !f.drained()) {
         // Worst case over the porosity clamp range and the smallest node spacing
         // the grid can have (round() to the node count shrinks it by up to 1/3).
         const PermeabilityLaw* law = find_permeability_law(f.permeability);

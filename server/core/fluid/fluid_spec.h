@@ -23,6 +23,7 @@ struct FluidSpec {
     // grains feel no gradient and the top wall carries sigma_n − P_inj; no grid,
     // the cost of a dry step (drained_fluid.h).
     std::string model = "coupled";
+    bool drained() const { return model == "drained"; }
     // Matrix-free implicit solves stop when their error bound is this fraction
     // of the step's pressure increment (docs/fluid.md, "Tolerance").
     double tolerance = 1e-5;

@@ -28,18 +28,22 @@ FluidModelChoice assess_fluid_model(const World& world) {
                       (M_PI * M_PI * sigma_eff * kAssumedLambda);
     c.ratio = c.diffusion_time / c.momentum_time;
     const bool drained_fits = c.ratio < kDrainedRatioLimit;
-    c.poor = c.model == "drained" && !drained_fits;
+    c.poor = scene.fluid->drained() && !drained_fits;
+    const char* verdict;
+    if (c.poor)
+        verdict = "the drained model is a poor choice here: the pore pressure lags the grains "
+                  "(dilatancy hardening, delayed failure) and only \"coupled\" shows it";
+    else if (!drained_fits)
+        verdict = "the pressure lags the grains here: \"coupled\" is the model";
+    else if (scene.fluid->drained())
+        verdict = "the drained limit applies (ratio below 1e-3)";
+    else
+        verdict = "\"drained\" would give the same at a dry step's cost (ratio below 1e-3)";
     char text[480];
     std::snprintf(text, sizeof text,
                   "fluid.model %s: t_diff = %.3g t0 against zeta_v ~ %.3g t0 (lambda %.0f t0 assumed), "
                   "ratio %.2g; %s",
-                  c.model.c_str(), c.diffusion_time, c.momentum_time, kAssumedLambda, c.ratio,
-                  c.poor ? "the drained model is a poor choice here: the pore pressure lags the grains "
-                           "(dilatancy hardening, delayed failure) and only \"coupled\" shows it"
-                  : drained_fits && c.model == "coupled"
-                      ? "\"drained\" would give the same at a dry step's cost (ratio below 1e-3)"
-                      : drained_fits ? "the drained limit applies (ratio below 1e-3)"
-                                     : "the pressure lags the grains here: \"coupled\" is the model");
+                  c.model.c_str(), c.diffusion_time, c.momentum_time, kAssumedLambda, c.ratio, verdict);
     c.note = text;
     return c;
 }

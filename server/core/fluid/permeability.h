@@ -28,6 +28,12 @@ constexpr double kPhiMax = 0.95;
 constexpr double kPhi2Min = 0.0;
 constexpr double kPhi2Max = 0.95;
 
+// True when a node's porosities sit at a clamp bound (std::clamp returns the
+// bound itself, so equality is exact).
+inline bool porosity_clamped(double phi, double phi2) {
+    return phi == kPhiMin || phi == kPhiMax || phi2 == kPhi2Min || phi2 == kPhi2Max;
+}
+
 // Largest k/phi a law can give inside the clamp bounds (used for the explicit
 // scheme's stability check at scene load, where the porosity is not known yet).
 double max_k_over_phi(const PermeabilityLaw& law, double k_c);

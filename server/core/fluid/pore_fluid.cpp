@@ -249,9 +249,7 @@ FluidObservables observe_fluid(const PoreFluid& f) {
             area_sum += g.node_area(j);
             p_sum += g.node_area(j) * s.pressure[n];
             phi_sum += g.node_area(j) * s.porosity[n];
-            // std::clamp returns the bound itself, so equality is exact.
-            o.clamped_porosity_nodes += s.porosity[n] == kPhiMin || s.porosity[n] == kPhiMax ||
-                                        s.porosity_2d[n] == kPhi2Min || s.porosity_2d[n] == kPhi2Max;
+            o.clamped_porosity_nodes += porosity_clamped(s.porosity[n], s.porosity_2d[n]);
         }
         o.z[j] = j * g.dz();
         o.pressure[j] = row_p / g.nx;

@@ -35,6 +35,7 @@ class PoreFluid : public Coupling {
     // holding them for the steps up to the next fluid step), and sets
     // wall.fluid_fz.
     void add_forces(Grains& grains, TopWall& wall);
+    void push_at_once(Grains& grains, TopWall& wall, const Loads&, double) override { add_forces(grains, wall); }
     // Uniform pressure p on a grid rebuilt for the current layer (start of an experiment).
     void reset(const Grains& grains, const TopWall& wall, double p);
 
