@@ -27,7 +27,8 @@ from typing import Any, Dict, List, Optional, Sequence
 
 import numpy as np
 
-from gouge.study_tables import cell as table_cell, mean_se, number as _number, significant as _significant, write_csv as _write_csv
+from gouge.study_tables import cell as table_cell, mean_se, number as _number
+from gouge.study_tables import significant as _significant, write_csv as _write_csv
 
 CASE_COLUMNS = ("sweep", "case_id", "k_c_d2", "seed", "failure_delay_t0", "events_in_delay",
                 "slip_events_before_failure", "dilation_before_failure_d", "zeta_v_t0",
@@ -38,7 +39,6 @@ EVENT_COLUMNS = ("sweep", "case_id", "k_c_d2", "seed", "onset_t0", "in_delay", "
 SUMMARY_QUANTITIES = ("failure_delay_t0", "events_in_delay", "slip_events_before_failure",
                       "dilation_before_failure_d", "zeta_v_t0", "diffusion_time_t0",
                       "diffusion_over_momentum", "settle_top_pressure_excess_E")
-
 
 
 def _failure_transient(results: dict) -> dict:

@@ -15,7 +15,7 @@ import re
 import subprocess
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Optional, Sequence
 
@@ -132,7 +132,6 @@ class Outcome:
     frames: int = 0
     rows: int = 0
     wall_s: float = 0.0
-    extra: dict = field(default_factory=dict)
 
     @property
     def passed(self) -> bool:
@@ -151,8 +150,6 @@ def _load_arguments(client, wanted: dict) -> dict:
 
 def run_case(case: Case, work: Path, cache=None, printer: Callable[[str], None] = lambda s: None) -> Outcome:
     """Runs one case in `work` and says how it ended."""
-    import h5py
-
     start = time.monotonic()
     result = Outcome(case.name, case.probes, "FAILED")
     work.mkdir(parents=True, exist_ok=True)
@@ -161,73 +158,90 @@ def run_case(case: Case, work: Path, cache=None, printer: Callable[[str], None] 
     try:
         server = Server(scene=case.scene, run_file=run_file, cache=cache, startup_timeout=3600).start()
     except ServerExited as e:
-        text = str(e)
-        if case.refused and case.refused in text:
-            result.outcome, result.detail = "refused", _refusal_line(text)
-        else:
-            result.detail = f"server did not start: {_refusal_line(text)}"
-        result.wall_s = time.monotonic() - start
-        printer(f"{case.name}: {result.outcome} ({result.detail}) in {result.wall_s:.1f} s")
-        return result
-    frames, bad_frames = [], []
-    try:
-        with server.client(timeout=600) as client:
-            client.set_stream(every=100, record_every=100)
-            stop = threading.Event()
-            listener = threading.Thread(target=_listen, args=(client, frames, bad_frames, stop), daemon=True)
-            listener.start()
-            time.sleep(0.3)
-            for kind, value in case.steps:
-                if kind == "run":
-                    run = client.run(steps=value, timeout=3600)
-                    result.steps += run.end_step - run.start_step
-                    if run.reason != "steps":
-                        result.detail = f"run ended by {run.reason!r} at step {run.end_step}"
-                        break
-                else:
-                    client.set_load(**_load_arguments(client, value))
-                state = client.query()
-                if bad := _non_finite(_state_values(state)):
-                    result.detail = f"non-finite {', '.join(bad)} at step {state.step}"
-                    break
-                if not (0 < state.porosity < 1 and state.thickness > 0):
-                    result.detail = (f"an impossible layer at step {state.step}: porosity "
-                                     f"{state.porosity:.3g}, thickness {state.thickness:.3g} d̄")
-                    break
-            else:
-                if case.refused:
-                    result.detail = f"expected a refusal naming {case.refused!r}; none came"
-            stop.set()
-            listener.join(timeout=5)
-            client.shutdown()
-        server.process.wait(timeout=60)
-    except ServerError as e:
-        if case.refused and case.refused in str(e):
-            result.outcome, result.detail = "refused", str(e)
-        else:
-            result.detail = f"refused unexpectedly: {e}"
-    except GougeError as e:
-        result.detail = f"{type(e).__name__}: {e}"
-    finally:
-        server.stop()
-    result.frames = len(frames)
-    if result.outcome != "refused" and not result.detail:
-        with h5py.File(run_file, "r") as f:
-            series = f["series"]
-            bad = sorted(name for name in series if not all(map(math.isfinite, series[name][:].astype(float))))
-            result.rows = len(series["step"])
-        if bad:
-            result.detail = f"non-finite run-file series: {', '.join(bad)}"
-        elif bad_frames:
-            result.detail = f"non-finite frame values: {bad_frames[0]}"
-        elif result.rows == 0 or result.frames == 0:
-            result.detail = f"nothing recorded ({result.rows} rows, {result.frames} frames)"
-        else:
-            result.outcome = "finite"
-            result.detail = f"{result.steps} steps, {result.rows} run-file rows, {result.frames} frames finite"
+        _refused_or_failed(case, result, _refusal_line(str(e)), "server did not start: ")
+    else:
+        frames: list = []      # the steps of the frames seen
+        bad_frames: list = []  # what was non-finite in any of them
+        try:
+            _drive(case, server, result, frames, bad_frames)
+        except ServerError as e:
+            _refused_or_failed(case, result, str(e), "refused unexpectedly: ")
+        except GougeError as e:
+            result.detail = f"{type(e).__name__}: {e}"
+        finally:
+            server.stop()
+        if result.outcome != "refused" and not result.detail:
+            _check_records(run_file, frames, bad_frames, result)
     result.wall_s = time.monotonic() - start
     printer(f"{case.name}: {result.outcome} ({result.detail}) in {result.wall_s:.1f} s")
     return result
+
+
+def _refused_or_failed(case: Case, result: Outcome, text: str, failure: str) -> None:
+    if case.refused and case.refused in text:
+        result.outcome, result.detail = "refused", text
+    else:
+        result.detail = failure + text
+
+
+def _drive(case: Case, server: Server, result: Outcome, frames: list, bad_frames: list) -> None:
+    """Plays the case's script with a listener on the frames; sets
+    result.detail at the first wrong value of a query."""
+    with server.client(timeout=600) as client:
+        client.set_stream(every=100, record_every=100)
+        stop = threading.Event()
+        listener = threading.Thread(target=_listen, args=(client, frames, bad_frames, stop), daemon=True)
+        listener.start()
+        time.sleep(0.3)
+        for kind, value in case.steps:
+            if kind == "run":
+                run = client.run(steps=value, timeout=3600)
+                result.steps += run.end_step - run.start_step
+                if run.reason != "steps":
+                    result.detail = f"run ended by {run.reason!r} at step {run.end_step}"
+                    break
+            else:
+                client.set_load(**_load_arguments(client, value))
+            if wrong := _impossible(client.query()):
+                result.detail = wrong
+                break
+        else:
+            if case.refused:
+                result.detail = f"expected a refusal naming {case.refused!r}; none came"
+        stop.set()
+        listener.join(timeout=5)
+        client.shutdown()
+    server.process.wait(timeout=60)
+
+
+def _impossible(state) -> str:
+    """What is wrong with a queried state ("" if nothing)."""
+    if bad := _non_finite(_state_values(state)):
+        return f"non-finite {', '.join(bad)} at step {state.step}"
+    if not (0 < state.porosity < 1 and state.thickness > 0):
+        return (f"an impossible layer at step {state.step}: porosity {state.porosity:.3g}, "
+                f"thickness {state.thickness:.3g} d̄")
+    return ""
+
+
+def _check_records(run_file: Path, frames: list, bad_frames: list, result: Outcome) -> None:
+    """The run file's series and the frames, all finite and not empty."""
+    import h5py
+
+    with h5py.File(run_file, "r") as f:
+        series = f["series"]
+        bad = sorted(name for name in series if not all(map(math.isfinite, series[name][:].astype(float))))
+        result.rows = len(series["step"])
+    result.frames = len(frames)
+    if bad:
+        result.detail = f"non-finite run-file series: {', '.join(bad)}"
+    elif bad_frames:
+        result.detail = f"non-finite frame values: {bad_frames[0]}"
+    elif result.rows == 0 or result.frames == 0:
+        result.detail = f"nothing recorded ({result.rows} rows, {result.frames} frames)"
+    else:
+        result.outcome = "finite"
+        result.detail = f"{result.steps} steps, {result.rows} run-file rows, {result.frames} frames finite"
 
 
 def _listen(client, frames: list, bad: list, stop: threading.Event) -> None:

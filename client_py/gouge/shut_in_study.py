@@ -24,7 +24,6 @@ CASE_COLUMNS = ("sweep", "case_id", "k_c_d2", "seed", "label", "controller", "re
                 "reaction_time", "triggered", "arrested", "failed", *OUTCOMES)
 
 
-
 def case_rows(sweep_dir: Path) -> List[dict]:
     """One row per variant of each finished case."""
     from gouge.injection_control import InjectionControlSettings

@@ -47,8 +47,6 @@ def significant(x: float, digits: int) -> str:
     return np.format_float_positional(x, precision=digits, unique=False, fractional=False, trim="-")
 
 
-
-
 def cell(q: dict, digits: int = 3, with_n: bool = False) -> str:
     """A table cell of a {"n", "mean", "se"} summary: "mean ± se" (and "(n)")
     to `digits` significant digits; "–" when nothing was measured."""
