@@ -40,6 +40,8 @@ class Member:
     observables: Dict[str, float]
     relative: Sequence[str] = ()
     wet: bool = False
+    # The knobs this member is run at (None: every knob that applies).
+    knobs: Optional[Sequence[str]] = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -56,35 +58,58 @@ def _steady(f: float) -> Dict[str, float]:
     return {f"velocity_d_per_t0_at_{f:g}": 0.10, f"porosity_at_{f:g}": 0.002}
 
 
+# The wet failure delay at a low permeability, where the fluid's timing
+# matters (t_diff/ζ_v ≈ 0.14 at k_c = 1e-7 d̄²): the holds and the settling
+# of the permeability study (docs/results.md, "The delay against
+# permeability").
+LOW_K_LOOP = dict(LOOP, setup="B", hold=4000, max_hold=12000, failure_hold=25000,
+                  settle_pressure_over_sigma_n=0.02)
+
+# Cheapest members first, so that a battery cut short has its dry rows.
 BATTERY = [
     Member("steady-dry", "scenes/dry-600-lh1.json", {"name": "steady_shear", "settings": STEADY},
            {k: v for f in STEADY["tau_over_sigma_n"] for k, v in _steady(f).items()},
            relative=[f"velocity_d_per_t0_at_{f:g}" for f in STEADY["tau_over_sigma_n"]]),
-    Member("steady-wet", "default-wet", {"name": "steady_shear", "settings": STEADY},
-           {k: v for f in STEADY["tau_over_sigma_n"] for k, v in _steady(f).items()},
-           relative=[f"velocity_d_per_t0_at_{f:g}" for f in STEADY["tau_over_sigma_n"]], wet=True),
     Member("loop-dry", "scenes/dry-600-lh1.json", {"name": "loop", "settings": dict(LOOP, setup="A")},
            {"mu_static": 0.02, "mu_kinetic": 0.01, "delta_mu": 0.02, "branch3_lambda_t0": 0.10},
            relative=["branch3_lambda_t0"]),
-    Member("loop-wet", "default-wet", {"name": "loop", "settings": dict(LOOP, setup="B")},
-           {"mu_static": 0.02, "mu_kinetic": 0.01, "delta_mu": 0.02, "branch3_lambda_t0": 0.10,
-            "failure_delay_t0": 0.25}, relative=["branch3_lambda_t0", "failure_delay_t0"], wet=True),
     # The diffusion time within 5 % (the goal of the fast preset), on the
     # curve's half rise and its late-time constant.
     Member("pressure-step", "default-wet", {"name": "pressure_step", "settings": {}},
            {"half_rise_t0": 0.05, "time_constant_t0": 0.05}, relative=["half_rise_t0", "time_constant_t0"],
            wet=True),
+    Member("steady-wet", "default-wet", {"name": "steady_shear", "settings": STEADY},
+           {k: v for f in STEADY["tau_over_sigma_n"] for k, v in _steady(f).items()},
+           relative=[f"velocity_d_per_t0_at_{f:g}" for f in STEADY["tau_over_sigma_n"]], wet=True),
+    Member("loop-wet", "default-wet", {"name": "loop", "settings": dict(LOOP, setup="B")},
+           {"mu_static": 0.02, "mu_kinetic": 0.01, "delta_mu": 0.02, "branch3_lambda_t0": 0.10,
+            "failure_delay_t0": 0.25}, relative=["branch3_lambda_t0", "failure_delay_t0"], wet=True),
+    # The time knobs only: the grid spacing and the drained model are priced
+    # by the members above, and each setting here costs 8 loops of 5e4 t0.
+    Member("delay-low-k", {"name": "default-wet-k1e-7", "grains": {"interior": 600}, "fluid": {"k_c": 1e-7}},
+           {"name": "loop", "settings": LOW_K_LOOP},
+           {"failure_delay_t0": 0.25, "mu_static": 0.02}, relative=["failure_delay_t0"], wet=True,
+           knobs=["integration.c_dt", "fluid.n_f"]),
 ]
 
+# The neighbour skin is not among them: it changes only when the list is
+# rebuilt and so the order of force sums, which a deterministic test shows
+# directly (tests/core/skin_speed_only_test.cpp: a skin of 0.1 or 0.4 stays
+# within 2e-14 d̄ of 0.2 where a 1e-6 change of the contact damping moves
+# grains by 2e-8 d̄); an ensemble could only fail to see a difference.
 KNOBS = [
     Knob("integration.c_dt", 0.05, [0.025, 0.05, 0.1, 0.2]),
-    Knob("integration.skin", 0.2, [0.1, 0.2, 0.4]),
     Knob("fluid.n_f", 1, [1, 2, 4, 8], wet=True),
     Knob("fluid.spacing", 2.0, [1.5, 2.0, 3.0], wet=True),
     # Not a resolution but a model: the drained limit at a dry step's cost
     # (docs/fluid.md), priced against the coupled field like any knob.
     Knob("fluid.model", "coupled", ["coupled", "drained"], wet=True),
 ]
+
+
+def member_knobs(member: Member, knobs: Sequence[Knob]) -> List[Knob]:
+    """The knobs ``member`` is run at, out of ``knobs``."""
+    return [k for k in knobs if (member.wet or not k.wet) and (member.knobs is None or k.key in member.knobs)]
 
 
 def member_spec(member: Member, knobs: Sequence[Knob], seeds: int, root: Path) -> dict:
@@ -95,7 +120,7 @@ def member_spec(member: Member, knobs: Sequence[Knob], seeds: int, root: Path) -
     if isinstance(scene, str) and scene.endswith(".json"):
         scene = str((root / scene).resolve())
     cases = []
-    active = [k for k in knobs if member.wet or not k.wet]
+    active = member_knobs(member, knobs)
     reference = {k.key: k.reference for k in active}
     cases.append(dict(reference))
     for k in active:
@@ -224,7 +249,7 @@ def run(out: Path, seeds: int = 8, members: Optional[Sequence[str]] = None,
         spec = member_spec(m, active, seeds, root)
         printer(f"battery member {m.name}")
         sweep.run(spec, out / m.name, cluster=cluster, progress=progress, figures=False, printer=printer)
-        table += analyse_member(m, active, out / m.name)
+        table += analyse_member(m, member_knobs(m, active), out / m.name)
     (out / "accuracy.json").write_text(json.dumps(table, indent=2, default=str))
     with open(out / "accuracy.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(table[0]) if table else ["member"])

@@ -48,3 +48,28 @@ def test_unknown_members_and_knobs_are_refused(tmp_path):
         accuracy.run(tmp_path, members=["loop-dryy"])
     with pytest.raises(ValueError, match="unknown knobs.*allowed"):
         accuracy.run(tmp_path, knobs=["integration.dt"])
+
+
+def test_every_member_of_the_battery_is_a_valid_sweep(tmp_path):
+    # The whole battery at 8 seeds: each member's spec passes the sweep
+    # reader, moves one knob at a time, and only the knobs it names.
+    from pathlib import Path
+    from gouge.sweep.spec import parse_spec
+    root = Path(__file__).resolve().parents[2]
+    total = 0
+    for member in accuracy.BATTERY:
+        spec = parse_spec(accuracy.member_spec(member, accuracy.KNOBS, 8, root))
+        knobs = accuracy.member_knobs(member, accuracy.KNOBS)
+        cases = list(zip(*spec.zipped.values()))
+        # The reference, then each knob's other values.
+        assert len(cases) == 1 + sum(len(k.values) - 1 for k in knobs), member.name
+        for case in cases[1:]:
+            moved = [k for k, v, r in zip(spec.zipped, case, cases[0]) if v != r]
+            assert len(moved) == 1, (member.name, case)
+        total += 8 * len(cases)
+        if not member.wet:
+            assert all(not k.wet for k in knobs)
+    delay, = [m for m in accuracy.BATTERY if m.name == "delay-low-k"]
+    assert [k.key for k in accuracy.member_knobs(delay, accuracy.KNOBS)] == ["integration.c_dt", "fluid.n_f"]
+    assert "integration.skin" not in [k.key for k in accuracy.KNOBS]
+    assert total == 360

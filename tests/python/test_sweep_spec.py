@@ -39,6 +39,8 @@ def with_change(path, value):
     (("axes", "grid", "grains.seed"), [1, 2], "axes.grid", "seeds"),
     (("axes", "grid", "mu_g"), [1, 2], "axes.grid", "dotted scene key"),
     (("axes", "zip"), {"load.tau": [1e-4, 2e-4], "fluid.k_c": [1e-6]}, "axes.zip", "equal length"),
+    (("axes", "zip"), {"load.tau": [1e-4, 1e-4], "fluid.k_c": [1e-6, 1e-6]}, "axes.zip", "distinct cases"),
+    (("axes", "zip"), {"load.tau": [1e-4, 1e-4]}, "axes.zip", "distinct cases"),
     (("axes", "shuffle"), {}, "axes.shuffle", "unknown key"),
     (("protocol", "name"), "hysteresis", "protocol.name", "one of loop, steady_shear"),
     (("protocol", "settings", "hold"), -5, "protocol.settings.hold", "non-negative"),
@@ -57,6 +59,14 @@ def test_bad_spec_is_refused_with_key_value_and_rule(path, value, key, allowed):
     assert e.value.key == key
     assert allowed in e.value.allowed, str(e.value)
     assert key in str(e.value)
+
+
+def test_a_zip_axis_may_repeat_a_value_when_the_cases_differ():
+    # One knob at a time away from a reference (the accuracy battery): each
+    # key repeats its reference value, no two cases are the same.
+    zipped = {"integration.c_dt": [0.1, 0.05, 0.1], "contact.mu_g": [0.5, 0.5, 0.4]}
+    spec = parse_spec(dict(GOOD, axes={"zip": zipped}))
+    assert spec.zipped == zipped
 
 
 def test_loop_protocol_needs_a_setup_and_known_settings():

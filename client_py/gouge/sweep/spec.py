@@ -102,7 +102,9 @@ def _number(value: Any, key: str, lo: float, hi: float = math.inf, open_lo: bool
     return float(value)
 
 
-def _axis(values: Any, key: str) -> list:
+def _axis(values: Any, key: str, distinct: bool = True) -> list:
+    """One axis' values; ``distinct``: no value twice (a grid axis; a zip
+    axis may repeat a value as long as the zipped cases differ)."""
     if not isinstance(values, list) or not values:
         raise SpecError(key, values, "a non-empty list of values")
     seen = set()
@@ -112,7 +114,7 @@ def _axis(values: Any, key: str) -> list:
         if isinstance(v, float) and not math.isfinite(v):
             raise SpecError(key, values, "finite values (no NaN or infinity)")
         marker = json.dumps(v)
-        if marker in seen:
+        if distinct and marker in seen:
             raise SpecError(key, values, f"distinct values ({marker} is repeated)")
         seen.add(marker)
     return list(values)
@@ -145,10 +147,17 @@ def _axes(axes: Any) -> Tuple[Dict[str, list], Dict[str, list]]:
             k = _axis_key(key, f"axes.{part}")
             if k in grid or k in zipped:
                 raise SpecError(f"axes.{part}.{k}", values, "each key on one axis only")
-            target[k] = _axis(values, f"axes.{part}.{k}")
+            target[k] = _axis(values, f"axes.{part}.{k}", distinct=part == "grid")
     lengths = {k: len(v) for k, v in zipped.items()}
     if len(set(lengths.values())) > 1:
         raise SpecError("axes.zip", lengths, "lists of equal length (they are taken side by side)")
+    seen: Dict[str, int] = {}
+    for i, case in enumerate(zip(*zipped.values())):
+        marker = json.dumps(case)
+        if marker in seen:
+            raise SpecError("axes.zip", zipped, f"distinct cases side by side (case {i} repeats case "
+                                                f"{seen[marker]}: {dict(zip(zipped, case))})")
+        seen[marker] = i
     return grid, zipped
 
 
