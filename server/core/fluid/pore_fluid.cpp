@@ -31,17 +31,15 @@ void PoreFluid::grain_force_columns(int n, const Cell* __restrict cells, const i
     for (int q = 0; q < n; ++q) {
         const Cell& c = cells[cell[q]];
         const double sx = fx[q], sz = fz[q];
-        const double dpdx = (1 - sz) * c.dpdx_bottom + sz * c.dpdx_top;
-        const double dpdz = (1 - sx) * c.dpdz_left + sx * c.dpdz_right;
-        const double phi_at = (1 - sz) * ((1 - sx) * c.phi00 + sx * c.phi10) +
-                              sz * ((1 - sx) * c.phi01 + sx * c.phi11);
-        const double factor = volume[q] / (1.0 - phi_at);
+        const double w00 = (1 - sx) * (1 - sz), w10 = sx * (1 - sz), w01 = (1 - sx) * sz, w11 = sx * sz;
+        const double ex = w00 * c.ex00 + w10 * c.ex10 + w01 * c.ex01 + w11 * c.ex11;
+        const double ez = w00 * c.ez00 + w10 * c.ez10 + w01 * c.ez01 + w11 * c.ez11;
         if (Hold) {
-            out_x[id[q]] = -(factor * dpdx);
-            out_z[id[q]] = -(factor * dpdz);
+            out_x[id[q]] = volume[q] * ex;
+            out_z[id[q]] = volume[q] * ez;
         } else {
-            out_x[q] -= factor * dpdx;
-            out_z[q] -= factor * dpdz;
+            out_x[q] += volume[q] * ex;
+            out_z[q] += volume[q] * ez;
         }
     }
 }
@@ -160,23 +158,41 @@ void PoreFluid::advance(const Grains& grains, const TopWall& wall, double p_bott
     build_cell_table();
 }
 
+// The force on the grains is the transpose of what their velocities do to
+// the fluid, so that the coupling exchanges energy without making any: the
+// fluid's power on the solid, Σ_m P_m q_m (q the finite-volume divergence of
+// deposit_grains), is Σ_m c_m·u_m with c_m the central P difference at node
+// m times its half-width, and u_m = Σ_i w_im V_i u_i / S_m the node's
+// volume-weighted solid velocity, S_m = A_m (1 − φ_m). Hence the force on
+// grain i is V_i Σ_m w_im c_m / S_m: −V_i/(1 − φ)·∇P interpolated from the
+// nodes. (The gradient of the bilinear interpolant of P, which this replaced,
+// is not that transpose: at low permeability, where little diffusion damps
+// the mismatch, it pumped energy into a layer at rest.) The normal velocity
+// of the boundary rows is the walls' (deposit_grains), so grains feel no z
+// force from those rows; the top wall feels it instead (add_forces).
 void PoreFluid::build_cell_table() {
     const auto& p = state_.pressure;
     const auto& phi = state_.porosity;
-    cells_.resize(static_cast<std::size_t>(grid_.nx) * (grid_.nz - 1));
-    const double inv_dx = 1.0 / grid_.dx(), inv_dz = 1.0 / grid_.dz();
-    for (int j = 0; j + 1 < grid_.nz; ++j)
-        for (int i = 0; i < grid_.nx; ++i) {
-            const int k00 = grid_.index(i, j), k10 = grid_.index(i + 1 == grid_.nx ? 0 : i + 1, j);
-            const int k01 = k00 + grid_.nx, k11 = k10 + grid_.nx;
-            cells_[k00] = {(p[k10] - p[k00]) * inv_dx,
-                           (p[k11] - p[k01]) * inv_dx,
-                           (p[k01] - p[k00]) * inv_dz,
-                           (p[k11] - p[k10]) * inv_dz,
-                           phi[k00],
-                           phi[k10],
-                           phi[k01],
-                           phi[k11]};
+    const int nx = grid_.nx, nz = grid_.nz;
+    std::vector<double> ex(grid_.size()), ez(grid_.size());
+    const double dx = grid_.dx();
+    for (int j = 0; j < nz; ++j) {
+        const double hj = grid_.row_height(j);
+        for (int i = 0; i < nx; ++i) {
+            const int k = grid_.index(i, j);
+            const double solid = grid_.node_area(j) * (1.0 - phi[k]);
+            const int right = grid_.index(i + 1 == nx ? 0 : i + 1, j);
+            const int left = grid_.index(i == 0 ? nx - 1 : i - 1, j);
+            ex[k] = nx > 1 ? 0.5 * hj * (p[left] - p[right]) / solid : 0.0;
+            ez[k] = (j > 0 && j + 1 < nz) ? 0.5 * dx * (p[k - nx] - p[k + nx]) / solid : 0.0;
+        }
+    }
+    cells_.resize(static_cast<std::size_t>(nx) * (nz - 1));
+    for (int j = 0; j + 1 < nz; ++j)
+        for (int i = 0; i < nx; ++i) {
+            const int k00 = grid_.index(i, j), k10 = grid_.index(i + 1 == nx ? 0 : i + 1, j);
+            const int k01 = k00 + nx, k11 = k10 + nx;
+            cells_[k00] = {ex[k00], ex[k10], ex[k01], ex[k11], ez[k00], ez[k10], ez[k01], ez[k11]};
         }
 }
 
@@ -215,10 +231,17 @@ void PoreFluid::add_forces(Grains& g, TopWall& wall) {
         });
         add_held_forces(g);
     }
+    // The wall's share of the transpose (build_cell_table): v_top enters the
+    // divergence of the top row and of the row below it by half each, so the
+    // wall feels the mean P of the top half-cell over l × d̄ of depth. With no
+    // flow through the wall ∂P/∂z = 0 there, and this is the face's P to
+    // second order in the spacing.
     const auto& p = state_.pressure;
+    const int top_row = grid_.nz - 1;
     double top = 0.0;
-    for (int i = 0; i < grid_.nx; ++i) top += p[grid_.index(i, grid_.nz - 1)];
-    wall.fluid_fz = top * grid_.dx();  // P at the face × l × d̄ of depth
+    for (int i = 0; i < grid_.nx; ++i)
+        top += 0.5 * (p[grid_.index(i, top_row)] + p[grid_.index(i, top_row - 1)]);
+    wall.fluid_fz = top * grid_.dx();
 }
 
 void PoreFluid::add_held_forces(Grains& g) const {

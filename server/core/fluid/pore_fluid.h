@@ -49,6 +49,8 @@ class PoreFluid : public Coupling {
     const FluidSpec& spec() const { return spec_; }
     const std::vector<double>& permeability() const { return coefficients_.k; }
     const FluidBudget& last_budget() const { return solver_.budget(); }
+    // The last fluid step's grain deposit (porosity, solid velocity, its divergence q).
+    const GridDeposit& deposit() const { return deposit_; }
     const FluidSolver& solver() const { return solver_; }
     long fluid_steps() const { return fluid_steps_; }
     // Largest stable explicit fluid step for the current coefficients [t0].
@@ -59,10 +61,12 @@ class PoreFluid : public Coupling {
     void build_cell_table();
 
     // Per grid cell, what the force on a grain inside needs (one cache line):
-    // P differences along its four edges and the porosity at its corners.
+    // the force per solid volume at its four corner nodes, −∇P/(1 − φ) in the
+    // discrete form that is the transpose of the solid-velocity divergence
+    // (build_cell_table says why).
     struct Cell {
-        double dpdx_bottom, dpdx_top, dpdz_left, dpdz_right;
-        double phi00, phi10, phi01, phi11;
+        double ex00, ex10, ex01, ex11;
+        double ez00, ez10, ez01, ez11;
     };
 
     template <bool Hold>
