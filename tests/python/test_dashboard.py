@@ -1,14 +1,24 @@
 """The browser view against a real server: headless Chromium (selenium) on the
 page `python -m gouge dashboard` serves."""
 import asyncio
+import os
+import re
+import shutil
+import signal
+import socket
+import subprocess
+import sys
 import time
 import urllib.error
 import urllib.request
+from contextlib import contextmanager
+from pathlib import Path
 
 import pytest
 
-from dashboard_fixtures import browser_available, chromium, dashboard_process
-from gouge import Server
+from dashboard_fixtures import ROOT, browser_available, chromium, dashboard_process
+from gouge import Client, Server
+from gouge.dashboard.bridge import FRAMES_PER_UPDATE, UPDATES_PER_SECOND, thin
 
 pytestmark = pytest.mark.skipif(not browser_available(), reason="needs chromium and chromium-driver")
 
@@ -55,6 +65,60 @@ def type_into(browser, element_id, value):
     box.send_keys(value)
 
 
+def ws_url_of(url, token=True):
+    """The page's WebSocket address (with its token, or none)."""
+    base = url.split("/?")[0].replace("http://", "ws://")
+    return base + "/ws" + ("?" + url.split("?", 1)[1] if token else "")
+
+
+def origin_of(url):
+    return url.split("/?")[0]
+
+
+async def ws_attempt(ws_url, origin):
+    """The hello's type if the upgrade is accepted, else the HTTP status of the refusal."""
+    import aiohttp
+
+    async with aiohttp.ClientSession() as session:
+        try:
+            async with session.ws_connect(ws_url, headers={"Origin": origin}) as ws:
+                hello = await ws.receive_json(timeout=10)
+                return hello["type"]
+        except aiohttp.WSServerHandshakeError as e:
+            return e.status
+
+
+def process_state(pid):
+    """The state letter of process `pid` (R, S, Z, ...), or None once it is gone."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (OSError, IndexError):
+        return None
+
+
+def children_named(parent, name):
+    found = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / "stat").read_text()
+        except OSError:
+            continue
+        comm, rest = stat[stat.index("(") + 1:stat.rindex(")")], stat.rsplit(")", 1)[1].split()
+        if comm == name[:15] and int(rest[1]) == parent:
+            found.append(int(entry.name))
+    return found
+
+
+def until(predicate, timeout, message):
+    """Polls predicate() until true (the server-side twin of wait())."""
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        assert time.monotonic() < deadline, message
+        time.sleep(0.05)
+
+
 def test_page_needs_the_token(url, browser):
     base = url.split("?")[0]
     for bad in (base, base + "?token=wrong", base + "static/dashboard.js"):
@@ -82,6 +146,77 @@ def test_websocket_from_another_origin_is_refused(url):
 
     assert asyncio.run(attempt("http://evil.example")) == 403
     assert asyncio.run(attempt(url.split("/?")[0])) == "hello"
+
+
+def test_websocket_without_the_token_is_refused(url):
+    """The WebSocket, from the page's own Origin, needs the token as the page does."""
+    own = origin_of(url)
+    no_token = ws_url_of(url, token=False)
+    assert asyncio.run(ws_attempt(no_token, own)) == 403
+    assert asyncio.run(ws_attempt(no_token + "?token=", own)) == 403
+    assert asyncio.run(ws_attempt(no_token + "?token=wrong", own)) == 403
+    assert asyncio.run(ws_attempt(ws_url_of(url), own)) == "hello"
+
+
+def test_thin_keeps_the_newest_and_spaces_the_rest_evenly():
+    frames = [{"seq": i} for i in range(100)]
+    kept = [f["seq"] for f in thin(frames, 40)]
+    assert len(kept) <= 40 and kept[-1] == 99
+    assert set(b - a for a, b in zip(kept, kept[1:])) == {3}  # ceil(100 / 40)
+    assert kept[0] == 0
+    assert [f["seq"] for f in thin(frames[:41], 40)] == list(range(0, 41, 2))
+    assert thin(frames[:40], 40) == frames[:40]  # few enough: all of them
+    assert thin(frames[:1], 1) == frames[:1] and thin([], 40) == []
+    assert [f["seq"] for f in thin(frames, 1)] == [99]
+    assert [f["seq"] for f in thin(frames[:10], 3)] == [1, 5, 9]
+
+
+def test_websocket_updates_are_limited_to_ten_a_second(server):
+    """A server publishing frames far faster than ten a second: a page gets
+    about UPDATES_PER_SECOND updates a second, each with at most
+    FRAMES_PER_UPDATE frames in order, far fewer than the server sent."""
+    seconds = 3.0
+
+    async def listen(ws_url, origin):
+        import aiohttp
+
+        loop = asyncio.get_running_loop()
+        updates = []
+        async with aiohttp.ClientSession() as session:
+            async with session.ws_connect(ws_url, headers={"Origin": origin}) as ws:
+                hello = await ws.receive_json(timeout=10)
+                end = loop.time() + seconds
+                while (left := end - loop.time()) > 0:
+                    try:
+                        m = await ws.receive_json(timeout=left)
+                    except asyncio.TimeoutError:
+                        break
+                    if m["type"] == "update":
+                        updates.append(m)
+        return hello, updates
+
+    with dashboard_process(server.endpoint) as url, server.client() as c:
+        every = c.set_stream()["every"]
+        c.start_run(duration=1e6)
+        try:
+            until(lambda: c.query().step > 20 * every, 20, "the run did not start")
+            before = c.query().step
+            hello, updates = asyncio.run(listen(ws_url_of(url), origin_of(url)))
+            published = (c.query().step - before) // every
+        finally:
+            c.stop()
+    assert hello["type"] == "hello" and hello["updates_per_second"] == UPDATES_PER_SECOND == 10
+    assert published > 20 * seconds, f"the server published only {published} frames: too slow to test"
+    assert 0.5 * UPDATES_PER_SECOND * seconds <= len(updates) <= UPDATES_PER_SECOND * seconds + 2, \
+        f"{len(updates)} updates in {seconds} s"
+    assert len(updates) < published / 3
+    forwarded = updates[-1]["frames_in"] - updates[0]["frames_in"]
+    assert forwarded > 3 * len(updates)  # the bridge itself saw the server's cadence
+    sizes = [len(u["frames"]) for u in updates]
+    assert max(sizes) <= FRAMES_PER_UPDATE and min(sizes) >= 1
+    seqs = [f["seq"] for u in updates for f in u["frames"]]
+    assert seqs == sorted(seqs) and len(set(seqs)) == len(seqs)
+    assert sum(sizes) < forwarded  # thinned: not every frame was passed on
 
 
 def test_plots_receive_frames(browser, control):
@@ -159,6 +294,68 @@ def test_layer_can_be_coloured_by_pore_pressure(browser):
     assert "m/s (red)" in text_of(browser, "layer_scale")
 
 
+def test_run_pause_resume_stop_buttons(browser, control):
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.support import expected_conditions as EC
+    from selenium.webdriver.support.ui import WebDriverWait
+
+    def click(button):
+        WebDriverWait(browser, 10).until(EC.element_to_be_clickable((By.ID, button))).click()
+
+    def page_status(text):
+        WebDriverWait(browser, 20, poll_frequency=0.1).until(
+            EC.text_to_be_present_in_element((By.ID, "status"), text),
+            f"the page's run status never showed {text!r} (shows {text_of(browser, 'status')!r})")
+
+    wait(browser, lambda d: text_of(d, "connection") == "connected")
+    assert control.status().state == "idle"
+    finished_before = len(browser.find_elements(By.CSS_SELECTOR, "#events li.run_finished"))
+    started_before = len(browser.find_elements(By.CSS_SELECTOR, "#events li.run_started"))
+    # 1e6 t0 in seconds: the run goes on until Stop.
+    type_into(browser, "duration", f"{1e6 * control.info().units.time_s:.6g}")
+    assert text_of(browser, "nd_duration") == "= 1000000 t0"
+    page_status("idle")
+    try:
+        click("run")
+        wait(browser, lambda d: control.status().state == "running", message="Run did not start a run")
+        first = control.query().step
+        wait(browser, lambda d: control.query().step > first + 100, message="the step is not rising")
+        page_status("running")
+        WebDriverWait(browser, 20).until(lambda d: len(d.find_elements(
+            By.CSS_SELECTOR, "#events li.run_started")) > started_before, "no run_started in the log")
+        run_id = control.status().run_id
+
+        click("pause")
+        wait(browser, lambda d: control.status().state == "paused", message="Pause did not pause")
+        held = control.query()
+        assert held.state_hash != 0  # only given while the layer stands still
+        page_status("paused")
+        # The layer view's next snapshot, taken while paused, is of the held step.
+        WebDriverWait(browser, 20, poll_frequency=0.1).until(
+            EC.text_to_be_present_in_element((By.ID, "layer_step"), f"step {held.step};"),
+            f"no snapshot at the held step {held.step}")
+        again = control.query()
+        assert (again.step, again.state_hash, again.status.run_id) == (held.step, held.state_hash, run_id)
+
+        click("resume")
+        wait(browser, lambda d: control.query().step > held.step + 100, message="Resume did not resume")
+        assert control.status().state == "running" and control.status().run_id == run_id
+        page_status("running")
+
+        click("stop")
+        wait(browser, lambda d: control.status().state == "idle", message="Stop did not stop the run")
+        status = control.status()
+        assert (status.last_finished, status.last_reason) == (run_id, "stopped")
+        WebDriverWait(browser, 20).until(lambda d: len(d.find_elements(
+            By.CSS_SELECTOR, "#events li.run_finished")) > finished_before, "no run_finished in the log")
+        newest = browser.find_element(By.CSS_SELECTOR, "#events li.run_finished")
+        assert "run_finished — stopped" in newest.text
+        page_status("idle")
+        assert text_of(browser, "err_run") == ""
+    finally:
+        control.stop()
+
+
 def test_closing_the_page_leaves_the_simulation_running(url, control):
     driver = chromium()
     driver.get(url)
@@ -171,3 +368,78 @@ def test_closing_the_page_leaves_the_simulation_running(url, control):
     s2 = control.query()
     control.stop()
     assert s1.status.state == "running" and s2.step > s1.step
+
+
+@contextmanager
+def scene_dashboard(scene_file, cache_dir):
+    """`python -m gouge dashboard --scene S`; yields (process, URL, the server's
+    endpoint, its pid). Afterwards kills whatever of the two is still running."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "client_py"), PYTHONUNBUFFERED="1")
+    process = subprocess.Popen([sys.executable, "-m", "gouge", "dashboard", "--scene", str(scene_file),
+                                "--cache", str(cache_dir), "--port", "0"], stdout=subprocess.PIPE,
+                               stderr=subprocess.STDOUT, text=True, env=env)
+    server_pid = server_tmp = None
+    try:
+        url = endpoint = None
+        seen, deadline = [], time.monotonic() + 60
+        while url is None and time.monotonic() < deadline:
+            line = process.stdout.readline()
+            if not line and process.poll() is not None:
+                break
+            seen.append(line)
+            if m := re.search(r" at (tcp://127\.0\.0\.1:\d+):", line):
+                endpoint = m.group(1)
+            if m := re.search(r"(http://127\.0\.0\.1:\d+/\?token=\w+)", line):
+                url = m.group(1)
+        assert url and endpoint, "dashboard did not print its endpoint and URL:\n" + "".join(seen)
+        servers = children_named(process.pid, "gouge-server")
+        assert len(servers) == 1, f"gouge-server children of the dashboard: {servers}"
+        server_pid = servers[0]
+        command = Path(f"/proc/{server_pid}/cmdline").read_bytes().split(b"\0")
+        server_tmp = Path(command[command.index(b"--port-file") + 1].decode()).parent
+        yield process, url, endpoint, server_pid
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+        if server_pid is not None and process_state(server_pid) not in (None, "Z"):
+            os.kill(server_pid, signal.SIGKILL)  # the stray server this test made
+        if server_tmp is not None:
+            shutil.rmtree(server_tmp, ignore_errors=True)  # left by a killed dashboard
+
+
+def assert_server_gone(pid, endpoint):
+    until(lambda: process_state(pid) in (None, "Z"), 30,
+          f"gouge-server {pid} still running after its dashboard ended")
+    with pytest.raises(ConnectionRefusedError):
+        socket.create_connection(("127.0.0.1", int(endpoint.rsplit(":", 1)[1])), timeout=5).close()
+
+
+def test_dashboard_with_a_scene_starts_its_server_and_stops_it_when_terminated(scene_file, cache_dir):
+    """`python -m gouge dashboard --scene S`: the page works against the server
+    it started, and terminating the dashboard (SIGTERM) shuts that server down."""
+    with scene_dashboard(scene_file, cache_dir) as (process, url, endpoint, server_pid):
+        driver = chromium()
+        try:
+            driver.get(url)
+            assert driver.title == "Gouge dashboard"
+            wait(driver, lambda d: text_of(d, "connection") == "connected", message="page never connected")
+            assert "pytest-small" in text_of(driver, "scene") and endpoint in text_of(driver, "scene")
+            with Client(endpoint, timeout=10) as c:
+                c.start_run(duration=1e6)
+                wait(driver, lambda d: int(text_of(d, "frames_count")) > 5, message="no frames reached the page")
+                wait(driver, lambda d: text_of(d, "status") == "running")
+        finally:
+            driver.quit()
+        process.terminate()
+        process.wait(timeout=30)
+        assert_server_gone(server_pid, endpoint)
+        assert process.returncode == 0  # ended as by Ctrl-C, not killed by the signal
+
+
+def test_a_killed_dashboard_leaves_no_server_behind(scene_file, cache_dir):
+    with scene_dashboard(scene_file, cache_dir) as (process, url, endpoint, server_pid):
+        assert process_state(server_pid) not in (None, "Z")
+        process.kill()
+        assert process.wait(timeout=10) == -signal.SIGKILL
+        assert_server_gone(server_pid, endpoint)

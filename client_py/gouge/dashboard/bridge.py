@@ -96,6 +96,7 @@ class Bridge:
         self._events: List[Dict[str, Any]] = []
         self.recent_events: List[Dict[str, Any]] = []
         self.status: Dict[str, Any] = {}
+        self._status_sent: Dict[str, Any] = {}
         self.traffic: Optional[TrafficLight] = None
         self._traffic_busy = False
         self._tasks: List[asyncio.Task] = []
@@ -170,12 +171,16 @@ class Bridge:
     async def _broadcast(self):
         while True:
             await asyncio.sleep(1.0 / UPDATES_PER_SECOND)
-            if not self.pages or not (self._frames or self._events):
+            # A new run status goes out even without frames: a paused or
+            # finished run publishes none, and the page would go on saying
+            # "running".
+            if not self.pages or not (self._frames or self._events
+                                      or self.status != self._status_sent):
                 continue
             message = {"type": "update", "frames": thin(self._frames, FRAMES_PER_UPDATE),
                        "events": self._events, "frames_in": self.frames_in,
                        "traffic": self._traffic_state(), "status": self.status}
-            self._frames, self._events = [], []
+            self._frames, self._events, self._status_sent = [], [], self.status
             await self.to_pages(message)
 
     async def to_pages(self, message: Dict[str, Any]):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import signal
 import sys
 
 from gouge.cli.registry import DEFAULT_ENDPOINT, arg, command
@@ -28,13 +29,25 @@ def cmd_dashboard(args):
     if (args.connect is None) == (args.scene is None):
         raise GougeError("dashboard: give exactly one of --connect ENDPOINT and --scene S")
     with contextlib.ExitStack() as stack:
+        # SIGTERM (and SIGHUP) end the dashboard as Ctrl-C does: Python's
+        # default would exit at once, leaving a server started here running.
+        stack.enter_context(_interrupt_on(signal.SIGTERM, signal.SIGHUP))
         endpoint = args.connect
         if args.scene:
             from gouge.server import Server
 
             print(f"gouge: starting a server on {args.scene} ...", flush=True)
-            server = stack.enter_context(Server(scene=args.scene, run_file=args.run_file,
-                                                cache=args.cache))
+            # own_group: killed too should the dashboard be (SIGKILL), and
+            # out of the terminal's group, so Ctrl-C reaches the dashboard,
+            # which shuts it down.
+            server = Server(scene=args.scene, run_file=args.run_file, cache=args.cache,
+                            own_group=True)
+            try:
+                server.start()
+            except BaseException:
+                server.kill()  # interrupted before it was ready: nothing to save
+                raise
+            stack.callback(server.stop)
             endpoint = server.endpoint
         from gouge.cli.registry import _refuse_if_nobody_listens
 
@@ -44,6 +57,30 @@ def cmd_dashboard(args):
         except KeyboardInterrupt:
             pass
     return 0
+
+
+@contextlib.contextmanager
+def _interrupt_on(*signals):
+    """Within: these signals raise KeyboardInterrupt (once; a second one
+    while shutting down is ignored, so the shutdown is not cut short).
+    Signals already ignored (nohup) stay ignored."""
+    def interrupt(signum, frame):
+        for s in previous:
+            signal.signal(s, signal.SIG_IGN)
+        raise KeyboardInterrupt
+
+    previous = {}
+    try:
+        for s in signals:
+            if signal.getsignal(s) == signal.SIG_DFL:
+                previous[s] = signal.signal(s, interrupt)
+    except ValueError:  # not the main thread: nothing to install
+        pass
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
 
 
 async def _main(endpoint, args):
