@@ -12,7 +12,8 @@ thread, from /proc/<pid>/task/<tid>/schedstat, in ns). Prints each pair and
 the median ratio. On a loaded machine the pairs scatter by several per cent,
 more than the cost, so the script also measures the cost directly: the only
 work a page adds to the simulation thread is the dashboard's commands (a
-Snapshot every SNAPSHOT_SECONDS, a Query every STATUS_SECONDS; frames are
+Snapshot and, on a wet scene, the pressure grid every SNAPSHOT_SECONDS, a
+Query every STATUS_SECONDS; frames are
 published whether anyone listens or not), so it times those commands on that
 thread and divides by their period.
 """
@@ -96,9 +97,10 @@ def main():
     parser.add_argument("--steps", type=int, default=20000)
     parser.add_argument("--pairs", type=int, default=5)
     args = parser.parse_args()
-    with tempfile.TemporaryDirectory() as tmp, Server(scene=args.scene) as server, \
+    # Checkpoints go only into a server's data directory.
+    with tempfile.TemporaryDirectory() as tmp, Server(scene=args.scene, data_dir=tmp) as server, \
             server.client(timeout=60) as c:
-        checkpoint = str(Path(tmp) / "start.state")
+        checkpoint = "start.state"  # relative to the data directory
         c.run(steps=200)
         c.checkpoint(checkpoint)
         without, with_page = [], []
@@ -118,10 +120,12 @@ def main():
                   f"ratio {with_page[-1] / without[-1]:.4f}", flush=True)
         snapshot = command_cpu(server.pid, tid, c.snapshot)
         status = command_cpu(server.pid, tid, c.status)
-        direct = snapshot / SNAPSHOT_SECONDS + status / STATUS_SECONDS
-        print(f"simulation-thread CPU per dashboard command: Snapshot {1e3 * snapshot:.3f} ms "
-              f"every {SNAPSHOT_SECONDS:g} s, Query {1e3 * status:.3f} ms every {STATUS_SECONDS:g} s: "
-              f"{100 * direct:.3f} % of a busy simulation thread")
+        # A dry scene has no grid; the bridge then asks for none.
+        grid = command_cpu(server.pid, tid, c.pressure_grid) if c.pressure_grid() is not None else 0.0
+        direct = (snapshot + grid) / SNAPSHOT_SECONDS + status / STATUS_SECONDS
+        print(f"simulation-thread CPU per dashboard command: Snapshot {1e3 * snapshot:.3f} ms and "
+              f"pressure grid {1e3 * grid:.3f} ms every {SNAPSHOT_SECONDS:g} s, Query {1e3 * status:.3f} ms "
+              f"every {STATUS_SECONDS:g} s: {100 * direct:.3f} % of a busy simulation thread")
         ratios = [w / o for w, o in zip(with_page, without)]
         print(f"{args.scene}, {args.steps} steps: simulation-thread CPU without "
               f"{statistics.median(without):.3f} s, with {statistics.median(with_page):.3f} s; "
