@@ -5,16 +5,21 @@ solution of 1D diffusion through a layer sealed at the top:
 
 t_diff = 4h²/(π²D) the layer's diffusion time (the observable
 ``diffusion_time``, rigid-skeleton D). The measured curve differs from it
-where the grains move: compaction or dilation pumps the fluid, and a step
-that launches the layer's elastic mode makes the top pressure overshoot
+where the grains move: the rising pressure lowers the effective stress, the
+skeleton swells and draws fluid, which slows the rise. Quasi-statically that
+is 1D consolidation, the same series with the storage βφ + 1/M (M the
+skeleton's constrained modulus): t_c = t_diff·(1 + 1/(M·β·φ)). M is measured
+from the step itself, ΔP·h/Δh with Δh the layer's swelling at the end of the
+watch, so the rigid series and the consolidation series bound the curve
 (docs/accuracy.md). What the protocol reports is the curve itself and the
 numbers a knob's error is measured on: the half-rise time, the late-time
-constant of the approach and the overshoot, each beside its series value.
-Units: time t0, pressure E.
+constant of the approach and the overshoot, each beside its series value,
+and the consolidation figures. Units: time t0, pressure E, length d̄.
 """
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 from typing import Any, Callable, Dict, Sequence
 
@@ -91,6 +96,21 @@ def analyse(t: Sequence[float], top_excess: Sequence[float], step: float, t_diff
             "max_deviation": float(np.max(np.abs(f - series)))}
 
 
+def consolidation(step: float, height: float, swelling: float, beta: float, porosity: float,
+                  t_diff: float) -> Dict[str, float]:
+    """Constrained modulus M = ΔP·h/Δh [E] of a layer that swelled by Δh
+    [d̄] when its pore pressure rose by ΔP [E] everywhere, and the
+    consolidation diffusion time t_diff·(1 + 1/(M·β·φ)) [t0] (β [1/E], φ the
+    3D porosity) with its series half-rise time."""
+    if not (swelling > 0 and beta > 0 and porosity > 0 and t_diff > 0):
+        return {"constrained_modulus_E": math.nan, "consolidation_diffusion_time_t0": math.nan,
+                "consolidation_half_rise_t0": math.nan}
+    modulus = step * height / swelling
+    t_c = t_diff * (1.0 + 1.0 / (modulus * beta * porosity))
+    return {"constrained_modulus_E": modulus, "consolidation_diffusion_time_t0": t_c,
+            "consolidation_half_rise_t0": series_half_rise(t_c)}
+
+
 def pressure_step(client: Any, settings: PressureStepSettings,
                   log: Callable[[str], None] = lambda s: None) -> dict:
     """Settles the layer, steps P_inj and watches the top pressure rise."""
@@ -110,21 +130,34 @@ def pressure_step(client: Any, settings: PressureStepSettings,
         q = client.query()
         numbers = {"diffusion_time_t0": 0.0, "half_rise_t0": 0.0, "series_half_rise_t0": math.nan,
                    "half_rise_error": math.nan, "time_constant_t0": 0.0, "time_constant_error": math.nan,
-                   "overshoot": (float(q.top_pressure) - p_before) / step - 1.0, "max_deviation": math.nan}
+                   "overshoot": (float(q.top_pressure) - p_before) / step - 1.0, "max_deviation": math.nan,
+                   **consolidation(step, 0.0, 0.0, 0.0, 0.0, 0.0), "consolidation_half_rise_error": math.nan}
         log(f"P_inj step of {step:.3g} E on a drained layer: the top pressure follows at once")
         return _result(numbers, settle, [], [], step, t_diff)
     every = t_diff / s.samples_per_diffusion_time
-    t, rise = [], []
+    h_before, phi2 = float(q.thickness), float(q.porosity)
+    t, rise, swell = [], [], []
     while not t or t[-1] < s.diffusion_times * t_diff:
         client.run(duration=every, timeout=None)
         q = client.query()
         t.append(float(q.time) - t_step)
         rise.append(float(q.top_pressure) - p_before)
+        swell.append(float(q.thickness) - h_before)
     numbers = analyse(t, rise, step, t_diff)
+    # The swelling at the end of the watch: the mean of its last tenth.
+    tail = max(1, len(swell) // 10)
+    beta = json.loads(client.info().scene_json)["fluid"]["beta"]
+    numbers.update(consolidation(step, h_before, float(np.mean(swell[-tail:])), beta,
+                                 (1 + 2 * phi2) / 3, t_diff))
+    numbers["consolidation_half_rise_error"] = numbers["half_rise_t0"] / numbers["consolidation_half_rise_t0"] - 1.0
     log(f"P_inj step of {step:.3g} E: half rise {numbers['half_rise_t0']:.4g} t0 "
         f"(series {numbers['series_half_rise_t0']:.4g}), time constant {numbers['time_constant_t0']:.4g} t0 "
-        f"(t_diff {t_diff:.4g}), overshoot {numbers['overshoot']:+.3f}")
-    return _result(numbers, settle, t, rise, step, t_diff)
+        f"(t_diff {t_diff:.4g}), overshoot {numbers['overshoot']:+.3f}; M = "
+        f"{numbers['constrained_modulus_E']:.3g} E, consolidation half rise "
+        f"{numbers['consolidation_half_rise_t0']:.4g} t0")
+    result = _result(numbers, settle, t, rise, step, t_diff)
+    result["series"]["thickness_change_d"] = swell
+    return result
 
 
 def _result(numbers: dict, settle: dict, t: list, rise: list, step: float, t_diff: float) -> dict:

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from gouge import Server
-from gouge.pressure_step import PressureStepSettings, analyse, pressure_step, series_fraction, series_half_rise
+from gouge.pressure_step import (PressureStepSettings, analyse, consolidation, pressure_step, series_fraction,
+                                 series_half_rise)
 
 
 def test_the_series_solution_is_the_diffusion_curve():
@@ -34,6 +35,17 @@ def test_a_curve_that_is_the_series_has_no_error_and_a_slower_one_shows_it():
     assert slower["time_constant_error"] == pytest.approx(0.25, abs=0.05)
 
 
+def test_consolidation_adds_the_skeleton_to_the_storage():
+    # A layer 20 d̄ thick swelling 0.004 d̄ under a 1e-4 E rise: M = 0.5 E;
+    # with β·φ = 10/E · 0.4 = 4/E the storage grows by 1/(M·β·φ) = 0.5.
+    out = consolidation(1e-4, 20.0, 0.004, 10.0, 0.4, 100.0)
+    assert out["constrained_modulus_E"] == pytest.approx(0.5)
+    assert out["consolidation_diffusion_time_t0"] == pytest.approx(150.0)
+    assert out["consolidation_half_rise_t0"] == pytest.approx(series_half_rise(150.0))
+    # No swelling measured (a drained layer, or no data): nothing to say.
+    assert math.isnan(consolidation(1e-4, 20.0, 0.0, 10.0, 0.4, 100.0)["constrained_modulus_E"])
+
+
 def test_a_live_step_on_the_wet_test_layer(wet_scene_file, cache_dir):
     with Server(scene=wet_scene_file, cache=cache_dir) as s, s.client(timeout=60) as c:
         out = pressure_step(c, PressureStepSettings(diffusion_times=3.0, settle_max=3000.0))
@@ -43,6 +55,13 @@ def test_a_live_step_on_the_wet_test_layer(wet_scene_file, cache_dir):
     rise = np.asarray(out["series"]["top_pressure_rise_E"])
     assert rise[-1] > 0.5 * out["step_E"]  # the step reached the top after three diffusion times
     print({k: round(v, 4) if isinstance(v, float) else v for k, v in sc.items()})
+    # The rising pressure unloads the skeleton, which swells and draws fluid:
+    # the rise is slower than through a rigid skeleton and, the skeleton
+    # needing time to swell, no slower than consolidation with the modulus
+    # of its final swelling (measured: 9.5 between 7.7 and 11.1 t0).
+    assert out["series"]["thickness_change_d"][-1] > 0
+    assert 0 < sc["constrained_modulus_E"] < 10
+    assert sc["series_half_rise_t0"] < sc["half_rise_t0"] < sc["consolidation_half_rise_t0"]
 
 
 def test_a_drained_layer_follows_the_step_at_once(wet_scene_file, cache_dir):
