@@ -131,21 +131,9 @@ def test_page_needs_the_token(url, browser):
 
 
 def test_websocket_from_another_origin_is_refused(url):
-    import aiohttp
-
     ws_url = url.replace("http://", "ws://").replace("/?token", "/ws?token")
-
-    async def attempt(origin):
-        async with aiohttp.ClientSession() as session:
-            try:
-                async with session.ws_connect(ws_url, headers={"Origin": origin}) as ws:
-                    hello = await ws.receive_json(timeout=10)
-                    return hello["type"]
-            except aiohttp.WSServerHandshakeError as e:
-                return e.status
-
-    assert asyncio.run(attempt("http://evil.example")) == 403
-    assert asyncio.run(attempt(url.split("/?")[0])) == "hello"
+    assert asyncio.run(ws_attempt(ws_url, "http://evil.example")) == 403
+    assert asyncio.run(ws_attempt(ws_url, origin_of(url))) == "hello"
 
 
 def test_websocket_without_the_token_is_refused(url):
