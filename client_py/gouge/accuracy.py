@@ -8,8 +8,11 @@ Each battery member is one sweep (gouge.sweep) with the knob values as axes,
 one knob at a time away from the reference setting, so DIR/<member>/ is an
 ordinary, resumable sweep folder. The error of a setting is |mean(setting) −
 mean(reference)| with the standard error of that difference (the two
-ensembles' standard errors in quadrature); its cost is the median
-grain-steps per second of its cases and their median wall time. Written:
+ensembles' standard errors in quadrature); its speed is the median
+simulated time its cases' protocols advanced per wall second (preparing a
+packing left out: a setting that halves the time step halves it), given as
+the speed-up over the reference, beside the median protocol wall time and
+grain-steps per second. Written:
 DIR/accuracy.json, DIR/accuracy.csv and one error-versus-cost figure per
 observable with the Pareto front (DIR/figures/).
 """
@@ -150,10 +153,12 @@ def analyse_member(member: Member, knobs: Sequence[Knob], out: Path) -> List[dic
     for r in rows:
         groups.setdefault(_knob_of(r["axes"], knobs), []).append(r)
     ref = groups.get(("reference", None), [])
+    ref_speed = _median(ref, "simulated_t0_per_wall_s")
     table = []
     for (key, value), members in sorted(groups.items(), key=lambda kv: (kv[0][0], str(kv[0][1]))):
-        cost = float(np.median([_number(m.get("grain_steps_per_s")) for m in members])) if members else math.nan
-        wall = float(np.median([_number(m.get("wall_time_s")) for m in members])) if members else math.nan
+        speed = _median(members, "simulated_t0_per_wall_s")
+        rate = _median(members, "grain_steps_per_s")
+        wall = _median(members, "protocol_wall_time_s")
         for obs, tol in member.observables.items():
             x = np.array([_number(m["scalars"].get(obs)) for m in members])
             y = np.array([_number(m["scalars"].get(obs)) for m in ref])
@@ -167,8 +172,17 @@ def analyse_member(member: Member, knobs: Sequence[Knob], out: Path) -> List[dic
                           "n": len(x), "mean": mx, "stderr": sx, "error": error, "error_stderr": se,
                           "relative": obs in member.relative, "tolerance": tol,
                           "within": bool(error + se <= tol) if math.isfinite(error) else None,
-                          "grain_steps_per_s": cost, "wall_time_s": wall})
+                          "simulated_t0_per_wall_s": speed, "speedup": speed / ref_speed if ref_speed else math.nan,
+                          "protocol_wall_time_s": wall, "grain_steps_per_s": rate})
     return table
+
+
+def _median(rows: Sequence[dict], key: str) -> float:
+    from gouge.sweep.tables import _number
+
+    values = [_number(r.get(key)) for r in rows]
+    values = [v for v in values if math.isfinite(v)]
+    return float(np.median(values)) if values else math.nan
 
 
 def _mean_se(x: np.ndarray) -> tuple[float, float]:
@@ -206,15 +220,15 @@ def write_figures(table: Sequence[dict], folder: Path) -> List[Path]:
             continue
         fig, ax = plt.subplots(figsize=(5.2, 3.4))
         for r in rows:
-            ax.errorbar(r["grain_steps_per_s"], r["error"], yerr=r["error_stderr"], fmt="o", capsize=3)
-            ax.annotate(f"{r['knob'].split('.')[-1]}={r['value']}", (r["grain_steps_per_s"], r["error"]),
+            ax.errorbar(r["speedup"], r["error"], yerr=r["error_stderr"], fmt="o", capsize=3)
+            ax.annotate(f"{r['knob'].split('.')[-1]}={r['value']}", (r["speedup"], r["error"]),
                         fontsize=6, xytext=(3, 3), textcoords="offset points")
-        points = [(r["grain_steps_per_s"], r["error"]) for r in rows]
+        points = [(r["speedup"], r["error"]) for r in rows]
         front = pareto_front(points)
         if len(front) > 1:
             ax.plot([points[i][0] for i in front], [points[i][1] for i in front], "k--", lw=0.8, label="Pareto front")
         ax.axhline(rows[0]["tolerance"], color="C3", lw=0.8, label="tolerance")
-        ax.set_xlabel("grain-steps per second")
+        ax.set_xlabel("speed-up over the reference (simulated t0 per wall second)")
         ax.set_ylabel(f"|error| of {obs}" + (" (relative)" if rows[0]["relative"] else ""))
         ax.set_title(member, fontsize=9)
         ax.legend(fontsize=7)
@@ -263,11 +277,11 @@ def format_table(table: Sequence[dict]) -> str:
     """The rows as text: setting, observable, mean ± se, error ± se against
     the tolerance, cost."""
     lines = [f"{'member':11s} {'knob = value':28s} {'observable':30s} {'mean ± se':>20s} "
-             f"{'|error| ± se':>20s} {'tol':>6s} {'ok':>3s} {'grain-steps/s':>13s}"]
+             f"{'|error| ± se':>20s} {'tol':>6s} {'ok':>3s} {'speed-up':>8s}"]
     for r in table:
         setting = "reference" if r["knob"] == "reference" else f"{r['knob']} = {r['value']}"
         ok = {True: "yes", False: "no", None: "?"}[r["within"]] if r["knob"] != "reference" else ""
         lines.append(f"{r['member']:11s} {setting:28s} {r['observable']:30s} "
                      f"{r['mean']:>11.4g} ± {r['stderr']:<7.2g}{r['error']:>11.3g} ± {r['error_stderr']:<7.2g}"
-                     f"{r['tolerance']:>6g} {ok:>3s} {r['grain_steps_per_s']:>13.3g}")
+                     f"{r['tolerance']:>6g} {ok:>3s} {r['speedup']:>8.2f}")
     return "\n".join(lines)

@@ -38,6 +38,16 @@ def test_a_tiny_battery_compares_each_setting_with_the_reference(tmp_path, cache
     se = math.hypot(a.std(ddof=1) / math.sqrt(2), b.std(ddof=1) / math.sqrt(2)) / abs(a.mean())
     assert other["error_stderr"] == pytest.approx(se, rel=1e-12)
     assert other["grain_steps_per_s"] > 0
+    # The speed is simulated time per wall second of the protocol: a larger
+    # time step is faster, whatever the overhead of starting a case.
+    speeds = {}
+    for folder in (tmp_path / "steady" / "cases").iterdir():
+        r = json.loads((folder / "results.json").read_text())
+        # The protocol's time excludes starting the server and preparing.
+        assert 0 < r["protocol_wall_time_s"] < r["wall_time_s"] and r["simulated_t0_per_wall_s"] > 0
+        speeds.setdefault(r["axes"]["integration.c_dt"], []).append(r["simulated_t0_per_wall_s"])
+    assert other["speedup"] == pytest.approx(np.median(speeds[0.2]) / np.median(speeds[0.15]), rel=1e-12)
+    assert ref["speedup"] == pytest.approx(1.0)
     assert (tmp_path / "accuracy.csv").exists()
     assert (tmp_path / "figures" / "steady_velocity_d_per_t0_at_0.45.png").exists()
     assert "integration.c_dt = 0.2" in accuracy.format_table(table)

@@ -34,6 +34,8 @@ def case_rows(out: Path) -> List[Dict[str, Any]]:
                      "wall_time_s": status.get("wall_time_s"), "error": status.get("error"),
                      "state_hash": results.get("state_hash"),
                      "grain_steps_per_s": results.get("grain_steps_per_s"),
+                     "protocol_wall_time_s": results.get("protocol_wall_time_s"),
+                     "simulated_t0_per_wall_s": results.get("simulated_t0_per_wall_s"),
                      "scalars": results.get("scalars", {})})
     return rows
 

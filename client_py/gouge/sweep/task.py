@@ -187,17 +187,25 @@ def run_case(folder: str, binary: Optional[str] = None, cache: Optional[str] = N
 
 
 def _record_of_case(folder: Path, case: dict, final: Any, grains: int,
-                    resume: Optional[journal.ResumePoint], attempt: int, wall_time_s: float) -> dict:
+                    resume: Optional[journal.ResumePoint], attempt: int, wall_time_s: float,
+                    start: Any, protocol_wall_s: float) -> dict:
     """What results.json says of the case beside the protocol's results: which
     case, where it ended (state hash, step, time [t0]), how it got there, and
     its cost: grain-steps per second of wall time over this attempt (start,
-    preparation or restore and bookkeeping included)."""
+    preparation or restore and bookkeeping included), and, for the protocol
+    alone (from the first query after the server is up, so without preparing
+    a packing), its wall time and the simulated time it advanced per wall
+    second — what a setting that changes the time step is to be priced on."""
     steps = final.step - (resume.step if resume else 0)
     return {"case_id": folder.name, "axes": case["axes"], "seed": case["seed"],
             "state_hash": f"{final.state_hash:016x}", "final_step": final.step, "final_time_t0": final.time,
             "attempts": attempt, "resumed_from_step": None if resume is None else resume.step,
             "wall_time_s": wall_time_s, "steps_this_attempt": steps, "grains": grains,
             "grain_steps_per_s": grains * steps / wall_time_s if wall_time_s > 0 else None,
+            "protocol_wall_time_s": protocol_wall_s,
+            "simulated_t0_per_wall_s": (final.time - start.time) / protocol_wall_s if protocol_wall_s > 0 else None,
+            "protocol_grain_steps_per_s": grains * (final.step - start.step) / protocol_wall_s
+            if protocol_wall_s > 0 else None,
             "protocol": case["protocol"], "server": case.get("server")}
 
 
@@ -244,6 +252,7 @@ def _attempt(folder: Path, status: CaseStatus, binary: Optional[str], cache: Opt
         # a limit) is still noticed within half a second, since this client
         # watches its process.
         with server.client(timeout=CLIENT_TIMEOUT_S) as client:
+            start, t_protocol = client.query(), time.monotonic()
             replay = []
             if resume is not None:
                 restored = client.query().state_hash
@@ -257,7 +266,9 @@ def _attempt(folder: Path, status: CaseStatus, binary: Optional[str], cache: Opt
                                                                   "calls": p.calls}))
             results = run_protocol(wrapped, spec, log)
             final, grains = client.query(), client.info().grains
-        results.update(_record_of_case(folder, case, final, grains, resume, attempt, time.monotonic() - t_wall))
+            protocol_wall = time.monotonic() - t_protocol
+        results.update(_record_of_case(folder, case, final, grains, resume, attempt, time.monotonic() - t_wall,
+                                       start, protocol_wall))
         write_json_atomic(folder / "results.json", results)
         watchdog.stop()
         status.update(state="done", finished=_now(), wall_time_s=time.monotonic() - t_wall,
