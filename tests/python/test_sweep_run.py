@@ -255,7 +255,9 @@ def test_the_loop_and_shut_in_protocols_report_their_scalars(tmp_path, cache_dir
     scalars are those of the protocols' own results."""
     from gouge import experiments
 
-    settings = dict(setup="B", step_fraction=0.04, hold=300.0, max_hold=1200.0, sample_every=25.0,
+    # Steps of 0.02 sigma_n: with 0.04 the first step down from failure already arrests, leaving no
+    # sliding branch to score.
+    settings = dict(setup="B", step_fraction=0.02, hold=300.0, max_hold=1200.0, sample_every=25.0,
                     window=150.0, failure_hold=600.0, settle_max=3000.0, preload_ramp=150.0,
                     profile_every=400)
     loop = {"name": "loop", "scene": experiments.QUICK_WET_SCENE, "protocol": {"name": "loop", "settings": settings}}
