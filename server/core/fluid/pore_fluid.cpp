@@ -174,7 +174,10 @@ void PoreFluid::build_cell_table() {
     const auto& p = state_.pressure;
     const auto& phi = state_.porosity;
     const int nx = grid_.nx, nz = grid_.nz;
-    std::vector<double> ex(grid_.size()), ez(grid_.size());
+    std::vector<double>& ex = node_ex_;
+    std::vector<double>& ez = node_ez_;
+    ex.resize(grid_.size());
+    ez.resize(grid_.size());
     const double dx = grid_.dx();
     for (int j = 0; j < nz; ++j) {
         const double hj = grid_.row_height(j);

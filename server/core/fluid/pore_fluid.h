@@ -98,6 +98,7 @@ class PoreFluid : public Coupling {
     GrainStencils stencils_;  // of the interior grains, when fresh
     bool stencils_fresh_ = false;
     std::vector<Cell> cells_;
+    std::vector<double> node_ex_, node_ez_;  // build_cell_table's node values, kept between steps
 };
 
 // Fluid observables of SPEC §5, one definition used everywhere.
