@@ -7,14 +7,22 @@
 // every caller partitions its work by element or by fixed-size blocks, never
 // by thread count (docs/decisions.md, "Threads with the same answer").
 //
-// Workers spin for a short while after each run (the next parallel loop of a
-// step follows within microseconds), then sleep on a condition variable so an
-// idle or single-threaded server costs nothing. Plain std::thread, atomics
-// and a mutex: ThreadSanitizer sees every synchronisation (libgomp's it does
-// not).
+// run_affine(task) is run(size(), task) where part t goes to thread t when
+// that thread is there to take it (the caller is thread 0): loops that split
+// the grains the same way then find them in the same core's cache, and a
+// part's time measures its thread's speed. A thread that comes late finds
+// its part taken by one that had nothing left to do.
+//
+// Workers spin between runs (the next parallel loop of a step follows within
+// microseconds, and waking a sleeping thread costs tens of µs on a virtual
+// machine), then sleep on a condition variable so an idle or single-threaded
+// server costs nothing. Plain std::thread, atomics and a mutex:
+// ThreadSanitizer sees every synchronisation (libgomp's it does not).
+#include <algorithm>
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
+#include <memory>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -38,33 +46,53 @@ public:
             for (int p = 0; p < parts; ++p) task(p);
             return;
         }
-        dispatch(parts, [](void* context, int part) { (*static_cast<Task*>(context))(part); }, &task);
+        dispatch(parts, false, [](void* context, int part) { (*static_cast<Task*>(context))(part); }, &task);
+    }
+
+    template <class Task>
+    void run_affine(Task&& task) {
+        if (workers_.empty()) {
+            task(0);
+            return;
+        }
+        dispatch(size(), true, [](void* context, int part) { (*static_cast<Task*>(context))(part); }, &task);
     }
 
     // The largest thread count a scene or command line may ask for.
     static constexpr int kMaxThreads = 256;
-    // The most parts one run() may have (they are counted in 16 bits).
-    static constexpr int kMaxParts = 0xffff;
+    // The most parts one run() may have (they are counted in 15 bits).
+    static constexpr int kMaxParts = 0x7fff;
     // The machine's hardware threads (at least 1).
     static int machine_threads();
 
 private:
     using Function = void (*)(void*, int);
-    void dispatch(int parts, Function function, void* context);
-    void work_loop();
-    void take_parts(std::uint32_t generation);
+    void dispatch(int parts, bool affine, Function function, void* context);
+    void work_loop(int self);
+    void take_parts(std::uint32_t generation, int self);
+    bool claim_affine_part(int part, std::uint32_t generation);
 
     std::vector<std::thread> workers_;
+    // Spin this many seconds before sleeping: long when every thread has a
+    // core, short when they outnumber the cores (a spinning thread would then
+    // hold up one that has work).
+    double spin_seconds_;
     // The current job, written before its generation is published in state_
     // (release) and read only by a thread that claimed one of its parts.
     Function function_ = nullptr;
     void* context_ = nullptr;
-    // generation << 32 | part count << 16 | next unclaimed part, in one word:
-    // a part is claimed by a CAS on all three, so a worker that wakes late can
-    // neither claim a part of the next job with the last one's function nor
-    // compare against the next job's part count (run() writes the next job
-    // only once every part of the last one is done).
+    // generation << 32 | affine << 31 | part count << 16 | next unclaimed
+    // part, in one word: a part of a plain job is claimed by a CAS on all of
+    // it, so a worker that wakes late can neither claim a part of the next
+    // job with the last one's function nor compare against the next job's
+    // part count (run() writes the next job only once every part of the last
+    // one is done).
     std::atomic<std::uint64_t> state_{0};
+    // Per part of an affine job: the generation of the last job that claimed
+    // it. A claim succeeds only for a generation newer than that, so a late
+    // worker holding an old generation never succeeds (every part of its job
+    // was claimed before the next job was published).
+    std::unique_ptr<std::atomic<std::uint32_t>[]> claimed_by_;
     std::atomic<int> done_parts_{0};
     std::atomic<bool> stopping_{false};
     std::atomic<int> sleepers_{0};
@@ -85,17 +113,31 @@ inline void range_of_part(int n, int parts, int part, int align, int& begin, int
     end = edge(part + 1);
 }
 
-// body(begin, end) over contiguous ranges of [0, n) on every thread of the
-// pool: for loops whose every element is independent of the others (or
-// reductions like max that do not depend on the order).
+// How many ranges parallel_ranges splits [0, n) into on `pool`: one per
+// thread, but none shorter than `min_per_part` (a loop whose work is less than
+// the pool's cost of a parallel loop, about 1 µs, is faster on one thread).
+inline int range_count(const ThreadPool& pool, int n, int min_per_part = 8) {
+    return std::max(1, std::min(pool.size(), n / std::max(1, min_per_part)));
+}
+
+// body(part, begin, end) over the range_count(pool, n, min_per_part)
+// contiguous ranges of [0, n) whose ends are multiples of 8, on the threads
+// of the pool: for loops whose every element is independent of the others,
+// with per-part results (reductions like max that do not depend on the order).
 template <class Body>
-void parallel_ranges(ThreadPool& pool, int n, Body&& body, int align = 8) {
-    const int parts = pool.size() == 1 || n < 2 * align ? 1 : pool.size();
+void parallel_parts(ThreadPool& pool, int n, Body&& body, int min_per_part = 8) {
+    const int parts = range_count(pool, n, min_per_part);
     pool.run(parts, [&](int part) {
         int begin, end;
-        range_of_part(n, parts, part, align, begin, end);
-        if (begin < end) body(begin, end);
+        range_of_part(n, parts, part, 8, begin, end);
+        if (begin < end) body(part, begin, end);
     });
+}
+
+// body(begin, end), the same ranges without their numbers.
+template <class Body>
+void parallel_ranges(ThreadPool& pool, int n, Body&& body, int min_per_part = 8) {
+    parallel_parts(pool, n, [&](int, int begin, int end) { body(begin, end); }, min_per_part);
 }
 
 }  // namespace gouge
