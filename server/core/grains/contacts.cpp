@@ -1,6 +1,7 @@
 #include "core/grains/contacts.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include "core/parallel/thread_pool.h"
@@ -74,6 +75,29 @@ static int chunk_end(const std::int32_t* row_start, int first, int n) {
     return last;
 }
 
+// The per-pair forces of one chunk (pass 1's output), one set of buffers per
+// thread: a chunk's forces stay in L1 between the two passes.
+struct ChunkForces {
+    std::vector<double> fx, fz, ft;
+};
+
+// Pass 1 of the chunk of rows [first, last) into `c`, indexed by the pair's
+// place in the chunk: the serial pass and the threaded one both compute
+// every chunk through this function, with the same chunks.
+static void chunk_pair_forces(int first, int last, Grains& g, NeighbourList& list, const ContactLaw& law,
+                              double box_length, double dt, ChunkForces& c) {
+    const int k0 = list.row_start[first], pairs = list.row_start[last] - k0;
+    if (static_cast<int>(c.fx.size()) < pairs) {
+        c.fx.resize(pairs);
+        c.fz.resize(pairs);
+        c.ft.resize(pairs);
+    }
+    pair_force_columns(pairs, box_length, dt, law.k_n, law.k_t, law.mu_g, g.x.data(), g.z.data(), g.vx.data(),
+                       g.vz.data(), g.omega.data(), g.radius.data(), list.owner.data() + k0,
+                       list.partner.data() + k0, list.damping.data() + k0, list.shear.data() + k0, c.fx.data(),
+                       c.fz.data(), c.ft.data());
+}
+
 // Pass 2 adds each chunk's pair forces to both grains, row by row in pair
 // order: the same sums in the same order as a single loop over the rows.
 void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& law, double box_length,
@@ -90,23 +114,15 @@ void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& la
     double* __restrict torque = g.torque.data();
     const std::int32_t* __restrict partner = list.partner.data();
     const std::int32_t* __restrict row_start = list.row_start.data();
-    static thread_local std::vector<double> chunk_fx, chunk_fz, chunk_ft;
+    static thread_local ChunkForces chunk;
 
     for (int first = 0; first < n;) {
         const int last = chunk_end(row_start, first, n);
-        const int k0 = row_start[first], pairs = row_start[last] - k0;
-        if (static_cast<int>(chunk_fx.size()) < pairs) {
-            chunk_fx.resize(pairs);
-            chunk_fz.resize(pairs);
-            chunk_ft.resize(pairs);
-        }
-        pair_force_columns(pairs, box_length, dt, law.k_n, law.k_t, law.mu_g, g.x.data(), g.z.data(),
-                           g.vx.data(), g.vz.data(), g.omega.data(), radius, list.owner.data() + k0,
-                           partner + k0, list.damping.data() + k0, list.shear.data() + k0, chunk_fx.data(),
-                           chunk_fz.data(), chunk_ft.data());
-        const double* __restrict cfx = chunk_fx.data();
-        const double* __restrict cfz = chunk_fz.data();
-        const double* __restrict cft = chunk_ft.data();
+        const int k0 = row_start[first];
+        chunk_pair_forces(first, last, g, list, law, box_length, dt, chunk);
+        const double* __restrict cfx = chunk.fx.data();
+        const double* __restrict cfz = chunk.fz.data();
+        const double* __restrict cft = chunk.ft.data();
         for (int i = first; i < last; ++i) {
             const double ri = radius[i];
             double fxi = 0.0, fzi = 0.0, ti = 0.0;
@@ -127,75 +143,228 @@ void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& la
     }
 }
 
-// The serial pass 2's `ti -= ri·f_t` is contracted into one fused
-// multiply-add; written plainly in the loops below GCC vectorises the products
-// and rounds them apart, which changes the bits: hence minus_product.
-// Chunks [first_chunk, last_chunk) of pass 1 into the whole-list columns of
-// `s`, with each row's own sums (the serial pass 2's fxi, fzi, ti: from 0,
-// in pair order). Each chunk is computed exactly as the serial pass computes
-// it, into a chunk buffer, and copied out while it is in L1.
-static void pass_one_chunks(int first_chunk, int last_chunk, Grains& g, NeighbourList& list,
-                            const ContactLaw& law, double box_length, double dt, ContactScratch& s) {
-    const std::int32_t* __restrict row_start = list.row_start.data();
-    const double* __restrict radius = g.radius.data();
-    static thread_local std::vector<double> chunk_fx, chunk_fz, chunk_ft;
-    for (int c = first_chunk; c < last_chunk; ++c) {
-        const int first = s.chunk_rows[c], last = s.chunk_rows[c + 1];
-        const int k0 = row_start[first], pairs = row_start[last] - k0;
-        if (static_cast<int>(chunk_fx.size()) < pairs) {
-            chunk_fx.resize(pairs);
-            chunk_fz.resize(pairs);
-            chunk_ft.resize(pairs);
-        }
-        pair_force_columns(pairs, box_length, dt, law.k_n, law.k_t, law.mu_g, g.x.data(), g.z.data(),
-                           g.vx.data(), g.vz.data(), g.omega.data(), radius, list.owner.data() + k0,
-                           list.partner.data() + k0, list.damping.data() + k0, list.shear.data() + k0,
-                           chunk_fx.data(), chunk_fz.data(), chunk_ft.data());
-        std::copy(chunk_fx.begin(), chunk_fx.begin() + pairs, s.fcx.begin() + k0);
-        std::copy(chunk_fz.begin(), chunk_fz.begin() + pairs, s.fcz.begin() + k0);
-        std::copy(chunk_ft.begin(), chunk_ft.begin() + pairs, s.ft.begin() + k0);
-        const double* __restrict cfx = chunk_fx.data();
-        const double* __restrict cfz = chunk_fz.data();
-        const double* __restrict cft = chunk_ft.data();
-        for (int i = first; i < last; ++i) {
-            const double ri = radius[i];
-            double fxi = 0.0, fzi = 0.0, ti = 0.0;
-            for (int k = row_start[i]; k < row_start[i + 1]; ++k) {
-                fxi += cfx[k - k0];
-                fzi += cfz[k - k0];
-                ti = minus_product(ti, ri, cft[k - k0]);
+// The threaded pass. Rows are split into one block of whole chunks per
+// thread. The serial sum of grain j is: from 0, −f of every pair (i, j) in
+// ascending row i (i < j: a half list), then j's own row sum. Every row of a
+// block is processed by one thread in ascending order, so a grain that only
+// rows of its own block list gets exactly the serial sum from the serial
+// scatter, fused into pass 1 as in the serial pass. A grain that a row of an
+// *earlier* block lists (about one cell row at the start of each block, and
+// the bottom wall, which the first rows touch) has its sum put off: each
+// block records, in row order, the forces of its pairs with such partners
+// and the row sums of its own such grains, and a second parallel loop adds
+// them up in the serial order. Grains are sorted by cell, so these are 1–3 %
+// of the grains on two threads (docs/performance.md).
+//
+// Where the blocks end does not change a bit, so they follow the threads'
+// speeds: two cores of a shared machine can differ by a third, and then
+// equal blocks leave the faster one waiting. Each block's time is measured,
+// and at every new list the pairs are split in proportion to the speeds
+// measured on the last one. Each thread keeps its block (ThreadPool::
+// run_affine), and the step's elementwise loops give it the same grains
+// (affine_range), so its grains stay in its core's cache.
+
+// How many passes the blocks' times are measured over before the shares are
+// checked, and how far a share must be off before the blocks move (moving
+// them costs a pass over the pairs).
+constexpr int kPassesPerBalanceCheck = 32;
+constexpr double kShareTolerance = 0.01;
+
+// The share of the pairs for each block with which every thread would take
+// as long: in proportion to the pairs per second its thread did since the
+// last check, each kept within a factor 3 of equal. False (and `shares`
+// untouched) while a block lacks a measurement.
+static bool measured_shares(const ContactScratch& s, std::vector<double>& shares) {
+    const int blocks = static_cast<int>(s.block.size());
+    std::vector<double> speed(blocks);
+    double total = 0.0;
+    for (int b = 0; b < blocks; ++b) {
+        const ContactScratch::Block& block = s.block[b];
+        if (block.busy_seconds <= 0.0 || block.busy_pairs == 0) return false;
+        speed[b] = block.busy_pairs / block.busy_seconds;
+        total += speed[b];
+    }
+    shares.resize(blocks);
+    double sum = 0.0;
+    for (int b = 0; b < blocks; ++b)
+        sum += shares[b] = std::clamp(speed[b] / total, 1.0 / (3 * blocks), 3.0 / blocks);
+    for (double& share : shares) share /= sum;
+    return true;
+}
+
+static void reset_measurements(ContactScratch& s) {
+    for (ContactScratch::Block& block : s.block) {
+        block.busy_seconds = 0.0;
+        block.busy_pairs = 0;
+    }
+    s.passes_measured = 0;
+}
+
+// Blocks of whole chunks with the pair counts of s.share, as near as the
+// chunks allow: each block starts at the chunk start nearest its target.
+static void partition_blocks(const NeighbourList& list, ContactScratch& s) {
+    const int blocks = static_cast<int>(s.share.size());
+    const int chunks = static_cast<int>(s.chunk_rows.size()) - 1, pairs = list.pairs();
+    auto pairs_before = [&](int c) { return list.row_start[s.chunk_rows[c]]; };
+    s.block_rows.assign(blocks + 1, s.chunk_rows[chunks]);
+    s.block_rows[0] = 0;
+    double cumulative = 0.0;
+    for (int b = 1, c = 0; b < blocks; ++b) {
+        cumulative += s.share[b - 1];
+        const double target = pairs * cumulative;
+        while (c < chunks && pairs_before(c + 1) <= target) ++c;  // chunk c holds the target
+        if (c < chunks && pairs_before(c + 1) - target < target - pairs_before(c)) ++c;
+        s.block_rows[b] = s.chunk_rows[c];
+    }
+    s.block.resize(blocks);
+}
+
+// Whether the blocks should move to the measured shares (then s.share is
+// set to them): at a new list, or at a check when a share is off by more
+// than kShareTolerance.
+static bool rebalance(bool new_list, ContactScratch& s) {
+    if (!new_list && ++s.passes_measured < kPassesPerBalanceCheck) return false;
+    std::vector<double> shares;
+    bool move = new_list;
+    if (measured_shares(s, shares)) {
+        for (std::size_t b = 0; b < shares.size(); ++b) move |= std::abs(shares[b] - s.share[b]) > kShareTolerance;
+        if (move) s.share = shares;
+    }
+    reset_measurements(s);
+    return move;
+}
+
+// The partners that rows of block b list beyond the block (each thread its
+// own vector); marked afterwards as listed by an earlier block.
+static void find_crossing_partners(int b, const NeighbourList& list, ContactScratch& s) {
+    const int end = s.block_rows[b + 1];
+    std::vector<std::int32_t>& out = s.block[b].crossing;
+    out.clear();
+    for (int k = list.row_start[s.block_rows[b]]; k < list.row_start[end]; ++k)
+        if (list.partner[k] >= end) out.push_back(list.partner[k]);
+}
+
+static void mark_listed_earlier(ThreadPool& pool, const NeighbourList& list, int n, ContactScratch& s) {
+    pool.run_affine([&](int b) { find_crossing_partners(b, list, s); });
+    s.listed_earlier.assign(n, 0);
+    for (const ContactScratch::Block& block : s.block)
+        for (const std::int32_t j : block.crossing) s.listed_earlier[j] = 1;
+}
+
+// Pass 2 of the chunk of rows [first, last) (its pairs from k0, their
+// forces in cfx, cfz, cft) in a block of rows ending at `end`: the serial
+// pass 2, except that a pair whose partner's sum is put off (a later block's
+// grain, or one an earlier block lists) and a put-off row's own sum are
+// appended to pairs_out and rows_out instead. Returns the ends of the two.
+// Not inlined, for the parameters' __restrict (as pair_force_columns).
+struct PutOffEnds {
+    PutOffForce *pairs, *rows;
+};
+__attribute__((noinline)) static PutOffEnds add_chunk_forces(
+    int first, int last, int k0, int end, const std::int32_t* __restrict row_start,
+    const std::int32_t* __restrict partner, const std::uint8_t* __restrict listed_earlier,
+    const double* __restrict radius, const double* __restrict cfx, const double* __restrict cfz,
+    const double* __restrict cft, double* __restrict fx, double* __restrict fz, double* __restrict torque,
+    PutOffForce* __restrict pairs_out, PutOffForce* __restrict rows_out) {
+    for (int i = first; i < last; ++i) {
+        const double ri = radius[i];
+        double fxi = 0.0, fzi = 0.0, ti = 0.0;
+        for (int k = row_start[i]; k < row_start[i + 1]; ++k) {
+            const int j = partner[k], q = k - k0;
+            fxi += cfx[q];
+            fzi += cfz[q];
+            ti = minus_product(ti, ri, cft[q]);
+            if (j >= end || listed_earlier[j]) {
+                *pairs_out++ = {j, cfx[q], cfz[q], cft[q]};
+            } else {
+                fx[j] -= cfx[q];
+                fz[j] -= cfz[q];
+                torque[j] = minus_product(torque[j], radius[j], cft[q]);
             }
-            s.own_fx[i] = fxi;
-            s.own_fz[i] = fzi;
-            s.own_torque[i] = ti;
         }
+        if (listed_earlier[i]) {
+            *rows_out++ = {i, fxi, fzi, ti};
+        } else {
+            fx[i] += fxi;
+            fz[i] += fzi;
+            torque[i] += ti;
+        }
+    }
+    return {pairs_out, rows_out};
+}
+
+// Block b: pass 1 chunk by chunk, each chunk's forces added at once, as in
+// the serial pass, to every grain whose sum is not put off. Writes only the
+// forces of the block's own grains and the block's own put-off lists.
+static void fused_block(int b, Grains& g, NeighbourList& list, const ContactLaw& law, double box_length,
+                        double dt, ContactScratch& s) {
+    const auto started = std::chrono::steady_clock::now();
+    const int n = g.size(), start = s.block_rows[b], end = s.block_rows[b + 1];
+    const std::int32_t* row_start = list.row_start.data();
+    std::fill(g.fx.begin() + start, g.fx.begin() + end, 0.0);
+    std::fill(g.fz.begin() + start, g.fz.begin() + end, 0.0);
+    std::fill(g.torque.begin() + start, g.torque.begin() + end, 0.0);
+    // At most one entry per pair and per row of the block.
+    ContactScratch::Block& out = s.block[b];
+    const int pairs = row_start[end] - row_start[start];
+    if (static_cast<int>(out.put_off_pairs.size()) < pairs) out.put_off_pairs.resize(pairs);
+    if (static_cast<int>(out.put_off_rows.size()) < end - start) out.put_off_rows.resize(end - start);
+    PutOffEnds ends{out.put_off_pairs.data(), out.put_off_rows.data()};
+
+    static thread_local ChunkForces chunk;
+    for (int first = start; first < end;) {
+        const int last = chunk_end(row_start, first, n);
+        chunk_pair_forces(first, last, g, list, law, box_length, dt, chunk);
+        ends = add_chunk_forces(first, last, row_start[first], end, row_start, list.partner.data(),
+                                s.listed_earlier.data(), g.radius.data(), chunk.fx.data(), chunk.fz.data(),
+                                chunk.ft.data(), g.fx.data(), g.fz.data(), g.torque.data(), ends.pairs, ends.rows);
+        first = last;
+    }
+    out.pairs = static_cast<int>(ends.pairs - out.put_off_pairs.data());
+    out.rows = static_cast<int>(ends.rows - out.put_off_rows.data());
+    out.busy_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    out.busy_pairs += pairs;
+}
+
+// The put-off sums of grains [begin, end), whose forces pass 1 left at 0: the
+// serial pass 2's additions in its order, −f of every pair by ascending row
+// (the blocks in order, each list in row order), then the row's own sum.
+static void add_put_off(int begin, int end, Grains& g, const ContactScratch& s) {
+    const int blocks = static_cast<int>(s.block.size());
+    for (int b = 0; b < blocks && s.block_rows[b] < end; ++b)
+        for (const PutOffForce& f : s.block[b].pair_forces())
+            if (f.grain >= begin && f.grain < end) {
+                g.fx[f.grain] -= f.fx;
+                g.fz[f.grain] -= f.fz;
+                g.torque[f.grain] = minus_product(g.torque[f.grain], g.radius[f.grain], f.ft);
+            }
+    for (int b = 0; b < blocks && s.block_rows[b] < end; ++b) {
+        if (s.block_rows[b + 1] <= begin) continue;
+        for (const PutOffForce& f : s.block[b].row_sums())
+            if (f.grain >= begin && f.grain < end) {
+                g.fx[f.grain] += f.fx;
+                g.fz[f.grain] += f.fz;
+                g.torque[f.grain] += f.ft;
+            }
     }
 }
 
-// Grains [begin, end): the serial pass 2 adds to grain j, starting from 0,
-// −f of every pair (i, j) in ascending row order (rows i < j come first), and
-// then, at its own row, the row's sum: the same operations in the same order.
-static void gather_grains(int begin, int end, Grains& g, const NeighbourList& list, const ContactScratch& s) {
-    const std::int32_t* __restrict in_start = list.incoming_start.data();
-    const std::int32_t* __restrict in_pair = list.incoming_pair.data();
-    const double* __restrict cfx = s.fcx.data();
-    const double* __restrict cfz = s.fcz.data();
-    const double* __restrict cft = s.ft.data();
-    for (int j = begin; j < end; ++j) {
-        const double rj = g.radius[j];
-        double fx = 0.0, fz = 0.0, torque = 0.0;
-        for (int t = in_start[j]; t < in_start[j + 1]; ++t) {
-            const int k = in_pair[t];
-            fx -= cfx[k];
-            fz -= cfz[k];
-            torque = minus_product(torque, rj, cft[k]);
-        }
-        g.fx[j] = fx + s.own_fx[j];
-        g.fz[j] = fz + s.own_fz[j];
-        g.torque[j] = torque + s.own_torque[j];
+void affine_range(const ContactScratch& s, int part, int parts, int n, int& begin, int& end) {
+    if (static_cast<int>(s.block_rows.size()) != parts + 1) {
+        range_of_part(n, parts, part, 8, begin, end);
+        return;
     }
+    // Block ends rounded down to a multiple of 8 (ranges of elementwise loops
+    // stay vector-aligned), clipped to n.
+    auto edge = [&](int p) { return p == parts ? n : std::min(n, s.block_rows[p] - s.block_rows[p] % 8); };
+    begin = edge(part);
+    end = std::max(begin, edge(part + 1));
 }
 
+// The serial pass 2's `ti -= ri·f_t` and `torque[j] -= r_j·f_t` are each
+// contracted into one fused multiply-add; written plainly in the loops above
+// GCC may round the products apart, which changes the bits: hence
+// minus_product.
 void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& law, double box_length,
                             double dt, ThreadPool& pool, ContactScratch& s,
                             const std::function<void(int, int)>& after) {
@@ -205,34 +374,31 @@ void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& la
         if (after) after(0, n);
         return;
     }
+    // Per list: the serial pass's chunks; then the blocks and which grains
+    // are put off, per list and whenever the threads' speeds call for it.
     if (list.owner.size() != list.partner.size()) index_pair_owners(list);
-    const int pairs = list.pairs();
-    for (auto* v : {&s.fcx, &s.fcz, &s.ft}) v->resize(pairs);
-    for (auto* v : {&s.own_fx, &s.own_fz, &s.own_torque}) v->resize(n);
-
-    // The serial pass's chunks, once per list (the incoming index marks a new one).
-    if (list.incoming_start.size() != static_cast<std::size_t>(n) + 1 || s.chunk_rows.empty() ||
-        s.chunk_rows.back() != n || s.chunk_pairs != pairs) {
-        index_incoming_pairs(list);
+    const bool new_list = s.layout_id != list.layout_id || s.chunk_rows.empty() || s.chunk_rows.back() != n ||
+                          static_cast<int>(s.share.size()) != pool.size();
+    if (new_list) {
         s.chunk_rows.assign(1, 0);
         for (int first = 0; first < n;) s.chunk_rows.push_back(first = chunk_end(list.row_start.data(), first, n));
-        s.chunk_pairs = pairs;
+        s.layout_id = list.layout_id;
+        if (static_cast<int>(s.share.size()) != pool.size()) {
+            s.share.assign(pool.size(), 1.0 / pool.size());
+            s.block.assign(pool.size(), {});
+        }
     }
-    // Pass 1 in parts of whole chunks and about equal pair counts; a few parts
-    // per thread balance a thread that another process slows down.
-    const int chunks = static_cast<int>(s.chunk_rows.size()) - 1;
-    const int parts = std::min(chunks, 4 * pool.size());
-    s.part_chunks.resize(parts + 1);
-    for (int p = 0, c = 0; p <= parts; ++p) {
-        const long target = static_cast<long>(pairs) * p / parts;
-        while (c < chunks && list.row_start[s.chunk_rows[c]] < target) ++c;
-        s.part_chunks[p] = p == parts ? chunks : c;
+    if (rebalance(new_list, s)) {
+        partition_blocks(list, s);
+        mark_listed_earlier(pool, list, n, s);
     }
-    pool.run(parts, [&](int p) {
-        pass_one_chunks(s.part_chunks[p], s.part_chunks[p + 1], g, list, law, box_length, dt, s);
-    });
-    parallel_ranges(pool, n, [&](int begin, int end) {
-        gather_grains(begin, end, g, list, s);
+
+    pool.run_affine([&](int b) { fused_block(b, g, list, law, box_length, dt, s); });
+    pool.run_affine([&](int part) {
+        int begin, end;
+        affine_range(s, part, pool.size(), n, begin, end);
+        if (begin >= end) return;
+        add_put_off(begin, end, g, s);
         if (after) after(begin, end);
     });
 }

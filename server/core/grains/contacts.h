@@ -1,6 +1,7 @@
 #pragma once
 // Contact forces of every listed pair, accumulated into the grains' force and
 // torque columns (which this function zeroes first).
+#include <cstdint>
 #include <functional>
 #include <vector>
 
@@ -15,24 +16,57 @@ void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& la
 
 class ThreadPool;
 
-// Per-pair and per-grain scratch of the threaded pass, kept between steps.
+// A force whose addition the threaded pass puts off: a pair's force on its
+// row grain (`grain` its partner) or a row's own sum (`grain` the row).
+struct PutOffForce {
+    std::int32_t grain;
+    double fx, fz, ft;  // ft: the tangential force (pairs) or the torque (row sums)
+};
+
+// Scratch of the threaded pass, kept between steps (contacts.cpp).
 struct ContactScratch {
-    std::vector<double> fcx, fcz, ft;                 // each pair's force on its row grain i
-    std::vector<double> own_fx, own_fz, own_torque;   // each row's sum over its own pairs
-    std::vector<std::int32_t> chunk_rows;             // first row of each chunk of pass 1 (then n)
-    std::vector<std::int32_t> part_chunks;            // first chunk of each part of pass 1
-    int chunk_pairs = -1;                             // pair count the chunks were made for
+    std::vector<std::int32_t> chunk_rows;          // first row of each chunk of pass 1 (then n)
+    std::vector<std::int32_t> block_rows;          // first row of each thread's block (then n)
+    std::vector<double> share;                     // each block's share of the pairs
+    std::vector<std::uint8_t> listed_earlier;      // per grain: a row of an earlier block lists it
+    // What each block's thread writes, a cache line apart from the others'.
+    struct alignas(64) Block {
+        std::vector<std::int32_t> crossing;        // partners beyond the block
+        std::vector<PutOffForce> put_off_pairs;    // the first `pairs` are this step's, in row order
+        std::vector<PutOffForce> put_off_rows;     // the first `rows` are this step's, in row order
+        int pairs = 0, rows = 0;
+        double busy_seconds = 0.0;                 // pass 1's time since the shares were checked,
+        long busy_pairs = 0;                       // and the pairs it computed
+        struct Span {
+            const PutOffForce *b, *e;
+            const PutOffForce* begin() const { return b; }
+            const PutOffForce* end() const { return e; }
+        };
+        Span pair_forces() const { return {put_off_pairs.data(), put_off_pairs.data() + pairs}; }
+        Span row_sums() const { return {put_off_rows.data(), put_off_rows.data() + rows}; }
+    };
+    std::vector<Block> block;
+    int passes_measured = 0;                       // passes since the shares were last checked
+    std::uint64_t layout_id = 0;                   // NeighbourList::layout_id the blocks were made for
 };
 
 // The same forces, bit for bit, on the threads of `pool` (with one thread it
-// is the function above). Pass 1 and each row's own sum run in parallel over
-// blocks of rows; then every grain gathers its forces in the serial sum's
-// order: first −f of the pairs where it is the partner (by ascending row),
-// then its own row's sum. `after(begin, end)` runs on each range of grains
-// once its forces are final, in the same parallel loop (damping, a kick).
+// is the function above). Rows are split into one block per thread; each
+// block's thread computes its pairs and adds them as the serial pass does to
+// every grain that only its own rows touch. The few grains that rows of an
+// earlier block also touch get their sums afterwards, in the serial order.
+// `after(begin, end)` runs on each thread's range of grains (affine_range)
+// once their forces are final, in that second parallel loop (damping, a kick).
 void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& law, double box_length,
                             double dt, ThreadPool& pool, ContactScratch& scratch,
                             const std::function<void(int, int)>& after = {});
+
+// Grains [begin, end) of thread `part` of `parts` among n: those of its
+// block of the last threaded pass (ends rounded down to a multiple of 8),
+// or an equal share before there is one. Elementwise loops of the step that
+// use these ranges with ThreadPool::run_affine find their grains in the
+// cache of the core that computed their forces.
+void affine_range(const ContactScratch& scratch, int part, int parts, int n, int& begin, int& end);
 
 // The force of every touching pair at the current state, for pictures of the
 // force network: grains by permanent id, the normal force from the contact law

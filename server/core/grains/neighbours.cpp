@@ -1,6 +1,7 @@
 #include "core/grains/neighbours.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 
 #include "core/grains/integrate.h"
@@ -23,24 +24,12 @@ bool is_wall(GrainKind k) { return k != GrainKind::interior; }
 }  // namespace
 
 void index_pair_owners(NeighbourList& list) {
+    static std::atomic<std::uint64_t> layouts{0};
     const int n = static_cast<int>(list.row_start.size()) - 1;
     list.owner.resize(list.partner.size());
     for (int i = 0; i < n; ++i)
         std::fill(list.owner.begin() + list.row_start[i], list.owner.begin() + list.row_start[i + 1], i);
-    list.incoming_start.clear();
-    list.incoming_pair.clear();
-}
-
-// Counting sort of the pairs by partner; pairs are visited in ascending order,
-// so each grain's incoming pairs stay ascending.
-void index_incoming_pairs(NeighbourList& list) {
-    const int n = static_cast<int>(list.row_start.size()) - 1, pairs = list.pairs();
-    list.incoming_start.assign(n + 1, 0);
-    for (int k = 0; k < pairs; ++k) ++list.incoming_start[list.partner[k] + 1];
-    for (int g = 0; g < n; ++g) list.incoming_start[g + 1] += list.incoming_start[g];
-    list.incoming_pair.resize(pairs);
-    std::vector<std::int32_t> fill(list.incoming_start.begin(), list.incoming_start.end() - 1);
-    for (int k = 0; k < pairs; ++k) list.incoming_pair[fill[list.partner[k]]++] = k;
+    list.layout_id = ++layouts;
 }
 
 bool NeighbourBuilder::needs_rebuild(const Grains& g) const {

@@ -26,11 +26,11 @@ struct NeighbourList : Fields<NeighbourList> {
     // owner[k]: the row i of pair k, derived from row_start (not stored): lets
     // the contact law run as one flat, vectorised loop over pairs.
     std::vector<std::int32_t> owner;
-    // The transposed list, derived like owner: the pairs in which grain g is
-    // the partner are incoming_pair[incoming_start[g] .. incoming_start[g+1]),
-    // ascending (so by ascending row). Lets the threaded force sum gather per
-    // grain, in the serial sum's order (contacts.cpp). Empty until needed.
-    std::vector<std::int32_t> incoming_start, incoming_pair;
+    // Names this layout of rows and partners, derived like owner: a number no
+    // other call of index_pair_owners in the process gave (0: none yet), so
+    // a cache derived from row_start and partner is valid while it is the
+    // same (the threaded contact pass's blocks, contacts.cpp).
+    std::uint64_t layout_id = 0;
     long builds = 0;
 
     int pairs() const { return static_cast<int>(partner.size()); }
@@ -67,13 +67,10 @@ private:
     std::vector<std::int32_t> cell_of_, cell_start_, cell_items_, order_;
 };
 
-// Fills list.owner (the row of each pair) from row_start. The builder does it
-// at every build; compute_contact_forces does it when the sizes disagree (a
-// list restored from a file).
+// Fills list.owner (the row of each pair) from row_start and gives the list
+// a new layout_id. The builder does it at every build; compute_contact_forces
+// does it when the sizes disagree (a list restored from a file).
 void index_pair_owners(NeighbourList& list);
-// Fills list.incoming_* from row_start and partner (index_pair_owners clears
-// them, so they are rebuilt after every build or restore).
-void index_incoming_pairs(NeighbourList& list);
 
 // Shortest periodic image of a separation along x.
 inline double periodic_dx(double dx, double box_length, double inv_box_length) {
