@@ -91,31 +91,53 @@ WorldState World::export_state() const {
 const PoreFluid* World::pore_fluid() const { return dynamic_cast<const PoreFluid*>(coupling_.get()); }
 PoreFluid* World::mutable_pore_fluid() { return dynamic_cast<PoreFluid*>(coupling_.get()); }
 
+// body(part, begin, end) on each thread's range of the interior grains: the
+// grains whose forces that thread computed in the last contact pass
+// (affine_range), so they are in its core's cache.
+template <class Body>
+void World::on_interior_ranges(Body&& body) {
+    const int n = grains_.n_interior, parts = pool_->size();
+    pool_->run_affine([&](int part) {
+        int begin, end;
+        affine_range(contact_scratch_, part, parts, n, begin, end);
+        if (begin < end) body(part, begin, end);
+    });
+}
+
 // One velocity-Verlet step; each stage is timed (gouge-bench prints the shares).
 // The interior grains' loops run on the pool in ranges of grains; every
 // per-grain result is computed exactly as by one thread, and the walls (one
-// body) are done on the calling thread between the parallel loops.
+// body) are done on the calling thread between the parallel loops. The first
+// half-kick, the drift and the rebuild check's displacements share one
+// parallel loop (each loop costs a dispatch of the pool).
 void World::step() {
     const int n = grains_.n_interior;
+    bool rebuild = false;
     {
         StageTimer::Scope t(timer_, Stage::integrate);
         const double skin_speed = builder_.skin() / dt_;
         std::atomic<int> too_fast{0};
-        parallel_ranges(*pool_, n, [&](int begin, int end) {
+        const Grains& g = grains_;
+        part_max_.assign(pool_->size(), 0.0);
+        on_interior_ranges([&](int part, int begin, int end) {
             kick_interior(begin, end, 0.5 * dt_);
             drift_interior(begin, end);
-            const Grains& g = grains_;
             if (int c = count_not_slower_than(end - begin, skin_speed, g.vx.data() + begin, g.vz.data() + begin))
                 too_fast += c;
+            part_max_[part] = largest_displacement_squared(begin, end);
         });
         kick_wall(0.5 * dt_);
         drift_wall();
         if (too_fast > 0 || count_not_slower_than(1, skin_speed, &wall_.vx, &wall_.vz) > 0)
             throw std::runtime_error(describe_motion_beyond_skin());
+        // A max does not depend on the order: any partition gives the same answer.
+        double largest = largest_displacement_squared(n, grains_.size());
+        for (double m : part_max_) largest = std::max(largest, m);
+        rebuild = largest > builder_.rebuild_threshold();
     }
     {
         StageTimer::Scope t(timer_, Stage::neighbours);
-        if (needs_rebuild()) builder_.rebuild(grains_, list_, law_);
+        if (rebuild) builder_.rebuild(grains_, list_, law_);
     }
     {
         // When nothing else pushes on the grains (dry, drained) their second kick
@@ -142,7 +164,7 @@ void World::step() {
     {
         StageTimer::Scope t(timer_, Stage::integrate);
         if (coupling_ && coupling_->acts_on_grains())
-            parallel_ranges(*pool_, n, [&](int begin, int end) { kick_interior(begin, end, 0.5 * dt_); });
+            on_interior_ranges([&](int, int begin, int end) { kick_interior(begin, end, 0.5 * dt_); });
         kick_wall(0.5 * dt_);
     }
     ++step_;
@@ -178,23 +200,12 @@ std::string World::describe_motion_beyond_skin() const {
     return text;
 }
 
-// The largest displacement over ranges of grains, then the largest of those:
-// a max does not depend on the order, so any partition gives the same answer.
-bool World::needs_rebuild() {
-    const int n = grains_.size();
-    const int parts = pool_->size();
-    part_max_.assign(parts, 0.0);
+// Of grains [begin, end) since the last neighbour build, squared.
+double World::largest_displacement_squared(int begin, int end) const {
     const Grains& g = grains_;
-    pool_->run(parts, [&](int p) {
-        int begin, end;
-        range_of_part(n, parts, p, 8, begin, end);
-        if (begin < end)
-            part_max_[p] = max_displacement_squared(end - begin, box_length_, g.x.data() + begin, g.z.data() + begin,
-                                                    g.x_ref.data() + begin, g.z_ref.data() + begin);
-    });
-    double largest = 0.0;
-    for (double m : part_max_) largest = std::max(largest, m);
-    return largest > builder_.rebuild_threshold();
+    if (begin >= end) return 0.0;
+    return max_displacement_squared(end - begin, box_length_, g.x.data() + begin, g.z.data() + begin,
+                                    g.x_ref.data() + begin, g.z_ref.data() + begin);
 }
 
 void World::kick_interior(int begin, int end, double half_dt) {

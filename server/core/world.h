@@ -113,7 +113,9 @@ private:
     void kick_interior(int begin, int end, double half_dt);
     void drift_interior(int begin, int end);
     void damp_interior(int begin, int end);
-    bool needs_rebuild();
+    double largest_displacement_squared(int begin, int end) const;
+    template <class Body>
+    void on_interior_ranges(Body&& body);
     std::string describe_motion_beyond_skin() const;
     void place_top_wall_grains();
     void sum_top_wall_forces();
@@ -134,7 +136,7 @@ private:
     StageTimer timer_;
     std::unique_ptr<ThreadPool> pool_;
     ContactScratch contact_scratch_;
-    std::vector<double> part_max_;  // per-part largest displacement (rebuild check)
+    std::vector<double> part_max_;  // per-range largest displacement (rebuild check)
     std::unique_ptr<Coupling> coupling_;
 };
 
