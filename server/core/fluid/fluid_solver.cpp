@@ -131,14 +131,10 @@ double weighted_dot(int n, const double* __restrict d, const double* __restrict 
 // A max does not depend on the order: any partition gives the same answer.
 template <class Part>
 double FluidSolver::parallel_max(int n, Part&& part) const {
-    const int parts = pool_ && n >= 64 ? pool_->size() : 1;
+    const int parts = pool_ ? range_count(*pool_, n, kMinNodesPerPart) : 1;
     if (parts == 1) return part(0, n);
     part_max_.assign(parts, 0.0);
-    pool_->run(parts, [&](int p) {
-        int b, e;
-        range_of_part(n, parts, p, 8, b, e);
-        if (b < e) part_max_[p] = part(b, e);
-    });
+    parallel_parts(*pool_, n, [&](int p, int b, int e) { part_max_[p] = part(b, e); }, kMinNodesPerPart);
     double m = 0.0;
     for (double v : part_max_) m = std::max(m, v);
     return m;

@@ -79,9 +79,13 @@ class FluidSolver {
     void solve_direct(const FluidGrid& grid, const FluidCoefficients& c, bool drained,
                       double p_bottom, double dt, std::vector<double>& p);
 
+    // The nodes per thread below which a loop runs on one thread: the loops
+    // over nodes do a few operations per node, less than a parallel loop
+    // costs on a grid of a 4k layer (about 1000 nodes).
+    static constexpr int kMinNodesPerPart = 2048;
     template <class Body>
     void ranges(int n, Body&& body) const {
-        if (pool_) parallel_ranges(*pool_, n, body);
+        if (pool_) parallel_ranges(*pool_, n, body, kMinNodesPerPart);
         else body(0, n);
     }
     // max over [0, n) of part(begin, end), each part a max over its range.
