@@ -150,19 +150,24 @@ void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& la
 // rows of its own block list gets exactly the serial sum from the serial
 // scatter, fused into pass 1 as in the serial pass. A grain that a row of an
 // *earlier* block lists (about one cell row at the start of each block, and
-// the bottom wall, which the first rows touch) has its sum put off: each
-// block records, in row order, the forces of its pairs with such partners
-// and the row sums of its own such grains, and a second parallel loop adds
-// them up in the serial order. Grains are sorted by cell, so these are 1–3 %
-// of the grains on two threads (docs/performance.md).
+// the bottom wall, which the first rows touch) has its sum put off:
+//  - the first block that lists it adds its pairs to a prefix sum of its
+//    own (the serial sum's first terms: no row before that block lists it);
+//  - every later block records, in row order, the forces of its pairs with
+//    it, and its own block the grain's row sum;
+//  - a second parallel loop starts from the prefix and adds the records in
+//    the serial order.
+// Grains are sorted by cell, so these are 1–3 % of the grains on two
+// threads, and on two threads nearly all of their terms are in the prefix,
+// which is three numbers per grain to read from the other core's cache.
 //
 // Where the blocks end does not change a bit, so they follow the threads'
 // speeds: two cores of a shared machine can differ by a third, and then
 // equal blocks leave the faster one waiting. Each block's time is measured,
-// and at every new list the pairs are split in proportion to the speeds
-// measured on the last one. Each thread keeps its block (ThreadPool::
-// run_affine), and the step's elementwise loops give it the same grains
-// (affine_range), so its grains stay in its core's cache.
+// and at a new list, or when the shares are off, the pairs are split in
+// proportion to the measured speeds. Each thread keeps its block
+// (ThreadPool::run_affine), and the step's elementwise loops give it the
+// same grains (affine_range), so its grains stay in its core's cache.
 
 // How many passes the blocks' times are measured over before the shares are
 // checked, and how far a share must be off before the blocks move (moving
@@ -244,28 +249,48 @@ static void find_crossing_partners(int b, const NeighbourList& list, ContactScra
         if (list.partner[k] >= end) out.push_back(list.partner[k]);
 }
 
+// Which grains a row of an earlier block lists, and for each the first
+// block that does (which sums its prefix). The put-off grains ascending.
 static void mark_listed_earlier(ThreadPool& pool, const NeighbourList& list, int n, ContactScratch& s) {
     pool.run_affine([&](int b) { find_crossing_partners(b, list, s); });
     s.listed_earlier.assign(n, 0);
-    for (const ContactScratch::Block& block : s.block)
-        for (const std::int32_t j : block.crossing) s.listed_earlier[j] = 1;
+    s.first_lister.resize(n);
+    for (int b = 0; b < static_cast<int>(s.block.size()); ++b) {
+        std::vector<std::int32_t>& prefixed = s.block[b].prefixed;
+        prefixed.clear();
+        for (const std::int32_t j : s.block[b].crossing)
+            if (!s.listed_earlier[j]) {
+                s.listed_earlier[j] = 1;
+                s.first_lister[j] = b;
+                prefixed.push_back(j);
+            }
+    }
+    s.put_off_grains.clear();
+    for (int j = 0; j < n; ++j)
+        if (s.listed_earlier[j]) s.put_off_grains.push_back(j);
+    for (auto* v : {&s.prefix_fx, &s.prefix_fz, &s.prefix_torque}) v->resize(n);
 }
 
 // Pass 2 of the chunk of rows [first, last) (its pairs from k0, their
-// forces in cfx, cfz, cft) in a block of rows ending at `end`: the serial
-// pass 2, except that a pair whose partner's sum is put off (a later block's
-// grain, or one an earlier block lists) and a put-off row's own sum are
-// appended to pairs_out and rows_out instead. Returns the ends of the two.
+// forces in cfx, cfz, cft) in block b, whose rows end at `end`: the serial
+// pass 2, except for put-off grains (a later block's grain, or one an
+// earlier block lists): a pair with a partner whose prefix this block sums
+// goes to that prefix, any other such pair to pairs_out, and a put-off
+// row's own sum to rows_out. Returns the ends of the two.
 // Not inlined, for the parameters' __restrict (as pair_force_columns).
 struct PutOffEnds {
     PutOffForce *pairs, *rows;
 };
+struct Prefixes {
+    double *fx, *fz, *torque;
+};
 __attribute__((noinline)) static PutOffEnds add_chunk_forces(
-    int first, int last, int k0, int end, const std::int32_t* __restrict row_start,
+    int b, int first, int last, int k0, int end, const std::int32_t* __restrict row_start,
     const std::int32_t* __restrict partner, const std::uint8_t* __restrict listed_earlier,
-    const double* __restrict radius, const double* __restrict cfx, const double* __restrict cfz,
-    const double* __restrict cft, double* __restrict fx, double* __restrict fz, double* __restrict torque,
-    PutOffForce* __restrict pairs_out, PutOffForce* __restrict rows_out) {
+    const std::int32_t* __restrict first_lister, const double* __restrict radius, const double* __restrict cfx,
+    const double* __restrict cfz, const double* __restrict cft, double* __restrict fx, double* __restrict fz,
+    double* __restrict torque, Prefixes prefix, PutOffForce* __restrict pairs_out,
+    PutOffForce* __restrict rows_out) {
     for (int i = first; i < last; ++i) {
         const double ri = radius[i];
         double fxi = 0.0, fzi = 0.0, ti = 0.0;
@@ -274,12 +299,16 @@ __attribute__((noinline)) static PutOffEnds add_chunk_forces(
             fxi += cfx[q];
             fzi += cfz[q];
             ti = minus_product(ti, ri, cft[q]);
-            if (j >= end || listed_earlier[j]) {
-                *pairs_out++ = {j, cfx[q], cfz[q], cft[q]};
-            } else {
+            if (j < end && !listed_earlier[j]) {
                 fx[j] -= cfx[q];
                 fz[j] -= cfz[q];
                 torque[j] = minus_product(torque[j], radius[j], cft[q]);
+            } else if (j >= end && first_lister[j] == b) {
+                prefix.fx[j] -= cfx[q];
+                prefix.fz[j] -= cfz[q];
+                prefix.torque[j] = minus_product(prefix.torque[j], radius[j], cft[q]);
+            } else {
+                *pairs_out++ = {j, cfx[q], cfz[q], cft[q]};
             }
         }
         if (listed_earlier[i]) {
@@ -310,14 +339,17 @@ static void fused_block(int b, Grains& g, NeighbourList& list, const ContactLaw&
     if (static_cast<int>(out.put_off_pairs.size()) < pairs) out.put_off_pairs.resize(pairs);
     if (static_cast<int>(out.put_off_rows.size()) < end - start) out.put_off_rows.resize(end - start);
     PutOffEnds ends{out.put_off_pairs.data(), out.put_off_rows.data()};
+    const Prefixes prefix{s.prefix_fx.data(), s.prefix_fz.data(), s.prefix_torque.data()};
+    for (const std::int32_t j : out.prefixed) prefix.fx[j] = prefix.fz[j] = prefix.torque[j] = 0.0;
 
     static thread_local ChunkForces chunk;
     for (int first = start; first < end;) {
         const int last = chunk_end(row_start, first, n);
         chunk_pair_forces(first, last, g, list, law, box_length, dt, chunk);
-        ends = add_chunk_forces(first, last, row_start[first], end, row_start, list.partner.data(),
-                                s.listed_earlier.data(), g.radius.data(), chunk.fx.data(), chunk.fz.data(),
-                                chunk.ft.data(), g.fx.data(), g.fz.data(), g.torque.data(), ends.pairs, ends.rows);
+        ends = add_chunk_forces(b, first, last, row_start[first], end, row_start, list.partner.data(),
+                                s.listed_earlier.data(), s.first_lister.data(), g.radius.data(), chunk.fx.data(),
+                                chunk.fz.data(), chunk.ft.data(), g.fx.data(), g.fz.data(), g.torque.data(), prefix,
+                                ends.pairs, ends.rows);
         first = last;
     }
     out.pairs = static_cast<int>(ends.pairs - out.put_off_pairs.data());
@@ -326,10 +358,17 @@ static void fused_block(int b, Grains& g, NeighbourList& list, const ContactLaw&
     out.busy_pairs += pairs;
 }
 
-// The put-off sums of grains [begin, end), whose forces pass 1 left at 0: the
-// serial pass 2's additions in its order, −f of every pair by ascending row
-// (the blocks in order, each list in row order), then the row's own sum.
+// The put-off sums of grains [begin, end), whose forces pass 1 left at 0:
+// the serial pass 2's additions in its order, from the prefix on: −f of
+// every recorded pair by ascending row (the blocks in order, each record in
+// row order), then the row's own sum.
 static void add_put_off(int begin, int end, Grains& g, const ContactScratch& s) {
+    auto j_at = std::lower_bound(s.put_off_grains.begin(), s.put_off_grains.end(), begin);
+    for (; j_at != s.put_off_grains.end() && *j_at < end; ++j_at) {
+        g.fx[*j_at] = s.prefix_fx[*j_at];
+        g.fz[*j_at] = s.prefix_fz[*j_at];
+        g.torque[*j_at] = s.prefix_torque[*j_at];
+    }
     const int blocks = static_cast<int>(s.block.size());
     for (int b = 0; b < blocks && s.block_rows[b] < end; ++b)
         for (const PutOffForce& f : s.block[b].pair_forces())

@@ -16,8 +16,9 @@ void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& la
 
 class ThreadPool;
 
-// A force whose addition the threaded pass puts off: a pair's force on its
-// row grain (`grain` its partner) or a row's own sum (`grain` the row).
+// A force whose addition the threaded pass puts off and records: a pair's
+// force on its row grain (`grain` its partner) or a row's own sum (`grain`
+// the row).
 struct PutOffForce {
     std::int32_t grain;
     double fx, fz, ft;  // ft: the tangential force (pairs) or the torque (row sums)
@@ -28,10 +29,14 @@ struct ContactScratch {
     std::vector<std::int32_t> chunk_rows;          // first row of each chunk of pass 1 (then n)
     std::vector<std::int32_t> block_rows;          // first row of each thread's block (then n)
     std::vector<double> share;                     // each block's share of the pairs
-    std::vector<std::uint8_t> listed_earlier;      // per grain: a row of an earlier block lists it
+    std::vector<std::uint8_t> listed_earlier;      // per grain: a row of an earlier block lists it (put off)
+    std::vector<std::int32_t> first_lister;        // per put-off grain: the first block that lists it
+    std::vector<std::int32_t> put_off_grains;      // ascending
+    std::vector<double> prefix_fx, prefix_fz, prefix_torque;  // per put-off grain: its first lister's terms
     // What each block's thread writes, a cache line apart from the others'.
     struct alignas(64) Block {
         std::vector<std::int32_t> crossing;        // partners beyond the block
+        std::vector<std::int32_t> prefixed;        // the put-off grains whose prefix it sums
         std::vector<PutOffForce> put_off_pairs;    // the first `pairs` are this step's, in row order
         std::vector<PutOffForce> put_off_rows;     // the first `rows` are this step's, in row order
         int pairs = 0, rows = 0;
