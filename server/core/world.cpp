@@ -154,8 +154,12 @@ void World::step() {
                                });
     }
     if (coupling_) {
+        // A fluid that pushes on the grains kicks them in its last loop over
+        // them, once their forces are final (the kick reads only interior
+        // grains, the top wall's sum below only wall grains).
         StageTimer::Scope t(timer_, Stage::fluid);
-        coupling_->apply(grains_, wall_, loads_, box_length_, dt_, step_);
+        coupling_->apply(grains_, wall_, loads_, box_length_, dt_, step_,
+                         [&](int begin, int end) { kick_interior(begin, end, 0.5 * dt_); });
     }
     {
         StageTimer::Scope t(timer_, Stage::walls);
@@ -163,8 +167,6 @@ void World::step() {
     }
     {
         StageTimer::Scope t(timer_, Stage::integrate);
-        if (coupling_ && coupling_->acts_on_grains())
-            on_interior_ranges([&](int, int begin, int end) { kick_interior(begin, end, 0.5 * dt_); });
         kick_wall(0.5 * dt_);
     }
     ++step_;

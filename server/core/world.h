@@ -4,6 +4,7 @@
 // between any two steps. No I/O here. The step may run on several threads
 // (set_threads): every result is the same bits for any thread count.
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -33,9 +34,12 @@ public:
     // False when it only pushes on the top wall: the step then kicks the grains
     // inside the contact pass, as for a dry world.
     virtual bool acts_on_grains() const { return true; }
-    // Adds forces to grains and to the top wall (wall.fz) for the current state.
+    // Adds forces to grains and to the top wall (wall.fz) for the current
+    // state. When it acts on the grains, `grains_final(begin, end)` (if given)
+    // runs once on each range of the interior grains as soon as their forces
+    // are final, in the same parallel loop (the step's second half-kick).
     virtual void apply(Grains& grains, TopWall& wall, const Loads& loads, double box_length, double dt,
-                       long step) = 0;
+                       long step, const std::function<void(int, int)>& grains_final = {}) = 0;
 };
 
 // Everything that evolves, exported and restored bit for bit (checkpoints,

@@ -16,7 +16,8 @@ public:
     void push_at_once(Grains&, TopWall& wall, const Loads& loads, double box_length) override {
         push_on_wall(wall, loads, box_length);
     }
-    void apply(Grains&, TopWall& wall, const Loads& loads, double box_length, double, long) override {
+    void apply(Grains&, TopWall& wall, const Loads& loads, double box_length, double, long,
+               const std::function<void(int, int)>&) override {
         push_on_wall(wall, loads, box_length);
     }
 

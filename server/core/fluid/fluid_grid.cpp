@@ -100,7 +100,12 @@ void locate_grains(const FluidGrid& grid, const Grains& g, GrainStencils& out, T
                        g.x.data() + b, g.z.data() + b, g.radius.data() + b, out.k00.data() + b,
                        out.k10.data() + b, out.fx.data() + b, out.fz.data() + b, out.volume.data() + b);
     };
-    if (pool) parallel_ranges(*pool, n, body);
+    // The serial deposit reads the stencils next: what another core wrote it
+    // must fetch from that core's cache, which on a 4k layer cost more (locate
+    // 4 us on one thread, 10 us on two, and the deposit 3 us more) than the
+    // loop saves. So only long ranges are split.
+    constexpr int kMinGrainsPerPart = 8192;
+    if (pool) parallel_ranges(*pool, n, body, kMinGrainsPerPart);
     else body(0, n);
 }
 

@@ -199,19 +199,19 @@ void PoreFluid::build_cell_table() {
         }
 }
 
-void PoreFluid::apply(Grains& grains, TopWall& wall, const Loads& loads, double, double dt,
-                      long step) {
+void PoreFluid::apply(Grains& grains, TopWall& wall, const Loads& loads, double, double dt, long step,
+                      const std::function<void(int, int)>& grains_final) {
     if (step % spec_.n_f == 0) {
         advance(grains, wall, loads.p_inj, spec_.n_f * dt);
-        add_forces(grains, wall);
+        add_forces(grains, wall, grains_final);
     } else if (state_.grain_fx.empty()) {
-        add_forces(grains, wall);  // a fresh or restarted fluid: push at once
+        add_forces(grains, wall, grains_final);  // a fresh or restarted fluid: push at once
     } else {
-        add_held_forces(grains);
+        add_held_forces(grains, grains_final);
     }
 }
 
-void PoreFluid::add_forces(Grains& g, TopWall& wall) {
+void PoreFluid::add_forces(Grains& g, TopWall& wall, const std::function<void(int, int)>& grains_final) {
     if (!stencils_fresh_) locate_grains(grid_, g, stencils_, pool_);
     stencils_fresh_ = false;
     if (spec_.n_f == 1) {  // every step is a fluid step: nothing to hold
@@ -221,18 +221,22 @@ void PoreFluid::add_forces(Grains& g, TopWall& wall) {
             grain_force_columns<false>(e - b, cells_.data(), stencils_.k00.data() + b, stencils_.fx.data() + b,
                                        stencils_.fz.data() + b, stencils_.volume.data() + b, g.id.data() + b,
                                        g.fx.data() + b, g.fz.data() + b);
+            if (grains_final) grains_final(b, e);
         });
     } else {
         // Ids run over 0 .. size−1 (Grains::add); wall grains' entries stay 0.
         state_.grain_fx.assign(g.size(), 0.0);
         state_.grain_fz.assign(g.size(), 0.0);
         // Stored by grain id: every id once, so the ranges write disjoint entries.
-        ranges(g.n_interior, [&](int b, int e) {
-            grain_force_columns<true>(e - b, cells_.data(), stencils_.k00.data() + b, stencils_.fx.data() + b,
-                                      stencils_.fz.data() + b, stencils_.volume.data() + b, g.id.data() + b,
-                                      state_.grain_fx.data(), state_.grain_fz.data());
-        });
-        add_held_forces(g);
+        ranges(
+            g.n_interior,
+            [&](int b, int e) {
+                grain_force_columns<true>(e - b, cells_.data(), stencils_.k00.data() + b, stencils_.fx.data() + b,
+                                          stencils_.fz.data() + b, stencils_.volume.data() + b, g.id.data() + b,
+                                          state_.grain_fx.data(), state_.grain_fz.data());
+            },
+            kMinGrainsPerIdScatter);
+        add_held_forces(g, grains_final);
     }
     // The wall's share of the transpose (build_cell_table): v_top enters the
     // divergence of the top row and of the row below it by half each, so the
@@ -247,10 +251,11 @@ void PoreFluid::add_forces(Grains& g, TopWall& wall) {
     wall.fluid_fz = top * grid_.dx();
 }
 
-void PoreFluid::add_held_forces(Grains& g) const {
+void PoreFluid::add_held_forces(Grains& g, const std::function<void(int, int)>& grains_final) const {
     ranges(g.n_interior, [&](int b, int e) {
         add_by_id(e - b, g.id.data() + b, state_.grain_fx.data(), state_.grain_fz.data(), g.fx.data() + b,
                   g.fz.data() + b);
+        if (grains_final) grains_final(b, e);
     });
 }
 

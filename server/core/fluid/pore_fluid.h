@@ -25,16 +25,16 @@ class PoreFluid : public Coupling {
               const FluidState& restored = FluidState{});
 
     void use_pool(ThreadPool* pool) override;
-    void apply(Grains& grains, TopWall& wall, const Loads& loads, double box_length, double dt,
-               long step) override;
+    void apply(Grains& grains, TopWall& wall, const Loads& loads, double box_length, double dt, long step,
+               const std::function<void(int, int)>& grains_final = {}) override;
 
     // One fluid step of length dt_fluid with the reservoir at p_bottom.
     void advance(const Grains& grains, const TopWall& wall, double p_bottom, double dt_fluid);
     // Adds the pressure-gradient forces of the current pressure at the grains'
     // current positions to the interior grains (when the fluid is sub-cycled,
     // holding them for the steps up to the next fluid step), and sets
-    // wall.fluid_fz.
-    void add_forces(Grains& grains, TopWall& wall);
+    // wall.fluid_fz. grains_final as for apply().
+    void add_forces(Grains& grains, TopWall& wall, const std::function<void(int, int)>& grains_final = {});
     void push_at_once(Grains& grains, TopWall& wall, const Loads&, double) override { add_forces(grains, wall); }
     // Uniform pressure p on a grid rebuilt for the current layer (start of an experiment).
     void reset(const Grains& grains, const TopWall& wall, double p);
@@ -75,14 +75,19 @@ class PoreFluid : public Coupling {
                                     const double* __restrict volume, const std::int32_t* __restrict id,
                                     double* __restrict out_x, double* __restrict out_z);
     // Adds the held forces (a step between two fluid steps).
-    void add_held_forces(Grains& grains) const;
+    void add_held_forces(Grains& grains, const std::function<void(int, int)>& grains_final = {}) const;
 
-    // body(begin, end) over ranges of [0, n) on the pool (elementwise loops).
+    // body(begin, end) over ranges of [0, n) on the pool (elementwise loops),
+    // each at least min_per_part long.
     template <class Body>
-    void ranges(int n, Body&& body) const {
-        if (pool_) parallel_ranges(*pool_, n, body);
+    void ranges(int n, Body&& body, int min_per_part = 8) const {
+        if (pool_) parallel_ranges(*pool_, n, body, min_per_part);
         else body(0, n);
     }
+    // Grains per part below which the forces held by grain id are computed
+    // on one thread: the ids of a range of grains are spread over the whole
+    // table, so two threads write the same cache lines.
+    static constexpr int kMinGrainsPerIdScatter = 8192;
 
     ThreadPool* pool_ = nullptr;
     FluidSpec spec_;
