@@ -73,13 +73,13 @@ World::World(const Scene& scene, WorldState state)
 
 void World::set_coupling(std::unique_ptr<Coupling> coupling) {
     coupling_ = std::move(coupling);
-    if (coupling_) coupling_->use_pool(pool_.get());
+    if (coupling_) coupling_->use_pool(pool_.get(), grain_partition());
 }
 
 void World::set_threads(int threads) {
     if (threads == pool_->size()) return;
     pool_ = std::make_unique<ThreadPool>(threads);
-    if (coupling_) coupling_->use_pool(pool_.get());
+    if (coupling_) coupling_->use_pool(pool_.get(), grain_partition());
 }
 
 WorldState World::export_state() const {
@@ -91,6 +91,13 @@ WorldState World::export_state() const {
 const PoreFluid* World::pore_fluid() const { return dynamic_cast<const PoreFluid*>(coupling_.get()); }
 PoreFluid* World::mutable_pore_fluid() { return dynamic_cast<PoreFluid*>(coupling_.get()); }
 
+GrainPartition World::grain_partition() const {
+    const ContactScratch* scratch = contact_scratch_.get();
+    return [scratch](int part, int parts, int n, int& begin, int& end) {
+        affine_range(*scratch, part, parts, n, begin, end);
+    };
+}
+
 // body(part, begin, end) on each thread's range of the interior grains: the
 // grains whose forces that thread computed in the last contact pass
 // (affine_range), so they are in its core's cache.
@@ -99,7 +106,7 @@ void World::on_interior_ranges(Body&& body) {
     const int n = grains_.n_interior, parts = pool_->size();
     pool_->run_affine([&](int part) {
         int begin, end;
-        affine_range(contact_scratch_, part, parts, n, begin, end);
+        affine_range(*contact_scratch_, part, parts, n, begin, end);
         if (begin < end) body(part, begin, end);
     });
 }
@@ -145,7 +152,7 @@ void World::step() {
         // wall's sum and kick below read only wall grains).
         StageTimer::Scope t(timer_, Stage::contacts);
         const bool kick_here = !coupling_ || !coupling_->acts_on_grains();
-        compute_contact_forces(grains_, list_, law_, box_length_, dt_, *pool_, contact_scratch_,
+        compute_contact_forces(grains_, list_, law_, box_length_, dt_, *pool_, *contact_scratch_,
                                [&](int begin, int end) {
                                    const int last = std::min(end, n);
                                    if (begin >= last) return;

@@ -23,11 +23,18 @@ namespace gouge {
 class PoreFluid;
 
 // Extra physics coupled into the step (the pore fluid). A dry world has none.
+// How the step splits the interior grains among its threads: thread `part`
+// of `parts` has grains [begin, end) of the n. Loops over grains that use it
+// with ThreadPool::run_affine find them in the cache of the core that
+// computed their contact forces.
+using GrainPartition = std::function<void(int part, int parts, int n, int& begin, int& end)>;
+
 class Coupling {
 public:
     virtual ~Coupling() = default;
-    // The threads its loops may use (owned by the World, which outlives it).
-    virtual void use_pool(ThreadPool* pool) = 0;
+    // The threads its loops may use (owned by the World, which outlives it),
+    // and how the step splits the grains among them.
+    virtual void use_pool(ThreadPool* pool, GrainPartition partition) = 0;
     // Puts the forces of the current state on the grains and the top wall at
     // once (a world built from a packing, before its first step).
     virtual void push_at_once(Grains& grains, TopWall& wall, const Loads& loads, double box_length) = 0;
@@ -120,6 +127,7 @@ private:
     double largest_displacement_squared(int begin, int end) const;
     template <class Body>
     void on_interior_ranges(Body&& body);
+    GrainPartition grain_partition() const;
     std::string describe_motion_beyond_skin() const;
     void place_top_wall_grains();
     void sum_top_wall_forces();
@@ -139,7 +147,8 @@ private:
     double reference_x_ = 0.0, reference_z_ = 0.0;
     StageTimer timer_;
     std::unique_ptr<ThreadPool> pool_;
-    ContactScratch contact_scratch_;
+    // On the heap: the coupling's grain partition points at it, and a World may move.
+    std::unique_ptr<ContactScratch> contact_scratch_ = std::make_unique<ContactScratch>();
     std::vector<double> part_max_;  // per-range largest displacement (rebuild check)
     std::unique_ptr<Coupling> coupling_;
 };

@@ -11,7 +11,7 @@ namespace gouge {
 
 class DrainedFluid : public Coupling {
 public:
-    void use_pool(ThreadPool*) override {}
+    void use_pool(ThreadPool*, GrainPartition) override {}
     bool acts_on_grains() const override { return false; }
     void push_at_once(Grains&, TopWall& wall, const Loads& loads, double box_length) override {
         push_on_wall(wall, loads, box_length);

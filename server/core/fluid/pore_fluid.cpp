@@ -86,8 +86,9 @@ PoreFluid::PoreFluid(const Scene& scene, const Grains& grains, const TopWall& wa
     }
 }
 
-void PoreFluid::use_pool(ThreadPool* pool) {
+void PoreFluid::use_pool(ThreadPool* pool, GrainPartition partition) {
     pool_ = pool;
+    partition_ = std::move(partition);
     solver_.use_pool(pool);
 }
 
@@ -217,7 +218,7 @@ void PoreFluid::add_forces(Grains& g, TopWall& wall, const std::function<void(in
     if (spec_.n_f == 1) {  // every step is a fluid step: nothing to hold
         state_.grain_fx.clear();
         state_.grain_fz.clear();
-        ranges(g.n_interior, [&](int b, int e) {
+        grain_ranges(g.n_interior, [&](int b, int e) {
             grain_force_columns<false>(e - b, cells_.data(), stencils_.k00.data() + b, stencils_.fx.data() + b,
                                        stencils_.fz.data() + b, stencils_.volume.data() + b, g.id.data() + b,
                                        g.fx.data() + b, g.fz.data() + b);
@@ -252,7 +253,7 @@ void PoreFluid::add_forces(Grains& g, TopWall& wall, const std::function<void(in
 }
 
 void PoreFluid::add_held_forces(Grains& g, const std::function<void(int, int)>& grains_final) const {
-    ranges(g.n_interior, [&](int b, int e) {
+    grain_ranges(g.n_interior, [&](int b, int e) {
         add_by_id(e - b, g.id.data() + b, state_.grain_fx.data(), state_.grain_fz.data(), g.fx.data() + b,
                   g.fz.data() + b);
         if (grains_final) grains_final(b, e);

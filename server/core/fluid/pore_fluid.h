@@ -24,7 +24,7 @@ class PoreFluid : public Coupling {
     PoreFluid(const Scene& scene, const Grains& grains, const TopWall& wall, double box_length,
               const FluidState& restored = FluidState{});
 
-    void use_pool(ThreadPool* pool) override;
+    void use_pool(ThreadPool* pool, GrainPartition partition) override;
     void apply(Grains& grains, TopWall& wall, const Loads& loads, double box_length, double dt, long step,
                const std::function<void(int, int)>& grains_final = {}) override;
 
@@ -84,12 +84,24 @@ class PoreFluid : public Coupling {
         if (pool_) parallel_ranges(*pool_, n, body, min_per_part);
         else body(0, n);
     }
+    // body(begin, end) over the interior grains [0, n) as the step splits
+    // them among its threads (use_pool), else as ranges().
+    template <class Body>
+    void grain_ranges(int n, Body&& body) const {
+        if (!pool_ || !partition_) return ranges(n, body);
+        pool_->run_affine([&](int part) {
+            int begin, end;
+            partition_(part, pool_->size(), n, begin, end);
+            if (begin < end) body(begin, end);
+        });
+    }
     // Grains per part below which the forces held by grain id are computed
     // on one thread: the ids of a range of grains are spread over the whole
     // table, so two threads write the same cache lines.
     static constexpr int kMinGrainsPerIdScatter = 8192;
 
     ThreadPool* pool_ = nullptr;
+    GrainPartition partition_;
     FluidSpec spec_;
     const PermeabilityLaw* law_;
     FluidScheme scheme_;
