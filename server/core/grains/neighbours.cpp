@@ -9,17 +9,6 @@
 namespace gouge {
 
 namespace {
-struct SpringRecord {
-    std::uint64_t key;  // (smaller id, larger id)
-    double shear;
-    bool operator<(const SpringRecord& o) const { return key < o.key; }
-};
-
-std::uint64_t pair_key(std::int32_t a, std::int32_t b) {
-    if (a > b) std::swap(a, b);
-    return (static_cast<std::uint64_t>(a) << 32) | static_cast<std::uint32_t>(b);
-}
-
 bool is_wall(GrainKind k) { return k != GrainKind::interior; }
 }  // namespace
 
@@ -42,15 +31,12 @@ void NeighbourBuilder::rebuild(Grains& g, NeighbourList& list, const ContactLaw&
     const double l = box_length_;
     const double inv_l = 1.0 / l;
 
-    // 1. Remember the springs of the old list by permanent grain ids.
-    std::vector<SpringRecord> springs;
-    if (!list.row_start.empty()) {
-        for (int i = 0; i < n; ++i)
-            for (int k = list.row_start[i]; k < list.row_start[i + 1]; ++k)
-                if (list.shear[k] != 0.0)
-                    springs.push_back({pair_key(g.id[i], g.id[list.partner[k]]), list.shear[k]});
-        std::sort(springs.begin(), springs.end());
-    }
+    // 1. Keep the old list (rows by the grains' order before this build) for
+    // its springs.
+    const bool had_list = list.row_start.size() == static_cast<std::size_t>(n) + 1;
+    old_row_start_.swap(list.row_start);
+    old_partner_.swap(list.partner);
+    old_shear_.swap(list.shear);
 
     // 2. Cell grid: nx cells across the period, nz from the lowest to highest grain.
     for (int i = 0; i < g.n_interior; ++i) g.x[i] -= l * std::floor(g.x[i] * inv_l);
@@ -138,15 +124,21 @@ void NeighbourBuilder::rebuild(Grains& g, NeighbourList& list, const ContactLaw&
         list.row_start[i + 1] = static_cast<std::int32_t>(list.partner.size());
     }
 
-    // 6. Carry the springs over.
+    // 6. Carry the springs over: each new pair's grains by their indices
+    // before the re-sort (order_, walls unmoved), whose old row, the lower
+    // one's, lists the other in ascending order if the pair was listed.
     list.shear.assign(list.partner.size(), 0.0);
     index_pair_owners(list);
-    if (!springs.empty()) {
+    if (had_list) {
+        auto old_index = [&](int i) { return i < g.n_interior ? order_[i] : i; };
         for (int i = 0; i < n; ++i)
             for (int k = list.row_start[i]; k < list.row_start[i + 1]; ++k) {
-                const SpringRecord probe{pair_key(g.id[i], g.id[list.partner[k]]), 0.0};
-                auto it = std::lower_bound(springs.begin(), springs.end(), probe);
-                if (it != springs.end() && it->key == probe.key) list.shear[k] = it->shear;
+                const int a = old_index(i), b = old_index(list.partner[k]);
+                const int row = std::min(a, b), other = std::max(a, b);
+                const auto first = old_partner_.begin() + old_row_start_[row];
+                const auto last = old_partner_.begin() + old_row_start_[row + 1];
+                const auto at = std::find(first, last, other);
+                if (at != last) list.shear[k] = old_shear_[at - old_partner_.begin()];
             }
     }
 

@@ -52,7 +52,8 @@ public:
     bool needs_rebuild(const Grains& g) const;
 
     // Re-sorts interior grains by cell, wraps them into [0, l), rebuilds the
-    // list and carries every nonzero tangential spring over to its pair.
+    // list and carries every tangential spring over to its pair. `list` must
+    // be the list of the grains in their current order (or empty).
     void rebuild(Grains& g, NeighbourList& list, const ContactLaw& law);
 
     double skin() const { return skin_; }
@@ -65,6 +66,9 @@ private:
     double max_diameter_;
     // Scratch kept between builds to avoid reallocation.
     std::vector<std::int32_t> cell_of_, cell_start_, cell_items_, order_;
+    // The list before the build, for its springs.
+    std::vector<std::int32_t> old_row_start_, old_partner_;
+    std::vector<double> old_shear_;
 };
 
 // Fills list.owner (the row of each pair) from row_start and gives the list
