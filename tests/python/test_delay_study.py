@@ -15,7 +15,7 @@ from gouge import delay_study
 from gouge.study_tables import mean_se, proportion_se
 
 
-def _case(folder, name, k_c, seed, delay, zeta, t_start, t_diff_at_start, events=()):
+def _case(folder, name, k_c, seed, delay, zeta, t_start, t_diff_at_start, events=(), lam=None, layer=None):
     case = folder / "cases" / name
     case.mkdir(parents=True)
     (case / "scene.json").write_text(json.dumps({"fluid": {"k_c": k_c}} if k_c else {}))
@@ -27,7 +27,9 @@ def _case(folder, name, k_c, seed, delay, zeta, t_start, t_diff_at_start, events
                                {"onset_t0": t_start + 10.0 * (i + 1), "duration_t0": 50.0, "slip_d": 0.2,
                                 "peak_velocity_d_per_t0": 6e-4, "dilation_d": 0.01,
                                 "top_pressure_drop_E": 2e-5} for i, _ in enumerate(events)]},
-               "transients": [{"label": "failure (branch 2)", "resolved": True, "zeta_v_t0": zeta}],
+               "transients": [{"label": "failure (branch 2)", "resolved": zeta is not None, "zeta_v_t0": zeta,
+                               **(layer or {})}],
+               "branch3_fit": {"lambda_t0": lam},
                "settling": {"settle_time_t0": 3000.0, "top_pressure_excess_E": 1e-6}}
     (case / "results.json").write_text(json.dumps(results))
     if k_c:
@@ -83,3 +85,32 @@ def test_command_refuses_a_folder_that_is_not_a_sweep(tmp_path):
     r = subprocess.run([sys.executable, "-m", "gouge", "delay-study", str(tmp_path), "--out",
                         str(tmp_path / "out")], capture_output=True, text=True)
     assert r.returncode == 2 and "is not a sweep folder" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_with_dry_lambdas_the_ratio_uses_the_skeletons_momentum_time(tmp_path):
+    # zeta_v = 4·rho_s·nu·h²/(pi²·sigma'·lambda) with rho_s = 6/pi: for h = 25,
+    # sigma' = 5e-4, nu = 0.5 and the dry lambda 40 it is
+    # 4·(6/pi)·0.5·625/(pi²·5e-4·40) = 12095.5 t0; a case whose transient did
+    # not resolve still gets it (its h, sigma', nu are the step's).
+    layer = {"h_d": 25.0, "sigma_eff_E": 5e-4, "nu_solid_fraction_monolayer": 0.5}
+    expected = 4 * (6 / math.pi) * 0.5 * 625 / (math.pi ** 2 * 5e-4 * 40.0)
+    wet = _sweep(tmp_path / "wet")
+    _case(wet, "a", 1e-8, 1, 5000.0, None, 7000.0, 6000.0, layer=layer)
+    _case(wet, "b", 1e-8, 2, 7000.0, 600.0, 9000.0, 6000.0, layer=layer)
+    dry = _sweep(tmp_path / "dry")
+    _case(dry, "e", None, 1, 900.0, 5000.0, 1000.0, 0.0, lam=38.0)
+    _case(dry, "f", None, 2, 1100.0, 5000.0, 1000.0, 0.0, lam=42.0)
+    table = delay_study.run([wet], dry, tmp_path / "out")
+    cases = list(csv.DictReader(open(tmp_path / "out" / "delay_cases.csv")))
+    for r in cases:
+        assert float(r["zeta_v_dry_lambda_t0"]) == pytest.approx(expected, rel=1e-12)
+        assert float(r["diffusion_over_momentum"]) == pytest.approx(6000.0 / expected, rel=1e-12)
+    summary = {r["quantity"]: r for r in csv.DictReader(open(tmp_path / "out" / "delay_summary.csv"))}
+    # Only the resolved fit counts for the fitted column (n = 1).
+    assert summary["zeta_v_t0"]["n"] == "1"
+    ratio = summary["diffusion_over_momentum"]
+    # t_diff and the skeleton's zeta_v do not scatter; the dry lambda's relative
+    # se (std 2.83/sqrt(2) = 2 over 40) is the ratio's.
+    assert float(ratio["mean"]) == pytest.approx(6000.0 / expected)
+    assert float(ratio["se"]) == pytest.approx(6000.0 / expected * 2.0 / 40.0)
+    assert "branch-3 λ = 40 ± 2 t0 (2)" in table
