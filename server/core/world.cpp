@@ -40,7 +40,7 @@ World::World(const Scene& scene, Grains grains, TopWall wall)
       pool_(std::make_unique<ThreadPool>(scene.integration.threads > 0 ? scene.integration.threads : 1)) {
     set_reference();
     place_top_wall_grains();
-    builder_.rebuild(grains_, list_, law_);
+    builder_.rebuild(grains_, list_, law_, pool_.get());
     compute_contact_forces(grains_, list_, law_, box_length_, 0.0);
     // A wet scene: the pore fluid starts at p_initial and pushes at once.
     if (auto coupling = make_coupling(scene_, grains_, wall_, box_length_, FluidState{})) {
@@ -144,7 +144,7 @@ void World::step() {
     }
     {
         StageTimer::Scope t(timer_, Stage::neighbours);
-        if (rebuild) builder_.rebuild(grains_, list_, law_);
+        if (rebuild) builder_.rebuild(grains_, list_, law_, pool_.get());
     }
     {
         // When nothing else pushes on the grains (dry, drained) their second kick
@@ -294,7 +294,7 @@ void World::sum_top_wall_forces() {
     }
 }
 
-void World::rebuild_neighbours() { builder_.rebuild(grains_, list_, law_); }
+void World::rebuild_neighbours() { builder_.rebuild(grains_, list_, law_, pool_.get()); }
 
 void World::hold_top_wall(bool held) {
     wall_.held = held;

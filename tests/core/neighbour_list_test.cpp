@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "core/grains/contacts.h"
+#include "core/parallel/thread_pool.h"
 #include "core/observe.h"
 #include "core/scene/packing.h"
 #include "test_support.h"
@@ -132,6 +133,42 @@ TEST(NeighbourList, ForcedRebuildKeepsEverySpring) {
     std::printf("[ measured ] largest spring force k_t·|xi| = %.2e\n", spring_force);
     test::report("forces after forced rebuild, max |difference|", worst, 1e-13);
     EXPECT_LT(worst, 1e-13);
+}
+
+TEST(NeighbourList, ParallelRebuildIsTheSerialOne) {
+    // The rows searched on 2 and 3 threads and joined in row order must give
+    // the serial list exactly: the same grain order, rows, partners, damping
+    // and carried springs (a row's content does not depend on who finds it).
+    World world = sliding_layer();
+    world.run(test::sanitizer_build() ? 1000 : 3000);
+    const WorldState state = world.export_state();
+    const double l = world.box_length();
+    for (int threads : {2, 3}) {
+        Grains serial_grains = state.grains, parallel_grains = state.grains;
+        NeighbourList serial_list = state.neighbours, parallel_list = state.neighbours;
+        // Shifted by l/3 so that the rebuild re-sorts most grains and must
+        // carry the springs across new indices.
+        for (int i = 0; i < serial_grains.size(); ++i) {
+            serial_grains.x[i] += l / 3;
+            parallel_grains.x[i] += l / 3;
+        }
+        NeighbourBuilder a(l, world.scene().integration.skin, world.scene().grains.d_max);
+        NeighbourBuilder b = a;
+        ThreadPool pool(threads);
+        a.rebuild(serial_grains, serial_list, world.law());
+        b.rebuild(parallel_grains, parallel_list, world.law(), &pool);
+        EXPECT_EQ(parallel_grains.id, serial_grains.id);
+        EXPECT_EQ(parallel_list.row_start, serial_list.row_start);
+        EXPECT_EQ(parallel_list.partner, serial_list.partner);
+        EXPECT_EQ(parallel_list.damping, serial_list.damping);
+        EXPECT_EQ(parallel_list.shear, serial_list.shear);
+        EXPECT_EQ(parallel_list.owner, serial_list.owner);
+        const long springs = std::count_if(serial_list.shear.begin(), serial_list.shear.end(),
+                                           [](double xi) { return xi != 0.0; });
+        std::printf("[ measured ] %d threads: %d pairs, %ld springs carried, lists equal\n", threads,
+                    serial_list.pairs(), springs);
+        EXPECT_GT(springs, 100) << "the layer must carry springs for the comparison to mean something";
+    }
 }
 
 TEST(NeighbourList, BrokenContactForgetsItsSpring) {

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "core/grains/integrate.h"
+#include "core/parallel/thread_pool.h"
 
 namespace gouge {
 
@@ -26,7 +27,50 @@ bool NeighbourBuilder::needs_rebuild(const Grains& g) const {
                                     g.z_ref.data()) > rebuild_threshold();
 }
 
-void NeighbourBuilder::rebuild(Grains& g, NeighbourList& list, const ContactLaw& law) {
+void NeighbourBuilder::search_rows(const Grains& g, const ContactLaw& law, int begin, int end, int nx, int nz,
+                                   std::vector<std::int32_t>& partners, std::vector<double>& damping,
+                                   std::vector<std::int32_t>& row_length) const {
+    const double l = box_length_, inv_l = 1.0 / l;
+    partners.clear();
+    damping.clear();
+    std::vector<std::int32_t> row;
+    for (int i = begin; i < end; ++i) {
+        row.clear();
+        const int cx = cell_of_[i] % nx, cz = cell_of_[i] / nx;
+        int seen[3] = {-1, -1, -1};
+        for (int ox = -1; ox <= 1; ++ox) {
+            const int ccx = ((cx + ox) % nx + nx) % nx;
+            if (std::find(seen, seen + 3, ccx) != seen + 3) continue;
+            seen[ox + 1] = ccx;
+            for (int oz = -1; oz <= 1; ++oz) {
+                const int ccz = cz + oz;
+                if (ccz < 0 || ccz >= nz) continue;
+                const int c = ccz * nx + ccx;
+                for (int s = cell_start_[c]; s < cell_start_[c + 1]; ++s) {
+                    const int j = cell_items_[s];
+                    if (j <= i || (is_wall(g.kind[i]) && is_wall(g.kind[j]))) continue;
+                    const double dx = periodic_dx(g.x[i] - g.x[j], l, inv_l);
+                    const double dz = g.z[i] - g.z[j];
+                    const double reach = g.radius[i] + g.radius[j] + skin_;
+                    if (dx * dx + dz * dz < reach * reach) row.push_back(j);
+                }
+            }
+        }
+        std::sort(row.begin(), row.end());
+        for (int j : row) {
+            partners.push_back(j);
+            // Walls are rigid bodies far heavier than a grain: the pair's reduced
+            // mass is the interior grain's own mass.
+            const double m_ij = is_wall(g.kind[j]) ? g.mass[i]
+                                : is_wall(g.kind[i]) ? g.mass[j]
+                                : g.mass[i] * g.mass[j] / (g.mass[i] + g.mass[j]);
+            damping.push_back(pair_damping(law, m_ij));
+        }
+        row_length[i] = static_cast<std::int32_t>(row.size());
+    }
+}
+
+void NeighbourBuilder::rebuild(Grains& g, NeighbourList& list, const ContactLaw& law, ThreadPool* pool) {
     const int n = g.size();
     const double l = box_length_;
     const double inv_l = 1.0 / l;
@@ -84,45 +128,35 @@ void NeighbourBuilder::rebuild(Grains& g, NeighbourList& list, const ContactLaw&
 
     // 5. Half list: for each i, partners j > i in the 3x3 cells around it. With
     // fewer than 3 cells across the period a neighbour cell would repeat, so
-    // repeated cells are skipped.
+    // repeated cells are skipped. Each part searches a contiguous run of rows;
+    // the runs are joined in row order.
+    const int parts = pool ? pool->size() : 1;
+    part_partner_.resize(parts);
+    part_damping_.resize(parts);
+    std::vector<std::int32_t> row_length(n);
+    auto part_rows = [n, parts](int part, int& begin, int& end) {
+        begin = static_cast<int>(static_cast<long>(n) * part / parts);
+        end = static_cast<int>(static_cast<long>(n) * (part + 1) / parts);
+    };
+    auto search = [&](int part) {
+        int begin, end;
+        part_rows(part, begin, end);
+        search_rows(g, law, begin, end, nx, nz, part_partner_[part], part_damping_[part], row_length);
+    };
+    if (pool) pool->run(parts, search);
+    else search(0);
     list.row_start.assign(n + 1, 0);
-    list.partner.clear();
-    list.damping.clear();
-    std::vector<std::int32_t> row;
-    for (int i = 0; i < n; ++i) {
-        row.clear();
-        const int cx = cell_of_[i] % nx, cz = cell_of_[i] / nx;
-        int seen[3] = {-1, -1, -1};
-        for (int ox = -1; ox <= 1; ++ox) {
-            const int ccx = ((cx + ox) % nx + nx) % nx;
-            if (std::find(seen, seen + 3, ccx) != seen + 3) continue;
-            seen[ox + 1] = ccx;
-            for (int oz = -1; oz <= 1; ++oz) {
-                const int ccz = cz + oz;
-                if (ccz < 0 || ccz >= nz) continue;
-                const int c = ccz * nx + ccx;
-                for (int s = cell_start_[c]; s < cell_start_[c + 1]; ++s) {
-                    const int j = cell_items_[s];
-                    if (j <= i || (is_wall(g.kind[i]) && is_wall(g.kind[j]))) continue;
-                    const double dx = periodic_dx(g.x[i] - g.x[j], l, inv_l);
-                    const double dz = g.z[i] - g.z[j];
-                    const double reach = g.radius[i] + g.radius[j] + skin_;
-                    if (dx * dx + dz * dz < reach * reach) row.push_back(j);
-                }
-            }
-        }
-        std::sort(row.begin(), row.end());
-        for (int j : row) {
-            list.partner.push_back(j);
-            // Walls are rigid bodies far heavier than a grain: the pair's reduced
-            // mass is the interior grain's own mass.
-            const double m_ij = is_wall(g.kind[j]) ? g.mass[i]
-                                : is_wall(g.kind[i]) ? g.mass[j]
-                                : g.mass[i] * g.mass[j] / (g.mass[i] + g.mass[j]);
-            list.damping.push_back(pair_damping(law, m_ij));
-        }
-        list.row_start[i + 1] = static_cast<std::int32_t>(list.partner.size());
-    }
+    for (int i = 0; i < n; ++i) list.row_start[i + 1] = list.row_start[i] + row_length[i];
+    list.partner.resize(list.row_start[n]);
+    list.damping.resize(list.row_start[n]);
+    auto join = [&](int part) {
+        int begin, end;
+        part_rows(part, begin, end);
+        std::copy(part_partner_[part].begin(), part_partner_[part].end(), list.partner.begin() + list.row_start[begin]);
+        std::copy(part_damping_[part].begin(), part_damping_[part].end(), list.damping.begin() + list.row_start[begin]);
+    };
+    if (pool) pool->run(parts, join);
+    else join(0);
 
     // 6. Carry the springs over: each new pair's grains by their indices
     // before the re-sort (order_, walls unmoved), whose old row, the lower
@@ -131,15 +165,21 @@ void NeighbourBuilder::rebuild(Grains& g, NeighbourList& list, const ContactLaw&
     index_pair_owners(list);
     if (had_list) {
         auto old_index = [&](int i) { return i < g.n_interior ? order_[i] : i; };
-        for (int i = 0; i < n; ++i)
-            for (int k = list.row_start[i]; k < list.row_start[i + 1]; ++k) {
-                const int a = old_index(i), b = old_index(list.partner[k]);
-                const int row = std::min(a, b), other = std::max(a, b);
-                const auto first = old_partner_.begin() + old_row_start_[row];
-                const auto last = old_partner_.begin() + old_row_start_[row + 1];
-                const auto at = std::find(first, last, other);
-                if (at != last) list.shear[k] = old_shear_[at - old_partner_.begin()];
-            }
+        auto carry = [&](int part) {
+            int begin, end;
+            part_rows(part, begin, end);
+            for (int i = begin; i < end; ++i)
+                for (int k = list.row_start[i]; k < list.row_start[i + 1]; ++k) {
+                    const int a = old_index(i), b = old_index(list.partner[k]);
+                    const int row = std::min(a, b), other = std::max(a, b);
+                    const auto first = old_partner_.begin() + old_row_start_[row];
+                    const auto last = old_partner_.begin() + old_row_start_[row + 1];
+                    const auto at = std::find(first, last, other);
+                    if (at != last) list.shear[k] = old_shear_[at - old_partner_.begin()];
+                }
+        };
+        if (pool) pool->run(parts, carry);
+        else carry(0);
     }
 
     for (int i = 0; i < n; ++i) {

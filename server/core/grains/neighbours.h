@@ -18,6 +18,8 @@
 
 namespace gouge {
 
+class ThreadPool;
+
 struct NeighbourList : Fields<NeighbourList> {
     std::vector<std::int32_t> row_start;  // size n + 1
     std::vector<std::int32_t> partner;
@@ -53,19 +55,31 @@ public:
 
     // Re-sorts interior grains by cell, wraps them into [0, l), rebuilds the
     // list and carries every tangential spring over to its pair. `list` must
-    // be the list of the grains in their current order (or empty).
-    void rebuild(Grains& g, NeighbourList& list, const ContactLaw& law);
+    // be the list of the grains in their current order (or empty). With a
+    // pool, the rows are searched and the springs carried over in parallel:
+    // a row's partners do not depend on who finds them, and the rows are
+    // joined in row order, so the list is the same for any thread count.
+    void rebuild(Grains& g, NeighbourList& list, const ContactLaw& law, ThreadPool* pool = nullptr);
 
     double skin() const { return skin_; }
     // A rebuild is due when the largest squared displacement exceeds this.
     double rebuild_threshold() const { return 0.25 * skin_ * skin_; }
 
 private:
+    // Rows [begin, end) of the half list into `partners` and `damping`, each
+    // row's length into row_length[i].
+    void search_rows(const Grains& g, const ContactLaw& law, int begin, int end, int nx, int nz,
+                     std::vector<std::int32_t>& partners, std::vector<double>& damping,
+                     std::vector<std::int32_t>& row_length) const;
+
     double box_length_;
     double skin_;
     double max_diameter_;
     // Scratch kept between builds to avoid reallocation.
     std::vector<std::int32_t> cell_of_, cell_start_, cell_items_, order_;
+    // Per part of a parallel build: its rows' partners and damping.
+    std::vector<std::vector<std::int32_t>> part_partner_;
+    std::vector<std::vector<double>> part_damping_;
     // The list before the build, for its springs.
     std::vector<std::int32_t> old_row_start_, old_partner_;
     std::vector<double> old_shear_;

@@ -25,6 +25,7 @@
 #include <memory>
 #include <mutex>
 #include <thread>
+#include <type_traits>
 #include <vector>
 
 namespace gouge {
@@ -46,7 +47,8 @@ public:
             for (int p = 0; p < parts; ++p) task(p);
             return;
         }
-        dispatch(parts, false, [](void* context, int part) { (*static_cast<Task*>(context))(part); }, &task);
+        dispatch(parts, false, [](void* context, int part) { (*static_cast<std::remove_reference_t<Task>*>(context))(part); },
+                 &task);
     }
 
     template <class Task>
@@ -55,7 +57,8 @@ public:
             task(0);
             return;
         }
-        dispatch(size(), true, [](void* context, int part) { (*static_cast<Task*>(context))(part); }, &task);
+        dispatch(size(), true, [](void* context, int part) { (*static_cast<std::remove_reference_t<Task>*>(context))(part); },
+                 &task);
     }
 
     // The largest thread count a scene or command line may ask for.
