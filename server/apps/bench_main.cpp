@@ -32,7 +32,7 @@ double peak_rss_bytes() {
 void usage() {
     std::cerr << "usage: gouge-bench --scene NAME|FILE --steps N [--warmup W] [--json] [--cache DIR] [--threads N]\n"
                  "  --threads N: threads of the step (default: the scene's integration.threads, else every\n"
-                 "  core from 16000 grains, 1 below)\n"
+                 "  core from 4000 grains, 1 below)\n"
                  "  built-in scenes: "
               << gouge::builtin_scene_names() << "\n";
 }

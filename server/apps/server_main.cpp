@@ -46,7 +46,7 @@ const char* kUsage =
     "  --keys DIR           CURVE: DIR/server.key_secret and client keys in DIR/{observe,steer,admin}/\n"
     "  --allow-remote       allow binding a non-loopback address (needs --keys)\n"
     "  --threads N          threads of the step (default: the scene's integration.threads, else\n"
-    "                       every core from 16000 grains, 1 below); any N gives the same results\n";
+    "                       every core from 4000 grains, 1 below); any N gives the same results\n";
 
 const char* kHowToMakeKeys =
     "make keys with:\n"

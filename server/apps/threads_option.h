@@ -25,9 +25,9 @@ inline int parse_threads_option(const std::string& text, const char* program) {
 
 // Layers from this many interior grains get every core by default; smaller
 // ones one thread. Measured on 2 cores (docs/performance.md, "One run on both
-// cores"): 2 threads gave 1.16-1.19x at 16k and 64k grains but 0.99x at 4k,
-// 0.75x on wet-4k and 0.67x at 1k, where a step is too short for the pool.
-constexpr int kAllCoresFromGrains = 16000;
+// cores"): 2 threads gave 1.4x at 4k grains (1.2-1.3x wet), 1.6-1.8x at 16k
+// and 64k, but 0.93x at 1k, where a step is too short for the pool.
+constexpr int kAllCoresFromGrains = 4000;
 
 // cli: 0 when --threads was not given.
 inline int chosen_threads(int cli, const Scene& scene) {

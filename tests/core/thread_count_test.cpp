@@ -148,9 +148,9 @@ TEST(ThreadPool, RefusesCountsOutOfRange) {
 // Without --threads or integration.threads, small layers run on one thread
 // (two were measured slower there) and large ones on every core.
 TEST(ThreadCount, DefaultFollowsTheLayerSize) {
-    const Scene small = parse_scene(R"({"grains": {"interior": 4000}})");
-    const Scene large = parse_scene(R"({"grains": {"interior": 16000}})");
-    const Scene asked = parse_scene(R"({"grains": {"interior": 4000}, "integration": {"threads": 3}})");
+    const Scene small = parse_scene(R"({"grains": {"interior": 3999}})");
+    const Scene large = parse_scene(R"({"grains": {"interior": 4000}})");
+    const Scene asked = parse_scene(R"({"grains": {"interior": 3999}, "integration": {"threads": 3}})");
     EXPECT_EQ(chosen_threads(0, small), 1);
     EXPECT_EQ(chosen_threads(0, large), ThreadPool::machine_threads());
     EXPECT_EQ(chosen_threads(0, asked), 3);
