@@ -53,6 +53,10 @@ class Info:
     diffusion_over_momentum: float = 0.0
     fluid_model_note: str = ""
     fluid_model_poor: bool = False
+    # The scene's speed preset ("accuracy": fast | balanced | reference; ""
+    # none) and what the accuracy frontier measured for it (docs/accuracy.md).
+    accuracy_preset: str = ""
+    accuracy_measured: str = ""
 
 
 @dataclass(frozen=True)

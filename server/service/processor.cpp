@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "core/grains/contacts.h"
+#include "core/scene/accuracy_preset.h"
 #include "core/scene/load_check.h"
 #include "core/observe.h"
 #include "core/fluid/pore_fluid.h"
@@ -164,6 +165,10 @@ void Processor::info(v1::Reply& reply) const {
         i->set_diffusion_over_momentum(choice.ratio);
         i->set_fluid_model_note(choice.note);
         i->set_fluid_model_poor(choice.poor);
+    }
+    if (const AccuracyPreset* preset = find_accuracy_preset(s.accuracy)) {
+        i->set_accuracy_preset(preset->name);
+        i->set_accuracy_measured(preset->measured);
     }
     i->set_pub_endpoint(info_.pub_endpoint);
     i->set_run_file(info_.run_file);

@@ -105,3 +105,22 @@ def test_info_says_which_fluid_model_applies(wet_scene_file, cache_dir):
     fast = notes["fast-drained"]
     assert fast.diffusion_over_momentum < 1e-3 and not fast.fluid_model_poor
     assert "drained limit applies" in fast.fluid_model_note
+
+
+def test_info_reports_the_accuracy_preset_and_what_was_measured(wet_scene_file, cache_dir):
+    # A preset sets the defaults of the speed knobs; the scene's own c_dt
+    # wins, n_f (not given) comes from the preset; Info names the preset and
+    # carries its measured errors.
+    import json
+    from gouge import Server
+    base = json.loads(open(wet_scene_file).read())
+    with Server(scene=dict(base, accuracy="fast"), cache=cache_dir) as s, s.client() as c:
+        info = c.info()
+    scene = json.loads(info.scene_json)
+    assert info.accuracy_preset == "fast" and scene["accuracy"] == "fast"
+    assert "steady-dry" in info.accuracy_measured and "not yet" in info.accuracy_measured
+    assert scene["fluid"]["n_f"] == 4
+    assert scene["integration"]["c_dt"] == base["integration"]["c_dt"]
+    with Server(scene=base, cache=cache_dir) as s, s.client() as c:
+        plain = c.info()
+    assert plain.accuracy_preset == "" and plain.accuracy_measured == ""

@@ -4,12 +4,14 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <set>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "core/grains/contact_law.h"
 #include "core/parallel/thread_pool.h"
+#include "core/scene/accuracy_preset.h"
 #include "core/scene/scene_reader.h"
 
 namespace gouge {
@@ -119,6 +121,12 @@ Scene parse_scene(const std::string& json_text) {
     Scene s;
     SceneReader top(root, "");
     s.name = top.free_text("name", s.name);
+    // A preset sets the defaults of the speed knobs; keys the scene gives win.
+    std::set<std::string> preset_names;
+    for (const AccuracyPreset& p : accuracy_presets()) preset_names.insert(p.name);
+    s.accuracy = top.text("accuracy", "", preset_names);
+    const AccuracyPreset* preset = find_accuracy_preset(s.accuracy);
+    if (preset) s.integration.c_dt = preset->c_dt;
 
     auto units = top.section("units");
     const std::string system = units.text("system", "nondimensional", {"nondimensional", "SI"});
@@ -216,6 +224,10 @@ Scene parse_scene(const std::string& json_text) {
     } else {
         integration.accept("steps_per_collision");
     }
+    if (s.integration.c_dt >= c_limit && preset && !integration.has("c_dt"))
+        throw SceneError("accuracy", s.accuracy,
+                         "a preset whose c_dt = " + std::to_string(preset->c_dt) + " is at or above " + limit_text +
+                             "; give integration.c_dt or another preset");
     if (s.integration.c_dt >= c_limit)
         throw SceneError("integration.c_dt", std::to_string(s.integration.c_dt), "at or above " + limit_text);
     s.integration.threads =
@@ -258,6 +270,7 @@ Scene parse_scene(const std::string& json_text) {
     if (top.has("fluid")) {
         auto fluid = top.section("fluid");
         s.fluid = read_fluid_spec(fluid, s.units, s.written_in_si);
+        if (preset && !fluid.has("n_f")) s.fluid->n_f = preset->n_f;
         fluid.finish();
     } else {
         top.accept("fluid");
@@ -294,6 +307,8 @@ std::string scene_to_json(const Scene& s) {
                         {"ke_per_grain", s.preparation.ke_per_grain},
                         {"max_steps", s.preparation.max_steps}};
     if (s.fluid) j["fluid"] = fluid_spec_to_json(*s.fluid);
+    // Reported, not needed to rebuild the scene: the knobs it set are written above.
+    if (!s.accuracy.empty()) j["accuracy"] = s.accuracy;
     return j.dump();
 }
 

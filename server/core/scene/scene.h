@@ -74,6 +74,9 @@ struct Scene {
     LoadSpec load;
     PreparationSpec preparation;
     std::optional<FluidSpec> fluid;  // absent: a dry scene
+    // The speed knobs' preset the scene asked for ("" none): its values are
+    // the defaults of c_dt and n_f (core/scene/accuracy_preset.h).
+    std::string accuracy;
 
     // Derived quantities (pure functions of the above).
     double m_min() const;            // mass of the smallest grain [m̄]
