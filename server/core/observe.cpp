@@ -4,6 +4,7 @@
 
 #include "core/grains/contacts.h"
 #include "core/fluid/pore_fluid.h"
+#include "core/parallel/thread_pool.h"
 
 namespace gouge {
 
@@ -76,27 +77,53 @@ Observables observe(const World& world, ContactCount contacts) {
     // rattlers, so removal sweeps the touching pairs until nothing changes
     // (two or three sweeps in practice). Buffers are reused: the service calls
     // this at its streaming cadence.
+    //
+    // The touching test runs on the world's threads, each on a run of rows
+    // with its own counts; counts are integers, so their sum is exact in any
+    // order, and the runs' pairs are joined in row order: the same result
+    // for any thread count.
     const double l = world.box_length(), inv_l = 1.0 / l;
     const NeighbourList& list = world.neighbours();
     thread_local std::vector<std::pair<int, int>> touching_buffer;
     thread_local std::vector<int> count_buffer;
     thread_local std::vector<char> rattler_buffer;
+    thread_local std::vector<std::vector<std::pair<int, int>>> part_touching_buffer;
+    thread_local std::vector<std::vector<int>> part_count_buffer;
     auto& touching = touching_buffer;  // one thread-local lookup, not one per access
     auto& count = count_buffer;
     auto& rattler = rattler_buffer;
-    touching.clear();
-    count.assign(g.size(), 0);
-    for (int i = 0; i < g.size(); ++i)
-        for (int k = list.row_start[i]; k < list.row_start[i + 1]; ++k) {
-            const int j = list.partner[k];
-            const double dx = periodic_dx(g.x[i] - g.x[j], l, inv_l), dz = g.z[i] - g.z[j];
-            const double reach = g.radius[i] + g.radius[j];
-            if (dx * dx + dz * dz < reach * reach) {
-                touching.emplace_back(i, j);
-                ++count[i];
-                ++count[j];
+    ThreadPool& pool = world.pool();
+    const int n = g.size(), parts = pool.size();
+    auto& part_touching = part_touching_buffer;
+    auto& part_count = part_count_buffer;
+    part_touching.resize(parts);
+    part_count.resize(parts);
+    pool.run(parts, [&](int part) {
+        const int begin = static_cast<int>(static_cast<long>(n) * part / parts);
+        const int end = static_cast<int>(static_cast<long>(n) * (part + 1) / parts);
+        auto& pairs = part_touching[part];
+        auto& counts = part_count[part];
+        pairs.clear();
+        counts.assign(n, 0);
+        for (int i = begin; i < end; ++i)
+            for (int k = list.row_start[i]; k < list.row_start[i + 1]; ++k) {
+                const int j = list.partner[k];
+                const double dx = periodic_dx(g.x[i] - g.x[j], l, inv_l), dz = g.z[i] - g.z[j];
+                const double reach = g.radius[i] + g.radius[j];
+                if (dx * dx + dz * dz < reach * reach) {
+                    pairs.emplace_back(i, j);
+                    ++counts[i];
+                    ++counts[j];
+                }
             }
-        }
+    });
+    // The first run's buffers become the totals (one thread: no copy at all).
+    touching.swap(part_touching[0]);
+    count.swap(part_count[0]);
+    for (int part = 1; part < parts; ++part) {
+        touching.insert(touching.end(), part_touching[part].begin(), part_touching[part].end());
+        for (int i = 0; i < n; ++i) count[i] += part_count[part][i];
+    }
     long total = 0;
     for (int i = 0; i < g.n_interior; ++i) total += count[i];
     o.coordination = g.n_interior ? static_cast<double>(total) / g.n_interior : 0.0;

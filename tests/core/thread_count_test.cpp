@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "apps/threads_option.h"
+#include "core/observe.h"
 #include "core/scene/packing.h"
 #include "core/parallel/thread_pool.h"
 #include "core/fluid/pore_fluid.h"
@@ -84,6 +85,27 @@ TEST(ThreadCount, ShearedLoopStepSameBits) {
     prepared.set_loads(loads);
     expect_same_hash_for_any_thread_count(scene, prepared.export_state(), test::sanitizer_build() ? 1000 : 5000,
                                           "loop step");
+}
+
+// observe() counts the touching pairs on the world's threads: the
+// coordination, the rattler-free coordination and the rattler fraction must
+// be the same numbers on any count (integer counts, joined in row order).
+TEST(ThreadCount, ObservablesSameOnAnyThreadCount) {
+    World world = prepare_layer(test::small_scene());  // at rest under sigma_n: contacts and rattlers
+    world.run(100);
+    const Observables one = observe(world);
+    ASSERT_GT(one.coordination, 1.0) << "the layer must be in contact for the comparison to mean something";
+    ASSERT_GT(one.rattler_fraction, 0.0);
+    for (int threads : {2, 3, 4}) {
+        world.set_threads(threads);
+        const Observables o = observe(world);
+        EXPECT_EQ(o.coordination, one.coordination) << threads << " threads";
+        EXPECT_EQ(o.coordination_no_rattlers, one.coordination_no_rattlers) << threads << " threads";
+        EXPECT_EQ(o.rattler_fraction, one.rattler_fraction) << threads << " threads";
+        EXPECT_EQ(o.kinetic_energy, one.kinetic_energy) << threads << " threads";
+    }
+    std::printf("[ measured ] prepared layer: Z = %.6f, Z without rattlers %.6f, rattlers %.4f on 1-4 threads\n",
+                one.coordination, one.coordination_no_rattlers, one.rattler_fraction);
 }
 
 TEST(ThreadCount, SceneValueIsHonoured) {
