@@ -99,8 +99,8 @@ Observables observe(const World& world, ContactCount contacts) {
     part_touching.resize(parts);
     part_count.resize(parts);
     pool.run(parts, [&](int part) {
-        const int begin = static_cast<int>(static_cast<long>(n) * part / parts);
-        const int end = static_cast<int>(static_cast<long>(n) * (part + 1) / parts);
+        int begin, end;
+        range_of_part(n, parts, part, 1, begin, end);
         auto& pairs = part_touching[part];
         auto& counts = part_count[part];
         pairs.clear();

@@ -134,10 +134,7 @@ void NeighbourBuilder::rebuild(Grains& g, NeighbourList& list, const ContactLaw&
     part_partner_.resize(parts);
     part_damping_.resize(parts);
     std::vector<std::int32_t> row_length(n);
-    auto part_rows = [n, parts](int part, int& begin, int& end) {
-        begin = static_cast<int>(static_cast<long>(n) * part / parts);
-        end = static_cast<int>(static_cast<long>(n) * (part + 1) / parts);
-    };
+    auto part_rows = [n, parts](int part, int& begin, int& end) { range_of_part(n, parts, part, 1, begin, end); };
     auto search = [&](int part) {
         int begin, end;
         part_rows(part, begin, end);
