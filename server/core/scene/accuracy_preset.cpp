@@ -14,12 +14,14 @@ const std::vector<AccuracyPreset>& accuracy_presets() {
          "(steady-dry, 8 packings; docs/accuracy.md)"},
         {"balanced", 0.1, 2,
          "twice the reference's time step: dry sliding velocity within 1.5 ± 2.3 %, porosity within "
-         "0.0006 ± 0.0007 of the reference (steady-dry, 8 packings); loops, wet members and n_f 2 not yet "
-         "on the frontier (docs/accuracy.md)"},
+         "0.0006 ± 0.0007 of the reference (steady-dry, 8 packings); 2.3x the reference's simulated time per "
+         "wall second on a wet 600-grain layer, 1.8x sliding dry; loops, wet members and n_f 2 not yet on the "
+         "frontier (docs/accuracy.md)"},
         {"fast", 0.2, 4,
          "4 times the reference's time step: dry sliding velocity within 2.2 ± 2.6 %, porosity within "
-         "0.0009 ± 0.0010 of the reference (steady-dry, 8 packings); loops, wet members and n_f 4 not yet "
-         "on the frontier (docs/accuracy.md)"},
+         "0.0009 ± 0.0010 of the reference (steady-dry, 8 packings); 4.3x the reference's simulated time per "
+         "wall second on a wet 600-grain layer, 3.0x sliding dry; loops, wet members and n_f 4 not yet on the "
+         "frontier (docs/accuracy.md)"},
     };
     return presets;
 }
