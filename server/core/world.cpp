@@ -103,12 +103,12 @@ GrainPartition World::grain_partition() const {
 // (affine_range), so they are in its core's cache.
 template <class Body>
 void World::on_interior_ranges(Body&& body) {
-    const int n = grains_.n_interior, parts = pool_->size();
-    pool_->run_affine([&](int part) {
-        int begin, end;
-        affine_range(*contact_scratch_, part, parts, n, begin, end);
-        if (begin < end) body(part, begin, end);
-    });
+    const ContactScratch& scratch = *contact_scratch_;
+    run_affine_ranges(*pool_, grains_.n_interior,
+                      [&](int part, int parts, int n, int& begin, int& end) {
+                          affine_range(scratch, part, parts, n, begin, end);
+                      },
+                      body);
 }
 
 // One velocity-Verlet step; each stage is timed (gouge-bench prints the shares).

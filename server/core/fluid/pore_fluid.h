@@ -89,11 +89,7 @@ class PoreFluid : public Coupling {
     template <class Body>
     void grain_ranges(int n, Body&& body) const {
         if (!pool_ || !partition_) return ranges(n, body);
-        pool_->run_affine([&](int part) {
-            int begin, end;
-            partition_(part, pool_->size(), n, begin, end);
-            if (begin < end) body(begin, end);
-        });
+        run_affine_ranges(*pool_, n, partition_, [&](int, int begin, int end) { body(begin, end); });
     }
     // Grains per part below which the forces held by grain id are computed
     // on one thread: the ids of a range of grains are spread over the whole
