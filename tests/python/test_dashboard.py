@@ -5,7 +5,6 @@ import os
 import re
 import shutil
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -361,7 +360,7 @@ def test_closing_the_page_leaves_the_simulation_running(url, control):
 @contextmanager
 def scene_dashboard(scene_file, cache_dir):
     """`python -m gouge dashboard --scene S`; yields (process, URL, the server's
-    endpoint, its pid). Afterwards kills whatever of the two is still running."""
+    endpoint, its pid, its temporary folder). Afterwards kills whatever of the two is still running."""
     env = dict(os.environ, PYTHONPATH=str(ROOT / "client_py"), PYTHONUNBUFFERED="1")
     process = subprocess.Popen([sys.executable, "-m", "gouge", "dashboard", "--scene", str(scene_file),
                                 "--cache", str(cache_dir), "--port", "0"], stdout=subprocess.PIPE,
@@ -385,7 +384,7 @@ def scene_dashboard(scene_file, cache_dir):
         server_pid = servers[0]
         command = Path(f"/proc/{server_pid}/cmdline").read_bytes().split(b"\0")
         server_tmp = Path(command[command.index(b"--port-file") + 1].decode()).parent
-        yield process, url, endpoint, server_pid
+        yield process, url, endpoint, server_pid, server_tmp
     finally:
         if process.poll() is None:
             process.kill()
@@ -396,17 +395,40 @@ def scene_dashboard(scene_file, cache_dir):
             shutil.rmtree(server_tmp, ignore_errors=True)  # left by a killed dashboard
 
 
-def assert_server_gone(pid, endpoint):
+def listeners_on(port):
+    """Command lines of the processes holding a TCP socket that listens on
+    `port`. Asked of the kernel rather than by connecting: once a server is
+    gone its ephemeral port may be bound again by any other process (the
+    suite's own servers, a sweep's), and a connection would then succeed."""
+    inodes = set()
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        for row in Path(table).read_text().splitlines()[1:]:
+            fields = row.split()
+            if int(fields[1].rsplit(":", 1)[1], 16) == port and fields[3] == "0A":  # 0A: LISTEN
+                inodes.add(fields[9])
+    holders = []
+    for fd_dir in Path("/proc").glob("[0-9]*/fd"):
+        try:
+            links = {os.readlink(fd) for fd in fd_dir.iterdir()}
+            if any(f"socket:[{inode}]" in links for inode in inodes):
+                holders.append((fd_dir.parent / "cmdline").read_bytes().replace(b"\0", b" ").decode())
+        except OSError:
+            continue  # a process that ended while being read
+    return holders
+
+
+def assert_server_gone(pid, endpoint, server_tmp):
     until(lambda: process_state(pid) in (None, "Z"), 30,
           f"gouge-server {pid} still running after its dashboard ended")
-    with pytest.raises(ConnectionRefusedError):
-        socket.create_connection(("127.0.0.1", int(endpoint.rsplit(":", 1)[1])), timeout=5).close()
+    # Nothing the server left (a child that inherited its socket) still listens.
+    ours = [c for c in listeners_on(int(endpoint.rsplit(":", 1)[1])) if str(server_tmp) in c]
+    assert ours == [], f"still listening on {endpoint}: {ours}"
 
 
 def test_dashboard_with_a_scene_starts_its_server_and_stops_it_when_terminated(scene_file, cache_dir):
     """`python -m gouge dashboard --scene S`: the page works against the server
     it started, and terminating the dashboard (SIGTERM) shuts that server down."""
-    with scene_dashboard(scene_file, cache_dir) as (process, url, endpoint, server_pid):
+    with scene_dashboard(scene_file, cache_dir) as (process, url, endpoint, server_pid, server_tmp):
         driver = chromium()
         try:
             driver.get(url)
@@ -421,13 +443,15 @@ def test_dashboard_with_a_scene_starts_its_server_and_stops_it_when_terminated(s
             driver.quit()
         process.terminate()
         process.wait(timeout=30)
-        assert_server_gone(server_pid, endpoint)
+        assert_server_gone(server_pid, endpoint, server_tmp)
         assert process.returncode == 0  # ended as by Ctrl-C, not killed by the signal
 
 
 def test_a_killed_dashboard_leaves_no_server_behind(scene_file, cache_dir):
-    with scene_dashboard(scene_file, cache_dir) as (process, url, endpoint, server_pid):
+    with scene_dashboard(scene_file, cache_dir) as (process, url, endpoint, server_pid, server_tmp):
         assert process_state(server_pid) not in (None, "Z")
+        port = int(endpoint.rsplit(":", 1)[1])
+        assert any(str(server_tmp) in c for c in listeners_on(port)), "the live server is not seen listening"
         process.kill()
         assert process.wait(timeout=10) == -signal.SIGKILL
-        assert_server_gone(server_pid, endpoint)
+        assert_server_gone(server_pid, endpoint, server_tmp)
