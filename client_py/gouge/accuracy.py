@@ -104,9 +104,9 @@ KNOBS = [
     Knob("integration.c_dt", 0.05, [0.025, 0.05, 0.1, 0.2]),
     Knob("fluid.n_f", 1, [1, 2, 4, 8], wet=True),
     Knob("fluid.spacing", 2.0, [1.5, 2.0, 3.0], wet=True),
-    # Not a resolution but a model: the drained limit at a dry step's cost
-    # (docs/fluid.md), priced against the coupled field like any knob.
-    Knob("fluid.model", "coupled", ["coupled", "drained"], wet=True),
+    # Not a resolution but a model: the drained and undrained limits at a dry
+    # step's cost (docs/fluid.md), priced against the coupled field like any knob.
+    Knob("fluid.model", "coupled", ["coupled", "drained", "undrained"], wet=True),
 ]
 
 

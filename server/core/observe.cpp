@@ -4,6 +4,7 @@
 
 #include "core/grains/contacts.h"
 #include "core/fluid/pore_fluid.h"
+#include "core/fluid/undrained_fluid.h"
 #include "core/parallel/thread_pool.h"
 
 namespace gouge {
@@ -56,6 +57,13 @@ Observables observe(const World& world, ContactCount contacts) {
         // P = P_inj throughout: the excess pressure at the top face and on
         // average is P_inj; no flux is modelled and diffusion is instant.
         o.mean_pressure = o.top_pressure = loads.p_inj;
+    } else if (const auto* lumped = dynamic_cast<const UndrainedFluid*>(world.coupling())) {
+        // One pressure for the whole layer, top face included.
+        const LumpedLayer layer = lumped->layer(g, wall);
+        o.mean_pressure = o.top_pressure = lumped->pressure();
+        o.bottom_flux = lumped->bottom_flux();
+        o.diffusivity = layer.diffusivity;
+        o.diffusion_time = layer.diffusion_time;
     } else if (const PoreFluid* fluid = world.pore_fluid()) {
         const FluidObservables f = observe_fluid(*fluid);
         o.mean_pressure = f.mean_pressure;
@@ -197,6 +205,8 @@ DepthProfiles depth_profiles(const World& world, int bins) {
             p.pressure[b] = f.pressure.size() > 1 ? (1 - s) * f.pressure[r] + s * f.pressure[r + 1]
                                                   : (f.pressure.empty() ? 0.0 : f.pressure[0]);
         }
+    } else if (const auto* lumped = dynamic_cast<const UndrainedFluid*>(world.coupling())) {
+        p.pressure.assign(bins, lumped->pressure());
     }
     return p;
 }

@@ -10,6 +10,7 @@
 
 #include "core/grains/contacts.h"
 #include "core/fluid/drained_fluid.h"
+#include "core/fluid/undrained_fluid.h"
 #include "core/fluid/pore_fluid.h"
 #include "core/grains/integrate.h"
 #include "core/rounding.h"
@@ -22,7 +23,9 @@ namespace {
 std::unique_ptr<Coupling> make_coupling(const Scene& scene, const Grains& grains, const TopWall& wall,
                                         double box_length, const FluidState& restored) {
     if (!scene.fluid) return nullptr;
-    if (scene.fluid->drained()) return std::make_unique<DrainedFluid>();
+    if (scene.fluid->model == "drained") return std::make_unique<DrainedFluid>();
+    if (scene.fluid->model == "undrained")
+        return std::make_unique<UndrainedFluid>(scene, grains, wall, box_length, restored);
     return std::make_unique<PoreFluid>(scene, grains, wall, box_length, restored);
 }
 }  // namespace
@@ -84,7 +87,7 @@ void World::set_threads(int threads) {
 
 WorldState World::export_state() const {
     WorldState state{grains_, wall_, list_, loads_, step_, time_, reference_x_, reference_z_, {}};
-    if (const PoreFluid* fluid = pore_fluid()) state.fluid = fluid->state();
+    if (const FluidState* fluid = coupling_ ? coupling_->saved_state() : nullptr) state.fluid = *fluid;
     return state;
 }
 
@@ -321,11 +324,11 @@ std::uint64_t World::state_hash() const {
     mix(wall_state, sizeof wall_state);
     mix(&step_, sizeof step_);
     mix(&time_, sizeof time_);
-    if (const PoreFluid* fluid = pore_fluid()) {
-        fluid->state().for_each_field(mix_column);
-        const int shape[] = {fluid->state().nx, fluid->state().nz};
+    if (const FluidState* fluid = coupling_ ? coupling_->saved_state() : nullptr) {
+        fluid->for_each_field(mix_column);
+        const int shape[] = {fluid->nx, fluid->nz};
         mix(shape, sizeof shape);
-        mix(&fluid->state().height, sizeof(double));
+        mix(&fluid->height, sizeof(double));
     }
     return hash;
 }

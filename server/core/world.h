@@ -47,6 +47,11 @@ public:
     // are final, in the same parallel loop (the step's second half-kick).
     virtual void apply(Grains& grains, TopWall& wall, const Loads& loads, double box_length, double dt,
                        long step, const std::function<void(int, int)>& grains_final = {}) = 0;
+    // A uniform pressure p fitted to the layer as it is now (the start of an
+    // experiment). Nothing to do for a model without a state of its own.
+    virtual void reset(const Grains&, const TopWall&, double /*p*/) {}
+    // Its evolving state, saved and hashed with the world's (nullptr: none).
+    virtual const FluidState* saved_state() const { return nullptr; }
 };
 
 // Everything that evolves, exported and restored bit for bit (checkpoints,
@@ -91,6 +96,12 @@ public:
     // The pore fluid of a wet scene; nullptr for a dry one.
     const PoreFluid* pore_fluid() const;
     PoreFluid* mutable_pore_fluid();
+    // The fluid model in force (pore_fluid() or another); nullptr for a dry world.
+    const Coupling* coupling() const { return coupling_.get(); }
+    // The fluid at a uniform pressure p on the layer as it is now.
+    void reset_fluid(double p) {
+        if (coupling_) coupling_->reset(grains_, wall_, p);
+    }
     // Top-wall position that slip and dilation are measured from.
     double reference_x() const { return reference_x_; }
     double reference_z() const { return reference_z_; }

@@ -19,6 +19,10 @@ World load_or_prepare(const Scene& scene, const std::string& cache_dir,
     if (std::filesystem::exists(path)) {
         LoadedState loaded = load_state(path.string());
         if (preparation_hash(loaded.scene) == preparation_hash(scene)) {
+            // The packing is shared by every fluid model (preparation_hash
+            // ignores the fluid); the fluid it was saved with is another
+            // scene's, and start_experiment sets this scene's.
+            loaded.state.fluid = FluidState{};
             World world(scene, std::move(loaded.state));
             start_experiment(world);
             if (log) log("packing loaded from " + path.string());

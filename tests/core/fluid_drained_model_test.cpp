@@ -51,7 +51,7 @@ TEST(FluidDrainedModel, IsTheDryLayerAtTheEffectiveStress) {
 
 TEST(FluidDrainedModel, UnknownModelIsRefusedNamingTheChoices) {
     try {
-        scene(R"(, "fluid": {"model": "undrained"})");
+        scene(R"(, "fluid": {"model": "lumped"})");
         FAIL() << "an unknown model was accepted";
     } catch (const SceneError& e) {
         EXPECT_EQ(e.key(), "fluid.model");

@@ -82,4 +82,4 @@ def test_every_member_of_the_battery_is_a_valid_sweep(tmp_path):
     delay, = [m for m in accuracy.BATTERY if m.name == "delay-low-k"]
     assert [k.key for k in accuracy.member_knobs(delay, accuracy.KNOBS)] == ["integration.c_dt", "fluid.n_f"]
     assert "integration.skin" not in [k.key for k in accuracy.KNOBS]
-    assert total == 360
+    assert total == 384

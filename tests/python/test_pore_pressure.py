@@ -1,4 +1,6 @@
 """Pore pressure reaches the client and the run file of a wet scene."""
+import math
+
 import h5py
 import numpy as np
 import pytest
@@ -105,6 +107,32 @@ def test_info_says_which_fluid_model_applies(wet_scene_file, cache_dir):
     fast = notes["fast-drained"]
     assert fast.diffusion_over_momentum < 1e-3 and not fast.fluid_model_poor
     assert "drained limit applies" in fast.fluid_model_note
+
+
+def test_undrained_model_through_the_service(wet_scene_file, cache_dir):
+    # Info flags "undrained" where diffusion is fast (the test layer's ratio
+    # is far below 10) and not where k_c is 1e6 times lower; a P_inj step
+    # then reaches the layer's one pressure on its t_diff, between 0 and P_inj.
+    import json
+    from gouge import Server
+    base = json.loads(open(wet_scene_file).read())
+    for fluid, poor in (({"model": "undrained"}, True), ({"model": "undrained", "k_c": 3e-12}, False)):
+        with Server(scene=dict(base, fluid=fluid), cache=cache_dir) as s, s.client() as c:
+            info = c.info()
+            assert info.fluid_model == "undrained" and info.fluid_model_poor == poor, info.fluid_model_note
+            assert (info.diffusion_over_momentum < 10) == poor
+    with Server(scene=dict(base, fluid={"model": "undrained", "k_c": 1e-6}), cache=cache_dir) as s, \
+            s.client() as c:
+        sigma_n = c.query().sigma_n
+        c.set_load(p_inj=0.2 * sigma_n)
+        t_diff = c.query().diffusion_time
+        c.run(duration=t_diff)
+        q = c.query()
+    assert q.top_pressure == q.mean_pressure
+    # After one t_diff the slowest mode has come 1 − 1/e of the way, less
+    # what the layer's swelling took: as sigma' falls the skeleton swells,
+    # which lowers P (consolidation; measured here, 0.67 of the mode).
+    assert 0.3 < q.top_pressure / (0.2 * sigma_n * (1 - math.exp(-1))) < 1.0, q.top_pressure
 
 
 def test_info_reports_the_accuracy_preset_and_what_was_measured(wet_scene_file, cache_dir):

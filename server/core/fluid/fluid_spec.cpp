@@ -50,7 +50,7 @@ FluidSpec read_fluid_spec(SceneReader& reader, const Units& units, bool si) {
                                           : std::numeric_limits<double>::quiet_NaN();
     if (!reader.has("p_initial")) reader.accept("p_initial");
     f.allow_opening = reader.flag("allow_opening", f.allow_opening);
-    f.model = reader.text("model", f.model, {"coupled", "drained"});
+    f.model = reader.text("model", f.model, {"coupled", "drained", "undrained"});
     f.tolerance = reader.number("tolerance", f.tolerance, 1e-12, 0.1);
     return f;
 }
@@ -72,7 +72,7 @@ void finish_fluid_spec(Scene& s) {
                              "at or above sigma_n = " + number_text(s.load.sigma_n * p_unit) +
                                  unit + "; set fluid.allow_opening = true to allow it");
     }
-    if (f.solver == "explicit" && !f.drained()) {
+    if (f.solver == "explicit" && f.model == "coupled") {
         // Worst case over the porosity clamp range and the smallest node spacing
         // the grid can have (round() to the node count shrinks it by up to 1/3).
         const PermeabilityLaw* law = find_permeability_law(f.permeability);

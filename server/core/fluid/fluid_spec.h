@@ -21,7 +21,9 @@ struct FluidSpec {
     // "coupled": the pore-pressure field on its grid (pore_fluid.h). "drained":
     // the limit of fast diffusion, P = P_inj everywhere at every step, so the
     // grains feel no gradient and the top wall carries sigma_n − P_inj; no grid,
-    // the cost of a dry step (drained_fluid.h).
+    // the cost of a dry step (drained_fluid.h). "undrained": the limit of slow
+    // diffusion, one pressure for the layer answering its dilation and leaking
+    // to the reservoir over t_diff; no grid either (undrained_fluid.h).
     std::string model = "coupled";
     bool drained() const { return model == "drained"; }
     // Matrix-free implicit solves stop when their error bound is this fraction

@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "core/fluid/pore_fluid.h"
+#include "core/fluid/undrained_fluid.h"
 #include "core/observe.h"
 
 namespace gouge {
@@ -13,10 +14,13 @@ FluidModelChoice assess_fluid_model(const World& world) {
     const Scene& scene = world.scene();
     if (!scene.fluid) return c;
     c.model = scene.fluid->model;
-    // The coupled model measures its own diffusion time; for the drained one
-    // the grid it does not keep is built once, for this estimate only.
+    // The coupled and undrained models measure their own diffusion time; for
+    // the drained one the grid it does not keep is built once, for this
+    // estimate only.
     if (const PoreFluid* fluid = world.pore_fluid()) {
         c.diffusion_time = observe_fluid(*fluid).diffusion_time;
+    } else if (const auto* lumped = dynamic_cast<const UndrainedFluid*>(world.coupling())) {
+        c.diffusion_time = lumped->layer(world.grains(), world.top_wall()).diffusion_time;
     } else {
         const PoreFluid probe(scene, world.grains(), world.top_wall(), world.box_length());
         c.diffusion_time = observe_fluid(probe).diffusion_time;
@@ -28,17 +32,27 @@ FluidModelChoice assess_fluid_model(const World& world) {
                       (M_PI * M_PI * sigma_eff * kAssumedLambda);
     c.ratio = c.diffusion_time / c.momentum_time;
     const bool drained_fits = c.ratio < kDrainedRatioLimit;
-    c.poor = scene.fluid->drained() && !drained_fits;
+    const bool undrained_fits = c.ratio > kUndrainedRatioLimit;
+    const bool undrained = scene.fluid->model == "undrained";
+    c.poor = (scene.fluid->drained() && !drained_fits) || (undrained && !undrained_fits);
     const char* verdict;
-    if (c.poor)
+    if (c.poor && undrained)
+        verdict = "the undrained model is a poor choice here: the pressure diffuses within the "
+                  "grains' motion, so its field is not uniform, and only \"coupled\" shows it";
+    else if (c.poor)
         verdict = "the drained model is a poor choice here: the pore pressure lags the grains "
                   "(dilatancy hardening, delayed failure) and only \"coupled\" shows it";
-    else if (!drained_fits)
-        verdict = "the pressure lags the grains here: \"coupled\" is the model";
+    else if (undrained)
+        verdict = "the undrained limit may apply (ratio above 10; its error is not yet measured)";
     else if (scene.fluid->drained())
         verdict = "the drained limit applies (ratio below 1e-3)";
-    else
+    else if (drained_fits)
         verdict = "\"drained\" would give the same at a dry step's cost (ratio below 1e-3)";
+    else if (undrained_fits)
+        verdict = "the pressure lags the grains here; \"undrained\" (one pressure for the layer, a dry "
+                  "step's cost) may do above a ratio of 10, \"coupled\" resolves the field";
+    else
+        verdict = "the pressure lags the grains here: \"coupled\" is the model";
     char text[480];
     std::snprintf(text, sizeof text,
                   "fluid.model %s: t_diff = %.3g t0 against zeta_v ~ %.3g t0 (lambda %.0f t0 assumed), "

@@ -2,8 +2,10 @@
 // Which fluid model suits a layer: the ratio of its diffusion time to its
 // momentum time. Far below one the pore pressure keeps up with the grains and
 // the drained model (no grid, a dry step's cost) gives what the coupled one
-// does; near or above one the pressure lags the grains — dilatancy hardening,
-// the failure delay of docs/results.md — and only the coupled model shows it.
+// does; near one the pressure lags the grains — dilatancy hardening, the
+// failure delay of docs/results.md — and only the coupled model shows it; far
+// above one the fluid barely moves while the grains slip, and the undrained
+// model's one pressure for the layer may do.
 #include <string>
 
 #include "core/world.h"
@@ -18,6 +20,11 @@ constexpr double kAssumedLambda = 45.0;  // [t0]
 // (k_c = 1e-6 d̄², setup B) the coupled failure delay is already 1.8 times the
 // one at 1e-4 (docs/results.md, "The delay against permeability").
 constexpr double kDrainedRatioLimit = 1e-3;
+// Below this t_diff/zeta_v the undrained model is a poor choice: its one
+// pressure for the layer stands for a field that must be nearly uniform
+// while the grains move, i.e. flow slow against slip. Set from the physics
+// (an order of magnitude above one), not yet from a measured error.
+constexpr double kUndrainedRatioLimit = 10.0;
 
 struct FluidModelChoice {
     std::string model;         // the model in force ("" for a dry scene)

@@ -37,7 +37,8 @@ class PoreFluid : public Coupling {
     void add_forces(Grains& grains, TopWall& wall, const std::function<void(int, int)>& grains_final = {});
     void push_at_once(Grains& grains, TopWall& wall, const Loads&, double) override { add_forces(grains, wall); }
     // Uniform pressure p on a grid rebuilt for the current layer (start of an experiment).
-    void reset(const Grains& grains, const TopWall& wall, double p);
+    void reset(const Grains& grains, const TopWall& wall, double p) override;
+    const FluidState* saved_state() const override { return &state_; }
 
     // Sealing the bottom too (no flow through either wall) isolates the layer:
     // undrained and conservation checks. Not a scene option.

@@ -6,7 +6,6 @@
 #include <stdexcept>
 
 #include "core/observe.h"
-#include "core/fluid/pore_fluid.h"
 #include "core/rng.h"
 
 namespace gouge {
@@ -142,7 +141,7 @@ void start_experiment(World& world) {
     world.set_loads({s.load.sigma_n, s.load.tau, s.load.p_inj});
     // A wet experiment starts from the scene's uniform pressure on a grid fitted to
     // the prepared layer (a cached packing may come from another scene).
-    if (PoreFluid* fluid = world.mutable_pore_fluid()) fluid->reset(world.grains(), world.top_wall(), s.fluid->p_initial);
+    if (s.fluid) world.reset_fluid(s.fluid->p_initial);
     world.set_reference();
     world.set_clock(0, 0.0);
 }
