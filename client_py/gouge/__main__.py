@@ -119,6 +119,23 @@ def cmd_accuracy(args):
     print(accuracy.format_table(table))
 
 
+@command("model-study", "the fluid models (coupled, undrained, drained) against each other over "
+                        "t_diff/zeta_v, from a finished steady-shear sweep over fluid.k_c x fluid.model",
+         [arg("sweep", help="the sweep folder (e.g. of experiments/fluid-models-over-ratio.json)"),
+          arg("--out", required=True, help="folder for model_cases.csv, model_summary.csv, "
+                                           "models_vs_ratio.png")], server=False)
+def cmd_model_study(args):
+    from pathlib import Path
+
+    from gouge import model_study
+
+    try:
+        print(model_study.run(Path(args.sweep), Path(args.out)))
+    except ValueError as e:
+        print(f"gouge model-study: {e}", file=sys.stderr)
+        return 2
+
+
 @command("delay-study", "the wet failure delay against diffusion time / momentum time, from finished "
                         "loop sweeps (tables, events and a figure)",
          [arg("wet", nargs="+", help="wet setup-B sweep folders (any k_c; grouped by k_c)"),

@@ -280,6 +280,11 @@ def run_steady_shear(client: Any, settings: dict, log: Callable[[str], None]) ->
     if s.p_inj_over_sigma_n is not None:
         client.set_load(p_inj=s.p_inj_over_sigma_n * sigma_n)
     rows, scalars = [], {}
+    info = client.info()
+    if info.wet:
+        # What Info says of the fluid model for this layer, before the shear:
+        # the x-axis on which the models' errors are read.
+        scalars["diffusion_over_momentum"] = finite_or_none(info.diffusion_over_momentum)
     for f in s.tau_over_sigma_n:
         p_inj = float(client.query().p_inj)
         client.set_load(tau=f * (sigma_n - p_inj))
