@@ -139,7 +139,7 @@ TEST(FluidUndrainedModel, RefusesTheStateOfAnotherModel) {
 }
 
 // Info's verdict: at the default permeability the pressure diffuses within
-// the grains' motion (ratio well below 10) and undrained is flagged; at a
+// the grains' motion (ratio well below 100) and undrained is flagged; at a
 // permeability 1e6 times lower it is not.
 TEST(FluidUndrainedModel, ModelChoiceFlagsItWhereDiffusionIsFast) {
     World at_default(scene(R"({"model": "undrained"})"), prepared());

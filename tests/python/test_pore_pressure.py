@@ -111,7 +111,7 @@ def test_info_says_which_fluid_model_applies(wet_scene_file, cache_dir):
 
 def test_undrained_model_through_the_service(wet_scene_file, cache_dir):
     # Info flags "undrained" where diffusion is fast (the test layer's ratio
-    # is far below 10) and not where k_c is 1e6 times lower; a P_inj step
+    # is far below 100) and not where k_c is 1e6 times lower; a P_inj step
     # then reaches the layer's one pressure on its t_diff, between 0 and P_inj.
     import json
     from gouge import Server
@@ -120,7 +120,7 @@ def test_undrained_model_through_the_service(wet_scene_file, cache_dir):
         with Server(scene=dict(base, fluid=fluid), cache=cache_dir) as s, s.client() as c:
             info = c.info()
             assert info.fluid_model == "undrained" and info.fluid_model_poor == poor, info.fluid_model_note
-            assert (info.diffusion_over_momentum < 10) == poor
+            assert (info.diffusion_over_momentum < 100) == poor  # model_choice.h's limit
     with Server(scene=dict(base, fluid={"model": "undrained", "k_c": 1e-6}), cache=cache_dir) as s, \
             s.client() as c:
         sigma_n = c.query().sigma_n

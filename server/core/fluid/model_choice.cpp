@@ -43,14 +43,15 @@ FluidModelChoice assess_fluid_model(const World& world) {
         verdict = "the drained model is a poor choice here: the pore pressure lags the grains "
                   "(dilatancy hardening, delayed failure) and only \"coupled\" shows it";
     else if (undrained)
-        verdict = "the undrained limit may apply (ratio above 10; its error is not yet measured)";
+        verdict = "the undrained limit applies (ratio above 100: dilation within the error of the "
+                  "coupled model's there, docs/fluid.md)";
     else if (scene.fluid->drained())
         verdict = "the drained limit applies (ratio below 1e-3)";
     else if (drained_fits)
         verdict = "\"drained\" would give the same at a dry step's cost (ratio below 1e-3)";
     else if (undrained_fits)
         verdict = "the pressure lags the grains here; \"undrained\" (one pressure for the layer, a dry "
-                  "step's cost) may do above a ratio of 10, \"coupled\" resolves the field";
+                  "step's cost) gives the coupled dilation above a ratio of 100";
     else
         verdict = "the pressure lags the grains here: \"coupled\" is the model";
     char text[480];

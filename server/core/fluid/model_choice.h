@@ -22,9 +22,11 @@ constexpr double kAssumedLambda = 45.0;  // [t0]
 constexpr double kDrainedRatioLimit = 1e-3;
 // Below this t_diff/zeta_v the undrained model is a poor choice: its one
 // pressure for the layer stands for a field that must be nearly uniform
-// while the grains move, i.e. flow slow against slip. Set from the physics
-// (an order of magnitude above one), not yet from a measured error.
-constexpr double kUndrainedRatioLimit = 10.0;
+// while the grains move. Measured (docs/fluid.md, 4 packings, a shear step
+// on default-wet): at a ratio of 9.6 the undrained layer dilates 35 % less
+// than the coupled one and arrests where it creeps; at 96 its dilation and
+// porosity agree within their errors.
+constexpr double kUndrainedRatioLimit = 100.0;
 
 struct FluidModelChoice {
     std::string model;         // the model in force ("" for a dry scene)
