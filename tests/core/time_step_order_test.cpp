@@ -70,7 +70,7 @@ TEST(TimeStepOrder, PositionsConvergeAtTheMeasuredOrder) {
         std::printf("[ measured ] c_dt %.4g -> %.4g: rms gap %.3e d̄; next halving %.3e d̄; order %.2f\n",
                     c_dt[k], c_dt[k + 1], gap[k], gap[k + 1], order);
     }
-    std::printf("[ measured ] simulated %.3g t0 (%ld steps at c_dt 0.2)\n", worlds[0].time(), base_steps);
+    std::printf("[ measured ] window %.3g t0 (%ld steps at c_dt 0.2)\n", worlds[0].time() - state.time, base_steps);
     // Every halving must shrink the difference (a scheme that converges); by
     // at least 2^0.7, which a first-order scheme meets with room for the
     // scatter of a max over grains. The order itself is reported above and in
