@@ -57,9 +57,9 @@ Observables observe(const World& world, ContactCount contacts) {
         // P = P_inj throughout: the excess pressure at the top face and on
         // average is P_inj; no flux is modelled and diffusion is instant.
         o.mean_pressure = o.top_pressure = loads.p_inj;
-    } else if (const auto* lumped = dynamic_cast<const UndrainedFluid*>(world.coupling())) {
+    } else if (const auto* lumped = world.undrained_fluid()) {
         // One pressure for the whole layer, top face included.
-        const LumpedLayer layer = lumped->layer(g, wall);
+        const LumpedLayer layer = lumped->layer(wall);
         o.mean_pressure = o.top_pressure = lumped->pressure();
         o.bottom_flux = lumped->bottom_flux();
         o.diffusivity = layer.diffusivity;
@@ -205,7 +205,7 @@ DepthProfiles depth_profiles(const World& world, int bins) {
             p.pressure[b] = f.pressure.size() > 1 ? (1 - s) * f.pressure[r] + s * f.pressure[r + 1]
                                                   : (f.pressure.empty() ? 0.0 : f.pressure[0]);
         }
-    } else if (const auto* lumped = dynamic_cast<const UndrainedFluid*>(world.coupling())) {
+    } else if (const auto* lumped = world.undrained_fluid()) {
         p.pressure.assign(bins, lumped->pressure());
     }
     return p;

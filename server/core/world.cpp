@@ -23,8 +23,8 @@ namespace {
 std::unique_ptr<Coupling> make_coupling(const Scene& scene, const Grains& grains, const TopWall& wall,
                                         double box_length, const FluidState& restored) {
     if (!scene.fluid) return nullptr;
-    if (scene.fluid->model == "drained") return std::make_unique<DrainedFluid>();
-    if (scene.fluid->model == "undrained")
+    if (scene.fluid->drained()) return std::make_unique<DrainedFluid>();
+    if (scene.fluid->undrained())
         return std::make_unique<UndrainedFluid>(scene, grains, wall, box_length, restored);
     return std::make_unique<PoreFluid>(scene, grains, wall, box_length, restored);
 }
@@ -87,12 +87,15 @@ void World::set_threads(int threads) {
 
 WorldState World::export_state() const {
     WorldState state{grains_, wall_, list_, loads_, step_, time_, reference_x_, reference_z_, {}};
-    if (const FluidState* fluid = coupling_ ? coupling_->saved_state() : nullptr) state.fluid = *fluid;
+    if (const FluidState* fluid = fluid_state()) state.fluid = *fluid;
     return state;
 }
 
 const PoreFluid* World::pore_fluid() const { return dynamic_cast<const PoreFluid*>(coupling_.get()); }
 PoreFluid* World::mutable_pore_fluid() { return dynamic_cast<PoreFluid*>(coupling_.get()); }
+const UndrainedFluid* World::undrained_fluid() const {
+    return dynamic_cast<const UndrainedFluid*>(coupling_.get());
+}
 
 GrainPartition World::grain_partition() const {
     const ContactScratch* scratch = contact_scratch_.get();
@@ -324,7 +327,7 @@ std::uint64_t World::state_hash() const {
     mix(wall_state, sizeof wall_state);
     mix(&step_, sizeof step_);
     mix(&time_, sizeof time_);
-    if (const FluidState* fluid = coupling_ ? coupling_->saved_state() : nullptr) {
+    if (const FluidState* fluid = fluid_state()) {
         fluid->for_each_field(mix_column);
         const int shape[] = {fluid->nx, fluid->nz};
         mix(shape, sizeof shape);

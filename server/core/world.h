@@ -21,6 +21,7 @@
 namespace gouge {
 
 class PoreFluid;
+class UndrainedFluid;
 
 // Extra physics coupled into the step (the pore fluid). A dry world has none.
 // How the step splits the interior grains among its threads: thread `part`
@@ -96,6 +97,8 @@ public:
     // The pore fluid of a wet scene; nullptr for a dry one.
     const PoreFluid* pore_fluid() const;
     PoreFluid* mutable_pore_fluid();
+    // The undrained model of a wet scene that runs it; nullptr otherwise.
+    const UndrainedFluid* undrained_fluid() const;
     // The fluid model in force (pore_fluid() or another); nullptr for a dry world.
     const Coupling* coupling() const { return coupling_.get(); }
     // The fluid at a uniform pressure p on the layer as it is now.
@@ -141,6 +144,8 @@ private:
     GrainPartition grain_partition() const;
     std::string describe_motion_beyond_skin() const;
     void place_top_wall_grains();
+    // The fluid model's own state (Coupling::saved_state), nullptr if none.
+    const FluidState* fluid_state() const { return coupling_ ? coupling_->saved_state() : nullptr; }
     void sum_top_wall_forces();
 
     Scene scene_;

@@ -31,7 +31,7 @@ const WorldState& prepared() {
     return start;
 }
 
-const UndrainedFluid& lumped(const World& w) { return dynamic_cast<const UndrainedFluid&>(*w.coupling()); }
+const UndrainedFluid& lumped(const World& w) { return *w.undrained_fluid(); }
 
 // A step of P_inj on a layer whose wall is held (h fixed, so t_diff fixed):
 // backward Euler gives P_n = P_inj·(1 − (1 + dt/t_diff)^−n) exactly, which
@@ -45,7 +45,7 @@ TEST(FluidUndrainedModel, PressureStepRelaxesOnTheLayersDiffusionTime) {
     w.hold_top_wall(true);
     const double p_inj = 2e-4;
     w.set_loads({kSigma, 0.0, p_inj});
-    const double t_diff = lumped(w).layer(w.grains(), w.top_wall()).diffusion_time;
+    const double t_diff = lumped(w).layer(w.top_wall()).diffusion_time;
     const double a = w.dt() / t_diff;
     ASSERT_LT(a, 0.05) << "the step must resolve t_diff for the comparison";
     double worst_scheme = 0, worst_mode = 0;

@@ -26,6 +26,7 @@ struct FluidSpec {
     // to the reservoir over t_diff; no grid either (undrained_fluid.h).
     std::string model = "coupled";
     bool drained() const { return model == "drained"; }
+    bool undrained() const { return model == "undrained"; }
     // Matrix-free implicit solves stop when their error bound is this fraction
     // of the step's pressure increment (docs/fluid.md, "Tolerance").
     double tolerance = 1e-5;

@@ -19,8 +19,8 @@ FluidModelChoice assess_fluid_model(const World& world) {
     // estimate only.
     if (const PoreFluid* fluid = world.pore_fluid()) {
         c.diffusion_time = observe_fluid(*fluid).diffusion_time;
-    } else if (const auto* lumped = dynamic_cast<const UndrainedFluid*>(world.coupling())) {
-        c.diffusion_time = lumped->layer(world.grains(), world.top_wall()).diffusion_time;
+    } else if (const auto* lumped = world.undrained_fluid()) {
+        c.diffusion_time = lumped->layer(world.top_wall()).diffusion_time;
     } else {
         const PoreFluid probe(scene, world.grains(), world.top_wall(), world.box_length());
         c.diffusion_time = observe_fluid(probe).diffusion_time;
@@ -33,7 +33,7 @@ FluidModelChoice assess_fluid_model(const World& world) {
     c.ratio = c.diffusion_time / c.momentum_time;
     const bool drained_fits = c.ratio < kDrainedRatioLimit;
     const bool undrained_fits = c.ratio > kUndrainedRatioLimit;
-    const bool undrained = scene.fluid->model == "undrained";
+    const bool undrained = scene.fluid->undrained();
     c.poor = (scene.fluid->drained() && !drained_fits) || (undrained && !undrained_fits);
     const char* verdict;
     if (c.poor && undrained)

@@ -13,21 +13,22 @@ namespace {
 // The coupled model's floor on the grid height, kept so both see the same h.
 constexpr double kMinHeight = 0.5;  // [d̄]
 
-void solid_of(const Grains& g, double& volume, double& area) {
-    volume = area = 0.0;
+}  // namespace
+
+void UndrainedFluid::measure_solid(const Grains& g) {
+    bottom_face_ = bottom_face_z(g);
+    solid_volume_ = solid_area_ = 0.0;
     for (int i = 0; i < g.n_interior; ++i) {
         const double r = g.radius[i];
-        volume += (4.0 / 3.0) * M_PI * r * r * r;
-        area += M_PI * r * r;
+        solid_volume_ += (4.0 / 3.0) * M_PI * r * r * r;
+        solid_area_ += M_PI * r * r;
     }
 }
-}  // namespace
 
 UndrainedFluid::UndrainedFluid(const Scene& scene, const Grains& grains, const TopWall& wall, double box_length,
                                const FluidState& restored)
     : spec_(*scene.fluid), law_(find_permeability_law(spec_.permeability)), box_length_(box_length) {
     if (!law_) throw std::invalid_argument("unknown permeability law '" + spec_.permeability + "'");
-    solid_of(grains, solid_volume_, solid_area_);
     if (restored.empty()) {
         reset(grains, wall, spec_.p_initial);
         return;
@@ -38,12 +39,13 @@ UndrainedFluid::UndrainedFluid(const Scene& scene, const Grains& grains, const T
                                     " pressure nodes on a " + std::to_string(restored.nx) + "x" +
                                     std::to_string(restored.nz) +
                                     " grid; the undrained model keeps one (1x1): the state is of another model");
+    measure_solid(grains);
     state_ = restored;
 }
 
-LumpedLayer UndrainedFluid::layer(const Grains& grains, const TopWall& wall) const {
+LumpedLayer UndrainedFluid::layer(const TopWall& wall) const {
     LumpedLayer l;
-    l.height = std::max(kMinHeight, top_face_z(wall) - bottom_face_z(grains));
+    l.height = std::max(kMinHeight, top_face_z(wall) - bottom_face_);
     const double volume = box_length_ * l.height;  // × d̄ of depth
     l.porosity = std::clamp(1.0 - solid_volume_ / volume, kPhiMin, kPhiMax);
     l.porosity_2d = std::clamp(1.0 - solid_area_ / volume, kPhi2Min, kPhi2Max);
@@ -54,8 +56,8 @@ LumpedLayer UndrainedFluid::layer(const Grains& grains, const TopWall& wall) con
 }
 
 void UndrainedFluid::reset(const Grains& grains, const TopWall& wall, double p) {
-    solid_of(grains, solid_volume_, solid_area_);
-    const LumpedLayer l = layer(grains, wall);
+    measure_solid(grains);
+    const LumpedLayer l = layer(wall);
     state_ = FluidState{};
     state_.pressure = {p};
     state_.porosity = {l.porosity};
@@ -68,9 +70,9 @@ void UndrainedFluid::reset(const Grains& grains, const TopWall& wall, double p) 
 // Backward Euler over the step:
 //   (P' − P)/dt = −(P' − P_inj)/t_diff − (1/(βφ)) (h' − h)/(dt·h̄),
 // t_diff and φ at the new height, h̄ the mean of the two heights.
-void UndrainedFluid::apply(Grains& grains, TopWall& wall, const Loads& loads, double, double dt, long,
+void UndrainedFluid::apply(Grains&, TopWall& wall, const Loads& loads, double, double dt, long,
                            const std::function<void(int, int)>&) {
-    const LumpedLayer now = layer(grains, wall);
+    const LumpedLayer now = layer(wall);
     const double h_mean = 0.5 * (now.height + state_.height);
     const double strain = (now.height - state_.height) / h_mean;
     const double leak = dt / now.diffusion_time;

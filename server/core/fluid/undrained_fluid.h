@@ -56,14 +56,19 @@ public:
     // Darcy inflow through the bottom face in the last step, βφh̄(P_inj − P')/t_diff [d̄/t0]:
     // with it, βφh̄·(P' − P) + (h' − h) = flux·dt holds step by step (the fluid's volume balance).
     double bottom_flux() const { return bottom_flux_; }
-    LumpedLayer layer(const Grains& grains, const TopWall& wall) const;
+    // The layer with its top wall where `wall` is now.
+    LumpedLayer layer(const TopWall& wall) const;
 
 private:
+    void measure_solid(const Grains& grains);
     void push_on_wall(TopWall& wall) const { wall.fluid_fz = pressure() * box_length_; }
 
     FluidSpec spec_;
     const PermeabilityLaw* law_;
     double box_length_;
+    // Of the layer as it was at the last reset or restore: the bottom wall
+    // and the grains' sizes do not change during a run, so neither do these.
+    double bottom_face_ = 0;   // z of the bottom wall's face [d̄]
     double solid_volume_ = 0;  // Σ π d³/6 of the interior grains [d̄³]
     double solid_area_ = 0;    // Σ π d²/4 [d̄²]
     // One node: pressure, porosities and the height they were taken at.
