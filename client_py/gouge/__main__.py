@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from gouge.cli import keygen, live, shut_in  # noqa: F401  (registers their commands)
 from gouge.dashboard import cli as dashboard_cli  # noqa: F401
@@ -106,17 +107,22 @@ def cmd_sweep(args):
           arg("--seeds", type=int, default=8, help="seeds per setting (at least 8 for the published frontier)"),
           arg("--members", nargs="+", help="battery members to run (default all)"),
           arg("--knobs", nargs="+", help="knobs to vary (dotted scene keys; default all)"),
+          arg("--speeds", help="speed-ups measured by bench/knob_speeds.py, in place of the cases' timings"),
+          arg("--figures", help="folder for the figures (default OUT/figures)"),
+          arg("--markdown", help="also write the tables as Markdown to this file"),
           arg("--no-progress", action="store_true")], server=False)
 def cmd_accuracy(args):
     from gouge import accuracy
 
     try:
         table = accuracy.run(args.out, seeds=args.seeds, members=args.members, knobs=args.knobs,
-                             progress=not args.no_progress)
-    except ValueError as e:
+                             progress=not args.no_progress, speeds=args.speeds, figures=args.figures)
+    except (ValueError, OSError) as e:
         print(f"gouge accuracy: {e}", file=sys.stderr)
         return 2
     print(accuracy.format_table(table))
+    if args.markdown:
+        Path(args.markdown).write_text(accuracy.format_markdown(table))
 
 
 @command("model-study", "the fluid models (coupled, undrained, drained) against each other over "

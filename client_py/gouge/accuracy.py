@@ -45,16 +45,26 @@ class Member:
     wet: bool = False
     # The knobs this member is run at (None: every knob that applies).
     knobs: Optional[Sequence[str]] = None
+    # Which state of bench/knob_speeds.py prices its settings (``--speeds``).
+    cost_state: str = "dry-sliding"
 
 
 @dataclasses.dataclass(frozen=True)
 class Knob:
     """A speed knob: a dotted scene key, its reference value and the values
-    tried (the reference among them); ``wet``: only for wet members."""
+    tried (the reference among them); ``wet``: only for wet members.
+    ``sets``: for a knob that is a combination (a preset), the scene keys and
+    values each of its values stands for, so that its cases move those keys
+    together and are told apart from the single knobs' cases."""
     key: str
     reference: Any
     values: Sequence[Any]
     wet: bool = False
+    sets: Optional[Dict[Any, Dict[str, Any]]] = None
+
+    def keys_of(self, value: Any) -> Dict[str, Any]:
+        """The scene keys a value of this knob sets."""
+        return dict(self.sets[value]) if self.sets else {self.key: value}
 
 
 def _steady(f: float) -> Dict[str, float]:
@@ -80,19 +90,22 @@ BATTERY = [
     # curve's half rise and its late-time constant.
     Member("pressure-step", "default-wet", {"name": "pressure_step", "settings": {}},
            {"half_rise_t0": 0.05, "time_constant_t0": 0.05}, relative=["half_rise_t0", "time_constant_t0"],
-           wet=True),
+           wet=True, cost_state="wet-rest"),
     Member("steady-wet", "default-wet", {"name": "steady_shear", "settings": STEADY},
            {k: v for f in STEADY["tau_over_sigma_n"] for k, v in _steady(f).items()},
-           relative=[f"velocity_d_per_t0_at_{f:g}" for f in STEADY["tau_over_sigma_n"]], wet=True),
+           relative=[f"velocity_d_per_t0_at_{f:g}" for f in STEADY["tau_over_sigma_n"]], wet=True,
+           cost_state="wet-sliding"),
     Member("loop-wet", "default-wet", {"name": "loop", "settings": dict(LOOP, setup="B")},
            {"mu_static": 0.02, "mu_kinetic": 0.01, "delta_mu": 0.02, "branch3_lambda_t0": 0.10,
-            "failure_delay_t0": 0.25}, relative=["branch3_lambda_t0", "failure_delay_t0"], wet=True),
-    # The time knobs only: the grid spacing and the drained model are priced
-    # by the members above, and each setting here costs 8 loops of 5e4 t0.
+            "failure_delay_t0": 0.25}, relative=["branch3_lambda_t0", "failure_delay_t0"], wet=True,
+           cost_state="wet-sliding"),
+    # The time knobs and the presets only: the grid spacing and the drained
+    # model are priced by the members above, and each setting here costs 8
+    # loops of 5e4 t0.
     Member("delay-low-k", {"name": "default-wet-k1e-7", "grains": {"interior": 600}, "fluid": {"k_c": 1e-7}},
            {"name": "loop", "settings": LOW_K_LOOP},
            {"failure_delay_t0": 0.25, "mu_static": 0.02}, relative=["failure_delay_t0"], wet=True,
-           knobs=["integration.c_dt", "fluid.n_f"]),
+           knobs=["integration.c_dt", "fluid.n_f", "accuracy"], cost_state="wet-sliding"),
 ]
 
 # The neighbour skin is not among them: it changes only when the list is
@@ -107,7 +120,21 @@ KNOBS = [
     # Not a resolution but a model: the drained and undrained limits at a dry
     # step's cost (docs/fluid.md), priced against the coupled field like any knob.
     Knob("fluid.model", "coupled", ["coupled", "drained", "undrained"], wet=True),
+    # The presets as a whole: the time knobs moved together, which the single
+    # knobs do not price (their errors need not add). The values are those of
+    # server/core/scene/accuracy_preset.cpp (test_accuracy checks they agree).
+    # Wet members only: on a dry layer a preset is its c_dt case.
+    Knob("accuracy", "reference", ["reference", "balanced", "fast"], wet=True,
+         sets={"reference": {}, "balanced": {"integration.c_dt": 0.1, "fluid.n_f": 2},
+               "fast": {"integration.c_dt": 0.2, "fluid.n_f": 4}}),
 ]
+
+
+def setting_label(key: str, value: Any) -> str:
+    """"reference", or "knob=value" as the speeds file names a setting."""
+    if key == "reference":
+        return key
+    return f"{key}={value:g}" if isinstance(value, (int, float)) else f"{key}={value}"
 
 
 def member_knobs(member: Member, knobs: Sequence[Knob]) -> List[Knob]:
@@ -124,28 +151,38 @@ def member_spec(member: Member, knobs: Sequence[Knob], seeds: int, root: Path) -
         scene = str((root / scene).resolve())
     cases = []
     active = member_knobs(member, knobs)
-    reference = {k.key: k.reference for k in active}
+    reference = {}
+    for k in active:
+        if not k.sets:
+            reference[k.key] = k.reference
     cases.append(dict(reference))
     for k in active:
         for v in k.values:
             if v != k.reference:
-                cases.append(dict(reference, **{k.key: v}))
+                cases.append(dict(reference, **k.keys_of(v)))
     zipped = {key: [c[key] for c in cases] for key in reference}
     return {"name": f"accuracy-{member.name}", "scene": scene, "axes": {"zip": zipped} if zipped else None,
             "seeds": seeds, "protocol": copy.deepcopy(member.protocol), "checkpoint_every_s": 60}
 
 
 def _knob_of(axes: dict, knobs: Sequence[Knob]) -> tuple[str, Any]:
-    """Which knob a case moves away from the reference ("reference" if none)."""
+    """Which knob a case moves away from the reference ("reference" if none):
+    a preset when every key it sets has its value, else the single knob."""
     for k in knobs:
-        if k.key in axes and axes[k.key] != k.reference:
+        for v in (k.values if k.sets else []):
+            if v != k.reference and all(axes.get(key) == val for key, val in k.keys_of(v).items()):
+                return k.key, v
+    for k in knobs:
+        if not k.sets and k.key in axes and axes[k.key] != k.reference:
             return k.key, axes[k.key]
     return "reference", None
 
 
-def analyse_member(member: Member, knobs: Sequence[Knob], out: Path) -> List[dict]:
+def analyse_member(member: Member, knobs: Sequence[Knob], out: Path, speeds: Optional[dict] = None) -> List[dict]:
     """Rows of (knob, value, observable): mean ± se, error against the
-    reference ± se, tolerance, whether the error is within it, cost."""
+    reference ± se, tolerance, whether the error is within it, cost. The
+    speed-up is the cases' own unless ``speeds`` (bench/knob_speeds.py's
+    file) prices the setting in the member's cost state."""
     from gouge.sweep.tables import _number, case_rows
 
     rows = [r for r in case_rows(out) if r["state"] == "done"]
@@ -157,6 +194,10 @@ def analyse_member(member: Member, knobs: Sequence[Knob], out: Path) -> List[dic
     table = []
     for (key, value), members in sorted(groups.items(), key=lambda kv: (kv[0][0], str(kv[0][1]))):
         speed = _median(members, "simulated_t0_per_wall_s")
+        speedup, source = speed / ref_speed if ref_speed else math.nan, "cases"
+        priced = (speeds or {}).get("states", {}).get(member.cost_state, {}).get(setting_label(key, value))
+        if priced:
+            speedup, source = priced["speedup"], f"bench {member.cost_state}"
         rate = _median(members, "grain_steps_per_s")
         wall = _median(members, "protocol_wall_time_s")
         for obs, tol in member.observables.items():
@@ -172,7 +213,7 @@ def analyse_member(member: Member, knobs: Sequence[Knob], out: Path) -> List[dic
                           "n": len(x), "mean": mx, "stderr": sx, "error": error, "error_stderr": se,
                           "relative": obs in member.relative, "tolerance": tol,
                           "within": bool(error + se <= tol) if math.isfinite(error) else None,
-                          "simulated_t0_per_wall_s": speed, "speedup": speed / ref_speed if ref_speed else math.nan,
+                          "simulated_t0_per_wall_s": speed, "speedup": speedup, "speedup_source": source,
                           "protocol_wall_time_s": wall, "grain_steps_per_s": rate})
     return table
 
@@ -206,35 +247,46 @@ def pareto_front(points: Sequence[tuple[float, float]]) -> List[int]:
 
 
 def write_figures(table: Sequence[dict], folder: Path) -> List[Path]:
-    """One figure per (member, observable): error against speed, every
-    setting labelled, the Pareto front drawn, the tolerance as a line."""
+    """One figure per member, a panel per observable: error against
+    speed-up, every setting labelled, the Pareto front drawn, the tolerance
+    as a line."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     folder.mkdir(parents=True, exist_ok=True)
     paths = []
-    for member, obs in dict.fromkeys((r["member"], r["observable"]) for r in table):
-        rows = [r for r in table if r["member"] == member and r["observable"] == obs and r["knob"] != "reference"]
-        if not rows:
+    for member in dict.fromkeys(r["member"] for r in table):
+        observables = list(dict.fromkeys(r["observable"] for r in table
+                                         if r["member"] == member and r["knob"] != "reference"))
+        if not observables:
             continue
-        fig, ax = plt.subplots(figsize=(5.2, 3.4))
-        for r in rows:
-            ax.errorbar(r["speedup"], r["error"], yerr=r["error_stderr"], fmt="o", capsize=3)
-            ax.annotate(f"{r['knob'].split('.')[-1]}={r['value']}", (r["speedup"], r["error"]),
-                        fontsize=6, xytext=(3, 3), textcoords="offset points")
-        points = [(r["speedup"], r["error"]) for r in rows]
-        front = pareto_front(points)
-        if len(front) > 1:
-            ax.plot([points[i][0] for i in front], [points[i][1] for i in front], "k--", lw=0.8, label="Pareto front")
-        ax.axhline(rows[0]["tolerance"], color="C3", lw=0.8, label="tolerance")
-        ax.set_xlabel("speed-up over the reference (simulated t0 per wall second)")
-        ax.set_ylabel(f"|error| of {obs}" + (" (relative)" if rows[0]["relative"] else ""))
-        ax.set_title(member, fontsize=9)
-        ax.legend(fontsize=7)
+        cols = min(3, len(observables))
+        nrows = math.ceil(len(observables) / cols)
+        fig, axes = plt.subplots(nrows, cols, figsize=(4.3 * cols, 3.3 * nrows), squeeze=False)
+        for ax, obs in zip(axes.flat, observables):
+            rows = [r for r in table if r["member"] == member and r["observable"] == obs and r["knob"] != "reference"]
+            for r in rows:
+                ax.errorbar(r["speedup"], r["error"], yerr=r["error_stderr"], fmt="o", capsize=3)
+                ax.annotate(f"{r['knob'].split('.')[-1]}={r['value']}", (r["speedup"], r["error"]),
+                            fontsize=6, xytext=(3, 3), textcoords="offset points")
+            points = [(r["speedup"], r["error"]) for r in rows]
+            front = pareto_front(points)
+            if len(front) > 1:
+                ax.plot([points[i][0] for i in front], [points[i][1] for i in front], "k--", lw=0.8,
+                        label="Pareto front")
+            ax.axhline(rows[0]["tolerance"], color="C3", lw=0.8, label="tolerance")
+            source = "quiet bench" if rows[0].get("speedup_source", "cases").startswith("bench") else "case timings"
+            ax.set_xlabel(f"speed-up over the reference ({source})", fontsize=7)
+            ax.set_ylabel(f"|error| of {obs}" + (" (relative)" if rows[0]["relative"] else ""), fontsize=7)
+            ax.tick_params(labelsize=7)
+            ax.legend(fontsize=6)
+        for ax in list(axes.flat)[len(observables):]:
+            ax.axis("off")
+        fig.suptitle(f"{member}: error ± se against the reference setting", fontsize=9)
         fig.tight_layout()
-        path = folder / f"{member}_{obs}.png"
-        fig.savefig(path, dpi=110)
+        path = folder / f"{member}.png"
+        fig.savefig(path, dpi=100)
         plt.close(fig)
         paths.append(path)
     return paths
@@ -243,9 +295,12 @@ def write_figures(table: Sequence[dict], folder: Path) -> List[Path]:
 def run(out: Path, seeds: int = 8, members: Optional[Sequence[str]] = None,
         knobs: Optional[Sequence[str]] = None, cluster=None, root: Optional[Path] = None,
         battery: Sequence[Member] = BATTERY, knob_table: Sequence[Knob] = KNOBS,
-        printer: Callable[[str], None] = print, progress: bool = True) -> List[dict]:
+        printer: Callable[[str], None] = print, progress: bool = True,
+        speeds: Optional[Path] = None, figures: Optional[Path] = None) -> List[dict]:
     """Runs (or resumes) the battery into ``out`` and writes the tables and
-    figures; returns the rows."""
+    figures; returns the rows. ``speeds``: a bench/knob_speeds.py file whose
+    quiet-machine speed-ups replace the cases' own; ``figures``: where the
+    figures go (default DIR/figures)."""
     from gouge import sweep
 
     root = Path(root or Path(__file__).resolve().parents[2])
@@ -258,18 +313,19 @@ def run(out: Path, seeds: int = 8, members: Optional[Sequence[str]] = None,
     if unknown:
         raise ValueError(f"unknown knobs {sorted(unknown)}; allowed: {[k.key for k in knob_table]}")
     out = Path(out)
+    priced = json.loads(Path(speeds).read_text()) if speeds else None
     table: List[dict] = []
     for m in chosen:
         spec = member_spec(m, active, seeds, root)
         printer(f"battery member {m.name}")
         sweep.run(spec, out / m.name, cluster=cluster, progress=progress, figures=False, printer=printer)
-        table += analyse_member(m, member_knobs(m, active), out / m.name)
+        table += analyse_member(m, member_knobs(m, active), out / m.name, priced)
     (out / "accuracy.json").write_text(json.dumps(table, indent=2, default=str))
     with open(out / "accuracy.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(table[0]) if table else ["member"])
         w.writeheader()
         w.writerows(table)
-    write_figures(table, out / "figures")
+    write_figures(table, Path(figures) if figures else out / "figures")
     return table
 
 
@@ -285,3 +341,40 @@ def format_table(table: Sequence[dict]) -> str:
                      f"{r['mean']:>11.4g} ± {r['stderr']:<7.2g}{r['error']:>11.3g} ± {r['error_stderr']:<7.2g}"
                      f"{r['tolerance']:>6g} {ok:>3s} {r['speedup']:>8.2f}")
     return "\n".join(lines)
+
+
+def format_markdown(table: Sequence[dict]) -> str:
+    """The rows as one Markdown table per member, a setting per row and an
+    observable per column: |error| ± se (relative ones in %), ✓ where error
+    + se is within the tolerance, ✗ where error − se is beyond it (a
+    difference the ensemble resolves), nothing where it cannot tell; and the
+    speed-up with where it was measured."""
+    out = []
+    for member in dict.fromkeys(r["member"] for r in table):
+        rows = [r for r in table if r["member"] == member]
+        observables = list(dict.fromkeys(r["observable"] for r in rows))
+        settings = list(dict.fromkeys((r["knob"], r["value"]) for r in rows))
+        head = [f"{o} (tol {_amount(rows, o, 'tolerance')})" for o in observables]
+        out += [f"**{member}**", "", "| setting | " + " | ".join(head) + " | speed-up |",
+                "|---|" + "---|" * (len(observables) + 1)]
+        for key, value in settings:
+            cells = []
+            for o in observables:
+                r = next(x for x in rows if x["observable"] == o and (x["knob"], x["value"]) == (key, value))
+                if key == "reference":
+                    cells.append(f"{r['mean']:.4g} ± {r['stderr']:.2g}")
+                    continue
+                scale = 100.0 if r["relative"] else 1.0
+                mark = ("✓" if r["within"] else "✗" if r["error"] - r["error_stderr"] > r["tolerance"] else "")
+                unit = " %" if r["relative"] else ""
+                cells.append(f"{scale * r['error']:.2g} ± {scale * r['error_stderr']:.2g}{unit} {mark}".rstrip())
+            first = next(x for x in rows if (x["knob"], x["value"]) == (key, value))
+            label = "reference (mean ± se)" if key == "reference" else setting_label(key, value)
+            out.append(f"| {label} | " + " | ".join(cells) + f" | {first['speedup']:.2f} |")
+        out.append("")
+    return "\n".join(out)
+
+
+def _amount(rows: Sequence[dict], observable: str, key: str) -> str:
+    r = next(x for x in rows if x["observable"] == observable)
+    return f"{100 * r[key]:g} %" if r["relative"] else f"{r[key]:g}"

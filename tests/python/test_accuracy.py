@@ -49,8 +49,23 @@ def test_a_tiny_battery_compares_each_setting_with_the_reference(tmp_path, cache
     assert other["speedup"] == pytest.approx(np.median(speeds[0.2]) / np.median(speeds[0.15]), rel=1e-12)
     assert ref["speedup"] == pytest.approx(1.0)
     assert (tmp_path / "accuracy.csv").exists()
-    assert (tmp_path / "figures" / "steady_velocity_d_per_t0_at_0.45.png").exists()
+    assert (tmp_path / "figures" / "steady.png").exists()
     assert "integration.c_dt = 0.2" in accuracy.format_table(table)
+
+    # Speed-ups from a quiet bench (bench/knob_speeds.py) replace the cases'
+    # own where the file prices the setting in the member's cost state; the
+    # errors, read from the same finished cases (nothing reruns), stay.
+    priced = tmp_path / "speeds.json"
+    priced.write_text(json.dumps({"states": {"dry-sliding": {"integration.c_dt=0.2": {"speedup": 1.25}}}}))
+    again = accuracy.run(tmp_path, seeds=2, battery=[member], knob_table=[knob], cluster=sweep.Cluster(workers=2),
+                         printer=lambda line: None, progress=False, speeds=priced, figures=tmp_path / "elsewhere")
+    other2, = [r for r in again if r["knob"] == "integration.c_dt"]
+    ref2, = [r for r in again if r["knob"] == "reference"]
+    assert other2["speedup"] == 1.25 and other2["speedup_source"] == "bench dry-sliding"
+    assert ref2["speedup_source"] == "cases" and other2["error"] == other["error"]
+    assert (tmp_path / "elsewhere" / "steady.png").exists()
+    assert accuracy.setting_label("fluid.spacing", 3.0) == "fluid.spacing=3"
+    assert accuracy.setting_label("fluid.model", "drained") == "fluid.model=drained"
 
 
 def test_unknown_members_and_knobs_are_refused(tmp_path):
@@ -73,13 +88,36 @@ def test_every_member_of_the_battery_is_a_valid_sweep(tmp_path):
         cases = list(zip(*spec.zipped.values()))
         # The reference, then each knob's other values.
         assert len(cases) == 1 + sum(len(k.values) - 1 for k in knobs), member.name
+        presets = [dict(sorted(k.keys_of(v).items())) for k in knobs if k.sets for v in k.values if v != k.reference]
         for case in cases[1:]:
-            moved = [k for k, v, r in zip(spec.zipped, case, cases[0]) if v != r]
-            assert len(moved) == 1, (member.name, case)
+            moved = {k: v for k, v, r in zip(spec.zipped, case, cases[0]) if v != r}
+            assert len(moved) == 1 or dict(sorted(moved.items())) in presets, (member.name, case)
+            # Each case is told apart: a preset's case is the preset, not its c_dt.
+            knob, value = accuracy._knob_of(dict(zip(spec.zipped, case)), knobs)
+            assert knob != "reference" and (knob == "accuracy") == (len(moved) > 1), (member.name, case)
         total += 8 * len(cases)
         if not member.wet:
             assert all(not k.wet for k in knobs)
     delay, = [m for m in accuracy.BATTERY if m.name == "delay-low-k"]
-    assert [k.key for k in accuracy.member_knobs(delay, accuracy.KNOBS)] == ["integration.c_dt", "fluid.n_f"]
+    assert [k.key for k in accuracy.member_knobs(delay, accuracy.KNOBS)] == ["integration.c_dt", "fluid.n_f",
+                                                                             "accuracy"]
     assert "integration.skin" not in [k.key for k in accuracy.KNOBS]
-    assert total == 384
+    assert total == 448
+
+
+def test_the_preset_knob_sets_what_the_server_does():
+    # The battery's preset cases move c_dt and n_f to the values the server
+    # resolves "accuracy": NAME to (server/core/scene/accuracy_preset.cpp).
+    import subprocess
+    from pathlib import Path
+    from gouge.server import find_server_binary
+    scene_tool = Path(find_server_binary()).with_name("gouge-scene")
+    preset, = [k for k in accuracy.KNOBS if k.key == "accuracy"]
+    for name in preset.values:
+        scene = json.dumps({"accuracy": name, "fluid": {}})
+        resolved = json.loads(subprocess.run([str(scene_tool), "-"], input=scene, capture_output=True, text=True,
+                                             check=True).stdout)
+        reference = {k.key: k.reference for k in accuracy.KNOBS if not k.sets}
+        wanted = dict(reference, **preset.keys_of(name))
+        assert resolved["integration"]["c_dt"] == wanted["integration.c_dt"], name
+        assert resolved["fluid"]["n_f"] == wanted["fluid.n_f"], name

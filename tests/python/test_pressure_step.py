@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from gouge import Server
-from gouge.pressure_step import (PressureStepSettings, analyse, consolidation, pressure_step, series_fraction,
-                                 series_half_rise)
+from gouge.pressure_step import (PressureStepSettings, analyse, consolidation, consolidation_deviation,
+                                 pressure_step, ramped_series_fraction, series_fraction, series_half_rise)
 
 
 def test_the_series_solution_is_the_diffusion_curve():
@@ -18,6 +18,31 @@ def test_the_series_solution_is_the_diffusion_curve():
     assert series_fraction(np.array([0.0]), t_diff)[0] == pytest.approx(0.0, abs=0.01)
     half = series_half_rise(t_diff)
     assert series_fraction(np.array([half]), t_diff)[0] == pytest.approx(0.5, abs=1e-9)
+
+
+def test_the_ramped_series_is_the_step_response_averaged_over_the_ramp():
+    # Duhamel: a linear rise over T is (1/T)∫_0^min(t,T) f(t − s) ds. Checked
+    # against the trapezoidal rule on 20001 nodes (error ~ T²·max|f''|/(12·N²)
+    # over T, below 1e-7 here; f'' is bounded away from t = 0).
+    t_diff, ramp = 100.0, 250.0
+    for t in (40.0, 250.0, 400.0):
+        s = np.linspace(0.0, min(t, ramp), 20001)
+        quadrature = np.trapz(series_fraction(t - s, t_diff), s) / ramp
+        assert ramped_series_fraction(np.array([t]), t_diff, ramp)[0] == pytest.approx(quadrature, abs=2e-6)
+    # A vanishing ramp is the step; long after the ramp the boundary's value.
+    t = np.array([30.0, 120.0])
+    assert np.allclose(ramped_series_fraction(t, t_diff, 1e-6), series_fraction(t, t_diff), atol=1e-7)
+    assert ramped_series_fraction(np.array([ramp + 20 * t_diff]), t_diff, ramp)[0] == pytest.approx(1.0, abs=1e-9)
+    half = series_half_rise(t_diff, ramp)
+    assert ramped_series_fraction(np.array([half]), t_diff, ramp)[0] == pytest.approx(0.5, abs=1e-9)
+    # A curve that is the consolidation series has no deviation from it; the
+    # rigid series, against t_c = 1.5 t_diff, misses it by the gap between them.
+    tt = np.linspace(5.0, 800.0, 200)
+    curve = 2e-5 * ramped_series_fraction(tt, 150.0, ramp)
+    assert consolidation_deviation(tt, curve, 2e-5, 150.0, ramp) < 1e-12
+    gap = np.max(np.abs(ramped_series_fraction(tt, 100.0, ramp) - ramped_series_fraction(tt, 150.0, ramp)))
+    assert consolidation_deviation(tt, 2e-5 * ramped_series_fraction(tt, 100.0, ramp), 2e-5, 150.0, ramp) \
+        == pytest.approx(gap, rel=1e-12)
 
 
 def test_a_curve_that_is_the_series_has_no_error_and_a_slower_one_shows_it():
