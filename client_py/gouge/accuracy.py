@@ -367,12 +367,21 @@ def format_markdown(table: Sequence[dict]) -> str:
                 scale = 100.0 if r["relative"] else 1.0
                 mark = ("✓" if r["within"] else "✗" if r["error"] - r["error_stderr"] > r["tolerance"] else "")
                 unit = " %" if r["relative"] else ""
-                cells.append(f"{scale * r['error']:.2g} ± {scale * r['error_stderr']:.2g}{unit} {mark}".rstrip())
+                cells.append(f"{_two_figures(scale * r['error'])} ± {_two_figures(scale * r['error_stderr'])}"
+                             f"{unit} {mark}".rstrip())
             first = next(x for x in rows if (x["knob"], x["value"]) == (key, value))
             label = "reference (mean ± se)" if key == "reference" else setting_label(key, value)
             out.append(f"| {label} | " + " | ".join(cells) + f" | {first['speedup']:.2f} |")
         out.append("")
     return "\n".join(out)
+
+
+def _two_figures(x: float) -> str:
+    """Two significant figures without an exponent from 0.001 up (120, 4.1,
+    0.0046), as a table of errors reads best."""
+    if not math.isfinite(x) or x == 0 or abs(x) < 1e-3:
+        return f"{x:.2g}"
+    return f"{x:.{max(0, 1 - math.floor(math.log10(abs(x))))}f}"
 
 
 def _amount(rows: Sequence[dict], observable: str, key: str) -> str:
