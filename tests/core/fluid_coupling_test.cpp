@@ -117,9 +117,9 @@ TEST(FluidCoupling, ContactsCarryEffectiveStress) {
 // the sums' rounding error (the signed sums themselves nearly cancel whenever
 // the top wall's velocity crosses zero). The solver's global mass correction
 // makes this independent of its sweep tolerance.
-void check_sealed_layer_conserves_mass(int n_f, double k_c) {
+void check_sealed_layer_conserves_mass(int n_f, double k_c, const char* coupling = "central") {
     nlohmann::json j = small_scene(0.45);
-    j["fluid"] = {{"k_c", k_c}, {"n_f", n_f}};
+    j["fluid"] = {{"k_c", k_c}, {"n_f", n_f}, {"coupling", coupling}};
     World world = prepared(j);
     PoreFluid* fluid = world.mutable_pore_fluid();
     ASSERT_NE(fluid, nullptr);
@@ -150,6 +150,10 @@ TEST(FluidCoupling, SealedLayerConservesFluidMass) { check_sealed_layer_conserve
 // steps are past the Jacobi threshold, so every one is solved by conjugate
 // gradients (about 44 iterations each).
 TEST(FluidCoupling, SubcycledSealedLayerConservesFluidMass) { check_sealed_layer_conserves_mass(4, 3e-4); }
+
+// The compact coupling's divergence telescopes over its faces as the
+// central one does over node pairs: the same balance, to the same bound.
+TEST(FluidCoupling, CompactCouplingConservesFluidMass) { check_sealed_layer_conserves_mass(1, 5e-9, "compact"); }
 
 // Sub-cycling (n_f = 4): between two fluid steps each grain gets exactly the
 // pressure force of the last fluid step, found by its id however the grains
@@ -187,10 +191,14 @@ TEST(FluidCoupling, SubcycledForcesAreHeldByGrainId) {
     EXPECT_NE(forces_by_id(404), fresh);  // the next fluid step: new positions, new pressure
 }
 
-// Export, restore into a new world, and continue: bit-identical.
-TEST(FluidCoupling, RestoreIsExact) {
+// Export, restore into a new world, and continue: bit-identical, in either
+// form of the coupling (the compact one's face solids are not state: they
+// are taken again at the next fluid step before a force uses them).
+class FluidRestore : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(FluidRestore, IsExact) {
     nlohmann::json j = small_scene(0.4);
-    j["fluid"] = {{"k_c", 1e-8}, {"n_f", 3}};
+    j["fluid"] = {{"k_c", 1e-8}, {"n_f", 3}, {"coupling", GetParam()}};
     j["load"]["p_inj"] = 0.3e-3;
     const Scene scene = parse_scene(j.dump());
     World a = prepare_layer(scene);
@@ -202,6 +210,8 @@ TEST(FluidCoupling, RestoreIsExact) {
     EXPECT_EQ(a.state_hash(), b.state_hash());
     EXPECT_EQ(a.export_state().fluid.pressure, b.export_state().fluid.pressure);
 }
+
+INSTANTIATE_TEST_SUITE_P(BothForms, FluidRestore, ::testing::Values("central", "compact"));
 
 TEST(FluidCoupling, ExtremesStayFinite) {
     // P_inj approaching sigma_n, and k_c over six decades.

@@ -23,14 +23,16 @@
 namespace gouge {
 namespace {
 
-nlohmann::json wet_scene(double k_c) {
+nlohmann::json wet_scene(double k_c, const char* coupling = "central") {
     return {{"name", "fluid-energy-test"},
             {"grains", {{"interior", 300}, {"seed", 5}}},
-            {"fluid", {{"k_c", k_c}}}};
+            {"fluid", {{"k_c", k_c}, {"coupling", coupling}}}};
 }
 
-TEST(FluidEnergy, GrainForcesAreTheTransposeOfTheSolidDivergence) {
-    World world = prepare_layer(parse_scene(wet_scene(1e-6).dump()));
+class FluidEnergyCoupling : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(FluidEnergyCoupling, GrainForcesAreTheTransposeOfTheSolidDivergence) {
+    World world = prepare_layer(parse_scene(wet_scene(1e-6, GetParam()).dump()));
     PoreFluid* fluid = world.mutable_pore_fluid();
     ASSERT_NE(fluid, nullptr);
     Grains& g = world.mutable_grains();
@@ -74,6 +76,8 @@ TEST(FluidEnergy, GrainForcesAreTheTransposeOfTheSolidDivergence) {
                  1e-12);
     EXPECT_NEAR(grains_gain, fluid_loss, 1e-12 * scale);
 }
+
+INSTANTIATE_TEST_SUITE_P(BothForms, FluidEnergyCoupling, ::testing::Values("central", "compact"));
 
 TEST(FluidEnergy, ALayerAtRestStaysAtRestAtLowPermeability) {
     // k_c = 1e-9 d̄²: the diffusion time (1e5 t0) is ten times the momentum

@@ -52,6 +52,7 @@ FluidSpec read_fluid_spec(SceneReader& reader, const Units& units, bool si) {
     f.allow_opening = reader.flag("allow_opening", f.allow_opening);
     f.model = reader.text("model", f.model, {"coupled", "drained", "undrained"});
     f.tolerance = reader.number("tolerance", f.tolerance, 1e-12, 0.1);
+    f.coupling = reader.text("coupling", f.coupling, {"central", "compact"});
     return f;
 }
 
@@ -113,6 +114,7 @@ nlohmann::json fluid_spec_to_json(const FluidSpec& f) {
     // choice existed keeps its text (and what is hashed from it).
     if (f.model != "coupled") j["model"] = f.model;
     if (f.tolerance != 1e-5) j["tolerance"] = f.tolerance;
+    if (f.coupling != "central") j["coupling"] = f.coupling;
     return j;
 }
 

@@ -30,6 +30,12 @@ struct FluidSpec {
     // Matrix-free implicit solves stop when their error bound is this fraction
     // of the step's pressure increment (docs/fluid.md, "Tolerance").
     double tolerance = 1e-5;
+    // How grains and fluid exchange forces and volume: "central" (node
+    // velocities, central differences; the results documented so far) or
+    // "compact" (on the faces between nodes, no odd-even mode:
+    // compact_coupling.h, docs/fluid.md).
+    std::string coupling = "central";
+    bool compact() const { return coupling == "compact"; }
 };
 
 }  // namespace gouge

@@ -80,6 +80,12 @@ PoreFluid::PoreFluid(const Scene& scene, const Grains& grains, const TopWall& wa
         state_ = restored;
         grid_.height = restored.height;
         update_coefficients(wall);
+        if (spec_.compact()) {
+            // The faces' solids are not state: they are taken again at the next
+            // fluid step before any force uses them (compact_coupling.h).
+            locate_grains(grid_, grains, stencils_, pool_);
+            compact_deposit(grid_, grains, wall, stencils_, faces_deposit_, deposit_.q);
+        }
         build_cell_table();
     } else {
         reset(grains, wall, spec_.p_initial);
@@ -98,6 +104,7 @@ void PoreFluid::reset(const Grains& grains, const TopWall& wall, double p) {
                              spec_.spacing);
     locate_grains(grid_, grains, stencils_, pool_);
     deposit_grains(grid_, grains, wall, stencils_, deposit_);
+    if (spec_.compact()) compact_deposit(grid_, grains, wall, stencils_, faces_deposit_, deposit_.q);
     state_.grain_fx.clear();  // the next step pushes afresh
     state_.grain_fz.clear();
     state_.nx = grid_.nx;
@@ -137,6 +144,7 @@ void PoreFluid::advance(const Grains& grains, const TopWall& wall, double p_bott
     state_.porosity = deposit_.phi;
     state_.porosity_2d = deposit_.phi2;
     update_coefficients(wall);
+    if (spec_.compact()) compact_deposit(grid_, grains, wall, stencils_, faces_deposit_, deposit_.q);
     coefficients_.q = deposit_.q;
     // Nodes move with the grid at w_j = (j/(nz−1))·v_top: the Eulerian rate is
     // dP_j/dt − w_j·dP/dz, so c_j·w_j·dP/dz joins the right-hand side (lagged).
@@ -172,6 +180,7 @@ void PoreFluid::advance(const Grains& grains, const TopWall& wall, double p_bott
 // of the boundary rows is the walls' (deposit_grains), so grains feel no z
 // force from those rows; the top wall feels it instead (add_forces).
 void PoreFluid::build_cell_table() {
+    if (spec_.compact()) return compact_gradients(grid_, state_.pressure, faces_deposit_, faces_);
     const auto& p = state_.pressure;
     const auto& phi = state_.porosity;
     const int nx = grid_.nx, nz = grid_.nz;
@@ -219,9 +228,12 @@ void PoreFluid::add_forces(Grains& g, TopWall& wall, const std::function<void(in
         state_.grain_fx.clear();
         state_.grain_fz.clear();
         grain_ranges(g.n_interior, [&](int b, int e) {
-            grain_force_columns<false>(e - b, cells_.data(), stencils_.k00.data() + b, stencils_.fx.data() + b,
-                                       stencils_.fz.data() + b, stencils_.volume.data() + b, g.id.data() + b,
-                                       g.fx.data() + b, g.fz.data() + b);
+            if (spec_.compact())
+                compact_grain_forces<false>(grid_, faces_, stencils_, b, e, g.id.data(), g.fx.data(), g.fz.data());
+            else
+                grain_force_columns<false>(e - b, cells_.data(), stencils_.k00.data() + b, stencils_.fx.data() + b,
+                                           stencils_.fz.data() + b, stencils_.volume.data() + b, g.id.data() + b,
+                                           g.fx.data() + b, g.fz.data() + b);
             if (grains_final) grains_final(b, e);
         });
     } else {
@@ -232,9 +244,14 @@ void PoreFluid::add_forces(Grains& g, TopWall& wall, const std::function<void(in
         ranges(
             g.n_interior,
             [&](int b, int e) {
-                grain_force_columns<true>(e - b, cells_.data(), stencils_.k00.data() + b, stencils_.fx.data() + b,
-                                          stencils_.fz.data() + b, stencils_.volume.data() + b, g.id.data() + b,
-                                          state_.grain_fx.data(), state_.grain_fz.data());
+                if (spec_.compact())
+                    compact_grain_forces<true>(grid_, faces_, stencils_, b, e, g.id.data(), state_.grain_fx.data(),
+                                               state_.grain_fz.data());
+                else
+                    grain_force_columns<true>(e - b, cells_.data(), stencils_.k00.data() + b,
+                                              stencils_.fx.data() + b, stencils_.fz.data() + b,
+                                              stencils_.volume.data() + b, g.id.data() + b, state_.grain_fx.data(),
+                                              state_.grain_fz.data());
             },
             kMinGrainsPerIdScatter);
         add_held_forces(g, grains_final);
@@ -244,6 +261,10 @@ void PoreFluid::add_forces(Grains& g, TopWall& wall, const std::function<void(in
     // wall feels the mean P of the top half-cell over l × d̄ of depth. With no
     // flow through the wall ∂P/∂z = 0 there, and this is the face's P to
     // second order in the spacing.
+    if (spec_.compact()) {
+        wall.fluid_fz = compact_wall_force(grid_, state_.pressure);  // v_top enters the top face only
+        return;
+    }
     const auto& p = state_.pressure;
     const int top_row = grid_.nz - 1;
     double top = 0.0;

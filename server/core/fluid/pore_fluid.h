@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/fluid/compact_coupling.h"
 #include "core/fluid/fluid_grid.h"
 #include "core/fluid/fluid_solver.h"
 #include "core/fluid/fluid_state.h"
@@ -113,6 +114,8 @@ class PoreFluid : public Coupling {
     bool stencils_fresh_ = false;
     std::vector<Cell> cells_;
     std::vector<double> node_ex_, node_ez_;  // build_cell_table's node values, kept between steps
+    FaceDeposit faces_deposit_;              // the compact coupling's face solids,
+    FaceGradients faces_;                    // and its gradients in place of cells_
 };
 
 // Fluid observables of SPEC §5, one definition used everywhere.

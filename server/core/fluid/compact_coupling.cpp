@@ -1,0 +1,172 @@
+#include "core/fluid/compact_coupling.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/fluid/permeability.h"
+
+namespace gouge {
+
+namespace {
+// A grain's two z faces and the weight of the upper one. Face f sits at row
+// coordinate f − ½ for 1 ≤ f ≤ nz − 1; the wall faces 0 and nz sit on the
+// boundary rows (0 and nz − 1), so the first and last intervals are half long.
+struct Span {
+    int lower;
+    double upper_weight;
+};
+
+Span z_faces(double sz, int nz) {
+    if (sz < 0.5) return {0, sz / 0.5};
+    if (sz >= nz - 1.5) return {nz - 1, (sz - (nz - 1.5)) / 0.5};
+    const int f = static_cast<int>(sz + 0.5);
+    return {f, sz + 0.5 - f};
+}
+
+// A grain's two x faces (face i is right of column i, at i + ½; periodic)
+// and the weight of the right one.
+Span x_faces(double sx, int nx) {
+    const double t = sx - 0.5;
+    int f = static_cast<int>(std::floor(t));
+    const double w = t - f;
+    if (f < 0) f += nx;
+    return {f, w};
+}
+
+// The grain's cell: column i, row j, from its stencil.
+struct Place {
+    int i, j, right;
+    double fx, fz;
+};
+
+Place place_of(const GrainStencils& s, int p, int nx) {
+    const int k = s.k00[p];
+    const int i = k % nx, j = k / nx;
+    return {i, j, i + 1 == nx ? 0 : i + 1, s.fx[p], s.fz[p]};
+}
+
+// The smallest solid volume a face is given, as the porosity clamp does for
+// nodes: a face with (almost) no grains neither divides by zero nor pushes a
+// grain that barely reaches it with the whole face's force.
+double min_solid(double area) { return (1.0 - kPhiMax) * area; }
+}  // namespace
+
+void compact_deposit(const FluidGrid& grid, const Grains& grains, const TopWall& wall, const GrainStencils& s,
+                     FaceDeposit& faces, std::vector<double>& q) {
+    const int nx = grid.nx, nz = grid.nz;
+    std::vector<double>& zs = faces.z_solid;
+    std::vector<double>& xs = faces.x_solid;
+    zs.assign(static_cast<std::size_t>(nx) * (nz + 1), 0.0);
+    xs.assign(grid.size(), 0.0);
+    std::vector<double> uz(zs.size(), 0.0), ux(xs.size(), 0.0);
+    // Σ_i w_if V_i and Σ_i w_if V_i u_i per face; serial, in grain order, so
+    // the sums do not depend on the thread count.
+    for (int p = 0; p < grains.n_interior; ++p) {
+        const Place c = place_of(s, p, nx);
+        const double v = s.volume[p];
+        const Span z = z_faces(c.j + c.fz, nz);
+        const int f0 = z.lower * nx, f1 = (z.lower + 1) * nx;
+        const double w00 = (1 - c.fx) * (1 - z.upper_weight) * v, w10 = c.fx * (1 - z.upper_weight) * v;
+        const double w01 = (1 - c.fx) * z.upper_weight * v, w11 = c.fx * z.upper_weight * v;
+        const double vz = grains.vz[p];
+        zs[f0 + c.i] += w00, zs[f0 + c.right] += w10, zs[f1 + c.i] += w01, zs[f1 + c.right] += w11;
+        uz[f0 + c.i] += w00 * vz, uz[f0 + c.right] += w10 * vz, uz[f1 + c.i] += w01 * vz,
+            uz[f1 + c.right] += w11 * vz;
+        if (nx > 1) {
+            const Span x = x_faces(c.i + c.fx, nx);
+            const int x1 = x.lower + 1 == nx ? 0 : x.lower + 1;
+            const int r0 = c.j * nx, r1 = (c.j + 1) * nx;
+            const double a00 = (1 - x.upper_weight) * (1 - c.fz) * v, a10 = x.upper_weight * (1 - c.fz) * v;
+            const double a01 = (1 - x.upper_weight) * c.fz * v, a11 = x.upper_weight * c.fz * v;
+            const double vx = grains.vx[p];
+            xs[r0 + x.lower] += a00, xs[r0 + x1] += a10, xs[r1 + x.lower] += a01, xs[r1 + x1] += a11;
+            ux[r0 + x.lower] += a00 * vx, ux[r0 + x1] += a10 * vx, ux[r1 + x.lower] += a01 * vx,
+                ux[r1 + x1] += a11 * vx;
+        }
+    }
+    // U_f = Σ w V u / S_f: a rigid motion is the same velocity on every face,
+    // so it compresses nothing. The wall faces move with the walls.
+    const double dx = grid.dx(), v_top = wall.held ? 0.0 : wall.vz;
+    for (int f = 0; f <= nz; ++f)
+        for (int i = 0; i < nx; ++i) {
+            const int k = f * nx + i;
+            zs[k] = std::max(zs[k], min_solid(dx * grid.dz()));
+            uz[k] = f == 0 ? 0.0 : f == nz ? v_top : uz[k] / zs[k];
+        }
+    for (int j = 0; j < nz; ++j)
+        for (int i = 0; i < nx; ++i) {
+            const int k = grid.index(i, j);
+            xs[k] = std::max(xs[k], min_solid(dx * grid.row_height(j)));
+            ux[k] = nx > 1 ? ux[k] / xs[k] : 0.0;
+        }
+    q.assign(grid.size(), 0.0);
+    for (int j = 0; j < nz; ++j)
+        for (int i = 0; i < nx; ++i) {
+            const int left = i == 0 ? nx - 1 : i - 1;
+            double qk = dx * (uz[(j + 1) * nx + i] - uz[j * nx + i]);
+            if (nx > 1) qk += grid.row_height(j) * (ux[grid.index(i, j)] - ux[grid.index(left, j)]);
+            q[grid.index(i, j)] = qk;
+        }
+}
+
+void compact_gradients(const FluidGrid& grid, const std::vector<double>& p, const FaceDeposit& faces,
+                       FaceGradients& out) {
+    const int nx = grid.nx, nz = grid.nz;
+    out.gz.assign(static_cast<std::size_t>(nx) * (nz + 1), 0.0);  // wall faces: nothing on the grains
+    out.gx.assign(grid.size(), 0.0);
+    const double dx = grid.dx();
+    for (int f = 1; f < nz; ++f)
+        for (int i = 0; i < nx; ++i)
+            out.gz[f * nx + i] = dx * (p[grid.index(i, f - 1)] - p[grid.index(i, f)]) / faces.z_solid[f * nx + i];
+    if (nx > 1)
+        for (int j = 0; j < nz; ++j)
+            for (int i = 0; i < nx; ++i) {
+                const int right = i + 1 == nx ? 0 : i + 1;
+                out.gx[grid.index(i, j)] = grid.row_height(j) * (p[grid.index(i, j)] - p[grid.index(right, j)]) /
+                                           faces.x_solid[grid.index(i, j)];
+            }
+}
+
+template <bool Hold>
+void compact_grain_forces(const FluidGrid& grid, const FaceGradients& g, const GrainStencils& s, int begin, int end,
+                          const std::int32_t* id, double* fx, double* fz) {
+    const int nx = grid.nx, nz = grid.nz;
+    for (int p = begin; p < end; ++p) {
+        const Place c = place_of(s, p, nx);
+        const Span z = z_faces(c.j + c.fz, nz);
+        const double ez = (1 - z.upper_weight) * ((1 - c.fx) * g.gz[z.lower * nx + c.i] +
+                                                  c.fx * g.gz[z.lower * nx + c.right]) +
+                          z.upper_weight * ((1 - c.fx) * g.gz[(z.lower + 1) * nx + c.i] +
+                                            c.fx * g.gz[(z.lower + 1) * nx + c.right]);
+        double ex = 0.0;
+        if (nx > 1) {
+            const Span x = x_faces(c.i + c.fx, nx);
+            const int x1 = x.lower + 1 == nx ? 0 : x.lower + 1;
+            ex = (1 - c.fz) * ((1 - x.upper_weight) * g.gx[grid.index(x.lower, c.j)] +
+                               x.upper_weight * g.gx[grid.index(x1, c.j)]) +
+                 c.fz * ((1 - x.upper_weight) * g.gx[grid.index(x.lower, c.j + 1)] +
+                         x.upper_weight * g.gx[grid.index(x1, c.j + 1)]);
+        }
+        const double v = s.volume[p];
+        if (Hold) {
+            fx[id[p]] = v * ex;
+            fz[id[p]] = v * ez;
+        } else {
+            fx[p] += v * ex;
+            fz[p] += v * ez;
+        }
+    }
+}
+
+template void compact_grain_forces<true>(const FluidGrid&, const FaceGradients&, const GrainStencils&, int, int,
+                                         const std::int32_t*, double*, double*);
+template void compact_grain_forces<false>(const FluidGrid&, const FaceGradients&, const GrainStencils&, int, int,
+                                          const std::int32_t*, double*, double*);
+
+double compact_wall_force(const FluidGrid& grid, const std::vector<double>& p) {
+    double top = 0.0;
+    for (int i = 0; i < grid.nx; ++i) top += p[grid.index(i, grid.nz - 1)];
+    return top * grid.dx();
+}
+
+}  // namespace gouge

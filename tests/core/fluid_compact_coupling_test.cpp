@@ -1,0 +1,57 @@
+// The central-difference coupling cannot see a pressure that alternates from
+// row to row: the force at a node reads the rows on either side, which
+// agree. The compact coupling reads neighbouring rows (compact_coupling.h),
+// so the same field pushes every grain. docs/fluid.md, "An odd-even mode of
+// the coupling".
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "core/fluid/pore_fluid.h"
+#include "core/scene/packing.h"
+#include "test_support.h"
+
+namespace gouge {
+namespace {
+
+// The largest |fluid force| on an interior grain [E·d̄²] when the pressure is
+// `amplitude` on odd rows and 0 on even ones, uniform along each row.
+double largest_force_of_alternating_rows(const char* coupling, double amplitude) {
+    const nlohmann::json j = {{"name", "odd-even"},
+                              {"grains", {{"interior", 300}, {"seed", 5}}},
+                              {"fluid", {{"k_c", 1e-6}, {"coupling", coupling}}}};
+    World world = prepare_layer(parse_scene(j.dump()));
+    FluidState state = world.pore_fluid()->state();
+    for (int row = 0; row < state.nz; ++row)
+        for (int i = 0; i < state.nx; ++i) state.pressure[row * state.nx + i] = row % 2 ? amplitude : 0.0;
+    state.grain_fx.clear();
+    state.grain_fz.clear();
+    Grains g = world.grains();
+    TopWall wall = world.top_wall();
+    PoreFluid fluid(world.scene(), g, wall, world.scene().box_length(), state);
+    for (int i = 0; i < g.size(); ++i) g.fx[i] = g.fz[i] = 0.0;
+    fluid.add_forces(g, wall);
+    double largest = 0.0;
+    for (int i = 0; i < g.n_interior; ++i) largest = std::max(largest, std::hypot(g.fx[i], g.fz[i]));
+    return largest;
+}
+
+TEST(FluidCompactCoupling, SeesThePressureModeTheCentralFormCannot) {
+    const double amplitude = 1e-4;  // [E]
+    // Central: every node's difference is between two rows of the same
+    // parity, so every force is exactly zero (no rounding enters: the two
+    // pressures are equal).
+    const double central = largest_force_of_alternating_rows("central", amplitude);
+    test::report("central form: largest grain force of the alternating mode", central, 0.0);
+    EXPECT_EQ(central, 0.0);
+    // Compact: a grain of volume ~0.5 d̄³ between two rows feels about
+    // V·ΔP/((1 − φ)·dz) ≈ 0.5·1e-4/(0.8·2) ≈ 3e-5; a tenth of that is a
+    // conservative floor for the largest of 300.
+    const double compact = largest_force_of_alternating_rows("compact", amplitude);
+    test::report("compact form: largest grain force of the alternating mode", compact, 3e-6);
+    EXPECT_GT(compact, 3e-6);
+}
+
+}  // namespace
+}  // namespace gouge
