@@ -12,6 +12,8 @@
 
 #include "apps/threads_option.h"
 #include "core/observe.h"
+#include <nlohmann/json.hpp>
+
 #include "core/scene/packing.h"
 #include "core/parallel/thread_pool.h"
 #include "core/fluid/pore_fluid.h"
@@ -72,6 +74,17 @@ TEST(ThreadCount, Dry16kSameBits) {
 TEST(ThreadCount, Wet4kSameBits) {
     const Scene scene = parse_scene(*builtin_scene_json("wet-4k"));
     expect_same_hash_for_any_thread_count(scene, lay_out_layer(scene).export_state(), steps_for(4000), "wet-4k");
+}
+
+// The compact coupling on a 1 d̄ grid: its face deposit is one serial pass
+// and its forces are per grain, so the bits do not depend on the split.
+TEST(ThreadCount, WetCompactCouplingSameBits) {
+    nlohmann::json j = nlohmann::json::parse(*builtin_scene_json("wet-1k"));
+    j["fluid"]["coupling"] = "compact";
+    j["fluid"]["spacing"] = 1.0;
+    const Scene scene = parse_scene(j.dump());
+    expect_same_hash_for_any_thread_count(scene, lay_out_layer(scene).export_state(), steps_for(1000),
+                                          "wet-1k compact");
 }
 
 // One step of a setup-B loop on the demo's prepared wet layer (fluid every
