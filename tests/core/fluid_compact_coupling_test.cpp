@@ -8,6 +8,7 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
+#include "core/fluid/model_choice.h"
 #include "core/fluid/pore_fluid.h"
 #include "core/scene/packing.h"
 #include "test_support.h"
@@ -51,6 +52,28 @@ TEST(FluidCompactCoupling, SeesThePressureModeTheCentralFormCannot) {
     const double compact = largest_force_of_alternating_rows("compact", amplitude);
     test::report("compact form: largest grain force of the alternating mode", compact, 3e-6);
     EXPECT_GT(compact, 3e-6);
+}
+
+// Info's note warns where the central coupling's error carries the pressure
+// (t_diff/zeta_v ≥ 0.1 on a grid of more than 1 d̄) and names the remedy;
+// with the remedy in the scene, or where diffusion is fast, it does not.
+TEST(FluidCompactCoupling, InfoWarnsWhereTheCentralCouplingCarriesThePressure) {
+    auto choice = [](double k_c, const char* coupling, double spacing) {
+        const nlohmann::json j = {{"name", "coupling-note"},
+                                  {"grains", {{"interior", 300}, {"seed", 5}}},
+                                  {"fluid", {{"k_c", k_c}, {"coupling", coupling}, {"spacing", spacing}}}};
+        return assess_fluid_model(prepare_layer(parse_scene(j.dump())));
+    };
+    const FluidModelChoice slow = choice(1e-8, "central", 2.0);
+    ASSERT_GE(slow.ratio, kCentralCouplingRatioLimit) << slow.note;
+    EXPECT_TRUE(slow.coupling_poor);
+    EXPECT_NE(slow.note.find("fluid.coupling \"compact\""), std::string::npos) << slow.note;
+    const FluidModelChoice remedied = choice(1e-8, "compact", 1.0);
+    EXPECT_FALSE(remedied.coupling_poor) << remedied.note;
+    EXPECT_EQ(remedied.note.find("central coupling"), std::string::npos) << remedied.note;
+    const FluidModelChoice fast = choice(1e-5, "central", 2.0);
+    ASSERT_LT(fast.ratio, kCentralCouplingRatioLimit) << fast.note;
+    EXPECT_FALSE(fast.coupling_poor) << fast.note;
 }
 
 }  // namespace

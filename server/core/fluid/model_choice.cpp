@@ -60,6 +60,17 @@ FluidModelChoice assess_fluid_model(const World& world) {
                   "ratio %.2g; %s",
                   c.model.c_str(), c.diffusion_time, c.momentum_time, kAssumedLambda, c.ratio, verdict);
     c.note = text;
+    const FluidSpec& f = *scene.fluid;
+    c.coupling_poor = c.model == "coupled" && !f.compact() && f.spacing > 1.0 &&
+                      c.ratio >= kCentralCouplingRatioLimit;
+    if (c.coupling_poor) {
+        std::snprintf(text, sizeof text,
+                      "; at this ratio the central coupling on a %.3g d̄ grid lets a change of P_inj reach the "
+                      "layer through the skeleton faster than flow: fluid.coupling \"compact\" with "
+                      "fluid.spacing 1 passes the consolidation test (docs/fluid.md)",
+                      f.spacing);
+        c.note += text;
+    }
     return c;
 }
 

@@ -27,6 +27,14 @@ constexpr double kDrainedRatioLimit = 1e-3;
 // than the coupled one and arrests where it creeps; at 96 its dilation and
 // porosity agree within their errors.
 constexpr double kUndrainedRatioLimit = 100.0;
+// Above this t_diff/zeta_v the central coupling on a grid of 2 d̄ or more
+// gives a change of P_inj a path into the layer through the skeleton that is
+// faster than flow (docs/fluid.md, "An odd-even mode of the coupling, and the
+// grid spacing"): at 0.4 (k_c = 3e-8 d̄², a layer at rest) the top pressure
+// rose five to ten times sooner than consolidation allows; at 0.012 (k_c =
+// 1e-6 d̄²) the P_inj step's rise was slower than the rigid series, as
+// consolidation wants. The limit lies between; 0.1 is not measured closer.
+constexpr double kCentralCouplingRatioLimit = 0.1;
 
 struct FluidModelChoice {
     std::string model;         // the model in force ("" for a dry scene)
@@ -36,6 +44,9 @@ struct FluidModelChoice {
     double momentum_time = 0;
     double ratio = 0;          // t_diff / zeta_v
     bool poor = false;         // the model in force is a poor choice at this ratio
+    // The coupled model's central coupling on a coarse grid at a ratio where
+    // its error carries the pressure (the note says what to use instead).
+    bool coupling_poor = false;
     std::string note;          // one line saying which model applies, for Info and the log
 };
 
