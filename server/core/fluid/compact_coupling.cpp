@@ -26,8 +26,8 @@ Span z_faces(double sz, int nz) {
 // A grain's two x faces (face i is right of column i, at i + ½; periodic)
 // and the weight of the right one.
 Span x_faces(double sx, int nx) {
-    const double t = sx - 0.5;
-    int f = static_cast<int>(std::floor(t));
+    const double t = sx - 0.5;  // ≥ −0.5, so floor(t) is −1 or the truncation
+    int f = t < 0.0 ? -1 : static_cast<int>(t);
     const double w = t - f;
     if (f < 0) f += nx;
     return {f, w};
@@ -40,9 +40,8 @@ struct Place {
 };
 
 Place place_of(const GrainStencils& s, int p, int nx) {
-    const int k = s.k00[p];
-    const int i = k % nx, j = k / nx;
-    return {i, j, i + 1 == nx ? 0 : i + 1, s.fx[p], s.fz[p]};
+    const int i = s.column[p];
+    return {i, s.row[p], i + 1 == nx ? 0 : i + 1, s.fx[p], s.fz[p]};
 }
 
 // The smallest solid volume a face is given, as the porosity clamp does for

@@ -17,7 +17,8 @@ typedef double Quad __attribute__((vector_size(32)));
 void locate_columns(int n, int nx, int nz, double x_scale, double z0, double z_scale,
                     const double* __restrict x, const double* __restrict z,
                     const double* __restrict radius, int* __restrict k00, int* __restrict k10,
-                    double* __restrict fx, double* __restrict fz, double* __restrict volume) {
+                    int* __restrict column, int* __restrict row, double* __restrict fx, double* __restrict fz,
+                    double* __restrict volume) {
     const double cols = nx, inv_cols = 1.0 / nx, top = nz - 1;
     for (int p = 0; p < n; ++p) {
         // Periodic: into [0, nx]. floor() does not vectorise (GCC 12), so the
@@ -36,6 +37,8 @@ void locate_columns(int n, int nx, int nz, double x_scale, double z0, double z_s
         fz[p] = sz - j;
         k00[p] = j * nx + i;
         k10[p] = j * nx + i + 1 - (i + 1 == nx) * nx;  // periodic right neighbour
+        column[p] = i;
+        row[p] = j;
         const double r = radius[p];
         volume[p] = (4.0 / 3.0) * M_PI * r * r * r;  // sphere volume pi·d³/6
     }
@@ -92,13 +95,16 @@ void locate_grains(const FluidGrid& grid, const Grains& g, GrainStencils& out, T
     const int n = g.n_interior;
     out.k00.resize(n);
     out.k10.resize(n);
+    out.column.resize(n);
+    out.row.resize(n);
     out.fx.resize(n);
     out.fz.resize(n);
     out.volume.resize(n);
     auto body = [&](int b, int e) {
         locate_columns(e - b, grid.nx, grid.nz, grid.nx / grid.length, grid.z0, (grid.nz - 1) / grid.height,
                        g.x.data() + b, g.z.data() + b, g.radius.data() + b, out.k00.data() + b,
-                       out.k10.data() + b, out.fx.data() + b, out.fz.data() + b, out.volume.data() + b);
+                       out.k10.data() + b, out.column.data() + b, out.row.data() + b, out.fx.data() + b,
+                       out.fz.data() + b, out.volume.data() + b);
     };
     // The serial deposit reads the stencils next: what another core wrote it
     // must fetch from that core's cache, which on a 4k layer cost more (locate

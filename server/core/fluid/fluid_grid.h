@@ -48,6 +48,7 @@ double top_face_z(const TopWall& wall);
 // belong to the boundary rows.
 struct GrainStencils {
     std::vector<int> k00, k10;
+    std::vector<int> column, row;  // the cell's (i, j), for the compact coupling's faces
     std::vector<double> fx, fz, volume;
 };
 
