@@ -45,6 +45,8 @@ TEST(SceneValidation, WrongType) {
     expect_refused(R"({"grains": 5})", "grains", {"5", "expected a JSON object"});
     expect_refused(R"({"units": {"system": "imperial"}})", "units.system",
                    {"\"imperial\"", "one of: SI, nondimensional"});
+    expect_refused(R"({"fluid": {"coupling": "staggered"}})", "fluid.coupling",
+                   {"\"staggered\"", "one of: central, compact"});
 }
 
 TEST(SceneValidation, UnknownKeys) {
