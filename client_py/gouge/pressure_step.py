@@ -47,13 +47,20 @@ class PressureStepSettings:
     tau_over_sigma_n: Optional[float] = None
 
 
+def _series_terms(terms: int) -> tuple[np.ndarray, np.ndarray]:
+    """The series' odd wave numbers m = 2n + 1 and amplitudes
+    a_n = 4(−1)^n/(mπ), as columns for broadcasting against times."""
+    n = np.arange(terms)[:, None]
+    m = 2 * n + 1
+    return m, np.where(n % 2, -4.0, 4.0) / (m * math.pi)
+
+
 def series_fraction(t: np.ndarray, t_diff: float, terms: int = 200) -> np.ndarray:
     """P_top/ΔP of the series solution at times t [t0] after the step."""
     t = np.asarray(t, dtype=float)
-    n = np.arange(terms)[:, None]
-    m = 2 * n + 1
+    m, a = _series_terms(terms)
     decay = np.exp(-(m ** 2) * np.clip(t, 0.0, None)[None, :] / t_diff)
-    return 1.0 - np.sum(np.where(n % 2, -4.0, 4.0) / (m * math.pi) * decay, axis=0)
+    return 1.0 - np.sum(a * decay, axis=0)
 
 
 def ramped_series_fraction(t: np.ndarray, t_diff: float, ramp: float, terms: int = 200) -> np.ndarray:
@@ -63,9 +70,7 @@ def ramped_series_fraction(t: np.ndarray, t_diff: float, ramp: float, terms: int
     and F = 0 before 0; the step's series when ramp is 0."""
     if ramp <= 0:
         return series_fraction(t, t_diff, terms)
-    n = np.arange(terms)[:, None]
-    m = 2 * n + 1
-    a = np.where(n % 2, -4.0, 4.0) / (m * math.pi)
+    m, a = _series_terms(terms)
 
     def integral(u: np.ndarray) -> np.ndarray:
         u = np.clip(np.asarray(u, dtype=float), 0.0, None)

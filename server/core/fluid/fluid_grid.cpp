@@ -116,7 +116,7 @@ void locate_grains(const FluidGrid& grid, const Grains& g, GrainStencils& out, T
 }
 
 void deposit_grains(const FluidGrid& grid, const Grains& g, const TopWall& wall,
-                    const GrainStencils& s, GridDeposit& out) {
+                    const GrainStencils& s, GridDeposit& out, bool central_divergence) {
     const int n = grid.size();
     static thread_local std::vector<Quad> sums;
     sums.assign(static_cast<std::size_t>(kDepositCopies) * n, Quad{0, 0, 0, 0});
@@ -139,6 +139,7 @@ void deposit_grains(const FluidGrid& grid, const Grains& g, const TopWall& wall,
             out.phi2[k] = std::clamp(1.0 - t[1] * inv_cell, kPhi2Min, kPhi2Max);
         }
     }
+    if (!central_divergence) return;
     // Impermeable wall faces: the solid's normal velocity there is the wall's.
     const double v_top = wall.held ? 0.0 : wall.vz;
     for (int i = 0; i < grid.nx; ++i) {

@@ -64,8 +64,10 @@ struct GridDeposit {
 // boundaries, not deposited. On the boundary rows the normal solid velocity is
 // that of the wall (impermeable faces), so the grid sum of q is l·(v_top − 0).
 // `stencils` holds locate_grains() of the grains at this instant.
+// central_divergence false: the porosities and node velocities only, q left
+// as it was (the compact coupling takes the divergence on the faces).
 void deposit_grains(const FluidGrid& grid, const Grains& grains, const TopWall& wall,
-                    const GrainStencils& stencils, GridDeposit& out);
+                    const GrainStencils& stencils, GridDeposit& out, bool central_divergence = true);
 // On the threads of `pool` when given (each grain is independent).
 void locate_grains(const FluidGrid& grid, const Grains& grains, GrainStencils& out, ThreadPool* pool = nullptr);
 

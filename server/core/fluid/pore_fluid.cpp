@@ -81,8 +81,9 @@ PoreFluid::PoreFluid(const Scene& scene, const Grains& grains, const TopWall& wa
         grid_.height = restored.height;
         update_coefficients(wall);
         if (spec_.compact()) {
-            // The faces' solids are not state: they are taken again at the next
-            // fluid step before any force uses them (compact_coupling.h).
+            // The faces' solids are not state. Taken here so that the table is
+            // whole; the next fluid step takes them again before any force
+            // uses them (compact_coupling.h).
             locate_grains(grid_, grains, stencils_, pool_);
             compact_deposit(grid_, grains, wall, stencils_, faces_deposit_, deposit_.q);
         }
@@ -103,8 +104,7 @@ void PoreFluid::reset(const Grains& grains, const TopWall& wall, double p) {
     grid_ = FluidGrid::build(grid_.length, z0, std::max(kMinHeight, top_face_z(wall) - z0),
                              spec_.spacing);
     locate_grains(grid_, grains, stencils_, pool_);
-    deposit_grains(grid_, grains, wall, stencils_, deposit_);
-    if (spec_.compact()) compact_deposit(grid_, grains, wall, stencils_, faces_deposit_, deposit_.q);
+    deposit(grains, wall);
     state_.grain_fx.clear();  // the next step pushes afresh
     state_.grain_fz.clear();
     state_.nx = grid_.nx;
@@ -115,6 +115,14 @@ void PoreFluid::reset(const Grains& grains, const TopWall& wall, double p) {
     state_.porosity_2d = deposit_.phi2;
     update_coefficients(wall);
     build_cell_table();
+}
+
+// The grains on the grid: porosities on the nodes, and the solids'
+// divergence q in the coupling's form (central from the nodes, or compact
+// from the faces, whose solids the forces then use).
+void PoreFluid::deposit(const Grains& grains, const TopWall& wall) {
+    deposit_grains(grid_, grains, wall, stencils_, deposit_, !spec_.compact());
+    if (spec_.compact()) compact_deposit(grid_, grains, wall, stencils_, faces_deposit_, deposit_.q);
 }
 
 // Storage and permeability from the node porosities (the stretching source is
@@ -140,11 +148,10 @@ void PoreFluid::advance(const Grains& grains, const TopWall& wall, double p_bott
     state_.height = grid_.height;
     locate_grains(grid_, grains, stencils_, pool_);
     stencils_fresh_ = true;  // the grains do not move before add_forces
-    deposit_grains(grid_, grains, wall, stencils_, deposit_);
+    deposit(grains, wall);
     state_.porosity = deposit_.phi;
     state_.porosity_2d = deposit_.phi2;
     update_coefficients(wall);
-    if (spec_.compact()) compact_deposit(grid_, grains, wall, stencils_, faces_deposit_, deposit_.q);
     coefficients_.q = deposit_.q;
     // Nodes move with the grid at w_j = (j/(nz−1))·v_top: the Eulerian rate is
     // dP_j/dt − w_j·dP/dz, so c_j·w_j·dP/dz joins the right-hand side (lagged).
@@ -256,15 +263,15 @@ void PoreFluid::add_forces(Grains& g, TopWall& wall, const std::function<void(in
             kMinGrainsPerIdScatter);
         add_held_forces(g, grains_final);
     }
+    if (spec_.compact()) {
+        wall.fluid_fz = compact_wall_force(grid_, state_.pressure);  // v_top enters the top face only
+        return;
+    }
     // The wall's share of the transpose (build_cell_table): v_top enters the
     // divergence of the top row and of the row below it by half each, so the
     // wall feels the mean P of the top half-cell over l × d̄ of depth. With no
     // flow through the wall ∂P/∂z = 0 there, and this is the face's P to
     // second order in the spacing.
-    if (spec_.compact()) {
-        wall.fluid_fz = compact_wall_force(grid_, state_.pressure);  // v_top enters the top face only
-        return;
-    }
     const auto& p = state_.pressure;
     const int top_row = grid_.nz - 1;
     double top = 0.0;

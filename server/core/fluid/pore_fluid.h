@@ -59,6 +59,7 @@ class PoreFluid : public Coupling {
     double explicit_limit() const;
 
   private:
+    void deposit(const Grains& grains, const TopWall& wall);
     void update_coefficients(const TopWall& wall);
     void build_cell_table();
 
