@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -75,17 +76,20 @@ World::World(const Scene& scene, WorldState state)
 }
 
 void World::set_coupling(std::unique_ptr<Coupling> coupling) {
+    complete_step();
     coupling_ = std::move(coupling);
     if (coupling_) coupling_->use_pool(pool_.get(), grain_partition());
 }
 
 void World::set_threads(int threads) {
+    complete_step();
     if (threads == pool_->size()) return;
     pool_ = std::make_unique<ThreadPool>(threads);
     if (coupling_) coupling_->use_pool(pool_.get(), grain_partition());
 }
 
 WorldState World::export_state() const {
+    complete_step();
     WorldState state{grains_, wall_, list_, loads_, step_, time_, reference_x_, reference_z_, {}};
     if (const FluidState* fluid = fluid_state()) state.fluid = *fluid;
     return state;
@@ -104,17 +108,23 @@ GrainPartition World::grain_partition() const {
     };
 }
 
-// body(part, begin, end) on each thread's range of the interior grains: the
-// grains whose forces that thread computed in the last contact pass
-// (affine_range), so they are in its core's cache.
+// body(part, begin, end) on each thread's range of the interior grains,
+// ranges sized by the threads' measured times (BalancedSplit): thread t's
+// range starts near the grains whose forces it computed in the last contact
+// pass, but the loop also finishes the put-off sums, all in the last range,
+// and the threads' cores need not be equally fast.
 template <class Body>
 void World::on_interior_ranges(Body&& body) {
-    const ContactScratch& scratch = *contact_scratch_;
-    run_affine_ranges(*pool_, grains_.n_interior,
-                      [&](int part, int parts, int n, int& begin, int& end) {
-                          affine_range(scratch, part, parts, n, begin, end);
-                      },
-                      body);
+    const int n = grains_.n_interior;
+    interior_split_.prepare(pool_->size());
+    pool_->run_affine([&](int part) {
+        const auto started = std::chrono::steady_clock::now();
+        int begin, end;
+        interior_split_.range(part, n, begin, end);
+        if (begin < end) body(part, begin, end);
+        interior_split_.record(part, std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
+    });
+    interior_split_.loop_done();
 }
 
 // One velocity-Verlet step; each stage is timed (gouge-bench prints the shares).
@@ -122,7 +132,11 @@ void World::on_interior_ranges(Body&& body) {
 // per-grain result is computed exactly as by one thread, and the walls (one
 // body) are done on the calling thread between the parallel loops. The first
 // half-kick, the drift and the rebuild check's displacements share one
-// parallel loop (each loop costs a dispatch of the pool).
+// parallel loop (each loop costs a dispatch of the pool and a wait for the
+// slowest thread), and on a layer without damping whose grains nothing but
+// their contacts push, that loop also ends the step before: the put-off
+// contact sums and the second half-kick (tail_pending_). A step is then two
+// parallel loops, not three.
 void World::step() {
     const int n = grains_.n_interior;
     bool rebuild = false;
@@ -132,13 +146,16 @@ void World::step() {
         std::atomic<int> too_fast{0};
         const Grains& g = grains_;
         part_max_.assign(pool_->size(), 0.0);
+        const bool finish_last = tail_pending_;
         on_interior_ranges([&](int part, int begin, int end) {
+            if (finish_last) finish_interior(begin, end);
             kick_interior(begin, end, 0.5 * dt_);
             drift_interior(begin, end);
             if (int c = count_not_slower_than(end - begin, skin_speed, g.vx.data() + begin, g.vz.data() + begin))
                 too_fast += c;
             part_max_[part] = largest_displacement_squared(begin, end);
         });
+        tail_pending_ = false;
         kick_wall(0.5 * dt_);
         drift_wall();
         if (too_fast > 0 || count_not_slower_than(1, skin_speed, &wall_.vx, &wall_.vz) > 0)
@@ -153,18 +170,29 @@ void World::step() {
         if (rebuild) builder_.rebuild(grains_, list_, law_, pool_.get());
     }
     {
-        // When nothing else pushes on the grains (dry, drained) their second kick
-        // joins the contact loop: a grain's force is final once gathered (the top
-        // wall's sum and kick below read only wall grains).
         StageTimer::Scope t(timer_, Stage::contacts);
         const bool kick_here = !coupling_ || !coupling_->acts_on_grains();
-        compute_contact_forces(grains_, list_, law_, box_length_, dt_, *pool_, *contact_scratch_,
-                               [&](int begin, int end) {
-                                   const int last = std::min(end, n);
-                                   if (begin >= last) return;
-                                   if (damping_rate_ > 0) damp_interior(begin, last);
-                                   if (kick_here) kick_interior(begin, last, 0.5 * dt_);
-                               });
+        if (kick_here && damping_rate_ == 0) {
+            // Nothing else pushes on the interior grains (dry, drained), and
+            // nothing after this reads their forces or velocities in this
+            // step: the rest of their step (put-off sums, second half-kick)
+            // is left to the next step's first loop, one parallel loop
+            // instead of two (complete_step). The walls' grains are finished
+            // now, for the top wall's sum below.
+            start_contact_forces(grains_, list_, law_, box_length_, dt_, *pool_, *contact_scratch_);
+            finish_contact_forces(grains_, *contact_scratch_, n, grains_.size());
+            tail_pending_ = true;
+        } else {
+            // Damping reads the top wall's velocity of this step, a fluid adds
+            // its forces after the contacts': the second kick follows here.
+            compute_contact_forces(grains_, list_, law_, box_length_, dt_, *pool_, *contact_scratch_,
+                                   [&](int begin, int end) {
+                                       const int last = std::min(end, n);
+                                       if (begin >= last) return;
+                                       if (damping_rate_ > 0) damp_interior(begin, last);
+                                       if (kick_here) kick_interior(begin, last, 0.5 * dt_);
+                                   });
+        }
     }
     if (coupling_) {
         // A fluid that pushes on the grains kicks them in its last loop over
@@ -184,6 +212,22 @@ void World::step() {
     }
     ++step_;
     time_ += dt_;
+}
+
+// The interior grains' put-off contact sums and second half-kick of the
+// last step, where that step left them (World::step).
+void World::finish_interior(int begin, int end) {
+    finish_contact_forces(grains_, *contact_scratch_, begin, end);
+    kick_interior(begin, end, 0.5 * dt_);
+}
+
+// Logically const: the state a reader sees is the completed step, whether
+// its last loop ran in it or is still to run.
+void World::complete_step() const {
+    if (!tail_pending_) return;
+    World& self = const_cast<World&>(*this);
+    self.on_interior_ranges([&](int, int begin, int end) { self.finish_interior(begin, end); });
+    tail_pending_ = false;
 }
 
 // Why a step was refused by the skin guard: the fastest body (an interior
@@ -300,7 +344,10 @@ void World::sum_top_wall_forces() {
     }
 }
 
-void World::rebuild_neighbours() { builder_.rebuild(grains_, list_, law_, pool_.get()); }
+void World::rebuild_neighbours() {
+    complete_step();
+    builder_.rebuild(grains_, list_, law_, pool_.get());
+}
 
 void World::hold_top_wall(bool held) {
     wall_.held = held;
@@ -312,6 +359,7 @@ void World::hold_top_wall(bool held) {
 }
 
 std::uint64_t World::state_hash() const {
+    complete_step();
     std::uint64_t hash = 1469598103934665603ULL;
     auto mix = [&hash](const void* data, std::size_t bytes) {
         const auto* p = static_cast<const unsigned char*>(data);

@@ -13,6 +13,7 @@
 #include "core/fluid/fluid_state.h"
 #include "core/grains/grains.h"
 #include "core/grains/neighbours.h"
+#include "core/parallel/balanced_split.h"
 #include "core/parallel/thread_pool.h"
 #include "core/scene/scene.h"
 #include "core/stage_timer.h"
@@ -82,7 +83,13 @@ public:
     }
 
     const Scene& scene() const { return scene_; }
-    const Grains& grains() const { return grains_; }
+    // The grains as the last step left them (complete_step). A reference
+    // kept across a step shows the interior grains' forces and velocities
+    // part-way through it: take it again after stepping.
+    const Grains& grains() const {
+        complete_step();
+        return grains_;
+    }
     const TopWall& top_wall() const { return wall_; }
     const NeighbourList& neighbours() const { return list_; }
     const ContactLaw& law() const { return law_; }
@@ -103,6 +110,7 @@ public:
     const Coupling* coupling() const { return coupling_.get(); }
     // The fluid at a uniform pressure p on the layer as it is now.
     void reset_fluid(double p) {
+        complete_step();
         if (coupling_) coupling_->reset(grains_, wall_, p);
     }
     // Top-wall position that slip and dilation are measured from.
@@ -116,7 +124,10 @@ public:
     // Rebuilds the neighbour list now (after grain sizes were changed).
     void rebuild_neighbours();
     // Viscous damping -rate·m·v on interior grains and the top wall (preparation only).
-    void set_damping(double rate) { damping_rate_ = rate; }
+    void set_damping(double rate) {
+        complete_step();
+        damping_rate_ = rate;
+    }
     void set_coupling(std::unique_ptr<Coupling> coupling);
     // Threads of the step, the caller's included (1 to ThreadPool::kMaxThreads;
     // the scene's integration.threads, else 1). Any count gives the same bits.
@@ -124,10 +135,16 @@ public:
     int threads() const { return pool_->size(); }
     ThreadPool& pool() const { return *pool_; }
     // Overwrites grain velocities (tests and preparation).
-    Grains& mutable_grains() { return grains_; }
+    Grains& mutable_grains() {
+        complete_step();
+        return grains_;
+    }
     TopWall& mutable_top_wall() { return wall_; }
     void set_clock(long step, double time) { step_ = step; time_ = time; }
-    NeighbourList& mutable_neighbours() { return list_; }
+    NeighbourList& mutable_neighbours() {
+        complete_step();
+        return list_;
+    }
 
     // FNV-1a hash of the complete dynamic state (bit-exact comparisons).
     std::uint64_t state_hash() const;
@@ -136,6 +153,9 @@ private:
     void kick_wall(double half_dt);
     void drift_wall();
     void kick_interior(int begin, int end, double half_dt);
+    void finish_interior(int begin, int end);
+    // Runs the last step's put-off loop if it is still to run (see step()).
+    void complete_step() const;
     void drift_interior(int begin, int end);
     void damp_interior(int begin, int end);
     double largest_displacement_squared(int begin, int end) const;
@@ -165,6 +185,11 @@ private:
     std::unique_ptr<ThreadPool> pool_;
     // On the heap: the coupling's grain partition points at it, and a World may move.
     std::unique_ptr<ContactScratch> contact_scratch_ = std::make_unique<ContactScratch>();
+    // The last step's interior grains still lack their put-off contact sums
+    // and second half-kick: the next step's first loop, or complete_step()
+    // when anything reads or changes the state first, does them.
+    mutable bool tail_pending_ = false;
+    BalancedSplit interior_split_;  // the ranges of on_interior_ranges
     std::vector<double> part_max_;  // per-range largest displacement (rebuild check)
     std::unique_ptr<Coupling> coupling_;
 };

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -52,6 +53,68 @@ TEST(Determinism, HashSeesEveryBit) {
     double& v = world.mutable_grains().vx[17];
     v = std::nextafter(v, 1.0);
     EXPECT_NE(world.state_hash(), before);
+}
+
+// A step leaves the end of its grains' update to the next step's first loop
+// (World::step); reading the state in between completes it there and then.
+// Either way every step must end in the same bits: here a reader after
+// every step against none, on one and on two threads, through rebuilds.
+TEST(Determinism, ReadingBetweenStepsChangesNothing) {
+    const Scene scene = test::small_scene();
+    const long steps = test::sanitizer_build() ? 600 : 3000;
+    for (int threads : {1, 2}) {
+        World read = lay_out_layer(scene), unread = lay_out_layer(scene);
+        read.set_threads(threads);
+        unread.set_threads(threads);
+        double checksum = 0.0;
+        for (long k = 0; k < steps; ++k) {
+            read.step();
+            checksum += read.grains().vx[k % read.grains().n_interior];
+        }
+        unread.run(steps);
+        EXPECT_TRUE(std::isfinite(checksum));
+        EXPECT_GT(read.neighbours().builds, 5);
+        EXPECT_EQ(read.state_hash(), unread.state_hash()) << threads << " thread(s)";
+    }
+}
+
+// And what a reader sees between steps is the whole step: the velocities and
+// forces of a step that finished its grains itself. A damping rate (which
+// the step applies before its last loop, so it does not put that loop off)
+// of 1e-300 makes such a step without changing it: each damping term is
+// ~1e-303, below half an ulp of any force that is not exactly 0, and a grain
+// with no force moves by ~1e-306 d̄/t0. Tolerance: 1e-12 of the largest
+// value a column takes in the run, against 4e-2 (one thread) and 0.3 (two)
+// measured with the completion left out of World::grains().
+TEST(Determinism, ReaderBetweenStepsSeesTheWholeStep) {
+    const Scene scene = test::small_scene();
+    const long steps = test::sanitizer_build() ? 300 : 1500;
+    for (int threads : {1, 2}) {
+        World put_off = lay_out_layer(scene), whole = lay_out_layer(scene);
+        put_off.set_threads(threads);
+        whole.set_threads(threads);
+        whole.set_damping(1e-300);
+        // Per column, over the whole run: the largest difference and the largest value.
+        double difference[5] = {0, 0, 0, 0, 0}, scale[5] = {0, 0, 0, 0, 0};
+        for (long k = 0; k < steps; ++k) {
+            put_off.step();
+            whole.step();
+            const Grains &a = put_off.grains(), &b = whole.grains();
+            int c = 0;
+            for (const auto column : {&Grains::vx, &Grains::vz, &Grains::omega, &Grains::fx, &Grains::fz}) {
+                for (int i = 0; i < a.n_interior; ++i) {
+                    scale[c] = std::max(scale[c], std::abs((b.*column)[i]));
+                    difference[c] = std::max(difference[c], std::abs((a.*column)[i] - (b.*column)[i]));
+                }
+                ++c;
+            }
+        }
+        double worst = 0.0;
+        for (int c = 0; c < 5; ++c) worst = std::max(worst, difference[c] / scale[c]);
+        std::printf("[ measured ] %d thread(s): largest relative difference %.2e over %ld steps\n", threads, worst,
+                    steps);
+        EXPECT_LT(worst, 1e-12) << threads << " thread(s)";
+    }
 }
 
 TEST(Determinism, SaveLoadRoundTripContinuesIdentically) {

@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/scene/packing.h"
+#include "core/parallel/balanced_split.h"
 #include "core/parallel/thread_pool.h"
 #include "core/fluid/pore_fluid.h"
 #include "test_support.h"
@@ -172,6 +173,53 @@ TEST(ThreadPool, RangesCoverWithoutOverlap) {
             }
             EXPECT_EQ(expected_begin, n);
         }
+}
+
+// The ranges of the step's first loop cover [0, n) once, vector-aligned,
+// and follow the measured times: a part that took twice as long as the
+// other gets fewer elements at the next check, and equal times leave the
+// shares where they are.
+TEST(BalancedSplit, CoversOnceAndFollowsTheMeasuredTimes) {
+    auto ranges = [](const BalancedSplit& split, int parts, int n) {
+        std::vector<int> length;
+        int expected_begin = 0;
+        for (int p = 0; p < parts; ++p) {
+            int begin, end;
+            split.range(p, n, begin, end);
+            EXPECT_EQ(begin, expected_begin);
+            EXPECT_LE(begin, end);
+            if (end < n) {
+                EXPECT_EQ(end % 8, 0);
+            }
+            expected_begin = end;
+            length.push_back(end - begin);
+        }
+        EXPECT_EQ(expected_begin, n);
+        return length;
+    };
+    for (int n : {0, 7, 1000, 4000}) {
+        BalancedSplit split;
+        split.prepare(2);
+        const std::vector<int> equal = ranges(split, 2, n);
+        for (int loop = 0; loop < BalancedSplit::kLoopsPerCheck; ++loop) {
+            split.record(0, 2e-6);
+            split.record(1, 1e-6);
+            split.loop_done();
+        }
+        const std::vector<int> moved = ranges(split, 2, n);
+        if (n >= 1000) {
+            EXPECT_LT(moved[0], equal[0]) << n;
+        }
+        for (int loop = 0; loop < BalancedSplit::kLoopsPerCheck; ++loop) {
+            split.record(0, 1e-6);
+            split.record(1, 1e-6);
+            split.loop_done();
+        }
+        EXPECT_EQ(ranges(split, 2, n), moved) << n;
+    }
+    BalancedSplit three;
+    three.prepare(3);
+    ranges(three, 3, 1001);
 }
 
 TEST(ThreadPool, RefusesCountsOutOfRange) {

@@ -404,13 +404,12 @@ void affine_range(const ContactScratch& s, int part, int parts, int n, int& begi
 // contracted into one fused multiply-add; written plainly in the loops above
 // GCC may round the products apart, which changes the bits: hence
 // minus_product.
-void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& law, double box_length,
-                            double dt, ThreadPool& pool, ContactScratch& s,
-                            const std::function<void(int, int)>& after) {
+void start_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& law, double box_length, double dt,
+                          ThreadPool& pool, ContactScratch& s) {
     const int n = g.size();
-    if (pool.size() == 1) {
+    s.sums_put_off = pool.size() > 1;
+    if (!s.sums_put_off) {
         compute_contact_forces(g, list, law, box_length, dt);
-        if (after) after(0, n);
         return;
     }
     // Per list: the serial pass's chunks; then the blocks and which grains
@@ -431,13 +430,26 @@ void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& la
         partition_blocks(list, s);
         mark_listed_earlier(pool, list, n, s);
     }
-
     pool.run_affine([&](int b) { fused_block(b, g, list, law, box_length, dt, s); });
+}
+
+void finish_contact_forces(Grains& g, const ContactScratch& s, int begin, int end) {
+    if (s.sums_put_off && begin < end) add_put_off(begin, end, g, s);
+}
+
+void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& law, double box_length,
+                            double dt, ThreadPool& pool, ContactScratch& s,
+                            const std::function<void(int, int)>& after) {
+    start_contact_forces(g, list, law, box_length, dt, pool, s);
+    if (!s.sums_put_off) {
+        if (after) after(0, g.size());
+        return;
+    }
     pool.run_affine([&](int part) {
         int begin, end;
-        affine_range(s, part, pool.size(), n, begin, end);
+        affine_range(s, part, pool.size(), g.size(), begin, end);
         if (begin >= end) return;
-        add_put_off(begin, end, g, s);
+        finish_contact_forces(g, s, begin, end);
         if (after) after(begin, end);
     });
 }

@@ -53,6 +53,7 @@ struct ContactScratch {
     std::vector<Block> block;
     int passes_measured = 0;                       // passes since the shares were last checked
     std::uint64_t layout_id = 0;                   // NeighbourList::layout_id the blocks were made for
+    bool sums_put_off = false;                     // the last pass was threaded: finish_contact_forces has work
 };
 
 // The same forces, bit for bit, on the threads of `pool` (with one thread it
@@ -66,6 +67,15 @@ void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& la
                             double dt, ThreadPool& pool, ContactScratch& scratch,
                             const std::function<void(int, int)>& after = {});
 
+// The same pass in two halves, for a caller that joins the second to a loop
+// of its own: start_contact_forces leaves every grain's force final except
+// those of the put-off grains, which finish_contact_forces completes for
+// grains [begin, end) (any split of the grains, each grain once; nothing to
+// do after a one-thread pass). The scratch's records stay valid until the
+// next start.
+void start_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& law, double box_length, double dt,
+                          ThreadPool& pool, ContactScratch& scratch);
+void finish_contact_forces(Grains& g, const ContactScratch& scratch, int begin, int end);
 // Grains [begin, end) of thread `part` of `parts` among n: those of its
 // block of the last threaded pass (ends rounded down to a multiple of 8),
 // or an equal share before there is one. Elementwise loops of the step that

@@ -28,9 +28,17 @@ bool NeighbourBuilder::needs_rebuild(const Grains& g) const {
 }
 
 void NeighbourBuilder::search_rows(const Grains& g, const ContactLaw& law, int begin, int end, int nx, int nz,
-                                   std::vector<std::int32_t>& partners, std::vector<double>& damping,
+                                   std::vector<std::int32_t>& partners_out, std::vector<double>& damping_out,
                                    std::vector<std::int32_t>& row_length) const {
     const double l = box_length_, inv_l = 1.0 / l;
+    // Filled here, on this thread's stack, and swapped out at the end: the
+    // parts' vectors sit side by side in one array, so appending to them in
+    // place would have the threads write the same cache line (their ends)
+    // at every pair, which made the search slower on two threads than on one.
+    std::vector<std::int32_t> partners;
+    std::vector<double> damping;
+    partners.swap(partners_out);
+    damping.swap(damping_out);
     partners.clear();
     damping.clear();
     std::vector<std::int32_t> row;
@@ -68,6 +76,8 @@ void NeighbourBuilder::search_rows(const Grains& g, const ContactLaw& law, int b
         }
         row_length[i] = static_cast<std::int32_t>(row.size());
     }
+    partners.swap(partners_out);
+    damping.swap(damping_out);
 }
 
 void NeighbourBuilder::rebuild(Grains& g, NeighbourList& list, const ContactLaw& law, ThreadPool* pool) {
