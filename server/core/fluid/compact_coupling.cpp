@@ -128,7 +128,7 @@ void compact_gradients(const FluidGrid& grid, const std::vector<double>& p, cons
 
 template <bool Hold>
 void compact_grain_forces(const FluidGrid& grid, const FaceGradients& g, const GrainStencils& s, int begin, int end,
-                          const std::int32_t* id, double* fx, double* fz) {
+                          double* fx, double* fz) {
     const int nx = grid.nx, nz = grid.nz;
     for (int p = begin; p < end; ++p) {
         const Place c = place_of(s, p, nx);
@@ -148,8 +148,8 @@ void compact_grain_forces(const FluidGrid& grid, const FaceGradients& g, const G
         }
         const double v = s.volume[p];
         if (Hold) {
-            fx[id[p]] = v * ex;
-            fz[id[p]] = v * ez;
+            fx[p] = v * ex;
+            fz[p] = v * ez;
         } else {
             fx[p] += v * ex;
             fz[p] += v * ez;
@@ -158,9 +158,9 @@ void compact_grain_forces(const FluidGrid& grid, const FaceGradients& g, const G
 }
 
 template void compact_grain_forces<true>(const FluidGrid&, const FaceGradients&, const GrainStencils&, int, int,
-                                         const std::int32_t*, double*, double*);
+                                         double*, double*);
 template void compact_grain_forces<false>(const FluidGrid&, const FaceGradients&, const GrainStencils&, int, int,
-                                          const std::int32_t*, double*, double*);
+                                          double*, double*);
 
 double compact_wall_force(const FluidGrid& grid, const std::vector<double>& p) {
     double top = 0.0;

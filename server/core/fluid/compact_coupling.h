@@ -54,10 +54,11 @@ void compact_gradients(const FluidGrid& grid, const std::vector<double>& pressur
                        FaceGradients& out);
 
 // −V_i/(1 − φ)·∇P on grains [begin, end) of `stencils` in compact form: added
-// to fx/fz (Hold false) or stored by grain id (Hold true).
+// to fx/fz (Hold false) or stored there (Hold true, the forces held to the
+// next fluid step), indexed by grain.
 template <bool Hold>
 void compact_grain_forces(const FluidGrid& grid, const FaceGradients& g, const GrainStencils& stencils, int begin,
-                          int end, const std::int32_t* id, double* fx, double* fz);
+                          int end, double* fx, double* fz);
 
 // The top wall's share: Σ_i P(i, top row)·dx [E·d̄].
 double compact_wall_force(const FluidGrid& grid, const std::vector<double>& pressure);

@@ -18,16 +18,16 @@ double layer_height(const FluidGrid& grid, const TopWall& wall) {
 
 // −V/(1 − phi)·grad P at each interior grain, from its cell's row of the table
 // (gradient of the bilinear interpolant of P, bilinear phi): added to the
-// grain's force out[q], or (Hold) stored as out[id[q]], kept by grain id for
-// the steps up to the next fluid step. Two forms rather than both at once: with one use of each product GCC
-// contracts the update into a fused multiply-add, and the unsplit scheme
-// (n_f = 1) keeps its arithmetic. Free functions on raw columns so that GCC
-// vectorises them (gathers from the table, scatters by id).
+// grain's force out[q], or (Hold) stored as out[q], held for the steps up to
+// the next fluid step. Two forms rather than both at once: with one use of
+// each product GCC contracts the update into a fused multiply-add, and the
+// unsplit scheme (n_f = 1) keeps its arithmetic. Free functions on raw
+// columns so that GCC vectorises them (gathers from the table).
 template <bool Hold>
 void PoreFluid::grain_force_columns(int n, const Cell* __restrict cells, const int* __restrict cell,
                                     const double* __restrict fx, const double* __restrict fz,
-                                    const double* __restrict volume, const std::int32_t* __restrict id,
-                                    double* __restrict out_x, double* __restrict out_z) {
+                                    const double* __restrict volume, double* __restrict out_x,
+                                    double* __restrict out_z) {
     for (int q = 0; q < n; ++q) {
         const Cell& c = cells[cell[q]];
         const double sx = fx[q], sz = fz[q];
@@ -35,8 +35,8 @@ void PoreFluid::grain_force_columns(int n, const Cell* __restrict cells, const i
         const double ex = w00 * c.ex00 + w10 * c.ex10 + w01 * c.ex01 + w11 * c.ex11;
         const double ez = w00 * c.ez00 + w10 * c.ez10 + w01 * c.ez01 + w11 * c.ez11;
         if (Hold) {
-            out_x[id[q]] = volume[q] * ex;
-            out_z[id[q]] = volume[q] * ez;
+            out_x[q] = volume[q] * ex;
+            out_z[q] = volume[q] * ez;
         } else {
             out_x[q] += volume[q] * ex;
             out_z[q] += volume[q] * ez;
@@ -51,6 +51,15 @@ void add_by_id(int n, const std::int32_t* __restrict id, const double* __restric
     for (int q = 0; q < n; ++q) {
         gfx[q] += held_fx[id[q]];
         gfz[q] += held_fz[id[q]];
+    }
+}
+
+// The same additions from forces kept in the grains' present order.
+void add_in_order(int n, const double* __restrict held_fx, const double* __restrict held_fz,
+                  double* __restrict gfx, double* __restrict gfz) {
+    for (int q = 0; q < n; ++q) {
+        gfx[q] += held_fx[q];
+        gfz[q] += held_fz[q];
     }
 }
 }  // namespace
@@ -107,6 +116,7 @@ void PoreFluid::reset(const Grains& grains, const TopWall& wall, double p) {
     deposit(grains, wall);
     state_.grain_fx.clear();  // the next step pushes afresh
     state_.grain_fz.clear();
+    held_id_.clear();
     state_.nx = grid_.nx;
     state_.nz = grid_.nz;
     state_.height = grid_.height;
@@ -231,37 +241,47 @@ void PoreFluid::apply(Grains& grains, TopWall& wall, const Loads& loads, double,
 void PoreFluid::add_forces(Grains& g, TopWall& wall, const std::function<void(int, int)>& grains_final) {
     if (!stencils_fresh_) locate_grains(grid_, g, stencils_, pool_);
     stencils_fresh_ = false;
+    const int n = g.n_interior;
     if (spec_.n_f == 1) {  // every step is a fluid step: nothing to hold
         state_.grain_fx.clear();
         state_.grain_fz.clear();
-        grain_ranges(g.n_interior, [&](int b, int e) {
+        held_id_.clear();
+        grain_ranges(n, [&](int b, int e) {
             if (spec_.compact())
-                compact_grain_forces<false>(grid_, faces_, stencils_, b, e, g.id.data(), g.fx.data(), g.fz.data());
+                compact_grain_forces<false>(grid_, faces_, stencils_, b, e, g.fx.data(), g.fz.data());
             else
                 grain_force_columns<false>(e - b, cells_.data(), stencils_.k00.data() + b, stencils_.fx.data() + b,
-                                           stencils_.fz.data() + b, stencils_.volume.data() + b, g.id.data() + b,
-                                           g.fx.data() + b, g.fz.data() + b);
+                                           stencils_.fz.data() + b, stencils_.volume.data() + b, g.fx.data() + b,
+                                           g.fz.data() + b);
             if (grains_final) grains_final(b, e);
         });
     } else {
+        // Each thread computes its own grains' forces in their present order
+        // and adds them as a held step does; the state keeps them by grain
+        // id (grains are re-sorted at neighbour builds), filed afterwards on
+        // one thread: ids of a range of grains are spread over the whole
+        // table, so two threads filing them would write the same cache lines.
+        held_fx_.resize(n);
+        held_fz_.resize(n);
+        held_id_.resize(n);
+        grain_ranges(n, [&](int b, int e) {
+            if (spec_.compact())
+                compact_grain_forces<true>(grid_, faces_, stencils_, b, e, held_fx_.data(), held_fz_.data());
+            else
+                grain_force_columns<true>(e - b, cells_.data(), stencils_.k00.data() + b, stencils_.fx.data() + b,
+                                          stencils_.fz.data() + b, stencils_.volume.data() + b,
+                                          held_fx_.data() + b, held_fz_.data() + b);
+            std::copy(g.id.begin() + b, g.id.begin() + e, held_id_.begin() + b);
+            add_in_order(e - b, held_fx_.data() + b, held_fz_.data() + b, g.fx.data() + b, g.fz.data() + b);
+            if (grains_final) grains_final(b, e);
+        });
         // Ids run over 0 .. size−1 (Grains::add); wall grains' entries stay 0.
         state_.grain_fx.assign(g.size(), 0.0);
         state_.grain_fz.assign(g.size(), 0.0);
-        // Stored by grain id: every id once, so the ranges write disjoint entries.
-        ranges(
-            g.n_interior,
-            [&](int b, int e) {
-                if (spec_.compact())
-                    compact_grain_forces<true>(grid_, faces_, stencils_, b, e, g.id.data(), state_.grain_fx.data(),
-                                               state_.grain_fz.data());
-                else
-                    grain_force_columns<true>(e - b, cells_.data(), stencils_.k00.data() + b,
-                                              stencils_.fx.data() + b, stencils_.fz.data() + b,
-                                              stencils_.volume.data() + b, g.id.data() + b, state_.grain_fx.data(),
-                                              state_.grain_fz.data());
-            },
-            kMinGrainsPerIdScatter);
-        add_held_forces(g, grains_final);
+        for (int q = 0; q < n; ++q) {
+            state_.grain_fx[held_id_[q]] = held_fx_[q];
+            state_.grain_fz[held_id_[q]] = held_fz_[q];
+        }
     }
     if (spec_.compact()) {
         wall.fluid_fz = compact_wall_force(grid_, state_.pressure);  // v_top enters the top face only
@@ -280,10 +300,16 @@ void PoreFluid::add_forces(Grains& g, TopWall& wall, const std::function<void(in
     wall.fluid_fz = top * grid_.dx();
 }
 
+// From the forces in the order of the fluid step where the grains are still
+// in it (no neighbour build since), else by id: the same numbers either way.
 void PoreFluid::add_held_forces(Grains& g, const std::function<void(int, int)>& grains_final) const {
+    const bool in_order_kept = static_cast<int>(held_id_.size()) == g.n_interior;
     grain_ranges(g.n_interior, [&](int b, int e) {
-        add_by_id(e - b, g.id.data() + b, state_.grain_fx.data(), state_.grain_fz.data(), g.fx.data() + b,
-                  g.fz.data() + b);
+        if (in_order_kept && std::equal(g.id.begin() + b, g.id.begin() + e, held_id_.begin() + b))
+            add_in_order(e - b, held_fx_.data() + b, held_fz_.data() + b, g.fx.data() + b, g.fz.data() + b);
+        else
+            add_by_id(e - b, g.id.data() + b, state_.grain_fx.data(), state_.grain_fz.data(), g.fx.data() + b,
+                      g.fz.data() + b);
         if (grains_final) grains_final(b, e);
     });
 }

@@ -75,8 +75,8 @@ class PoreFluid : public Coupling {
     template <bool Hold>
     static void grain_force_columns(int n, const Cell* __restrict cells, const int* __restrict cell,
                                     const double* __restrict fx, const double* __restrict fz,
-                                    const double* __restrict volume, const std::int32_t* __restrict id,
-                                    double* __restrict out_x, double* __restrict out_z);
+                                    const double* __restrict volume, double* __restrict out_x,
+                                    double* __restrict out_z);
     // Adds the held forces (a step between two fluid steps).
     void add_held_forces(Grains& grains, const std::function<void(int, int)>& grains_final = {}) const;
 
@@ -94,10 +94,6 @@ class PoreFluid : public Coupling {
         if (!pool_ || !partition_) return ranges(n, body);
         run_affine_ranges(*pool_, n, partition_, [&](int, int begin, int end) { body(begin, end); });
     }
-    // Grains per part below which the forces held by grain id are computed
-    // on one thread: the ids of a range of grains are spread over the whole
-    // table, so two threads write the same cache lines.
-    static constexpr int kMinGrainsPerIdScatter = 8192;
 
     ThreadPool* pool_ = nullptr;
     GrainPartition partition_;
@@ -117,6 +113,11 @@ class PoreFluid : public Coupling {
     std::vector<double> node_ex_, node_ez_;  // build_cell_table's node values, kept between steps
     FaceDeposit faces_deposit_;              // the compact coupling's face solids,
     FaceGradients faces_;                    // and its gradients in place of cells_
+    // The held forces (fluid.n_f > 1) as the last fluid step computed them,
+    // in the grains' order then, and that order (their ids): state_ keeps
+    // them by id. Empty after a reset or a restore.
+    std::vector<double> held_fx_, held_fz_;
+    std::vector<std::int32_t> held_id_;
 };
 
 // Fluid observables of SPEC §5, one definition used everywhere.
