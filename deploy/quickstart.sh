@@ -121,7 +121,8 @@ GOUGE_SANITIZER_BUILD=1 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktra
     ctest --test-dir build/asan --output-on-failure -j"$JOBS" "$@" || status=1
 
 # ThreadSanitizer: the tests whose code runs on several threads — the
-# threaded step (thread-count and pool tests, the threaded contact pass) and
+# threaded step (thread-count and pool tests, the threaded contact pass,
+# reading the state between threaded steps) and
 # every service test (simulation thread, sockets, run-file writer). The rest
 # of the core tests step on one thread, where TSan has nothing to watch, and
 # the ASan build runs them. Its own build: TSan cannot be combined with ASan.
@@ -135,7 +136,7 @@ cmake --build build/tsan -j"$JOBS" --target gouge_core_tests gouge_service_tests
 header "test (tsan)"
 export GOUGE_SANITIZER_BUILD=1 TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1"
 ctest --test-dir build/tsan --output-on-failure -j"$JOBS" -L core \
-    -R '^(ThreadCount|ThreadPool|ContactPass\.Threaded)' "$@" || status=1
+    -R '^(ThreadCount|ThreadPool|BalancedSplit|ContactPass\.Threaded|Determinism\.Read)' "$@" || status=1
 ctest --test-dir build/tsan --output-on-failure -j"$JOBS" -L service "$@" || status=1
 unset GOUGE_SANITIZER_BUILD TSAN_OPTIONS
 

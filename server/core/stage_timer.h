@@ -1,5 +1,7 @@
 #pragma once
-// Wall-clock time spent in each named stage of World::step().
+// Wall-clock time spent in each named stage of World::step(). The fluid step
+// of a coupled pore fluid runs beside the contact pass (Coupling::prepare)
+// and is timed within `contacts`; `fluid` is the fluid's forces on the grains.
 #include <array>
 #include <chrono>
 

@@ -172,6 +172,12 @@ void World::step() {
     {
         StageTimer::Scope t(timer_, Stage::contacts);
         const bool kick_here = !coupling_ || !coupling_->acts_on_grains();
+        // A coupling's own update (the fluid step) reads no force: it runs on
+        // this thread beside the contact pass, whose blocks the other threads
+        // start on (and the caller joins when it is done).
+        std::function<void()> beside;
+        if (coupling_) beside = [&] { coupling_->prepare(grains_, wall_, loads_, dt_, step_); };
+        start_contact_forces(grains_, list_, law_, box_length_, dt_, *pool_, *contact_scratch_, beside);
         if (kick_here && damping_rate_ == 0) {
             // Nothing else pushes on the interior grains (dry, drained), and
             // nothing after this reads their forces or velocities in this
@@ -179,19 +185,23 @@ void World::step() {
             // is left to the next step's first loop, one parallel loop
             // instead of two (complete_step). The walls' grains are finished
             // now, for the top wall's sum below.
-            start_contact_forces(grains_, list_, law_, box_length_, dt_, *pool_, *contact_scratch_);
             finish_contact_forces(grains_, *contact_scratch_, n, grains_.size());
             tail_pending_ = true;
         } else {
             // Damping reads the top wall's velocity of this step, a fluid adds
             // its forces after the contacts': the second kick follows here.
-            compute_contact_forces(grains_, list_, law_, box_length_, dt_, *pool_, *contact_scratch_,
-                                   [&](int begin, int end) {
-                                       const int last = std::min(end, n);
-                                       if (begin >= last) return;
-                                       if (damping_rate_ > 0) damp_interior(begin, last);
-                                       if (kick_here) kick_interior(begin, last, 0.5 * dt_);
-                                   });
+            const ContactScratch& scratch = *contact_scratch_;
+            run_affine_ranges(*pool_, grains_.size(),
+                              [&](int part, int parts, int all, int& begin, int& end) {
+                                  affine_range(scratch, part, parts, all, begin, end);
+                              },
+                              [&](int, int begin, int end) {
+                                  finish_contact_forces(grains_, scratch, begin, end);
+                                  const int last = std::min(end, n);
+                                  if (begin >= last) return;
+                                  if (damping_rate_ > 0) damp_interior(begin, last);
+                                  if (kick_here) kick_interior(begin, last, 0.5 * dt_);
+                              });
         }
     }
     if (coupling_) {

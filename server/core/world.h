@@ -43,6 +43,12 @@ public:
     // False when it only pushes on the top wall: the step then kicks the grains
     // inside the contact pass, as for a dry world.
     virtual bool acts_on_grains() const { return true; }
+    // Its own update for the step (the pore fluid's new pressure field),
+    // where it reads only the grains' positions and velocities after the
+    // drift and the top wall, never their forces: the step runs it on the
+    // calling thread beside the contact pass, before apply(). It must not
+    // use the pool. apply() does it if prepare() was not called.
+    virtual void prepare(const Grains&, const TopWall&, const Loads&, double /*dt*/, long /*step*/) {}
     // Adds forces to grains and to the top wall (wall.fz) for the current
     // state. When it acts on the grains, `grains_final(begin, end)` (if given)
     // runs once on each range of the interior grains as soon as their forces

@@ -8,6 +8,7 @@
 
 #include <cstdio>
 #include <set>
+#include <stdexcept>
 #include <thread>
 
 #include "apps/threads_option.h"
@@ -220,6 +221,33 @@ TEST(BalancedSplit, CoversOnceAndFollowsTheMeasuredTimes) {
     BalancedSplit three;
     three.prepare(3);
     ranges(three, 3, 1001);
+}
+
+// Work beside a parallel loop (the fluid step beside the contact pass): the
+// prelude runs once, on the caller, every part still runs exactly once, and
+// a prelude that throws lets the loop end before the error reaches the caller.
+TEST(ThreadPool, PreludeBesideTheParts) {
+    for (int threads : {1, 2, 3}) {
+        ThreadPool pool(threads);
+        for (int round = 0; round < 100; ++round) {
+            std::vector<int> count(pool.size(), 0);
+            int preludes = 0;
+            std::thread::id prelude_thread;
+            pool.run_affine_beside(
+                [&] {
+                    ++preludes;
+                    prelude_thread = std::this_thread::get_id();
+                },
+                [&](int p) { ++count[p]; });
+            ASSERT_EQ(preludes, 1);
+            ASSERT_EQ(prelude_thread, std::this_thread::get_id());
+            for (int p = 0; p < pool.size(); ++p) ASSERT_EQ(count[p], 1) << "part " << p;
+        }
+        std::vector<int> count(pool.size(), 0);
+        EXPECT_THROW(pool.run_affine_beside([] { throw std::runtime_error("prelude"); }, [&](int p) { ++count[p]; }),
+                     std::runtime_error);
+        for (int p = 0; p < pool.size(); ++p) EXPECT_EQ(count[p], 1) << "part " << p << " after a throwing prelude";
+    }
 }
 
 TEST(ThreadPool, RefusesCountsOutOfRange) {

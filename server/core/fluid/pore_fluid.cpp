@@ -226,10 +226,30 @@ void PoreFluid::build_cell_table() {
         }
 }
 
+void PoreFluid::prepare(const Grains& grains, const TopWall& wall, const Loads& loads, double dt, long step) {
+    if (step % spec_.n_f != 0) return;
+    // Beside the contact pass the pool is busy: the fluid step's own loops
+    // run on this thread (they split only on layers and grids far larger
+    // than the gain from running beside the contacts).
+    ThreadPool* const pool = pool_;
+    pool_ = nullptr;
+    solver_.use_pool(nullptr);
+    struct Restore {
+        PoreFluid& f;
+        ThreadPool* pool;
+        ~Restore() {
+            f.pool_ = pool;
+            f.solver_.use_pool(pool);
+        }
+    } restore{*this, pool};
+    advance(grains, wall, loads.p_inj, spec_.n_f * dt);
+    prepared_step_ = step;
+}
+
 void PoreFluid::apply(Grains& grains, TopWall& wall, const Loads& loads, double, double dt, long step,
                       const std::function<void(int, int)>& grains_final) {
     if (step % spec_.n_f == 0) {
-        advance(grains, wall, loads.p_inj, spec_.n_f * dt);
+        if (prepared_step_ != step) advance(grains, wall, loads.p_inj, spec_.n_f * dt);
         add_forces(grains, wall, grains_final);
     } else if (state_.grain_fx.empty()) {
         add_forces(grains, wall, grains_final);  // a fresh or restarted fluid: push at once

@@ -26,6 +26,9 @@ class PoreFluid : public Coupling {
               const FluidState& restored = FluidState{});
 
     void use_pool(ThreadPool* pool, GrainPartition partition) override;
+    // The fluid step, on a step that has one (step % n_f == 0), on the
+    // calling thread alone.
+    void prepare(const Grains& grains, const TopWall& wall, const Loads& loads, double dt, long step) override;
     void apply(Grains& grains, TopWall& wall, const Loads& loads, double box_length, double dt, long step,
                const std::function<void(int, int)>& grains_final = {}) override;
 
@@ -118,6 +121,7 @@ class PoreFluid : public Coupling {
     // them by id. Empty after a reset or a restore.
     std::vector<double> held_fx_, held_fz_;
     std::vector<std::int32_t> held_id_;
+    long prepared_step_ = -1;  // the step whose fluid step prepare() took
 };
 
 // Fluid observables of SPEC §5, one definition used everywhere.

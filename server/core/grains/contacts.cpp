@@ -405,10 +405,11 @@ void affine_range(const ContactScratch& s, int part, int parts, int n, int& begi
 // GCC may round the products apart, which changes the bits: hence
 // minus_product.
 void start_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& law, double box_length, double dt,
-                          ThreadPool& pool, ContactScratch& s) {
+                          ThreadPool& pool, ContactScratch& s, const std::function<void()>& beside) {
     const int n = g.size();
     s.sums_put_off = pool.size() > 1;
     if (!s.sums_put_off) {
+        if (beside) beside();
         compute_contact_forces(g, list, law, box_length, dt);
         return;
     }
@@ -430,7 +431,9 @@ void start_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& law,
         partition_blocks(list, s);
         mark_listed_earlier(pool, list, n, s);
     }
-    pool.run_affine([&](int b) { fused_block(b, g, list, law, box_length, dt, s); });
+    auto block = [&](int b) { fused_block(b, g, list, law, box_length, dt, s); };
+    if (beside) pool.run_affine_beside(beside, block);
+    else pool.run_affine(block);
 }
 
 void finish_contact_forces(Grains& g, const ContactScratch& s, int begin, int end) {

@@ -73,8 +73,11 @@ void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& la
 // grains [begin, end) (any split of the grains, each grain once; nothing to
 // do after a one-thread pass). The scratch's records stay valid until the
 // next start.
+// `beside`, if given, runs on the calling thread while the other threads
+// start on their blocks (ThreadPool::run_affine_beside): serial work that
+// reads no force and does not use the pool.
 void start_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& law, double box_length, double dt,
-                          ThreadPool& pool, ContactScratch& scratch);
+                          ThreadPool& pool, ContactScratch& scratch, const std::function<void()>& beside = {});
 void finish_contact_forces(Grains& g, const ContactScratch& scratch, int begin, int end);
 // Grains [begin, end) of thread `part` of `parts` among n: those of its
 // block of the last threaded pass (ends rounded down to a multiple of 8),

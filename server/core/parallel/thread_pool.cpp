@@ -1,6 +1,7 @@
 #include "core/parallel/thread_pool.h"
 
 #include <chrono>
+#include <exception>
 #include <stdexcept>
 #include <string>
 
@@ -100,7 +101,8 @@ void ThreadPool::take_parts(std::uint32_t generation, int self) {
     }
 }
 
-void ThreadPool::dispatch(int parts, bool affine, Function function, void* context) {
+void ThreadPool::dispatch(int parts, bool affine, Function function, void* context, Prelude prelude,
+                          void* prelude_context) {
     function_ = function;
     context_ = context;
     if (parts > kMaxParts)
@@ -121,11 +123,22 @@ void ThreadPool::dispatch(int parts, bool affine, Function function, void* conte
     } else {
         state_.store(published, std::memory_order_release);
     }
+    // A prelude that throws must still let the job end before the error
+    // leaves: the workers are running parts that read the caller's frame.
+    std::exception_ptr prelude_error;
+    if (prelude) {
+        try {
+            prelude(prelude_context);
+        } catch (...) {
+            prelude_error = std::current_exception();
+        }
+    }
     take_parts(generation, 0);
     // Only parts another thread claimed and is still running are waited for.
     for (int spin = 0; done_parts_.load(std::memory_order_acquire) < parts; ++spin)
         if (spin < kSpinsBeforeYield) GOUGE_PAUSE();
         else std::this_thread::yield();  // that thread was descheduled: give it the core
+    if (prelude_error) std::rethrow_exception(prelude_error);
 }
 
 void ThreadPool::work_loop(int self) {

@@ -22,6 +22,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
+#include <exception>
 #include <memory>
 #include <mutex>
 #include <thread>
@@ -61,6 +62,29 @@ public:
                  &task);
     }
 
+    // run_affine(task), but the caller first runs prelude() while the
+    // workers start on their parts; then it takes whatever parts are left,
+    // its own if no worker has taken it. For serial work that can run beside
+    // a parallel loop: the workers fill the time. prelude must not use the
+    // pool. If it throws, every part still runs, then the error is rethrown.
+    template <class Prelude, class Task>
+    void run_affine_beside(Prelude&& prelude, Task&& task) {
+        if (workers_.empty()) {
+            std::exception_ptr error;
+            try {
+                prelude();
+            } catch (...) {
+                error = std::current_exception();
+            }
+            task(0);
+            if (error) std::rethrow_exception(error);
+            return;
+        }
+        dispatch(size(), true, [](void* context, int part) { (*static_cast<std::remove_reference_t<Task>*>(context))(part); },
+                 &task, [](void* context) { (*static_cast<std::remove_reference_t<Prelude>*>(context))(); },
+                 const_cast<void*>(static_cast<const void*>(&prelude)));
+    }
+
     // The largest thread count a scene or command line may ask for.
     static constexpr int kMaxThreads = 256;
     // The most parts one run() may have (they are counted in 15 bits).
@@ -70,7 +94,9 @@ public:
 
 private:
     using Function = void (*)(void*, int);
-    void dispatch(int parts, bool affine, Function function, void* context);
+    using Prelude = void (*)(void*);
+    void dispatch(int parts, bool affine, Function function, void* context, Prelude prelude = nullptr,
+                  void* prelude_context = nullptr);
     void work_loop(int self);
     void take_parts(std::uint32_t generation, int self);
     bool claim_affine_part(int part, std::uint32_t generation);
