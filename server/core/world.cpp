@@ -179,12 +179,12 @@ void World::step() {
         if (coupling_) beside = [&] { coupling_->prepare(grains_, wall_, loads_, dt_, step_); };
         start_contact_forces(grains_, list_, law_, box_length_, dt_, *pool_, *contact_scratch_, beside);
         if (kick_here && damping_rate_ == 0) {
-            // Nothing else pushes on the interior grains (dry, drained), and
-            // nothing after this reads their forces or velocities in this
-            // step: the rest of their step (put-off sums, second half-kick)
-            // is left to the next step's first loop, one parallel loop
-            // instead of two (complete_step). The walls' grains are finished
-            // now, for the top wall's sum below.
+            // Nothing else pushes on the interior grains (dry, drained,
+            // undrained), and nothing after this reads their forces or
+            // velocities in this step: the rest of their step (put-off sums,
+            // second half-kick) is left to the next step's first loop, one
+            // parallel loop instead of two (complete_step). The walls'
+            // grains are finished now, for the top wall's sum below.
             finish_contact_forces(grains_, *contact_scratch_, n, grains_.size());
             tail_pending_ = true;
         } else {
