@@ -229,8 +229,10 @@ void PoreFluid::build_cell_table() {
 void PoreFluid::prepare(const Grains& grains, const TopWall& wall, const Loads& loads, double dt, long step) {
     if (step % spec_.n_f != 0) return;
     // Beside the contact pass the pool is busy: the fluid step's own loops
-    // run on this thread (they split only on layers and grids far larger
-    // than the gain from running beside the contacts).
+    // run on this thread. They would split only above 2048 nodes or 8192
+    // grains per thread; measured on a 4k layer with a 1 d̄ grid (about 4000
+    // nodes), the step still runs 1.10× faster with the fluid step beside
+    // the contacts than after them with its loops split (docs/performance.md).
     ThreadPool* const pool = pool_;
     pool_ = nullptr;
     solver_.use_pool(nullptr);
@@ -250,6 +252,7 @@ void PoreFluid::apply(Grains& grains, TopWall& wall, const Loads& loads, double,
                       const std::function<void(int, int)>& grains_final) {
     if (step % spec_.n_f == 0) {
         if (prepared_step_ != step) advance(grains, wall, loads.p_inj, spec_.n_f * dt);
+        prepared_step_ = -1;  // used: a later call for this step number advances afresh
         add_forces(grains, wall, grains_final);
     } else if (state_.grain_fx.empty()) {
         add_forces(grains, wall, grains_final);  // a fresh or restarted fluid: push at once
