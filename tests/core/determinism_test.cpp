@@ -55,6 +55,13 @@ TEST(Determinism, HashSeesEveryBit) {
     EXPECT_NE(world.state_hash(), before);
 }
 
+// The loose layout of `scene`, stepped on `threads` threads.
+World layout_on_threads(const Scene& scene, int threads) {
+    World world = lay_out_layer(scene);
+    world.set_threads(threads);
+    return world;
+}
+
 // A step leaves the end of its grains' update to the next step's first loop
 // (World::step); reading the state in between completes it there and then.
 // Either way every step must end in the same bits: here a reader after
@@ -63,9 +70,7 @@ TEST(Determinism, ReadingBetweenStepsChangesNothing) {
     const Scene scene = test::small_scene();
     const long steps = test::sanitizer_build() ? 600 : 3000;
     for (int threads : {1, 2}) {
-        World read = lay_out_layer(scene), unread = lay_out_layer(scene);
-        read.set_threads(threads);
-        unread.set_threads(threads);
+        World read = layout_on_threads(scene, threads), unread = layout_on_threads(scene, threads);
         double checksum = 0.0;
         for (long k = 0; k < steps; ++k) {
             read.step();
@@ -90,9 +95,7 @@ TEST(Determinism, ReaderBetweenStepsSeesTheWholeStep) {
     const Scene scene = test::small_scene();
     const long steps = test::sanitizer_build() ? 300 : 1500;
     for (int threads : {1, 2}) {
-        World put_off = lay_out_layer(scene), whole = lay_out_layer(scene);
-        put_off.set_threads(threads);
-        whole.set_threads(threads);
+        World put_off = layout_on_threads(scene, threads), whole = layout_on_threads(scene, threads);
         whole.set_damping(1e-300);
         // Per column, over the whole run: the largest difference and the largest value.
         double difference[5] = {0, 0, 0, 0, 0}, scale[5] = {0, 0, 0, 0, 0};
