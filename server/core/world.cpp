@@ -177,7 +177,6 @@ void World::step() {
         // start on (and the caller joins when it is done).
         std::function<void()> beside;
         if (coupling_) beside = [&] { coupling_->prepare(grains_, wall_, loads_, dt_, step_); };
-        start_contact_forces(grains_, list_, law_, box_length_, dt_, *pool_, *contact_scratch_, beside);
         if (kick_here && damping_rate_ == 0) {
             // Nothing else pushes on the interior grains (dry, drained,
             // undrained), and nothing after this reads their forces or
@@ -185,23 +184,21 @@ void World::step() {
             // second half-kick) is left to the next step's first loop, one
             // parallel loop instead of two (complete_step). The walls'
             // grains are finished now, for the top wall's sum below.
+            start_contact_forces(grains_, list_, law_, box_length_, dt_, *pool_, *contact_scratch_, beside);
             finish_contact_forces(grains_, *contact_scratch_, n, grains_.size());
             tail_pending_ = true;
         } else {
             // Damping reads the top wall's velocity of this step, a fluid adds
             // its forces after the contacts': the second kick follows here.
-            const ContactScratch& scratch = *contact_scratch_;
-            run_affine_ranges(*pool_, grains_.size(),
-                              [&](int part, int parts, int all, int& begin, int& end) {
-                                  affine_range(scratch, part, parts, all, begin, end);
-                              },
-                              [&](int, int begin, int end) {
-                                  finish_contact_forces(grains_, scratch, begin, end);
-                                  const int last = std::min(end, n);
-                                  if (begin >= last) return;
-                                  if (damping_rate_ > 0) damp_interior(begin, last);
-                                  if (kick_here) kick_interior(begin, last, 0.5 * dt_);
-                              });
+            compute_contact_forces(
+                grains_, list_, law_, box_length_, dt_, *pool_, *contact_scratch_,
+                [&](int begin, int end) {
+                    const int last = std::min(end, n);
+                    if (begin >= last) return;
+                    if (damping_rate_ > 0) damp_interior(begin, last);
+                    if (kick_here) kick_interior(begin, last, 0.5 * dt_);
+                },
+                beside);
         }
     }
     if (coupling_) {

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "core/parallel/balanced_split.h"
 #include "core/parallel/thread_pool.h"
 #include "core/rounding.h"
 
@@ -182,18 +183,12 @@ constexpr double kShareTolerance = 0.01;
 static bool measured_shares(const ContactScratch& s, std::vector<double>& shares) {
     const int blocks = static_cast<int>(s.block.size());
     std::vector<double> speed(blocks);
-    double total = 0.0;
     for (int b = 0; b < blocks; ++b) {
         const ContactScratch::Block& block = s.block[b];
         if (block.busy_seconds <= 0.0 || block.busy_pairs == 0) return false;
         speed[b] = block.busy_pairs / block.busy_seconds;
-        total += speed[b];
     }
-    shares.resize(blocks);
-    double sum = 0.0;
-    for (int b = 0; b < blocks; ++b)
-        sum += shares[b] = std::clamp(speed[b] / total, 1.0 / (3 * blocks), 3.0 / blocks);
-    for (double& share : shares) share /= sum;
+    shares = equal_time_shares(speed);
     return true;
 }
 
@@ -442,8 +437,8 @@ void finish_contact_forces(Grains& g, const ContactScratch& s, int begin, int en
 
 void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& law, double box_length,
                             double dt, ThreadPool& pool, ContactScratch& s,
-                            const std::function<void(int, int)>& after) {
-    start_contact_forces(g, list, law, box_length, dt, pool, s);
+                            const std::function<void(int, int)>& after, const std::function<void()>& beside) {
+    start_contact_forces(g, list, law, box_length, dt, pool, s, beside);
     if (!s.sums_put_off) {
         if (after) after(0, g.size());
         return;

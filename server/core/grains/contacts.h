@@ -65,7 +65,8 @@ struct ContactScratch {
 // once their forces are final, in that second parallel loop (damping, a kick).
 void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& law, double box_length,
                             double dt, ThreadPool& pool, ContactScratch& scratch,
-                            const std::function<void(int, int)>& after = {});
+                            const std::function<void(int, int)>& after = {},
+                            const std::function<void()>& beside = {});
 
 // The same pass in two halves, for a caller that joins the second to a loop
 // of its own: start_contact_forces leaves every grain's force final except
@@ -73,9 +74,9 @@ void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& la
 // grains [begin, end) (any split of the grains, each grain once; nothing to
 // do after a one-thread pass). The scratch's records stay valid until the
 // next start.
-// `beside`, if given, runs on the calling thread while the other threads
-// start on their blocks (ThreadPool::run_affine_beside): serial work that
-// reads no force and does not use the pool.
+// `beside` (here and above), if given, runs on the calling thread while the
+// other threads start on their blocks (ThreadPool::run_affine_beside):
+// serial work that reads no force and does not use the pool.
 void start_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& law, double box_length, double dt,
                           ThreadPool& pool, ContactScratch& scratch, const std::function<void()>& beside = {});
 void finish_contact_forces(Grains& g, const ContactScratch& scratch, int begin, int end);

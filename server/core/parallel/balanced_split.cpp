@@ -8,8 +8,8 @@ namespace gouge {
 namespace {
 // A move of the shares goes half way to the measured ones (a range's time
 // is not quite proportional to its length when part of its work is fixed),
-// and none happens below this change of any share.
-constexpr double kShareTolerance = 0.005;
+// and none happens while no share is off from them by more than this.
+constexpr double kShareTolerance = 0.01;
 }  // namespace
 
 void BalancedSplit::prepare(int parts) {
@@ -32,37 +32,36 @@ void BalancedSplit::range(int part, int n, int& begin, int& end) const {
     end = std::max(begin, edge(part + 1));
 }
 
-// A part's speed is its share over its time; the shares that would make the
-// times equal are in proportion to the speeds, each kept within a factor 3
-// of equal.
+std::vector<double> equal_time_shares(const std::vector<double>& speed) {
+    const int parts = static_cast<int>(speed.size());
+    double total = 0.0;
+    for (double v : speed) total += v;
+    std::vector<double> shares(parts);
+    double sum = 0.0;
+    for (int p = 0; p < parts; ++p)
+        sum += shares[p] = std::clamp(speed[p] / total, 1.0 / (3 * parts), 3.0 / parts);
+    for (double& share : shares) share /= sum;
+    return shares;
+}
+
+// A part's speed is its share over its time.
 void BalancedSplit::loop_done() {
     if (++loops_ < kLoopsPerCheck) return;
     loops_ = 0;
     const int parts = static_cast<int>(share_.size());
-    std::vector<double> target(parts);
-    double total = 0.0;
+    std::vector<double> speed(parts);
+    bool measured = true;
     for (int p = 0; p < parts; ++p) {
-        if (!(time_[p].seconds > 0.0)) {  // a part without a measurement: keep the shares
-            time_.assign(parts, {});
-            return;
-        }
-        total += target[p] = share_[p] / time_[p].seconds;
-    }
-    double sum = 0.0, change = 0.0;
-    for (int p = 0; p < parts; ++p) {
-        target[p] = std::clamp(target[p] / total, 1.0 / (3 * parts), 3.0 / parts);
-        sum += target[p];
-    }
-    for (int p = 0; p < parts; ++p) {
-        target[p] = share_[p] + 0.5 * (target[p] / sum - share_[p]);
-        change = std::max(change, std::abs(target[p] - share_[p]));
-    }
-    if (change > kShareTolerance) {
-        double norm = 0.0;
-        for (double t : target) norm += t;
-        for (int p = 0; p < parts; ++p) share_[p] = target[p] / norm;
+        measured &= time_[p].seconds > 0.0;
+        speed[p] = measured ? share_[p] / time_[p].seconds : 0.0;
     }
     time_.assign(parts, {});
+    if (!measured) return;  // a part without a measurement: keep the shares
+    const std::vector<double> target = equal_time_shares(speed);
+    double change = 0.0;
+    for (int p = 0; p < parts; ++p) change = std::max(change, std::abs(target[p] - share_[p]));
+    if (change <= kShareTolerance) return;
+    for (int p = 0; p < parts; ++p) share_[p] += 0.5 * (target[p] - share_[p]);
 }
 
 }  // namespace gouge

@@ -11,6 +11,12 @@
 
 namespace gouge {
 
+// The shares of the work with which parts of these speeds (work per second)
+// would take equally long: in proportion to the speeds, each kept within a
+// factor 3 of equal, summing to 1. Used by BalancedSplit and by the contact
+// pass's blocks (contacts.cpp).
+std::vector<double> equal_time_shares(const std::vector<double>& speed);
+
 class BalancedSplit {
 public:
     // Before each loop, by the caller: `parts` ranges (a new count starts equal).

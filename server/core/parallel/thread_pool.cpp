@@ -101,7 +101,16 @@ void ThreadPool::take_parts(std::uint32_t generation, int self) {
     }
 }
 
-void ThreadPool::dispatch(int parts, bool affine, Function function, void* context, Prelude prelude,
+std::exception_ptr ThreadPool::run_prelude(PreludeFunction prelude, void* context) {
+    try {
+        prelude(context);
+    } catch (...) {
+        return std::current_exception();
+    }
+    return nullptr;
+}
+
+void ThreadPool::dispatch(int parts, bool affine, Function function, void* context, PreludeFunction prelude,
                           void* prelude_context) {
     function_ = function;
     context_ = context;
@@ -125,14 +134,7 @@ void ThreadPool::dispatch(int parts, bool affine, Function function, void* conte
     }
     // A prelude that throws must still let the job end before the error
     // leaves: the workers are running parts that read the caller's frame.
-    std::exception_ptr prelude_error;
-    if (prelude) {
-        try {
-            prelude(prelude_context);
-        } catch (...) {
-            prelude_error = std::current_exception();
-        }
-    }
+    const std::exception_ptr prelude_error = prelude ? run_prelude(prelude, prelude_context) : nullptr;
     take_parts(generation, 0);
     // Only parts another thread claimed and is still running are waited for.
     for (int spin = 0; done_parts_.load(std::memory_order_acquire) < parts; ++spin)

@@ -69,20 +69,16 @@ public:
     // pool. If it throws, every part still runs, then the error is rethrown.
     template <class Prelude, class Task>
     void run_affine_beside(Prelude&& prelude, Task&& task) {
+        const PreludeFunction call = [](void* context) { (*static_cast<std::remove_reference_t<Prelude>*>(context))(); };
+        void* const context = const_cast<void*>(static_cast<const void*>(&prelude));
         if (workers_.empty()) {
-            std::exception_ptr error;
-            try {
-                prelude();
-            } catch (...) {
-                error = std::current_exception();
-            }
+            const std::exception_ptr error = run_prelude(call, context);
             task(0);
             if (error) std::rethrow_exception(error);
             return;
         }
         dispatch(size(), true, [](void* context, int part) { (*static_cast<std::remove_reference_t<Task>*>(context))(part); },
-                 &task, [](void* context) { (*static_cast<std::remove_reference_t<Prelude>*>(context))(); },
-                 const_cast<void*>(static_cast<const void*>(&prelude)));
+                 &task, call, context);
     }
 
     // The largest thread count a scene or command line may ask for.
@@ -94,9 +90,11 @@ public:
 
 private:
     using Function = void (*)(void*, int);
-    using Prelude = void (*)(void*);
-    void dispatch(int parts, bool affine, Function function, void* context, Prelude prelude = nullptr,
+    using PreludeFunction = void (*)(void*);
+    void dispatch(int parts, bool affine, Function function, void* context, PreludeFunction prelude = nullptr,
                   void* prelude_context = nullptr);
+    // Runs a prelude, keeping what it throws for after the job.
+    static std::exception_ptr run_prelude(PreludeFunction prelude, void* context);
     void work_loop(int self);
     void take_parts(std::uint32_t generation, int self);
     bool claim_affine_part(int part, std::uint32_t generation);
