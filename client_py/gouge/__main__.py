@@ -110,12 +110,17 @@ def cmd_sweep(args):
           arg("--speeds", help="speed-ups measured by bench/knob_speeds.py, in place of the cases' timings"),
           arg("--figures", help="folder for the figures (default OUT/figures)"),
           arg("--markdown", help="also write the tables as Markdown to this file"),
+          arg("--workers", type=int, help="workers of the embedded cluster (default: one per core)"),
           arg("--no-progress", action="store_true")], server=False)
 def cmd_accuracy(args):
-    from gouge import accuracy
+    from gouge import accuracy, sweep
 
+    if args.workers is not None and args.workers < 1:
+        print(f"gouge accuracy: --workers {args.workers}: allowed 1 or more", file=sys.stderr)
+        return 2
     try:
         table = accuracy.run(args.out, seeds=args.seeds, members=args.members, knobs=args.knobs,
+                             cluster=sweep.Cluster(workers=args.workers) if args.workers else None,
                              progress=not args.no_progress, speeds=args.speeds, figures=args.figures)
     except (ValueError, OSError) as e:
         print(f"gouge accuracy: {e}", file=sys.stderr)
