@@ -13,7 +13,7 @@ endif()
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
-option(GOUGE_NATIVE "Compile with -march=native" ON)
+option(GOUGE_NATIVE "Compile for this machine (-march=native, generic tuning)" ON)
 option(GOUGE_WERROR "Treat warnings as errors" OFF)
 option(GOUGE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(GOUGE_TSAN "Build with ThreadSanitizer (the threaded step and the service's threads)" OFF)
@@ -22,7 +22,11 @@ set(GOUGE_PYTHON "/usr/bin/python3" CACHE FILEPATH "Python interpreter used for 
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(GOUGE_NATIVE)
-    add_compile_options(-march=native)
+    # The machine's instructions with generic scheduling: Debian's GCC 12
+    # knows no core newer than Zen 3 and tunes a newer one as a Zen 3, which
+    # measured 1.09-1.16x slower than generic tuning on a Zen 5, with the
+    # same bits (docs/decisions.md, "Generic tuning").
+    add_compile_options(-march=native -mtune=generic)
 endif()
 if(GOUGE_WERROR)
     add_compile_options(-Werror)
