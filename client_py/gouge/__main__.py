@@ -111,6 +111,8 @@ def cmd_sweep(args):
           arg("--figures", help="folder for the figures (default OUT/figures)"),
           arg("--markdown", help="also write the tables as Markdown to this file"),
           arg("--workers", type=int, help="workers of the embedded cluster (default: one per core)"),
+          arg("--finished-only", action="store_true",
+              help="run nothing: the tables and figures of the cases finished so far"),
           arg("--no-progress", action="store_true")], server=False)
 def cmd_accuracy(args):
     from gouge import accuracy, sweep
@@ -121,7 +123,8 @@ def cmd_accuracy(args):
     try:
         table = accuracy.run(args.out, seeds=args.seeds, members=args.members, knobs=args.knobs,
                              cluster=sweep.Cluster(workers=args.workers) if args.workers else None,
-                             progress=not args.no_progress, speeds=args.speeds, figures=args.figures)
+                             progress=not args.no_progress, speeds=args.speeds, figures=args.figures,
+                             finished_only=args.finished_only)
     except (ValueError, OSError) as e:
         print(f"gouge accuracy: {e}", file=sys.stderr)
         return 2

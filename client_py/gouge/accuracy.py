@@ -296,11 +296,14 @@ def run(out: Path, seeds: int = 8, members: Optional[Sequence[str]] = None,
         knobs: Optional[Sequence[str]] = None, cluster=None, root: Optional[Path] = None,
         battery: Sequence[Member] = BATTERY, knob_table: Sequence[Knob] = KNOBS,
         printer: Callable[[str], None] = print, progress: bool = True,
-        speeds: Optional[Path] = None, figures: Optional[Path] = None) -> List[dict]:
+        speeds: Optional[Path] = None, figures: Optional[Path] = None,
+        finished_only: bool = False) -> List[dict]:
     """Runs (or resumes) the battery into ``out`` and writes the tables and
     figures; returns the rows. ``speeds``: a bench/knob_speeds.py file whose
     quiet-machine speed-ups replace the cases' own; ``figures``: where the
-    figures go (default DIR/figures)."""
+    figures go (default DIR/figures); ``finished_only``: run nothing, and
+    tabulate the cases finished so far (a battery that runs elsewhere, or for
+    longer than one sitting: each row's n says how many seeds it has)."""
     from gouge import sweep
 
     root = Path(root or Path(__file__).resolve().parents[2])
@@ -316,9 +319,15 @@ def run(out: Path, seeds: int = 8, members: Optional[Sequence[str]] = None,
     priced = json.loads(Path(speeds).read_text()) if speeds else None
     table: List[dict] = []
     for m in chosen:
-        spec = member_spec(m, active, seeds, root)
-        printer(f"battery member {m.name}")
-        sweep.run(spec, out / m.name, cluster=cluster, progress=progress, figures=False, printer=printer)
+        if finished_only:
+            if not (out / m.name / "sweep.json").exists():
+                printer(f"battery member {m.name}: not started, left out")
+                continue
+            printer(f"battery member {m.name}: the cases finished so far")
+        else:
+            printer(f"battery member {m.name}")
+            sweep.run(member_spec(m, active, seeds, root), out / m.name, cluster=cluster, progress=progress,
+                      figures=False, printer=printer)
         table += analyse_member(m, member_knobs(m, active), out / m.name, priced)
     (out / "accuracy.json").write_text(json.dumps(table, indent=2, default=str))
     with open(out / "accuracy.csv", "w", newline="") as f:

@@ -64,6 +64,21 @@ def test_a_tiny_battery_compares_each_setting_with_the_reference(tmp_path, cache
     assert other2["speedup"] == 1.25 and other2["speedup_source"] == "bench dry-sliding"
     assert ref2["speedup_source"] == "cases" and other2["error"] == other["error"]
     assert (tmp_path / "elsewhere" / "steady.png").exists()
+    # Tables of what has finished, running nothing: a case whose result is
+    # gone stays pending and its setting's n drops; a member never started
+    # is left out.
+    folder = next(f for f in (tmp_path / "steady" / "cases").iterdir()
+                  if json.loads((f / "case.json").read_text())["axes"]["integration.c_dt"] == 0.2)
+    (folder / "status.json").write_text(json.dumps({"state": "pending"}))
+    (folder / "results.json").unlink()
+    said = []
+    never = accuracy.Member("never", TINY_SCENE, member.protocol, member.observables)
+    partial = accuracy.run(tmp_path, seeds=2, battery=[member, never], knob_table=[knob], printer=said.append,
+                           progress=False, finished_only=True)
+    other3, = [r for r in partial if r["knob"] == "integration.c_dt"]
+    assert other3["n"] == 1 and {r["member"] for r in partial} == {"steady"}
+    assert json.loads((folder / "status.json").read_text())["state"] == "pending", "a finished-only table ran a case"
+    assert "battery member never: not started, left out" in said
     assert accuracy.setting_label("fluid.spacing", 3.0) == "fluid.spacing=3"
     assert accuracy.setting_label("fluid.model", "drained") == "fluid.model=drained"
 
