@@ -329,6 +329,7 @@ def run(out: Path, seeds: int = 8, members: Optional[Sequence[str]] = None,
             sweep.run(member_spec(m, active, seeds, root), out / m.name, cluster=cluster, progress=progress,
                       figures=False, printer=printer)
         table += analyse_member(m, member_knobs(m, active), out / m.name, priced)
+    out.mkdir(parents=True, exist_ok=True)  # a finished-only table of a battery not yet started
     (out / "accuracy.json").write_text(json.dumps(table, indent=2, default=str))
     with open(out / "accuracy.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(table[0]) if table else ["member"])

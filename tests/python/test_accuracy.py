@@ -83,6 +83,13 @@ def test_a_tiny_battery_compares_each_setting_with_the_reference(tmp_path, cache
     assert accuracy.setting_label("fluid.model", "drained") == "fluid.model=drained"
 
 
+def test_a_finished_only_table_of_a_battery_not_started_is_empty(tmp_path):
+    said = []
+    assert accuracy.run(tmp_path / "none", members=["loop-wet"], finished_only=True, printer=said.append) == []
+    assert said == ["battery member loop-wet: not started, left out"]
+    assert json.loads((tmp_path / "none" / "accuracy.json").read_text()) == []
+
+
 def test_unknown_members_and_knobs_are_refused(tmp_path):
     with pytest.raises(ValueError, match="unknown battery members.*allowed"):
         accuracy.run(tmp_path, members=["loop-dryy"])
