@@ -117,12 +117,9 @@ def cmd_sweep(args):
 def cmd_accuracy(args):
     from gouge import accuracy, sweep
 
-    if args.workers is not None and args.workers < 1:
-        print(f"gouge accuracy: --workers {args.workers}: allowed 1 or more", file=sys.stderr)
-        return 2
     try:
         table = accuracy.run(args.out, seeds=args.seeds, members=args.members, knobs=args.knobs,
-                             cluster=sweep.Cluster(workers=args.workers) if args.workers else None,
+                             cluster=sweep.Cluster(workers=args.workers),
                              progress=not args.no_progress, speeds=args.speeds, figures=args.figures,
                              finished_only=args.finished_only)
     except (ValueError, OSError) as e:

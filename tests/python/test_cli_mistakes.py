@@ -134,7 +134,10 @@ def test_condition_is_exported():
     assert gouge.condition("arrest", 1e-5).threshold == 1e-5
 
 
-def test_accuracy_battery_refuses_a_worker_count_below_one(tmp_path):
+def test_sweep_and_battery_refuse_a_worker_count_below_one(tmp_path):
     line = one_line_error(gouge_cli("accuracy", "--out", str(tmp_path / "battery"), "--workers", "0"))
-    assert "--workers 0" in line and "allowed 1 or more" in line
+    assert "workers 0" in line and "allowed 1 or more" in line
     assert not (tmp_path / "battery").exists(), "a refused battery must not start its sweeps"
+    line = one_line_error(gouge_cli("sweep", str(ROOT / "experiments" / "dry-600-seeds.json"),
+                                    "--out", str(tmp_path / "sweep"), "--workers", "0"))
+    assert line.startswith("gouge sweep:") and "workers 0" in line and "allowed 1 or more" in line

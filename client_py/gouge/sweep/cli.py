@@ -125,7 +125,7 @@ def main(args) -> int:
                                 workers=args.workers, security=_security(args))
         report = sweep.run(args.spec, args.out, cluster=cluster, progress=not args.no_progress,
                            figures=not args.no_figures, cache=args.cache)
-    except sweep.SpecError as e:
+    except (sweep.SpecError, ValueError) as e:
         print(f"gouge sweep: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

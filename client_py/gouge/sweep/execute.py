@@ -32,6 +32,10 @@ class Cluster:
     workers: Optional[int] = None
     security: object = None
 
+    def __post_init__(self):
+        if self.workers is not None and self.workers < 1:
+            raise ValueError(f"workers {self.workers}: allowed 1 or more (or none: one per core)")
+
 
 def _orphan_watch(parent: int) -> None:
     """In an embedded cluster's worker: exit when the process that started
