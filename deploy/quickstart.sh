@@ -136,7 +136,7 @@ cmake --build build/tsan -j"$JOBS" --target gouge_core_tests gouge_service_tests
 header "test (tsan)"
 export GOUGE_SANITIZER_BUILD=1 TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1"
 ctest --test-dir build/tsan --output-on-failure -j"$JOBS" -L core \
-    -R '^(ThreadCount|ThreadPool|BalancedSplit|ContactPass\.Threaded|Determinism\.Read)' "$@" || status=1
+    -R '^(ThreadCount|ThreadPool|BalancedSplit|ContactPass\.Threaded|Layers/StepTail\.)' "$@" || status=1
 ctest --test-dir build/tsan --output-on-failure -j"$JOBS" -L service "$@" || status=1
 unset GOUGE_SANITIZER_BUILD TSAN_OPTIONS
 

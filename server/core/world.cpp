@@ -78,14 +78,14 @@ World::World(const Scene& scene, WorldState state)
 void World::set_coupling(std::unique_ptr<Coupling> coupling) {
     complete_step();
     coupling_ = std::move(coupling);
-    if (coupling_) coupling_->use_pool(pool_.get(), grain_partition());
+    if (coupling_) coupling_->use_pool(pool_.get());
 }
 
 void World::set_threads(int threads) {
     complete_step();
     if (threads == pool_->size()) return;
     pool_ = std::make_unique<ThreadPool>(threads);
-    if (coupling_) coupling_->use_pool(pool_.get(), grain_partition());
+    if (coupling_) coupling_->use_pool(pool_.get());
 }
 
 WorldState World::export_state() const {
@@ -95,18 +95,18 @@ WorldState World::export_state() const {
     return state;
 }
 
-const PoreFluid* World::pore_fluid() const { return dynamic_cast<const PoreFluid*>(coupling_.get()); }
-PoreFluid* World::mutable_pore_fluid() { return dynamic_cast<PoreFluid*>(coupling_.get()); }
-const UndrainedFluid* World::undrained_fluid() const {
-    return dynamic_cast<const UndrainedFluid*>(coupling_.get());
+// The fluid as the completed step left it (its held forces are added, and
+// computed on a fluid step, in the step's tail).
+const Coupling* World::coupling() const {
+    complete_step();
+    return coupling_.get();
 }
-
-GrainPartition World::grain_partition() const {
-    const ContactScratch* scratch = contact_scratch_.get();
-    return [scratch](int part, int parts, int n, int& begin, int& end) {
-        affine_range(*scratch, part, parts, n, begin, end);
-    };
+const PoreFluid* World::pore_fluid() const { return dynamic_cast<const PoreFluid*>(coupling()); }
+PoreFluid* World::mutable_pore_fluid() {
+    complete_step();
+    return dynamic_cast<PoreFluid*>(coupling_.get());
 }
+const UndrainedFluid* World::undrained_fluid() const { return dynamic_cast<const UndrainedFluid*>(coupling()); }
 
 // body(part, begin, end) on each thread's range of the interior grains,
 // ranges sized by the threads' measured times (BalancedSplit): thread t's
@@ -133,10 +133,10 @@ void World::on_interior_ranges(Body&& body) {
 // body) are done on the calling thread between the parallel loops. The first
 // half-kick, the drift and the rebuild check's displacements share one
 // parallel loop (each loop costs a dispatch of the pool and a wait for the
-// slowest thread), and on a layer without damping whose grains nothing but
-// their contacts push, that loop also ends the step before: the put-off
-// contact sums and the second half-kick (tail_pending_). A step is then two
-// parallel loops, not three.
+// slowest thread), and on a layer without damping that loop also ends the
+// step before: the put-off contact sums, the coupling's forces and the
+// second half-kick (tail_pending_). A step is then two parallel loops, dry
+// or wet, where it was three dry and four wet.
 void World::step() {
     const int n = grains_.n_interior;
     bool rebuild = false;
@@ -171,43 +171,28 @@ void World::step() {
     }
     {
         StageTimer::Scope t(timer_, Stage::contacts);
-        const bool kick_here = !coupling_ || !coupling_->acts_on_grains();
         // A coupling's own update (the fluid step) reads no force: it runs on
         // this thread beside the contact pass, whose blocks the other threads
         // start on (and the caller joins when it is done).
         std::function<void()> beside;
         if (coupling_) beside = [&] { coupling_->prepare(grains_, wall_, loads_, dt_, step_); };
-        if (kick_here && damping_rate_ == 0) {
-            // Nothing else pushes on the interior grains (dry, drained,
-            // undrained), and nothing after this reads their forces or
-            // velocities in this step: the rest of their step (put-off sums,
-            // second half-kick) is left to the next step's first loop, one
-            // parallel loop instead of two (complete_step). The walls'
-            // grains are finished now, for the top wall's sum below.
-            start_contact_forces(grains_, list_, law_, box_length_, dt_, *pool_, *contact_scratch_, beside);
-            finish_contact_forces(grains_, *contact_scratch_, n, grains_.size());
-            tail_pending_ = true;
-        } else {
-            // Damping reads the top wall's velocity of this step, a fluid adds
-            // its forces after the contacts': the second kick follows here.
-            compute_contact_forces(
-                grains_, list_, law_, box_length_, dt_, *pool_, *contact_scratch_,
-                [&](int begin, int end) {
-                    const int last = std::min(end, n);
-                    if (begin >= last) return;
-                    if (damping_rate_ > 0) damp_interior(begin, last);
-                    if (kick_here) kick_interior(begin, last, 0.5 * dt_);
-                },
-                beside);
-        }
+        // Nothing after this reads the interior grains' forces or velocities
+        // in this step: the rest of their step (put-off sums, the coupling's
+        // forces, second half-kick) is left to the next step's first loop,
+        // one parallel loop instead of two or three (complete_step). The
+        // walls' grains are finished now, for the top wall's sum below.
+        start_contact_forces(grains_, list_, law_, box_length_, dt_, *pool_, *contact_scratch_, beside);
+        finish_contact_forces(grains_, *contact_scratch_, n, grains_.size());
     }
     if (coupling_) {
-        // A fluid that pushes on the grains kicks them in its last loop over
-        // them, once their forces are final (the kick reads only interior
-        // grains, the top wall's sum below only wall grains).
         StageTimer::Scope t(timer_, Stage::fluid);
-        coupling_->apply(grains_, wall_, loads_, box_length_, dt_, step_,
-                         [&](int begin, int end) { kick_interior(begin, end, 0.5 * dt_); });
+        coupling_->apply(grains_, wall_, loads_, box_length_, dt_, step_);
+    }
+    tail_pending_ = true;
+    // Damping reads the top wall's velocity of this step: the tail runs now.
+    if (damping_rate_ > 0) {
+        StageTimer::Scope t(timer_, Stage::integrate);
+        complete_step();
     }
     {
         StageTimer::Scope t(timer_, Stage::walls);
@@ -221,10 +206,13 @@ void World::step() {
     time_ += dt_;
 }
 
-// The interior grains' put-off contact sums and second half-kick of the
-// last step, where that step left them (World::step).
+// The rest of the last step of interior grains [begin, end), where that
+// step left them (World::step): their put-off contact sums, the damping,
+// the coupling's forces and the second half-kick, in that order.
 void World::finish_interior(int begin, int end) {
     finish_contact_forces(grains_, *contact_scratch_, begin, end);
+    if (damping_rate_ > 0) damp_interior(begin, end);
+    if (coupling_) coupling_->add_grain_forces(grains_, begin, end);
     kick_interior(begin, end, 0.5 * dt_);
 }
 

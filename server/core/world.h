@@ -25,36 +25,34 @@ class PoreFluid;
 class UndrainedFluid;
 
 // Extra physics coupled into the step (the pore fluid). A dry world has none.
-// How the step splits the interior grains among its threads: thread `part`
-// of `parts` has grains [begin, end) of the n. Loops over grains that use it
-// with ThreadPool::run_affine find them in the cache of the core that
-// computed their contact forces.
-using GrainPartition = std::function<void(int part, int parts, int n, int& begin, int& end)>;
 
 class Coupling {
 public:
     virtual ~Coupling() = default;
-    // The threads its loops may use (owned by the World, which outlives it),
-    // and how the step splits the grains among them.
-    virtual void use_pool(ThreadPool* pool, GrainPartition partition) = 0;
+    // The threads its loops may use (owned by the World, which outlives it).
+    virtual void use_pool(ThreadPool* pool) = 0;
     // Puts the forces of the current state on the grains and the top wall at
     // once (a world built from a packing, before its first step).
     virtual void push_at_once(Grains& grains, TopWall& wall, const Loads& loads, double box_length) = 0;
-    // False when it only pushes on the top wall: the step then kicks the grains
-    // inside the contact pass, as for a dry world.
-    virtual bool acts_on_grains() const { return true; }
     // Its own update for the step (the pore fluid's new pressure field),
     // where it reads only the grains' positions and velocities after the
     // drift and the top wall, never their forces: the step runs it on the
     // calling thread beside the contact pass, before apply(). It must not
     // use the pool. apply() does it if prepare() was not called.
     virtual void prepare(const Grains&, const TopWall&, const Loads&, double /*dt*/, long /*step*/) {}
-    // Adds forces to grains and to the top wall (wall.fz) for the current
-    // state. When it acts on the grains, `grains_final(begin, end)` (if given)
-    // runs once on each range of the interior grains as soon as their forces
-    // are final, in the same parallel loop (the step's second half-kick).
+    // Its part of the step once the contact pass has run: its own update if
+    // prepare() did not take it, the force on the top wall (wall.fluid_fz), and the
+    // interior grains' forces of the current state made ready for
+    // add_grain_forces. On the calling thread; it may use the pool.
     virtual void apply(Grains& grains, TopWall& wall, const Loads& loads, double box_length, double dt,
-                       long step, const std::function<void(int, int)>& grains_final = {}) = 0;
+                       long step) = 0;
+    // Adds the forces apply() made ready to the interior grains [begin,
+    // end), after their contact forces and before anything moves them: once
+    // for each range of a split of the interior grains, ranges possibly on
+    // several threads at once. The step does it in its next first loop
+    // (World::complete_step), so a coupling that does not push on the
+    // grains (the default) costs that loop nothing.
+    virtual void add_grain_forces(Grains&, int /*begin*/, int /*end*/) {}
     // A uniform pressure p fitted to the layer as it is now (the start of an
     // experiment). Nothing to do for a model without a state of its own.
     virtual void reset(const Grains&, const TopWall&, double /*p*/) {}
@@ -113,7 +111,7 @@ public:
     // The undrained model of a wet scene that runs it; nullptr otherwise.
     const UndrainedFluid* undrained_fluid() const;
     // The fluid model in force (pore_fluid() or another); nullptr for a dry world.
-    const Coupling* coupling() const { return coupling_.get(); }
+    const Coupling* coupling() const;
     // The fluid at a uniform pressure p on the layer as it is now.
     void reset_fluid(double p) {
         complete_step();
@@ -167,7 +165,6 @@ private:
     double largest_displacement_squared(int begin, int end) const;
     template <class Body>
     void on_interior_ranges(Body&& body);
-    GrainPartition grain_partition() const;
     std::string describe_motion_beyond_skin() const;
     void place_top_wall_grains();
     // The fluid model's own state (Coupling::saved_state), nullptr if none.
@@ -189,11 +186,15 @@ private:
     double reference_x_ = 0.0, reference_z_ = 0.0;
     StageTimer timer_;
     std::unique_ptr<ThreadPool> pool_;
-    // On the heap: the coupling's grain partition points at it, and a World may move.
+    // On the heap, where it always was: held inline it moves the addresses
+    // of everything the allocator hands out after it, and the one-thread
+    // contact pass of dry-4k measured 7 % slower so (the same work, other
+    // cache conflicts: docs/performance.md, "Where the step's arrays lie").
     std::unique_ptr<ContactScratch> contact_scratch_ = std::make_unique<ContactScratch>();
-    // The last step's interior grains still lack their put-off contact sums
-    // and second half-kick: the next step's first loop, or complete_step()
-    // when anything reads or changes the state first, does them.
+    // The last step's interior grains still lack their put-off contact sums,
+    // their coupling's forces and their second half-kick: the next step's
+    // first loop, or complete_step() when anything reads or changes the
+    // state first, does them.
     mutable bool tail_pending_ = false;
     BalancedSplit interior_split_;  // the ranges of on_interior_ranges
     std::vector<double> part_max_;  // per-range largest displacement (rebuild check)

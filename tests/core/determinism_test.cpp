@@ -62,12 +62,26 @@ World layout_on_threads(const Scene& scene, int threads) {
     return world;
 }
 
-// A step leaves the end of its grains' update to the next step's first loop
-// (World::step); reading the state in between completes it there and then.
-// Either way every step must end in the same bits: here a reader after
-// every step against none, on one and on two threads, through rebuilds.
-TEST(Determinism, ReadingBetweenStepsChangesNothing) {
-    const Scene scene = test::small_scene();
+// The layers the step's put-off tail (World::step) must be invisible on:
+// dry, and wet with the fluid's forces fresh every step (n_f = 1) or held
+// between fluid steps (n_f = 4, kept in the grains' order and by id across
+// the rebuilds' re-sorts), in either form of the coupling.
+Scene tail_layer(const std::string& name) {
+    if (name == "dry") return test::small_scene();
+    nlohmann::json j = {{"grains", {{"interior", 300}, {"seed", 7}}}, {"fluid", {{"k_c", 1e-6}}}};
+    if (name == "wet_held" || name == "wet_held_compact") j["fluid"]["n_f"] = 4;
+    if (name == "wet_held_compact") j["fluid"]["coupling"] = "compact";
+    return parse_scene(j.dump());
+}
+
+class StepTail : public ::testing::TestWithParam<const char*> {};
+
+// A step leaves the end of its grains' update to the next step's first loop;
+// reading the state in between completes it there and then. Either way
+// every step must end in the same bits: here a reader after every step
+// against none, on one and on two threads, through rebuilds.
+TEST_P(StepTail, ReadingBetweenStepsChangesNothing) {
+    const Scene scene = tail_layer(GetParam());
     const long steps = test::sanitizer_build() ? 600 : 3000;
     for (int threads : {1, 2}) {
         World read = layout_on_threads(scene, threads), unread = layout_on_threads(scene, threads);
@@ -90,9 +104,10 @@ TEST(Determinism, ReadingBetweenStepsChangesNothing) {
 // ~1e-303, below half an ulp of any force that is not exactly 0, and a grain
 // with no force moves by ~1e-306 d̄/t0. Tolerance: 1e-12 of the largest
 // value a column takes in the run, against 4e-2 (one thread) and 0.3 (two)
-// measured with the completion left out of World::grains().
-TEST(Determinism, ReaderBetweenStepsSeesTheWholeStep) {
-    const Scene scene = test::small_scene();
+// measured on the dry layer with the completion left out of World::grains()
+// (5e-2 on the wet ones).
+TEST_P(StepTail, ReaderBetweenStepsSeesTheWholeStep) {
+    const Scene scene = tail_layer(GetParam());
     const long steps = test::sanitizer_build() ? 300 : 1500;
     for (int threads : {1, 2}) {
         World put_off = layout_on_threads(scene, threads), whole = layout_on_threads(scene, threads);
@@ -112,13 +127,17 @@ TEST(Determinism, ReaderBetweenStepsSeesTheWholeStep) {
                 ++c;
             }
         }
+        EXPECT_GT(put_off.neighbours().builds, 2);
         double worst = 0.0;
         for (int c = 0; c < 5; ++c) worst = std::max(worst, difference[c] / scale[c]);
-        std::printf("[ measured ] %d thread(s): largest relative difference %.2e over %ld steps\n", threads, worst,
-                    steps);
+        std::printf("[ measured ] %s, %d thread(s): largest relative difference %.2e over %ld steps\n", GetParam(),
+                    threads, worst, steps);
         EXPECT_LT(worst, 1e-12) << threads << " thread(s)";
     }
 }
+
+INSTANTIATE_TEST_SUITE_P(Layers, StepTail, ::testing::Values("dry", "wet_fresh", "wet_held", "wet_held_compact"),
+                         [](const auto& info) { return std::string(info.param); });
 
 TEST(Determinism, SaveLoadRoundTripContinuesIdentically) {
     const Scene scene = test::small_scene();

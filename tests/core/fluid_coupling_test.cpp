@@ -173,6 +173,7 @@ TEST(FluidCoupling, SubcycledForcesAreHeldByGrainId) {
         std::fill(g.fx.begin(), g.fx.end(), 0.0);
         std::fill(g.fz.begin(), g.fz.end(), 0.0);
         fluid->apply(g, wall, world.loads(), l, world.dt(), step);
+        fluid->add_grain_forces(g, 0, g.n_interior);
         std::vector<std::pair<double, double>> by_id(g.size());
         for (int i = 0; i < g.n_interior; ++i) by_id[g.id[i]] = {g.fx[i], g.fz[i]};
         return by_id;

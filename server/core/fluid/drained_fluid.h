@@ -11,13 +11,11 @@ namespace gouge {
 
 class DrainedFluid : public Coupling {
 public:
-    void use_pool(ThreadPool*, GrainPartition) override {}
-    bool acts_on_grains() const override { return false; }
+    void use_pool(ThreadPool*) override {}
     void push_at_once(Grains&, TopWall& wall, const Loads& loads, double box_length) override {
         push_on_wall(wall, loads, box_length);
     }
-    void apply(Grains&, TopWall& wall, const Loads& loads, double box_length, double, long,
-               const std::function<void(int, int)>&) override {
+    void apply(Grains&, TopWall& wall, const Loads& loads, double box_length, double, long) override {
         push_on_wall(wall, loads, box_length);
     }
 

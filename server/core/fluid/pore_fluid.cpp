@@ -102,9 +102,8 @@ PoreFluid::PoreFluid(const Scene& scene, const Grains& grains, const TopWall& wa
     }
 }
 
-void PoreFluid::use_pool(ThreadPool* pool, GrainPartition partition) {
+void PoreFluid::use_pool(ThreadPool* pool) {
     pool_ = pool;
-    partition_ = std::move(partition);
     solver_.use_pool(pool);
 }
 
@@ -117,6 +116,7 @@ void PoreFluid::reset(const Grains& grains, const TopWall& wall, double p) {
     state_.grain_fx.clear();  // the next step pushes afresh
     state_.grain_fz.clear();
     held_id_.clear();
+    held_filed_ = true;
     state_.nx = grid_.nx;
     state_.nz = grid_.nz;
     state_.height = grid_.height;
@@ -157,7 +157,7 @@ void PoreFluid::advance(const Grains& grains, const TopWall& wall, double p_bott
     grid_.height = layer_height(grid_, wall);  // the rows stretch with the top wall
     state_.height = grid_.height;
     locate_grains(grid_, grains, stencils_, pool_);
-    stencils_fresh_ = true;  // the grains do not move before add_forces
+    stencils_fresh_ = true;  // the grains do not move before apply
     deposit(grains, wall);
     state_.porosity = deposit_.phi;
     state_.porosity_2d = deposit_.phi2;
@@ -248,63 +248,41 @@ void PoreFluid::prepare(const Grains& grains, const TopWall& wall, const Loads& 
     prepared_step_ = step;
 }
 
-void PoreFluid::apply(Grains& grains, TopWall& wall, const Loads& loads, double, double dt, long step,
-                      const std::function<void(int, int)>& grains_final) {
+void PoreFluid::apply(Grains& grains, TopWall& wall, const Loads& loads, double, double dt, long step) {
     if (step % spec_.n_f == 0) {
         if (prepared_step_ != step) advance(grains, wall, loads.p_inj, spec_.n_f * dt);
         prepared_step_ = -1;  // used: a later call for this step number advances afresh
-        add_forces(grains, wall, grains_final);
-    } else if (state_.grain_fx.empty()) {
-        add_forces(grains, wall, grains_final);  // a fresh or restarted fluid: push at once
+        ready_fresh(grains, wall);
+    } else if (held_filed_ && state_.grain_fx.empty()) {
+        ready_fresh(grains, wall);  // a fresh or restarted fluid: push at once
     } else {
-        add_held_forces(grains, grains_final);
+        ready_held(grains);
     }
 }
 
-void PoreFluid::add_forces(Grains& g, TopWall& wall, const std::function<void(int, int)>& grains_final) {
+void PoreFluid::add_forces(Grains& g, TopWall& wall) {
+    ready_fresh(g, wall);
+    add_grain_forces(g, 0, g.n_interior);
+}
+
+void PoreFluid::ready_fresh(const Grains& g, TopWall& wall) {
     if (!stencils_fresh_) locate_grains(grid_, g, stencils_, pool_);
-    stencils_fresh_ = false;
-    const int n = g.n_interior;
-    if (spec_.n_f == 1) {  // every step is a fluid step: nothing to hold
+    stencils_fresh_ = false;  // the grains move before the next fluid step
+    if (spec_.n_f == 1) {     // every step is a fluid step: nothing to hold
         state_.grain_fx.clear();
         state_.grain_fz.clear();
         held_id_.clear();
-        grain_ranges(n, [&](int b, int e) {
-            if (spec_.compact())
-                compact_grain_forces<false>(grid_, faces_, stencils_, b, e, g.fx.data(), g.fz.data());
-            else
-                grain_force_columns<false>(e - b, cells_.data(), stencils_.k00.data() + b, stencils_.fx.data() + b,
-                                           stencils_.fz.data() + b, stencils_.volume.data() + b, g.fx.data() + b,
-                                           g.fz.data() + b);
-            if (grains_final) grains_final(b, e);
-        });
+        held_filed_ = true;
+        ready_ = Ready::fresh;
     } else {
-        // Each thread computes its own grains' forces in their present order
-        // and adds them as a held step does; the state keeps them by grain
-        // id (grains are re-sorted at neighbour builds), filed afterwards on
-        // one thread: ids of a range of grains are spread over the whole
-        // table, so two threads filing them would write the same cache lines.
+        const int n = g.n_interior;
         held_fx_.resize(n);
         held_fz_.resize(n);
         held_id_.resize(n);
-        grain_ranges(n, [&](int b, int e) {
-            if (spec_.compact())
-                compact_grain_forces<true>(grid_, faces_, stencils_, b, e, held_fx_.data(), held_fz_.data());
-            else
-                grain_force_columns<true>(e - b, cells_.data(), stencils_.k00.data() + b, stencils_.fx.data() + b,
-                                          stencils_.fz.data() + b, stencils_.volume.data() + b,
-                                          held_fx_.data() + b, held_fz_.data() + b);
-            std::copy(g.id.begin() + b, g.id.begin() + e, held_id_.begin() + b);
-            add_in_order(e - b, held_fx_.data() + b, held_fz_.data() + b, g.fx.data() + b, g.fz.data() + b);
-            if (grains_final) grains_final(b, e);
-        });
-        // Ids run over 0 .. size−1 (Grains::add); wall grains' entries stay 0.
-        state_.grain_fx.assign(g.size(), 0.0);
-        state_.grain_fz.assign(g.size(), 0.0);
-        for (int q = 0; q < n; ++q) {
-            state_.grain_fx[held_id_[q]] = held_fx_[q];
-            state_.grain_fz[held_id_[q]] = held_fz_[q];
-        }
+        held_resorts_ = g.resorts;
+        held_table_size_ = g.size();
+        held_filed_ = false;
+        ready_ = Ready::fresh_held;
     }
     if (spec_.compact()) {
         wall.fluid_fz = compact_wall_force(grid_, state_.pressure);  // v_top enters the top face only
@@ -323,18 +301,59 @@ void PoreFluid::add_forces(Grains& g, TopWall& wall, const std::function<void(in
     wall.fluid_fz = top * grid_.dx();
 }
 
-// From the forces in the order of the fluid step where the grains are still
-// in it (no neighbour build since), else by id: the same numbers either way.
-void PoreFluid::add_held_forces(Grains& g, const std::function<void(int, int)>& grains_final) const {
-    const bool in_order_kept = static_cast<int>(held_id_.size()) == g.n_interior;
-    grain_ranges(g.n_interior, [&](int b, int e) {
-        if (in_order_kept && std::equal(g.id.begin() + b, g.id.begin() + e, held_id_.begin() + b))
-            add_in_order(e - b, held_fx_.data() + b, held_fz_.data() + b, g.fx.data() + b, g.fz.data() + b);
+// Between fluid steps the forces of the last one, in the order it left them
+// while no neighbour build has re-sorted the grains since, else by id.
+void PoreFluid::ready_held(const Grains& g) {
+    if (static_cast<int>(held_id_.size()) == g.n_interior && g.resorts == held_resorts_) {
+        ready_ = Ready::held_in_order;
+    } else {
+        file_held_forces();
+        ready_ = Ready::held_by_id;
+    }
+}
+
+// Each range computes its own grains' forces in their present order; held,
+// they are added as a held step adds them (the same numbers either way).
+void PoreFluid::add_grain_forces(Grains& g, int b, int e) {
+    if (b >= e) return;
+    switch (ready_) {
+    case Ready::fresh:
+        if (spec_.compact())
+            compact_grain_forces<false>(grid_, faces_, stencils_, b, e, g.fx.data(), g.fz.data());
         else
-            add_by_id(e - b, g.id.data() + b, state_.grain_fx.data(), state_.grain_fz.data(), g.fx.data() + b,
-                      g.fz.data() + b);
-        if (grains_final) grains_final(b, e);
-    });
+            grain_force_columns<false>(e - b, cells_.data(), stencils_.k00.data() + b, stencils_.fx.data() + b,
+                                       stencils_.fz.data() + b, stencils_.volume.data() + b, g.fx.data() + b,
+                                       g.fz.data() + b);
+        return;
+    case Ready::fresh_held:
+        if (spec_.compact())
+            compact_grain_forces<true>(grid_, faces_, stencils_, b, e, held_fx_.data(), held_fz_.data());
+        else
+            grain_force_columns<true>(e - b, cells_.data(), stencils_.k00.data() + b, stencils_.fx.data() + b,
+                                      stencils_.fz.data() + b, stencils_.volume.data() + b, held_fx_.data() + b,
+                                      held_fz_.data() + b);
+        std::copy(g.id.begin() + b, g.id.begin() + e, held_id_.begin() + b);
+        [[fallthrough]];
+    case Ready::held_in_order:
+        add_in_order(e - b, held_fx_.data() + b, held_fz_.data() + b, g.fx.data() + b, g.fz.data() + b);
+        return;
+    case Ready::held_by_id:
+        add_by_id(e - b, g.id.data() + b, state_.grain_fx.data(), state_.grain_fz.data(), g.fx.data() + b,
+                  g.fz.data() + b);
+        return;
+    }
+}
+
+// Ids run over 0 .. size−1 (Grains::add); wall grains' entries stay 0.
+void PoreFluid::file_held_forces() const {
+    if (held_filed_) return;
+    state_.grain_fx.assign(held_table_size_, 0.0);
+    state_.grain_fz.assign(held_table_size_, 0.0);
+    for (std::size_t q = 0; q < held_id_.size(); ++q) {
+        state_.grain_fx[held_id_[q]] = held_fx_[q];
+        state_.grain_fz[held_id_[q]] = held_fz_[q];
+    }
+    held_filed_ = true;
 }
 
 double PoreFluid::explicit_limit() const {

@@ -25,31 +25,40 @@ class PoreFluid : public Coupling {
     PoreFluid(const Scene& scene, const Grains& grains, const TopWall& wall, double box_length,
               const FluidState& restored = FluidState{});
 
-    void use_pool(ThreadPool* pool, GrainPartition partition) override;
+    void use_pool(ThreadPool* pool) override;
     // The fluid step, on a step that has one (step % n_f == 0), on the
     // calling thread alone.
     void prepare(const Grains& grains, const TopWall& wall, const Loads& loads, double dt, long step) override;
-    void apply(Grains& grains, TopWall& wall, const Loads& loads, double box_length, double dt, long step,
-               const std::function<void(int, int)>& grains_final = {}) override;
+    // On a fluid step the new pressure's forces at the grains' present
+    // positions, between two the held ones (by grain id once the grains
+    // were re-sorted), made ready; and the wall's force.
+    void apply(Grains& grains, TopWall& wall, const Loads& loads, double box_length, double dt,
+               long step) override;
+    void add_grain_forces(Grains& grains, int begin, int end) override;
 
     // One fluid step of length dt_fluid with the reservoir at p_bottom.
     void advance(const Grains& grains, const TopWall& wall, double p_bottom, double dt_fluid);
     // Adds the pressure-gradient forces of the current pressure at the grains'
     // current positions to the interior grains (when the fluid is sub-cycled,
     // holding them for the steps up to the next fluid step), and sets
-    // wall.fluid_fz. grains_final as for apply().
-    void add_forces(Grains& grains, TopWall& wall, const std::function<void(int, int)>& grains_final = {});
+    // wall.fluid_fz: apply() and add_grain_forces() of a fluid step at once.
+    void add_forces(Grains& grains, TopWall& wall);
     void push_at_once(Grains& grains, TopWall& wall, const Loads&, double) override { add_forces(grains, wall); }
     // Uniform pressure p on a grid rebuilt for the current layer (start of an experiment).
     void reset(const Grains& grains, const TopWall& wall, double p) override;
-    const FluidState* saved_state() const override { return &state_; }
+    const FluidState* saved_state() const override { return &state(); }
 
     // Sealing the bottom too (no flow through either wall) isolates the layer:
     // undrained and conservation checks. Not a scene option.
     void set_bottom_sealed(bool sealed) { bottom_drained_ = !sealed; }
     bool bottom_drained() const { return bottom_drained_; }
 
-    const FluidState& state() const { return state_; }
+    // Its held forces by grain id as of the last add_grain_forces (or
+    // add_forces) of a fluid step.
+    const FluidState& state() const {
+        file_held_forces();
+        return state_;
+    }
     const FluidGrid& grid() const { return grid_; }
     const FluidSpec& spec() const { return spec_; }
     const std::vector<double>& permeability() const { return coefficients_.k; }
@@ -80,32 +89,27 @@ class PoreFluid : public Coupling {
                                     const double* __restrict fx, const double* __restrict fz,
                                     const double* __restrict volume, double* __restrict out_x,
                                     double* __restrict out_z);
-    // Adds the held forces (a step between two fluid steps).
-    void add_held_forces(Grains& grains, const std::function<void(int, int)>& grains_final = {}) const;
-
-    // body(begin, end) over ranges of [0, n) on the pool (elementwise loops),
-    // each at least min_per_part long.
-    template <class Body>
-    void ranges(int n, Body&& body, int min_per_part = 8) const {
-        if (pool_) parallel_ranges(*pool_, n, body, min_per_part);
-        else body(0, n);
-    }
-    // body(begin, end) over the interior grains [0, n) as the step splits
-    // them among its threads (use_pool), else as ranges().
-    template <class Body>
-    void grain_ranges(int n, Body&& body) const {
-        if (!pool_ || !partition_) return ranges(n, body);
-        run_affine_ranges(*pool_, n, partition_, [&](int, int begin, int end) { body(begin, end); });
-    }
+    // What apply() made ready for add_grain_forces: the forces of a fluid
+    // step, added (n_f = 1: nothing to hold) or computed into held_fx_ in the
+    // grains' order and added as a held step does; or the held ones, kept in
+    // the grains' order (no re-sort since) or by id in state_.
+    enum class Ready : std::uint8_t { fresh, fresh_held, held_in_order, held_by_id };
+    void ready_fresh(const Grains& grains, TopWall& wall);
+    void ready_held(const Grains& grains);
+    // Puts held_fx_ into state_ by grain id, if not done yet: only when read
+    // (a saved state) or needed (a re-sort), since ids of a range of grains
+    // are spread over the whole table and two threads filing them would
+    // write the same cache lines: the filing is serial.
+    void file_held_forces() const;
 
     ThreadPool* pool_ = nullptr;
-    GrainPartition partition_;
     FluidSpec spec_;
     const PermeabilityLaw* law_;
     FluidScheme scheme_;
     bool bottom_drained_ = true;
     FluidGrid grid_;
-    FluidState state_;
+    // Mutable for the held forces' filing by id, done when first read.
+    mutable FluidState state_;
     GridDeposit deposit_;
     FluidCoefficients coefficients_;
     FluidSolver solver_;
@@ -117,10 +121,15 @@ class PoreFluid : public Coupling {
     FaceDeposit faces_deposit_;              // the compact coupling's face solids,
     FaceGradients faces_;                    // and its gradients in place of cells_
     // The held forces (fluid.n_f > 1) as the last fluid step computed them,
-    // in the grains' order then, and that order (their ids): state_ keeps
-    // them by id. Empty after a reset or a restore.
+    // in the grains' order then, and that order (their ids and the grains'
+    // count of re-sorts): state_ keeps them by id once filed. Empty after a
+    // reset or a restore.
     std::vector<double> held_fx_, held_fz_;
     std::vector<std::int32_t> held_id_;
+    std::uint64_t held_resorts_ = 0;
+    int held_table_size_ = 0;           // the grains' count, walls' included (the table's length)
+    mutable bool held_filed_ = true;    // state_'s table holds held_fx_
+    Ready ready_ = Ready::fresh;
     long prepared_step_ = -1;  // the step whose fluid step prepare() took
 };
 

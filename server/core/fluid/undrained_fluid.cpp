@@ -70,8 +70,7 @@ void UndrainedFluid::reset(const Grains& grains, const TopWall& wall, double p) 
 // Backward Euler over the step:
 //   (P' − P)/dt = −(P' − P_inj)/t_diff − (1/(βφ)) (h' − h)/(dt·h̄),
 // t_diff and φ at the new height, h̄ the mean of the two heights.
-void UndrainedFluid::apply(Grains&, TopWall& wall, const Loads& loads, double, double dt, long,
-                           const std::function<void(int, int)>&) {
+void UndrainedFluid::apply(Grains&, TopWall& wall, const Loads& loads, double, double dt, long) {
     const LumpedLayer now = layer(wall);
     const double h_mean = 0.5 * (now.height + state_.height);
     const double strain = (now.height - state_.height) / h_mean;

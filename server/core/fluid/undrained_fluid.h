@@ -43,12 +43,11 @@ public:
     UndrainedFluid(const Scene& scene, const Grains& grains, const TopWall& wall, double box_length,
                    const FluidState& restored = FluidState{});
 
-    void use_pool(ThreadPool*, GrainPartition) override {}
-    bool acts_on_grains() const override { return false; }
+    void use_pool(ThreadPool*) override {}
     void push_at_once(Grains&, TopWall& wall, const Loads&, double) override { push_on_wall(wall); }
     // Every step (the update is a few operations: fluid.n_f does not apply).
-    void apply(Grains& grains, TopWall& wall, const Loads& loads, double box_length, double dt, long step,
-               const std::function<void(int, int)>& grains_final = {}) override;
+    void apply(Grains& grains, TopWall& wall, const Loads& loads, double box_length, double dt,
+               long step) override;
     void reset(const Grains& grains, const TopWall& wall, double p) override;
     const FluidState* saved_state() const override { return &state_; }
 

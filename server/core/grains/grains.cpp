@@ -39,6 +39,7 @@ void Grains::permute_prefix(const std::vector<std::int32_t>& order) {
         if constexpr (std::is_same_v<T, std::int32_t>) permute(column, order, scratch_i);
         if constexpr (std::is_same_v<T, GrainKind>) permute(column, order, scratch_k);
     });
+    ++resorts;
 }
 
 }  // namespace gouge

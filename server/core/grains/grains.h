@@ -33,6 +33,9 @@ struct Grains : Fields<Grains> {
     int n_interior = 0;
     int n_bottom = 0;
     int n_top = 0;
+    // How often permute_prefix re-sorted them: one who keeps values per
+    // grain in their order can tell whether that order still holds.
+    std::uint64_t resorts = 0;
 
     int size() const { return static_cast<int>(x.size()); }
     int bottom_begin() const { return n_interior; }
@@ -41,7 +44,8 @@ struct Grains : Fields<Grains> {
     // Appends one grain of diameter d at (x, z), at rest.
     void add(GrainKind k, double diameter, double px, double pz);
 
-    // Applies `order` (new index -> old index) to the first order.size() grains.
+    // Applies `order` (new index -> old index) to the first order.size() grains
+    // (and counts a re-sort).
     void permute_prefix(const std::vector<std::int32_t>& order);
 
     // Every stored column by name (core/fields.h).
