@@ -10,7 +10,13 @@
 //              core's FMA units) on one and two threads: about 2 on two
 //              separate cores, about 1 on two hardware threads of one core;
 //   bandwidth  streaming a = 0.5·a + b·c over arrays of a given size per
-//              thread, one and two threads.
+//              thread, one and two threads;
+//   handover   one cache line written by each of two threads in turn: what
+//              it costs to move a line the other core has just written,
+//              which the step pays for every grain whose data crosses
+//              between the threads (tens of ns between cores that share a
+//              last-level cache, more between cores that do not).
+// `build/machine_limits handover` runs that one alone (any of the names).
 // Built by hand (not part of the project's build):
 //   g++ -O2 -march=native -Iserver bench/machine_limits.cpp \
 //       server/core/parallel/thread_pool.cpp -o build/machine_limits -pthread
@@ -18,7 +24,9 @@
 #include <immintrin.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <cstring>
 #include <cstdio>
 #include <thread>
 #include <vector>
@@ -146,11 +154,45 @@ void bandwidth() {
                     kib, bytes / one / 1e9, 2 * bytes / two / 1e9, 2 * one / two);
     }
 }
+
+// Two threads hand a counter back and forth (each waits for the other's
+// write, then writes): one hand-over is one line moved between the cores.
+// Five rounds of 200000 hand-overs; the median round's ns per hand-over.
+void handover() {
+    alignas(64) std::atomic<long> turn{0};
+    const long n = 200000;
+    std::vector<double> ns;
+    for (int round = 0; round < 5; ++round) {
+        turn.store(0);
+        auto player = [&](long parity) {
+            for (long k = parity; k < 2 * n; k += 2) {
+                while (turn.load(std::memory_order_acquire) != k) _mm_pause();
+                turn.store(k + 1, std::memory_order_release);
+            }
+        };
+        const auto t0 = Clock::now();
+        std::thread other(player, 1);
+        player(0);
+        other.join();
+        ns.push_back(seconds(t0, Clock::now()) / (2 * n) * 1e9);
+    }
+    std::sort(ns.begin(), ns.end());
+    std::printf("handover: a cache line between two threads: %.0f ns a hand-over (median of 5, range %.0f-%.0f)\n",
+                ns[2], ns.front(), ns.back());
+}
 }  // namespace
 
-int main() {
-    for (int iterations : {3000, 10000, 20000}) sync(iterations);
-    latency(3000);
-    cores();
-    bandwidth();
+int main(int argc, char** argv) {
+    auto wanted = [&](const char* name) {
+        if (argc < 2) return true;
+        for (int k = 1; k < argc; ++k)
+            if (std::strcmp(argv[k], name) == 0) return true;
+        return false;
+    };
+    if (wanted("sync"))
+        for (int iterations : {3000, 10000, 20000}) sync(iterations);
+    if (wanted("latency")) latency(3000);
+    if (wanted("cores")) cores();
+    if (wanted("bandwidth")) bandwidth();
+    if (wanted("handover")) handover();
 }

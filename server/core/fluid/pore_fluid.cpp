@@ -275,14 +275,27 @@ void PoreFluid::ready_fresh(const Grains& g, TopWall& wall) {
         held_filed_ = true;
         ready_ = Ready::fresh;
     } else {
+        // Computed here rather than where they are added, so that the held
+        // forces are whole (and may be filed) from now on, whatever reads them.
         const int n = g.n_interior;
         held_fx_.resize(n);
         held_fz_.resize(n);
         held_id_.resize(n);
+        auto hold = [&](int b, int e) {
+            if (spec_.compact())
+                compact_grain_forces<true>(grid_, faces_, stencils_, b, e, held_fx_.data(), held_fz_.data());
+            else
+                grain_force_columns<true>(e - b, cells_.data(), stencils_.k00.data() + b, stencils_.fx.data() + b,
+                                          stencils_.fz.data() + b, stencils_.volume.data() + b,
+                                          held_fx_.data() + b, held_fz_.data() + b);
+            std::copy(g.id.begin() + b, g.id.begin() + e, held_id_.begin() + b);
+        };
+        if (pool_) parallel_ranges(*pool_, n, hold);
+        else hold(0, n);
         held_resorts_ = g.resorts;
         held_table_size_ = g.size();
         held_filed_ = false;
-        ready_ = Ready::fresh_held;
+        ready_ = Ready::held_in_order;
     }
     if (spec_.compact()) {
         wall.fluid_fz = compact_wall_force(grid_, state_.pressure);  // v_top enters the top face only
@@ -312,8 +325,8 @@ void PoreFluid::ready_held(const Grains& g) {
     }
 }
 
-// Each range computes its own grains' forces in their present order; held,
-// they are added as a held step adds them (the same numbers either way).
+// Fresh forces straight onto the grains' (n_f = 1); held ones as every held
+// step adds them, from the grains' order or by id (the same numbers).
 void PoreFluid::add_grain_forces(Grains& g, int b, int e) {
     if (b >= e) return;
     switch (ready_) {
@@ -325,15 +338,6 @@ void PoreFluid::add_grain_forces(Grains& g, int b, int e) {
                                        stencils_.fz.data() + b, stencils_.volume.data() + b, g.fx.data() + b,
                                        g.fz.data() + b);
         return;
-    case Ready::fresh_held:
-        if (spec_.compact())
-            compact_grain_forces<true>(grid_, faces_, stencils_, b, e, held_fx_.data(), held_fz_.data());
-        else
-            grain_force_columns<true>(e - b, cells_.data(), stencils_.k00.data() + b, stencils_.fx.data() + b,
-                                      stencils_.fz.data() + b, stencils_.volume.data() + b, held_fx_.data() + b,
-                                      held_fz_.data() + b);
-        std::copy(g.id.begin() + b, g.id.begin() + e, held_id_.begin() + b);
-        [[fallthrough]];
     case Ready::held_in_order:
         add_in_order(e - b, held_fx_.data() + b, held_fz_.data() + b, g.fx.data() + b, g.fz.data() + b);
         return;

@@ -53,8 +53,7 @@ class PoreFluid : public Coupling {
     void set_bottom_sealed(bool sealed) { bottom_drained_ = !sealed; }
     bool bottom_drained() const { return bottom_drained_; }
 
-    // Its held forces by grain id as of the last add_grain_forces (or
-    // add_forces) of a fluid step.
+    // Its held forces by grain id as the last fluid step computed them.
     const FluidState& state() const {
         file_held_forces();
         return state_;
@@ -90,10 +89,9 @@ class PoreFluid : public Coupling {
                                     const double* __restrict volume, double* __restrict out_x,
                                     double* __restrict out_z);
     // What apply() made ready for add_grain_forces: the forces of a fluid
-    // step, added (n_f = 1: nothing to hold) or computed into held_fx_ in the
-    // grains' order and added as a held step does; or the held ones, kept in
-    // the grains' order (no re-sort since) or by id in state_.
-    enum class Ready : std::uint8_t { fresh, fresh_held, held_in_order, held_by_id };
+    // step, computed there and added (n_f = 1: nothing to hold), or the held
+    // ones, kept in the grains' order (no re-sort since) or by id in state_.
+    enum class Ready : std::uint8_t { fresh, held_in_order, held_by_id };
     void ready_fresh(const Grains& grains, TopWall& wall);
     void ready_held(const Grains& grains);
     // Puts held_fx_ into state_ by grain id, if not done yet: only when read
