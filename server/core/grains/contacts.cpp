@@ -436,19 +436,13 @@ void finish_contact_forces(Grains& g, const ContactScratch& s, int begin, int en
 }
 
 void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& law, double box_length,
-                            double dt, ThreadPool& pool, ContactScratch& s,
-                            const std::function<void(int, int)>& after, const std::function<void()>& beside) {
-    start_contact_forces(g, list, law, box_length, dt, pool, s, beside);
-    if (!s.sums_put_off) {
-        if (after) after(0, g.size());
-        return;
-    }
+                            double dt, ThreadPool& pool, ContactScratch& s) {
+    start_contact_forces(g, list, law, box_length, dt, pool, s);
+    if (!s.sums_put_off) return;
     pool.run_affine([&](int part) {
         int begin, end;
         affine_range(s, part, pool.size(), g.size(), begin, end);
-        if (begin >= end) return;
         finish_contact_forces(g, s, begin, end);
-        if (after) after(begin, end);
     });
 }
 

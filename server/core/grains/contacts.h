@@ -60,13 +60,11 @@ struct ContactScratch {
 // is the function above). Rows are split into one block per thread; each
 // block's thread computes its pairs and adds them as the serial pass does to
 // every grain that only its own rows touch. The few grains that rows of an
-// earlier block also touch get their sums afterwards, in the serial order.
-// `after(begin, end)` runs on each thread's range of grains (affine_range)
-// once their forces are final, in that second parallel loop (damping, a kick).
+// earlier block also touch get their sums afterwards, in the serial order,
+// in a second parallel loop over each thread's range of grains
+// (affine_range). The step itself uses the two halves below.
 void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& law, double box_length,
-                            double dt, ThreadPool& pool, ContactScratch& scratch,
-                            const std::function<void(int, int)>& after = {},
-                            const std::function<void()>& beside = {});
+                            double dt, ThreadPool& pool, ContactScratch& scratch);
 
 // The same pass in two halves, for a caller that joins the second to a loop
 // of its own: start_contact_forces leaves every grain's force final except
@@ -74,7 +72,7 @@ void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& la
 // grains [begin, end) (any split of the grains, each grain once; nothing to
 // do after a one-thread pass). The scratch's records stay valid until the
 // next start.
-// `beside` (here and above), if given, runs on the calling thread while the
+// `beside`, if given, runs on the calling thread while the
 // other threads start on their blocks (ThreadPool::run_affine_beside):
 // serial work that reads no force and does not use the pool.
 void start_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& law, double box_length, double dt,

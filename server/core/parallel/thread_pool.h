@@ -140,19 +140,6 @@ inline void range_of_part(int n, int parts, int part, int align, int& begin, int
     end = edge(part + 1);
 }
 
-// body(part, begin, end) on each thread's range of [0, n), as
-// range(part, parts, n, begin, end) gives it, through run_affine: loops that
-// split the same way find their elements in the same core's cache.
-template <class Range, class Body>
-void run_affine_ranges(ThreadPool& pool, int n, Range&& range, Body&& body) {
-    const int parts = pool.size();
-    pool.run_affine([&](int part) {
-        int begin, end;
-        range(part, parts, n, begin, end);
-        if (begin < end) body(part, begin, end);
-    });
-}
-
 // How many ranges parallel_ranges splits [0, n) into on `pool`: one per
 // thread, but none shorter than `min_per_part` (a loop whose work is less than
 // the pool's cost of a parallel loop, about 1 µs, is faster on one thread).
