@@ -13,7 +13,7 @@
 # build/placement-sampler.stop). Needs build/machine_limits (the command in
 # the head of bench/machine_limits.cpp).
 set -uo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/.." || exit 2
 PERIOD=${PERIOD:-300}; REPEATS=${REPEATS:-3}; WRAP=${WRAP:-}
 LOG=${LOG:-build/placement-samples.log}; STOP_FILE=${STOP_FILE:-build/placement-sampler.stop}
 [ -x build/machine_limits ] || { echo "build/machine_limits is missing: build it as bench/machine_limits.cpp says" >&2; exit 2; }
