@@ -325,7 +325,7 @@ void PoreFluid::ready_held(const Grains& g) {
     }
 }
 
-// Fresh forces straight onto the grains' (n_f = 1); held ones as every held
+// Fresh forces straight onto the grains (n_f = 1); held ones as every held
 // step adds them, from the grains' order or by id (the same numbers).
 void PoreFluid::add_grain_forces(Grains& g, int b, int e) {
     if (b >= e) return;
