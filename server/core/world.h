@@ -189,7 +189,8 @@ private:
     // On the heap, where it always was: held inline it moves the addresses
     // of everything the allocator hands out after it, and the one-thread
     // contact pass of dry-4k measured 7 % slower so (the same work, other
-    // cache conflicts: docs/performance.md, "Where the step's arrays lie").
+    // cache conflicts: docs/performance.md, "The wet step in two loops, and
+    // where the step's arrays lie").
     std::unique_ptr<ContactScratch> contact_scratch_ = std::make_unique<ContactScratch>();
     // The last step's interior grains still lack their put-off contact sums,
     // their coupling's forces and their second half-kick: the next step's

@@ -260,6 +260,18 @@ void PoreFluid::apply(Grains& grains, TopWall& wall, const Loads& loads, double,
     }
 }
 
+// The pressure forces on grains [begin, end) at their located stencils, in
+// the coupling's form, into out_x/out_z indexed by grain (added, or stored
+// to be held: grain_force_columns says why the two differ).
+template <bool Hold>
+void PoreFluid::grain_forces(int b, int e, double* out_x, double* out_z) const {
+    if (spec_.compact())
+        compact_grain_forces<Hold>(grid_, faces_, stencils_, b, e, out_x, out_z);
+    else
+        grain_force_columns<Hold>(e - b, cells_.data(), stencils_.k00.data() + b, stencils_.fx.data() + b,
+                                  stencils_.fz.data() + b, stencils_.volume.data() + b, out_x + b, out_z + b);
+}
+
 void PoreFluid::add_forces(Grains& g, TopWall& wall) {
     ready_fresh(g, wall);
     add_grain_forces(g, 0, g.n_interior);
@@ -282,12 +294,7 @@ void PoreFluid::ready_fresh(const Grains& g, TopWall& wall) {
         held_fz_.resize(n);
         held_id_.resize(n);
         auto hold = [&](int b, int e) {
-            if (spec_.compact())
-                compact_grain_forces<true>(grid_, faces_, stencils_, b, e, held_fx_.data(), held_fz_.data());
-            else
-                grain_force_columns<true>(e - b, cells_.data(), stencils_.k00.data() + b, stencils_.fx.data() + b,
-                                          stencils_.fz.data() + b, stencils_.volume.data() + b,
-                                          held_fx_.data() + b, held_fz_.data() + b);
+            grain_forces<true>(b, e, held_fx_.data(), held_fz_.data());
             std::copy(g.id.begin() + b, g.id.begin() + e, held_id_.begin() + b);
         };
         if (pool_) parallel_ranges(*pool_, n, hold);
@@ -331,12 +338,7 @@ void PoreFluid::add_grain_forces(Grains& g, int b, int e) {
     if (b >= e) return;
     switch (ready_) {
     case Ready::fresh:
-        if (spec_.compact())
-            compact_grain_forces<false>(grid_, faces_, stencils_, b, e, g.fx.data(), g.fz.data());
-        else
-            grain_force_columns<false>(e - b, cells_.data(), stencils_.k00.data() + b, stencils_.fx.data() + b,
-                                       stencils_.fz.data() + b, stencils_.volume.data() + b, g.fx.data() + b,
-                                       g.fz.data() + b);
+        grain_forces<false>(b, e, g.fx.data(), g.fz.data());
         return;
     case Ready::held_in_order:
         add_in_order(e - b, held_fx_.data() + b, held_fz_.data() + b, g.fx.data() + b, g.fz.data() + b);

@@ -92,6 +92,8 @@ class PoreFluid : public Coupling {
     // step, computed there and added (n_f = 1: nothing to hold), or the held
     // ones, kept in the grains' order (no re-sort since) or by id in state_.
     enum class Ready : std::uint8_t { fresh, held_in_order, held_by_id };
+    template <bool Hold>
+    void grain_forces(int begin, int end, double* out_x, double* out_z) const;
     void ready_fresh(const Grains& grains, TopWall& wall);
     void ready_held(const Grains& grains);
     // Puts held_fx_ into state_ by grain id, if not done yet: only when read
