@@ -125,7 +125,8 @@ KNOBS = [
     # server/core/scene/accuracy_preset.cpp (test_accuracy checks they agree).
     # Wet members only: on a dry layer a preset is its c_dt case.
     Knob("accuracy", "reference", ["reference", "balanced", "fast"], wet=True,
-         sets={"reference": {}, "balanced": {"integration.c_dt": 0.1, "fluid.n_f": 2},
+         sets={"reference": {"integration.c_dt": 0.05, "fluid.n_f": 1},
+               "balanced": {"integration.c_dt": 0.1, "fluid.n_f": 2},
                "fast": {"integration.c_dt": 0.2, "fluid.n_f": 4}}),
 ]
 
@@ -151,10 +152,11 @@ def member_spec(member: Member, knobs: Sequence[Knob], seeds: int, root: Path) -
         scene = str((root / scene).resolve())
     cases = []
     active = member_knobs(member, knobs)
+    # Every key any case moves, at its reference value: a preset run alone
+    # (``--knobs accuracy``) still needs the reference's own time knobs.
     reference = {}
     for k in active:
-        if not k.sets:
-            reference[k.key] = k.reference
+        reference.update(k.keys_of(k.reference))
     cases.append(dict(reference))
     for k in active:
         for v in k.values:

@@ -127,6 +127,23 @@ def test_every_member_of_the_battery_is_a_valid_sweep(tmp_path):
     assert total == 448
 
 
+def test_the_presets_alone_are_run_against_the_reference_time_knobs(tmp_path):
+    # More seeds for the presets only (``--knobs accuracy``): the reference
+    # case must still set the reference c_dt and n_f, not the scene's
+    # defaults, so that its cases are those of the whole battery.
+    from pathlib import Path
+    from gouge.sweep.spec import parse_spec
+    wet, = [m for m in accuracy.BATTERY if m.name == "loop-wet"]
+    preset, = [k for k in accuracy.KNOBS if k.key == "accuracy"]
+    spec = parse_spec(accuracy.member_spec(wet, [preset], 8, Path(__file__).resolve().parents[2]))
+    cases = [dict(zip(spec.zipped, c)) for c in zip(*spec.zipped.values())]
+    single = {k.key: k.reference for k in accuracy.KNOBS if not k.sets}
+    assert cases == [{key: single[key] for key in ("integration.c_dt", "fluid.n_f")},
+                     preset.keys_of("balanced"), preset.keys_of("fast")]
+    assert [accuracy._knob_of(c, [preset]) for c in cases] == [("reference", None), ("accuracy", "balanced"),
+                                                               ("accuracy", "fast")]
+
+
 def test_the_preset_knob_sets_what_the_server_does():
     # The battery's preset cases move c_dt and n_f to the values the server
     # resolves "accuracy": NAME to (server/core/scene/accuracy_preset.cpp).
