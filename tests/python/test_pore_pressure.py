@@ -146,7 +146,7 @@ def test_info_reports_the_accuracy_preset_and_what_was_measured(wet_scene_file, 
         info = c.info()
     scene = json.loads(info.scene_json)
     assert info.accuracy_preset == "fast" and scene["accuracy"] == "fast"
-    assert "mu_kinetic" in info.accuracy_measured and "not yet measured" in info.accuracy_measured
+    assert "mu_kinetic" in info.accuracy_measured and "wet loop" in info.accuracy_measured
     assert scene["fluid"]["n_f"] == 4
     assert scene["integration"]["c_dt"] == base["integration"]["c_dt"]
     with Server(scene=base, cache=cache_dir) as s, s.client() as c:

@@ -2,28 +2,33 @@
 
 namespace gouge {
 
-// Measured by `python -m gouge accuracy` (docs/accuracy.md, "The frontier"):
-// errors against the reference over 8 packings each, ± the standard error of
-// the difference; wet rows are the preset as a whole, dry rows its c_dt.
-// Speed-ups by bench/knob_speeds.py. The wet loops and the low-permeability
-// delay are not in yet, and what 8 packings cannot decide is said to be
+// Measured by `python -m gouge accuracy` (docs/accuracy.md, "The frontier"
+// and "Presets"): errors against the reference, ± the standard error of the
+// difference, over 8 packings a setting (24 on the wet loop); wet rows are
+// the preset as a whole, dry rows its c_dt. Speed-ups by
+// bench/knob_speeds.py. What the ensembles cannot decide is said to be
 // undecided rather than implied.
 const std::vector<AccuracyPreset>& accuracy_presets() {
     static const std::vector<AccuracyPreset> presets = {
         {"reference", 0.05, 1,
          "the battery's reference setting (c_dt 0.05, n_f 1): halving c_dt again (0.025) moves no steady or "
          "loop observable beyond its standard error, dry or wet (e.g. dry V within 2.1 +- 2.2 %, "
-         "mu_static 0.005 +- 0.012, mu_kinetic 0.005 +- 0.0035; 8 packings; docs/accuracy.md)"},
+         "mu_static 0.005 +- 0.012, mu_kinetic 0.005 +- 0.0035; 8 packings); the failure delay spreads by "
+         "49-70 % of its mean from packing to packing, so one run's delay is a sample, not a measurement "
+         "(docs/accuracy.md)"},
         {"balanced", 0.1, 2,
          "2.3x the reference's simulated time per wall second on a wet 600-grain layer (1.86x sliding dry); "
-         "against the reference: sliding velocity within 1.5 +- 2.3 % dry and 1.7 +- 0.6 % wet, mu_kinetic "
-         "0.0013 +- 0.0036, mu_static 0.011 +- 0.012 and the pressure step's half rise 4.1 +- 6.2 % (these "
-         "two undecided at 8 packings); wet loops not yet measured (docs/accuracy.md)"},
+         "against the reference: sliding velocity within 1.5 +- 2.3 % dry and 1.7 +- 0.6 % wet; wet loop "
+         "(24 packings) mu_kinetic 0.0015 +- 0.0016, mu_static 0.0043 +- 0.0066, failure delay 3.5 +- 14 %; "
+         "dry loop mu_kinetic 0.0013 +- 0.0036; undecided: mu_static within 0.01, the pressure step's half "
+         "rise (4.1 +- 6.2 %) and the low-permeability delay (20 +- 31 %) (docs/accuracy.md)"},
         {"fast", 0.2, 4,
          "4.3x the reference's simulated time per wall second on a wet sliding 600-grain layer, 5.2x at rest, "
          "3.0x sliding dry; against the reference: sliding velocity within 2.2 +- 2.6 % dry and 2.3 +- 3.8 % "
-         "wet, mu_kinetic 0.0037 +- 0.0032, mu_static 0.0025 +- 0.012, the pressure step's half rise "
-         "4.0 +- 6.1 % (undecided at 8 packings); wet loops not yet measured (docs/accuracy.md)"},
+         "wet; wet loop (24 packings) mu_kinetic 0.0002 +- 0.0016, mu_static 0.0011 +- 0.0073, branch-3 "
+         "lambda 3.5 +- 4.9 %; dry loop mu_kinetic 0.0037 +- 0.0032, mu_static 0.0025 +- 0.012; undecided: "
+         "the pressure step's half rise (4.0 +- 6.1 %) and the failure delay (wet loop +25 +- 18 %, low "
+         "permeability 0.4 +- 28 %) (docs/accuracy.md)"},
     };
     return presets;
 }
