@@ -127,7 +127,7 @@ def test_every_member_of_the_battery_is_a_valid_sweep(tmp_path):
     assert total == 448
 
 
-def test_the_presets_alone_are_run_against_the_reference_time_knobs(tmp_path):
+def test_the_presets_alone_are_run_against_the_reference_time_knobs():
     # More seeds for the presets only (``--knobs accuracy``): the reference
     # case must still set the reference c_dt and n_f, not the scene's
     # defaults, so that its cases are those of the whole battery.
