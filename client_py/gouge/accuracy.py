@@ -108,14 +108,18 @@ BATTERY = [
            knobs=["integration.c_dt", "fluid.n_f", "accuracy"], cost_state="wet-sliding"),
 ]
 
+# The reference setting's time knobs: the single knobs' references, and what
+# the "reference" preset stands for.
+REFERENCE_TIME = {"integration.c_dt": 0.05, "fluid.n_f": 1}
+
 # The neighbour skin is not among them: it changes only when the list is
 # rebuilt and so the order of force sums, which a deterministic test shows
 # directly (tests/core/skin_speed_only_test.cpp: a skin of 0.1 or 0.4 stays
 # within 2e-14 d̄ of 0.2 where a 1e-6 change of the contact damping moves
 # grains by 2e-8 d̄); an ensemble could only fail to see a difference.
 KNOBS = [
-    Knob("integration.c_dt", 0.05, [0.025, 0.05, 0.1, 0.2]),
-    Knob("fluid.n_f", 1, [1, 2, 4, 8], wet=True),
+    Knob("integration.c_dt", REFERENCE_TIME["integration.c_dt"], [0.025, 0.05, 0.1, 0.2]),
+    Knob("fluid.n_f", REFERENCE_TIME["fluid.n_f"], [1, 2, 4, 8], wet=True),
     Knob("fluid.spacing", 2.0, [1.5, 2.0, 3.0], wet=True),
     # Not a resolution but a model: the drained and undrained limits at a dry
     # step's cost (docs/fluid.md), priced against the coupled field like any knob.
@@ -125,7 +129,7 @@ KNOBS = [
     # server/core/scene/accuracy_preset.cpp (test_accuracy checks they agree).
     # Wet members only: on a dry layer a preset is its c_dt case.
     Knob("accuracy", "reference", ["reference", "balanced", "fast"], wet=True,
-         sets={"reference": {"integration.c_dt": 0.05, "fluid.n_f": 1},
+         sets={"reference": REFERENCE_TIME,
                "balanced": {"integration.c_dt": 0.1, "fluid.n_f": 2},
                "fast": {"integration.c_dt": 0.2, "fluid.n_f": 4}}),
 ]

@@ -111,8 +111,7 @@ void locate_grains(const FluidGrid& grid, const Grains& g, GrainStencils& out, T
     // 4 us on one thread, 10 us on two, and the deposit 3 us more) than the
     // loop saves. So only long ranges are split.
     constexpr int kMinGrainsPerPart = 8192;
-    if (pool) parallel_ranges(*pool, n, body, kMinGrainsPerPart);
-    else body(0, n);
+    parallel_ranges_or_serial(pool, n, body, kMinGrainsPerPart);
 }
 
 void deposit_grains(const FluidGrid& grid, const Grains& g, const TopWall& wall,

@@ -85,8 +85,7 @@ class FluidSolver {
     static constexpr int kMinNodesPerPart = 2048;
     template <class Body>
     void ranges(int n, Body&& body) const {
-        if (pool_) parallel_ranges(*pool_, n, body, kMinNodesPerPart);
-        else body(0, n);
+        parallel_ranges_or_serial(pool_, n, body, kMinNodesPerPart);
     }
     // max over [0, n) of part(begin, end), each part a max over its range.
     template <class Part>

@@ -297,8 +297,7 @@ void PoreFluid::ready_fresh(const Grains& g, TopWall& wall) {
             grain_forces<true>(b, e, held_fx_.data(), held_fz_.data());
             std::copy(g.id.begin() + b, g.id.begin() + e, held_id_.begin() + b);
         };
-        if (pool_) parallel_ranges(*pool_, n, hold);
-        else hold(0, n);
+        parallel_ranges_or_serial(pool_, n, hold);
         held_resorts_ = g.resorts;
         held_table_size_ = g.size();
         held_filed_ = false;

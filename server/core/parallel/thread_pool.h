@@ -167,4 +167,12 @@ void parallel_ranges(ThreadPool& pool, int n, Body&& body, int min_per_part = 8)
     parallel_parts(pool, n, [&](int, int begin, int end) { body(begin, end); }, min_per_part);
 }
 
+// The same on `pool` if there is one, else body(0, n) on the calling thread:
+// for parts of the core that run with or without a pool.
+template <class Body>
+void parallel_ranges_or_serial(ThreadPool* pool, int n, Body&& body, int min_per_part = 8) {
+    if (pool) parallel_ranges(*pool, n, body, min_per_part);
+    else body(0, n);
+}
+
 }  // namespace gouge
