@@ -282,14 +282,16 @@ class Client:
     def pressure_grid(self) -> Optional[Dict[str, Any]]:
         """The pore-pressure grid of a wet scene, or None for a dry one:
         pressure [E] as an (nz, nx) array, row 0 at the bottom wall face,
-        the node spacings dx, dz [d̄] and z0, the z of row 0 [d̄] (grain
-        coordinates)."""
+        the node spacings dx, dz [d̄], z0, the z of row 0 [d̄] (grain
+        coordinates), and row_z, each row's height above row 0 [d̄] (on a
+        cell grid, the default, rows 1 … nz−1 are cell centres)."""
         q = self.request(query=pb.QueryRequest(pressure=True)).query
         if not q.HasField("pressure") or not q.pressure.nx:
             return None
         g = q.pressure
         return {"pressure": np.asarray(g.pressure, dtype=float).reshape(g.nz, g.nx),
-                "dx": g.spacing, "dz": g.spacing_z, "z0": g.z0, "step": q.observables.step}
+                "dx": g.spacing, "dz": g.spacing_z, "z0": g.z0, "row_z": np.asarray(g.row_z, dtype=float),
+                "step": q.observables.step}
 
     def snapshot(self, record: bool = False) -> Dict[str, np.ndarray]:
         """Grain arrays ordered by grain id: id, kind (0 interior, 1 bottom wall,

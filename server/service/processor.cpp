@@ -275,6 +275,7 @@ void Processor::query(const v1::QueryRequest& r, v1::Reply& reply) const {
             grid->set_spacing(fluid->grid().dx());
             grid->set_spacing_z(fluid->grid().dz());
             grid->set_z0(fluid->grid().z0);
+            for (int j = 0; j < fluid->grid().nz; ++j) grid->add_row_z(fluid->grid().row_z(j));
             const auto& p = fluid->state().pressure;
             *grid->mutable_pressure() = {p.begin(), p.end()};
         }

@@ -54,26 +54,45 @@ TEST(FluidCompactCoupling, SeesThePressureModeTheCentralFormCannot) {
     EXPECT_GT(compact, 3e-6);
 }
 
-// Info's note warns where the central coupling's error carries the pressure
-// (t_diff/zeta_v ≥ 0.1 on a grid of more than 1 d̄) and names the remedy;
-// with the remedy in the scene, or where diffusion is fast, it does not.
-TEST(FluidCompactCoupling, InfoWarnsWhereTheCentralCouplingCarriesThePressure) {
-    auto choice = [](double k_c, const char* coupling, double spacing) {
-        const nlohmann::json j = {{"name", "coupling-note"},
-                                  {"grains", {{"interior", 300}, {"seed", 5}}},
-                                  {"fluid", {{"k_c", k_c}, {"coupling", coupling}, {"spacing", spacing}}}};
+// Info's note warns where a coupling other than the default lets the
+// pressure run ahead of flow (t_diff/zeta_v ≥ 0.1: the central form on wall
+// rows, or any form on a grid coarser than 1 d̄) and names the default; on
+// the default, or where diffusion is fast, it does not.
+TEST(FluidCompactCoupling, InfoWarnsWhereTheCouplingCarriesThePressure) {
+    auto choice = [](double k_c, nlohmann::json fluid) {
+        fluid["k_c"] = k_c;
+        const nlohmann::json j = {
+            {"name", "coupling-note"}, {"grains", {{"interior", 300}, {"seed", 5}}}, {"fluid", fluid}};
         return assess_fluid_model(prepare_layer(parse_scene(j.dump())));
     };
-    const FluidModelChoice slow = choice(1e-8, "central", 2.0);
-    ASSERT_GE(slow.ratio, kCentralCouplingRatioLimit) << slow.note;
-    EXPECT_TRUE(slow.coupling_poor);
-    EXPECT_NE(slow.note.find("fluid.coupling \"compact\""), std::string::npos) << slow.note;
-    const FluidModelChoice remedied = choice(1e-8, "compact", 1.0);
-    EXPECT_FALSE(remedied.coupling_poor) << remedied.note;
-    EXPECT_EQ(remedied.note.find("central coupling"), std::string::npos) << remedied.note;
-    const FluidModelChoice fast = choice(1e-5, "central", 2.0);
-    ASSERT_LT(fast.ratio, kCentralCouplingRatioLimit) << fast.note;
+    const FluidModelChoice central = choice(1e-8, {{"coupling", "central"}, {"spacing", 2.0}});
+    ASSERT_GE(central.ratio, kCouplingRatioLimit) << central.note;
+    EXPECT_TRUE(central.coupling_poor);
+    EXPECT_NE(central.note.find("fluid.coupling \"compact\" on fluid.grid \"cells\""), std::string::npos)
+        << central.note;
+    const FluidModelChoice coarse = choice(1e-8, {{"spacing", 2.0}});
+    EXPECT_TRUE(coarse.coupling_poor) << coarse.note;
+    const FluidModelChoice passing = choice(1e-8, nlohmann::json::object());
+    EXPECT_FALSE(passing.coupling_poor) << passing.note;
+    EXPECT_EQ(passing.note.find("faster than flow"), std::string::npos) << passing.note;
+    const FluidModelChoice fast = choice(1e-5, {{"coupling", "central"}, {"spacing", 2.0}});
+    ASSERT_LT(fast.ratio, kCouplingRatioLimit) << fast.note;
     EXPECT_FALSE(fast.coupling_poor) << fast.note;
+}
+
+// The central form needs wall rows: asked for on cells, the scene is refused
+// naming the key.
+TEST(FluidCompactCoupling, CentralCouplingOnCellsIsRefusedByName) {
+    const nlohmann::json j = {{"name", "central-cells"},
+                              {"grains", {{"interior", 300}}},
+                              {"fluid", {{"coupling", "central"}, {"grid", "cells"}}}};
+    try {
+        parse_scene(j.dump());
+        FAIL() << "accepted the central coupling on cells";
+    } catch (const SceneError& e) {
+        EXPECT_EQ(e.key(), "fluid.grid");
+        EXPECT_NE(std::string(e.what()).find("wall_rows"), std::string::npos) << e.what();
+    }
 }
 
 }  // namespace

@@ -16,12 +16,29 @@ struct Span {
     double upper_weight;
 };
 
-Span z_faces(double sz, int nz) {
+Span wall_row_z_faces(double sz, int nz) {
     if (sz < 0.5) return {0, sz / 0.5};
     if (sz >= nz - 1.5) return {nz - 1, (sz - (nz - 1.5)) / 0.5};
     const int f = static_cast<int>(sz + 0.5);
     return {f, sz + 0.5 - f};
 }
+
+// On a cell grid face f (1 ≤ f ≤ nz) lies f − 1 cell heights above the bottom
+// face: face 1 is the bottom wall's, face nz the top wall's, the others lie
+// between cells f − 1 and f. `across` is in cell heights, so the faces are
+// evenly spaced.
+Span cell_z_faces(double across, int nz) {
+    const int f = std::min(1 + static_cast<int>(across), nz - 1);
+    return {f, across - (f - 1)};
+}
+
+Span z_faces(const FluidGrid& grid, double across) {
+    return grid.cells() ? cell_z_faces(across, grid.nz) : wall_row_z_faces(across, grid.nz);
+}
+
+// The bottom wall's z face: grains feel nothing from it (the fixed wall takes
+// its force) and its solid velocity is the wall's.
+int bottom_wall_face(const FluidGrid& grid) { return grid.cells() ? 1 : 0; }
 
 // A grain's two x faces (face i is right of column i, at i + ½; periodic)
 // and the weight of the right one.
@@ -63,7 +80,7 @@ void compact_deposit(const FluidGrid& grid, const Grains& grains, const TopWall&
     for (int p = 0; p < grains.n_interior; ++p) {
         const Place c = place_of(s, p, nx);
         const double v = s.volume[p];
-        const Span z = z_faces(c.j + c.fz, nz);
+        const Span z = z_faces(grid, s.across[p]);
         const int f0 = z.lower * nx, f1 = (z.lower + 1) * nx;
         const double w00 = (1 - c.fx) * (1 - z.upper_weight) * v, w10 = c.fx * (1 - z.upper_weight) * v;
         const double w01 = (1 - c.fx) * z.upper_weight * v, w11 = c.fx * z.upper_weight * v;
@@ -86,20 +103,23 @@ void compact_deposit(const FluidGrid& grid, const Grains& grains, const TopWall&
     // U_f = Σ w V u / S_f: a rigid motion is the same velocity on every face,
     // so it compresses nothing. The wall faces move with the walls.
     const double dx = grid.dx(), v_top = wall.held ? 0.0 : wall.vz;
+    const int bottom = bottom_wall_face(grid);
     for (int f = 0; f <= nz; ++f)
         for (int i = 0; i < nx; ++i) {
             const int k = f * nx + i;
             zs[k] = std::max(zs[k], min_solid(dx * grid.dz()));
-            uz[k] = f == 0 ? 0.0 : f == nz ? v_top : uz[k] / zs[k];
+            uz[k] = f <= bottom ? 0.0 : f == nz ? v_top : uz[k] / zs[k];
         }
+    // A cell grid's row 0 is the reservoir's, with no area and no grains.
+    const int first_row = grid.cells() ? 1 : 0;
     for (int j = 0; j < nz; ++j)
         for (int i = 0; i < nx; ++i) {
             const int k = grid.index(i, j);
-            xs[k] = std::max(xs[k], min_solid(dx * grid.row_height(j)));
-            ux[k] = nx > 1 ? ux[k] / xs[k] : 0.0;
+            xs[k] = std::max(xs[k], min_solid(dx * (j < first_row ? grid.dz() : grid.row_height(j))));
+            ux[k] = nx > 1 && j >= first_row ? ux[k] / xs[k] : 0.0;
         }
     q.assign(grid.size(), 0.0);
-    for (int j = 0; j < nz; ++j)
+    for (int j = first_row; j < nz; ++j)
         for (int i = 0; i < nx; ++i) {
             const int left = i == 0 ? nx - 1 : i - 1;
             double qk = dx * (uz[(j + 1) * nx + i] - uz[j * nx + i]);
@@ -114,7 +134,7 @@ void compact_gradients(const FluidGrid& grid, const std::vector<double>& p, cons
     out.gz.assign(static_cast<std::size_t>(nx) * (nz + 1), 0.0);  // wall faces: nothing on the grains
     out.gx.assign(grid.size(), 0.0);
     const double dx = grid.dx();
-    for (int f = 1; f < nz; ++f)
+    for (int f = bottom_wall_face(grid) + 1; f < nz; ++f)
         for (int i = 0; i < nx; ++i)
             out.gz[f * nx + i] = dx * (p[grid.index(i, f - 1)] - p[grid.index(i, f)]) / faces.z_solid[f * nx + i];
     if (nx > 1)
@@ -129,10 +149,10 @@ void compact_gradients(const FluidGrid& grid, const std::vector<double>& p, cons
 template <bool Hold>
 void compact_grain_forces(const FluidGrid& grid, const FaceGradients& g, const GrainStencils& s, int begin, int end,
                           double* fx, double* fz) {
-    const int nx = grid.nx, nz = grid.nz;
+    const int nx = grid.nx;
     for (int p = begin; p < end; ++p) {
         const Place c = place_of(s, p, nx);
-        const Span z = z_faces(c.j + c.fz, nz);
+        const Span z = z_faces(grid, s.across[p]);
         const double ez = (1 - z.upper_weight) * ((1 - c.fx) * g.gz[z.lower * nx + c.i] +
                                                   c.fx * g.gz[z.lower * nx + c.right]) +
                           z.upper_weight * ((1 - c.fx) * g.gz[(z.lower + 1) * nx + c.i] +

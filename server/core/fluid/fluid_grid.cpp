@@ -14,12 +14,15 @@ namespace {
 typedef double Quad __attribute__((vector_size(32)));
 
 // Free functions on raw columns (see integrate.h): GCC vectorises them.
-void locate_columns(int n, int nx, int nz, double x_scale, double z0, double z_scale,
+void locate_columns(int n, int nx, int nz, bool cells, double x_scale, double z0, double z_scale,
                     const double* __restrict x, const double* __restrict z,
                     const double* __restrict radius, int* __restrict k00, int* __restrict k10,
                     int* __restrict column, int* __restrict row, double* __restrict fx, double* __restrict fz,
-                    double* __restrict volume) {
+                    double* __restrict across, double* __restrict volume) {
     const double cols = nx, inv_cols = 1.0 / nx, top = nz - 1;
+    // Row coordinates: wall rows sit at 0 … nz−1 in units of dz from the
+    // bottom face; a cell grid's centres at ½ … nz − 3/2, rows 1 … nz−1.
+    const double shift = cells ? 0.5 : 0.0, lowest = cells ? 1.0 : 0.0;
     for (int p = 0; p < n; ++p) {
         // Periodic: into [0, nx]. floor() does not vectorise (GCC 12), so the
         // turn count is truncated and corrected for negative x. Grains are
@@ -31,10 +34,12 @@ void locate_columns(int n, int nx, int nz, double x_scale, double z0, double z_s
         sx -= cols * w;
         sx = std::max(sx, 0.0);  // (rounding of the product above)
         const int i = std::min(static_cast<int>(sx), nx - 1);
-        const double sz = std::clamp((z[p] - z0) * z_scale, 0.0, top);
+        const double t = std::clamp((z[p] - z0) * z_scale, 0.0, top);
+        const double sz = std::clamp(t + shift, lowest, top);
         const int j = std::min(static_cast<int>(sz), nz - 2);
         fx[p] = sx - i;
         fz[p] = sz - j;
+        across[p] = t;
         k00[p] = j * nx + i;
         k10[p] = j * nx + i + 1 - (i + 1 == nx) * nx;  // periodic right neighbour
         column[p] = i;
@@ -69,10 +74,12 @@ void deposit_columns(int n, int nx, int stride, const int* __restrict k00,
 }
 }  // namespace
 
-FluidGrid FluidGrid::build(double length, double z0, double height, double spacing) {
+FluidGrid FluidGrid::build(double length, double z0, double height, double spacing, GridLayout layout) {
     FluidGrid g;
+    g.layout = layout;
     g.nx = std::max(1, static_cast<int>(std::lround(length / spacing)));
-    g.nz = 1 + std::max(1, static_cast<int>(std::lround(height / spacing)));
+    // A cell grid needs two cells: a stencil spans two rows of centres.
+    g.nz = 1 + std::max(layout == GridLayout::cells ? 2 : 1, static_cast<int>(std::lround(height / spacing)));
     g.length = length;
     g.z0 = z0;
     g.height = height;
@@ -99,12 +106,13 @@ void locate_grains(const FluidGrid& grid, const Grains& g, GrainStencils& out, T
     out.row.resize(n);
     out.fx.resize(n);
     out.fz.resize(n);
+    out.across.resize(n);
     out.volume.resize(n);
     auto body = [&](int b, int e) {
-        locate_columns(e - b, grid.nx, grid.nz, grid.nx / grid.length, grid.z0, (grid.nz - 1) / grid.height,
-                       g.x.data() + b, g.z.data() + b, g.radius.data() + b, out.k00.data() + b,
-                       out.k10.data() + b, out.column.data() + b, out.row.data() + b, out.fx.data() + b,
-                       out.fz.data() + b, out.volume.data() + b);
+        locate_columns(e - b, grid.nx, grid.nz, grid.cells(), grid.nx / grid.length, grid.z0,
+                       (grid.nz - 1) / grid.height, g.x.data() + b, g.z.data() + b, g.radius.data() + b,
+                       out.k00.data() + b, out.k10.data() + b, out.column.data() + b, out.row.data() + b,
+                       out.fx.data() + b, out.fz.data() + b, out.across.data() + b, out.volume.data() + b);
     };
     // The serial deposit reads the stencils next: what another core wrote it
     // must fetch from that core's cache, which on a 4k layer cost more (locate
@@ -125,7 +133,8 @@ void deposit_grains(const FluidGrid& grid, const Grains& g, const TopWall& wall,
     out.phi2.resize(n);
     out.ux.resize(n);
     out.uz.resize(n);
-    for (int j = 0; j < grid.nz; ++j) {
+    const int first_row = grid.cells() ? 1 : 0;  // a cell grid's row 0 owns no area
+    for (int j = first_row; j < grid.nz; ++j) {
         const double inv_cell = 1.0 / grid.node_area(j);  // × d̄ of depth for volumes
         for (int i = 0; i < grid.nx; ++i) {
             const int k = grid.index(i, j);
@@ -138,6 +147,14 @@ void deposit_grains(const FluidGrid& grid, const Grains& g, const TopWall& wall,
             out.phi2[k] = std::clamp(1.0 - t[1] * inv_cell, kPhi2Min, kPhi2Max);
         }
     }
+    if (grid.cells())
+        for (int i = 0; i < grid.nx; ++i) {
+            const int k = grid.index(i, 0), above = grid.index(i, 1);
+            out.phi[k] = out.phi[above];
+            out.phi2[k] = out.phi2[above];
+            out.ux[k] = 0.0;
+            out.uz[k] = 0.0;
+        }
     if (!central_divergence) return;
     // Impermeable wall faces: the solid's normal velocity there is the wall's.
     const double v_top = wall.held ? 0.0 : wall.vz;

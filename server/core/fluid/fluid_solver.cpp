@@ -143,7 +143,10 @@ double FluidSolver::parallel_max(int n, Part&& part) const {
 // tx[k]: to the right neighbour (periodic), tz[k]: to the node above; txl and
 // tzd are the same faces seen from the other node (left, below), so the
 // per-node loops need no index arithmetic.
-void FluidSolver::build_transmissibilities(const FluidGrid& g, const FluidCoefficients& c) {
+// On a cell grid the face between row 0 (the reservoir, on the wall face) and
+// the first cell is half a cell from its centre, and closed when the bottom is
+// sealed.
+void FluidSolver::build_transmissibilities(const FluidGrid& g, const FluidCoefficients& c, bool drained) {
     const int n = g.size(), nx = g.nx;
     tx_.assign(n, 0.0);
     tz_.assign(n, 0.0);
@@ -166,6 +169,10 @@ void FluidSolver::build_transmissibilities(const FluidGrid& g, const FluidCoeffi
         txl_[row] = tx_[row + nx - 1];
         std::copy(tx_.begin() + row, tx_.begin() + row + nx - 1, txl_.begin() + row + 1);
     }
+    if (g.cells()) {
+        const double scale = drained ? g.dz() / g.gap_above(0) : 0.0;
+        for (int i = 0; i < nx; ++i) tz_[i] *= scale;
+    }
     std::fill(tzd_.begin(), tzd_.begin() + nx, 0.0);
     std::copy(tz_.begin(), tz_.end() - nx, tzd_.begin() + nx);
 }
@@ -173,9 +180,9 @@ void FluidSolver::build_transmissibilities(const FluidGrid& g, const FluidCoeffi
 double FluidSolver::explicit_limit(const FluidGrid& g, const FluidCoefficients& c,
                                    bool bottom_drained) {
     FluidSolver scratch;
-    scratch.build_transmissibilities(g, c);
+    scratch.build_transmissibilities(g, c, bottom_drained);
     double limit = std::numeric_limits<double>::infinity();
-    for (int j = bottom_drained ? 1 : 0; j < g.nz; ++j)
+    for (int j = held_bottom_row(g, bottom_drained) ? 1 : 0; j < g.nz; ++j)
         for (int i = 0; i < g.nx; ++i) {
             const int k = g.index(i, j);
             const int left = g.index(i == 0 ? g.nx - 1 : i - 1, j);
@@ -452,9 +459,14 @@ void FluidSolver::solve_direct(const FluidGrid& g, const FluidCoefficients& c, b
 }
 
 void FluidSolver::step(const FluidGrid& g, const FluidCoefficients& c, FluidScheme scheme,
-                       bool drained, double p_bottom, double dt, std::vector<double>& p) {
-    build_transmissibilities(g, c);
+                       bool bottom_drained, double p_bottom, double dt, std::vector<double>& p) {
+    build_transmissibilities(g, c, bottom_drained);
+    // Below, `drained` means "row 0 is held": always on a cell grid, whose row
+    // 0 owns no fluid (sealed, its face is closed and it shows the first
+    // cell's pressure).
+    const bool drained = held_bottom_row(g, bottom_drained);
     const int j_first = drained ? 1 : 0;
+    if (g.cells() && !bottom_drained) p_bottom = p[g.index(0, 1)];
     if (drained)
         for (int i = 0; i < g.nx; ++i) p[g.index(i, 0)] = p_bottom;
     old_ = p;
@@ -493,6 +505,8 @@ void FluidSolver::step(const FluidGrid& g, const FluidCoefficients& c, FluidSche
             budget_.bottom_inflow += inflow;
             budget_.magnitude += std::abs(inflow);
         }
+    if (g.cells() && !bottom_drained)
+        for (int i = 0; i < g.nx; ++i) p[g.index(i, 0)] = p[g.index(i, 1)];
 }
 
 }  // namespace gouge

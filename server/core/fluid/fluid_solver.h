@@ -7,7 +7,9 @@
 // transmissibilities k_f·(face length)/(node distance)/eta, q_j = ∫div(u_s) dA and
 // s_j the grid-stretching source. Implicit (backward Euler, P' on the right) or
 // explicit (P on the right). The bottom row is either held at P_inj (drained)
-// or sealed (no flow); the top row is always sealed; x is periodic.
+// or sealed (no flow); the top row is always sealed; x is periodic. On a cell
+// grid (fluid_grid.h) row 0 is the wall face: the reservoir's pressure, half
+// a cell below the first cell's centre.
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 #include <utility>
@@ -66,7 +68,10 @@ class FluidSolver {
     long pattern_analyses() const { return analyses_; }
 
   private:
-    void build_transmissibilities(const FluidGrid& grid, const FluidCoefficients& c);
+    void build_transmissibilities(const FluidGrid& grid, const FluidCoefficients& c, bool drained);
+    // Row 0 is not an unknown: the reservoir's when the bottom drains, and
+    // always on a cell grid (it owns no fluid).
+    static bool held_bottom_row(const FluidGrid& g, bool drained) { return drained || g.cells(); }
     void ensure_pattern(const FluidGrid& grid, bool bottom_drained);
     void conserve_mass(const FluidGrid& g, const FluidCoefficients& c, bool drained, double p_bottom,
                        double dt, const double* old, double* increment) const;

@@ -53,6 +53,11 @@ FluidSpec read_fluid_spec(SceneReader& reader, const Units& units, bool si) {
     f.model = reader.text("model", f.model, {"coupled", "drained", "undrained"});
     f.tolerance = reader.number("tolerance", f.tolerance, 1e-12, 0.1);
     f.coupling = reader.text("coupling", f.coupling, {"central", "compact"});
+    f.grid = reader.text("grid", f.coupling == "central" ? "wall_rows" : "cells", {"cells", "wall_rows"});
+    if (f.coupling == "central" && f.grid != "wall_rows")
+        throw SceneError("fluid.grid", "\"" + f.grid + "\"",
+                         "the central coupling has nodes on the wall rows only: \"wall_rows\" (or "
+                         "fluid.coupling \"compact\" for cells)");
     return f;
 }
 
@@ -80,9 +85,10 @@ void finish_fluid_spec(Scene& s) {
         const double diffusivity = max_k_over_phi(*law, f.k_c) / (f.eta * f.beta);
         const double l = s.box_length();
         const double h = l / s.grains.aspect;
-        const FluidGrid g = FluidGrid::build(l, 0.0, h, f.spacing);
+        const FluidGrid g = FluidGrid::build(l, 0.0, h, f.spacing, f.layout());
         const double dx = g.dx(), dz = 0.9 * g.dz();  // 10% margin for compaction of the layer
-        double inv = 2.0 / (dz * dz);
+        // A cell grid's first cell also drains through the half cell below it.
+        double inv = (g.cells() ? 3.0 : 2.0) / (dz * dz);
         if (g.nx > 1) inv += 2.0 / (dx * dx);
         const double limit = 1.0 / (diffusivity * inv);
         const double dt_fluid = f.n_f * s.dt();
@@ -114,7 +120,11 @@ nlohmann::json fluid_spec_to_json(const FluidSpec& f) {
     // choice existed keeps its text (and what is hashed from it).
     if (f.model != "coupled") j["model"] = f.model;
     if (f.tolerance != 1e-5) j["tolerance"] = f.tolerance;
-    if (f.coupling != "central") j["coupling"] = f.coupling;
+    // Always written: their default changed (docs/fluid.md, "Where the
+    // reservoir meets the layer"), and a resolved scene must say which form
+    // it ran with.
+    j["coupling"] = f.coupling;
+    j["grid"] = f.grid;
     return j;
 }
 

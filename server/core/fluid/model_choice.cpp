@@ -9,6 +9,12 @@
 
 namespace gouge {
 
+namespace {
+// The form and spacing whose consolidation test passed (docs/accuracy.md):
+// the compact coupling on cells no wider than a grain.
+bool passes_consolidation(const FluidSpec& f) { return f.compact() && f.grid == "cells" && f.spacing <= 1.0; }
+}  // namespace
+
 FluidModelChoice assess_fluid_model(const World& world) {
     FluidModelChoice c;
     const Scene& scene = world.scene();
@@ -61,14 +67,13 @@ FluidModelChoice assess_fluid_model(const World& world) {
                   c.model.c_str(), c.diffusion_time, c.momentum_time, kAssumedLambda, c.ratio, verdict);
     c.note = text;
     const FluidSpec& f = *scene.fluid;
-    c.coupling_poor = c.model == "coupled" && !f.compact() && f.spacing > 1.0 &&
-                      c.ratio >= kCentralCouplingRatioLimit;
+    c.coupling_poor = c.model == "coupled" && !passes_consolidation(f) && c.ratio >= kCouplingRatioLimit;
     if (c.coupling_poor) {
         std::snprintf(text, sizeof text,
-                      "; at this ratio the central coupling on a %.3g d̄ grid lets a change of P_inj reach the "
-                      "layer through the skeleton faster than flow: fluid.coupling \"compact\" with "
-                      "fluid.spacing 1 passes the consolidation test (docs/fluid.md)",
-                      f.spacing);
+                      "; at this ratio the %s coupling on %s of %.3g d̄ lets a change of P_inj reach the layer "
+                      "faster than flow brings it: the default, fluid.coupling \"compact\" on fluid.grid "
+                      "\"cells\" with fluid.spacing 1, follows the consolidation test (docs/fluid.md)",
+                      f.coupling.c_str(), f.grid == "cells" ? "cells" : "wall rows", f.spacing);
         c.note += text;
     }
     return c;

@@ -27,14 +27,16 @@ constexpr double kDrainedRatioLimit = 1e-3;
 // than the coupled one and arrests where it creeps; at 96 its dilation and
 // porosity agree within their errors.
 constexpr double kUndrainedRatioLimit = 100.0;
-// Above this t_diff/zeta_v the central coupling on a grid of 2 d̄ or more
-// gives a change of P_inj a path into the layer through the skeleton that is
-// faster than flow (docs/fluid.md, "An odd-even mode of the coupling, and the
-// grid spacing"): at 0.4 (k_c = 3e-8 d̄², a layer at rest) the top pressure
-// rose five to ten times sooner than consolidation allows; at 0.012 (k_c =
-// 1e-6 d̄²) the P_inj step's rise was slower than the rigid series, as
-// consolidation wants. The limit lies between; 0.1 is not measured closer.
-constexpr double kCentralCouplingRatioLimit = 0.1;
+// Above this t_diff/zeta_v a coupling other than the default (compact on a
+// cell grid of 1 d̄) lets the pressure reach the layer faster than flow
+// brings it (docs/fluid.md, "Where the reservoir meets the layer"): at 0.4
+// (k_c = 3e-8 d̄², a layer at rest) the top pressure of a ramped P_inj step
+// missed the consolidation curve by 0.61–0.73 of the step with the central
+// coupling on 2 d̄ wall rows and by 0.41–0.54 with the compact one on 2 d̄
+// cells; at 0.012 (k_c = 1e-6 d̄²) the step rose slower than the rigid
+// series, as consolidation wants. The limit lies between; 0.1 is not
+// measured closer.
+constexpr double kCouplingRatioLimit = 0.1;
 
 struct FluidModelChoice {
     std::string model;         // the model in force ("" for a dry scene)
@@ -44,8 +46,8 @@ struct FluidModelChoice {
     double momentum_time = 0;
     double ratio = 0;          // t_diff / zeta_v
     bool poor = false;         // the model in force is a poor choice at this ratio
-    // The coupled model's central coupling on a coarse grid at a ratio where
-    // its error carries the pressure (the note says what to use instead).
+    // The coupled model on a form or spacing other than the default's at a
+    // ratio where its error carries the pressure (the note says what passes).
     bool coupling_poor = false;
     std::string note;          // one line saying which model applies, for Info and the log
 };

@@ -74,7 +74,7 @@ PoreFluid::PoreFluid(const Scene& scene, const Grains& grains, const TopWall& wa
     solver_.set_increment_tolerance(spec_.tolerance);
     const double z0 = bottom_face_z(grains);
     grid_ = FluidGrid::build(box_length, z0, std::max(kMinHeight, top_face_z(wall) - z0),
-                             spec_.spacing);
+                             spec_.spacing, spec_.layout());
     if (!restored.empty()) {
         // The grid shape is part of the state: the layer may have dilated since it was built.
         grid_.nx = restored.nx;
@@ -110,7 +110,7 @@ void PoreFluid::use_pool(ThreadPool* pool) {
 void PoreFluid::reset(const Grains& grains, const TopWall& wall, double p) {
     const double z0 = bottom_face_z(grains);
     grid_ = FluidGrid::build(grid_.length, z0, std::max(kMinHeight, top_face_z(wall) - z0),
-                             spec_.spacing);
+                             spec_.spacing, spec_.layout());
     locate_grains(grid_, grains, stencils_, pool_);
     deposit(grains, wall);
     state_.grain_fx.clear();  // the next step pushes afresh
@@ -163,19 +163,19 @@ void PoreFluid::advance(const Grains& grains, const TopWall& wall, double p_bott
     state_.porosity_2d = deposit_.phi2;
     update_coefficients(wall);
     coefficients_.q = deposit_.q;
-    // Nodes move with the grid at w_j = (j/(nz−1))·v_top: the Eulerian rate is
+    // Nodes move with the grid at w_j = (z_j/h)·v_top: the Eulerian rate is
     // dP_j/dt − w_j·dP/dz, so c_j·w_j·dP/dz joins the right-hand side (lagged).
     const int n = grid_.size();
     coefficients_.s.assign(n, 0.0);
     const double v_top = wall.held ? 0.0 : wall.vz;
-    const double dz = grid_.dz();
     const auto& p = state_.pressure;
     for (int j = 1; j + 1 < grid_.nz; ++j) {
-        const double w = v_top * j / (grid_.nz - 1);
+        // (Wall rows: written as before the cell grid, whose bits they keep.)
+        const double w = grid_.cells() ? v_top * grid_.row_z(j) / grid_.height : v_top * j / (grid_.nz - 1);
+        const double span = grid_.cells() ? grid_.row_z(j + 1) - grid_.row_z(j - 1) : 2 * grid_.dz();
         for (int i = 0; i < grid_.nx; ++i) {
             const int k = grid_.index(i, j);
-            coefficients_.s[k] =
-                coefficients_.storage[k] * w * (p[k + grid_.nx] - p[k - grid_.nx]) / (2 * dz);
+            coefficients_.s[k] = coefficients_.storage[k] * w * (p[k + grid_.nx] - p[k - grid_.nx]) / span;
         }
     }
     solver_.step(grid_, coefficients_, scheme_, bottom_drained_, p_bottom, dt_fluid,
@@ -384,7 +384,7 @@ FluidObservables observe_fluid(const PoreFluid& f) {
             phi_sum += g.node_area(j) * s.porosity[n];
             o.clamped_porosity_nodes += porosity_clamped(s.porosity[n], s.porosity_2d[n]);
         }
-        o.z[j] = j * g.dz();
+        o.z[j] = g.row_z(j);
         o.pressure[j] = row_p / g.nx;
         resistance += (g.row_height(j) / g.height) / (row_k / g.nx);
     }
