@@ -256,7 +256,7 @@ TEST(FluidCoupling, ExplicitSceneAboveItsLimitIsRefused) {
         EXPECT_EQ(e.key(), "fluid.solver");
         EXPECT_NE(std::string(e.what()).find("stability limit"), std::string::npos) << e.what();
     }
-    j["fluid"]["k_c"] = 5e-9;
+    j["fluid"]["k_c"] = 2e-9;  // the limit falls with the spacing squared: 1 d̄ cells
     EXPECT_NO_THROW(parse_scene(j.dump()));
 }
 

@@ -23,10 +23,10 @@
 namespace gouge {
 namespace {
 
-nlohmann::json wet_scene(double k_c, const char* coupling = "central") {
-    return {{"name", "fluid-energy-test"},
-            {"grains", {{"interior", 300}, {"seed", 5}}},
-            {"fluid", {{"k_c", k_c}, {"coupling", coupling}}}};
+nlohmann::json wet_scene(double k_c, const std::string& form = "default") {
+    nlohmann::json fluid = test::fluid_form(form);
+    fluid["k_c"] = k_c;
+    return {{"name", "fluid-energy-test"}, {"grains", {{"interior", 300}, {"seed", 5}}}, {"fluid", fluid}};
 }
 
 class FluidEnergyCoupling : public ::testing::TestWithParam<const char*> {};
@@ -67,8 +67,11 @@ TEST_P(FluidEnergyCoupling, GrainForcesAreTheTransposeOfTheSolidDivergence) {
     const auto& q = fluid->deposit().q;
     double fluid_loss = 0;
     for (std::size_t m = 0; m < p.size(); ++m) fluid_loss += p[m] * q[m];
-    const FluidObservables o = observe_fluid(*fluid);
-    ASSERT_EQ(o.clamped_porosity_nodes, 0) << "the identity holds where the porosity is not clamped";
+    // The central form divides by the nodes' solid, A(1 − φ), which is the
+    // grains' only where φ is not clamped; the compact form by its faces' own.
+    if (std::string(GetParam()) == "central") {
+        ASSERT_EQ(observe_fluid(*fluid).clamped_porosity_nodes, 0) << "the identity holds where φ is not clamped";
+    }
     ASSERT_GT(scale, 0.0);
     // Round-off of sums of ~1000 terms of mixed sign: 1e-12 of their
     // magnitudes. The interpolant force missed by 2.4e-2 of them.
@@ -77,26 +80,56 @@ TEST_P(FluidEnergyCoupling, GrainForcesAreTheTransposeOfTheSolidDivergence) {
     EXPECT_NEAR(grains_gain, fluid_loss, 1e-12 * scale);
 }
 
-INSTANTIATE_TEST_SUITE_P(BothForms, FluidEnergyCoupling, ::testing::Values("central", "compact"));
+INSTANTIATE_TEST_SUITE_P(BothForms, FluidEnergyCoupling, ::testing::Values("central", "compact_rows", "default"));
 
-TEST(FluidEnergy, ALayerAtRestStaysAtRestAtLowPermeability) {
-    // k_c = 1e-9 d̄²: the diffusion time (1e5 t0) is ten times the momentum
-    // time, so the fluid barely damps anything. Before the transpose force a
-    // prepared layer under tau = 0.2 sigma_n kept a kinetic energy of 1e-5 to
-    // 1e-3 E·d̄³ (wall velocities of 1e-3 d̄/t0, pore pressure swinging by
-    // half of sigma_n) for as long as it was watched (1.2e-5 in this
-    // window); now it decays with the contacts' damping (3.4e-9 here).
-    World world = prepare_layer(parse_scene(wet_scene(1e-9).dump()));
-    const double watch = test::sanitizer_build() ? 4000.0 : 8000.0;  // [t0]
+// The kinetic energy of `scene` sampled every 50 steps over the 2000 t0 that
+// follow `watch` t0 of running: its largest and mean values [E·d̄³].
+std::pair<double, double> kinetic_energy_after(const nlohmann::json& scene, double watch) {
+    World world = prepare_layer(parse_scene(scene.dump()));
     world.run(static_cast<long>(watch / world.dt()));
-    double largest = 0;
+    double largest = 0, sum = 0;
+    int samples = 0;
     const long window = static_cast<long>(2000.0 / world.dt()), every = 50;
-    for (long s = 0; s < window; s += every) {
+    for (long s = 0; s < window; s += every, ++samples) {
         world.run(every);
-        largest = std::max(largest, observe(world, ContactCount::skipped).kinetic_energy);
+        const double ke = observe(world, ContactCount::skipped).kinetic_energy;
+        largest = std::max(largest, ke);
+        sum += ke;
     }
-    test::report("largest kinetic energy in the last 2000 t0 [E·d̄³]", largest, 1e-6);
-    EXPECT_LT(largest, 1e-6);
+    return {largest, sum / samples};
+}
+
+// k_c = 1e-9 d̄²: the diffusion time (1e5 t0) is ten times the momentum
+// time, so the fluid barely damps anything. With no shear load nothing
+// drives the grains: a layer prepared at rest must stay at rest, whatever
+// the pressure does, unless the coupling makes energy (3e-13 E·d̄³ measured
+// on the server's 300-grain layer).
+TEST(FluidEnergy, ALayerAtRestStaysAtRestAtLowPermeability) {
+    nlohmann::json scene = wet_scene(1e-9);
+    scene["load"] = {{"tau_over_sigma_n", 0.0}};
+    const auto [largest, mean] = kinetic_energy_after(scene, test::sanitizer_build() ? 2000.0 : 8000.0);
+    test::report("at rest: largest kinetic energy in 2000 t0 [E·d̄³]", largest, 1e-9);
+    EXPECT_LT(largest, 1e-9);
+}
+
+// Under tau = 0.2 sigma_n, before the transpose force, a prepared layer kept
+// a kinetic energy of 1e-5 to 1e-3 E·d̄³ (wall velocities of 1e-3 d̄/t0, pore
+// pressure swinging by half of sigma_n) for as long as it was watched
+// (1.2e-5 in this window). A coupling that makes no energy leaves what the
+// load does: on the central form of 2 d̄ wall rows a burst of 0.5 d̄ of slip
+// that compacts and pressurises the layer, then rest (3.4e-9 here); on the
+// default a slower creep (about 1e-5 d̄/t0, compacting and pressurising, with
+// micro-slips up to a few 1e-6 E·d̄³: docs/fluid.md, "Where the reservoir
+// meets the layer"; mean 1.6e-7 here). The mean over the window tells both
+// from the energy-making form.
+TEST(FluidEnergy, ALoadedLayerCreepsWithoutMakingEnergyAtLowPermeability) {
+    for (const char* form : {"default", "central"}) {
+        const auto [largest, mean] = kinetic_energy_after(wet_scene(1e-9, form), test::sanitizer_build() ? 4000.0 : 8000.0);
+        std::printf("[ measured ] %s: largest kinetic energy in 2000 t0 %.2e E·d̄³\n", form, largest);
+        // A tenth of the energy-making form's least, ten times the default's.
+        test::report("under tau: mean kinetic energy in 2000 t0 [E·d̄³]", mean, 1e-6);
+        EXPECT_LT(mean, 1e-6) << form;
+    }
 }
 
 }  // namespace

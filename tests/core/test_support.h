@@ -36,6 +36,16 @@ inline Scene small_scene(const std::string& contact_json = "{}", int interior = 
                        std::to_string(seed) + R"(}, "contact": )" + contact_json + "}");
 }
 
+// The fluid forms a test can name, as fluid-section keys: "central" (the
+// central coupling on 2 d̄ wall rows, the form of the results documented
+// before the cell grid), "compact_rows" (the compact coupling on the same
+// rows) and "default" (the compact coupling on 1 d̄ cells).
+inline nlohmann::json fluid_form(const std::string& name) {
+    if (name == "central") return {{"coupling", "central"}, {"spacing", 2.0}};
+    if (name == "compact_rows") return {{"coupling", "compact"}, {"grid", "wall_rows"}, {"spacing", 2.0}};
+    return nlohmann::json::object();
+}
+
 // The largest k_c (within a factor 1.25, from 1e-9 up) the scene parser
 // accepts for `scene` with its fluid section as given: the explicit solver's
 // stability limit at the edge of what parsing allows.

@@ -56,6 +56,46 @@ void locate_columns(int n, int nx, int nz, bool cells, double x_scale, double z0
 // read-modify-writes from waiting on each other.
 constexpr int kDepositCopies = 4;
 
+// The porosity a node sees is a grain-weighted average over an area, and its
+// width must not be the grid's: the permeability law is convex, so a
+// narrower average's noise raises the mean k, and the layer's diffusion time
+// fell by a quarter from a 2 d̄ grid to a 1 d̄ one with nothing else changed
+// (docs/fluid.md, "A deposit as wide as a grain's neighbourhood"). On a cell
+// grid the deposit is widened to a fixed variance per direction, that of
+// the bilinear hat of a 2 d̄ grid, (2 d̄)²/6, by passes of the binomial
+// filter (¼, ½, ¼), each adding half a spacing squared: one pass at 1 d̄,
+// none at 1.5 d̄ and above. It conserves the sums (mirrored at the walls,
+// periodic in x), so the grid's solid volume is the grains'.
+constexpr double kDepositVariance = 4.0 / 6.0;  // [d̄²]
+
+int filter_passes(double spacing) {
+    const double hat = spacing * spacing / 6.0;
+    return std::max(0, static_cast<int>(std::lround((kDepositVariance - hat) / (0.5 * spacing * spacing))));
+}
+
+// One binomial pass along x (periodic) or z (rows first..nz−1, mirrored at both ends).
+void filter_x(std::vector<Quad>& v, std::vector<Quad>& scratch, int nx, int first, int nz) {
+    if (nx < 3) return;
+    scratch = v;
+    for (int j = first; j < nz; ++j)
+        for (int i = 0; i < nx; ++i) {
+            const int k = j * nx + i;
+            const int left = j * nx + (i == 0 ? nx - 1 : i - 1), right = j * nx + (i + 1 == nx ? 0 : i + 1);
+            v[k] = 0.25 * scratch[left] + 0.5 * scratch[k] + 0.25 * scratch[right];
+        }
+}
+
+void filter_z(std::vector<Quad>& v, std::vector<Quad>& scratch, int nx, int first, int nz) {
+    if (nz - first < 2) return;
+    scratch = v;
+    for (int j = first; j < nz; ++j)
+        for (int i = 0; i < nx; ++i) {
+            const int k = j * nx + i;
+            const int below = j == first ? k : k - nx, above = j + 1 == nz ? k : k + nx;
+            v[k] = 0.25 * scratch[below] + 0.5 * scratch[k] + 0.25 * scratch[above];
+        }
+}
+
 void deposit_columns(int n, int nx, int stride, const int* __restrict k00,
                      const int* __restrict k10, const double* __restrict fx,
                      const double* __restrict fz, const double* __restrict volume,
@@ -133,13 +173,20 @@ void deposit_grains(const FluidGrid& grid, const Grains& g, const TopWall& wall,
     out.phi2.resize(n);
     out.ux.resize(n);
     out.uz.resize(n);
+    for (int k = 0; k < n; ++k)
+        for (int copy = 1; copy < kDepositCopies; ++copy) sums[k] += sums[copy * n + k];
     const int first_row = grid.cells() ? 1 : 0;  // a cell grid's row 0 owns no area
+    if (grid.cells()) {
+        static thread_local std::vector<Quad> scratch;
+        sums.resize(n);
+        for (int pass = filter_passes(grid.dx()); pass > 0; --pass) filter_x(sums, scratch, grid.nx, first_row, grid.nz);
+        for (int pass = filter_passes(grid.dz()); pass > 0; --pass) filter_z(sums, scratch, grid.nx, first_row, grid.nz);
+    }
     for (int j = first_row; j < grid.nz; ++j) {
         const double inv_cell = 1.0 / grid.node_area(j);  // × d̄ of depth for volumes
         for (int i = 0; i < grid.nx; ++i) {
             const int k = grid.index(i, j);
-            Quad t = sums[k];  // volume, area, volume·vx, volume·vz
-            for (int copy = 1; copy < kDepositCopies; ++copy) t += sums[copy * n + k];
+            const Quad t = sums[k];  // volume, area, volume·vx, volume·vz
             const double inv_v = t[0] > 0 ? 1.0 / t[0] : 0.0;
             out.ux[k] = t[2] * inv_v;
             out.uz[k] = t[3] * inv_v;

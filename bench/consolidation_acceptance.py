@@ -1,0 +1,144 @@
+"""The consolidation test of the wet model, packing by packing, with the
+skeleton's modulus measured independently (docs/accuracy.md, "The
+consolidation test, at rest"):
+
+    build/venv/bin/python bench/consolidation_acceptance.py --out FILE.jsonl
+        [--seeds 1-8] [--fluid '{"spacing": 2}'] [--workers 2]
+
+For each packing of a 600-grain layer prepared at rest (tau = 0):
+
+1. the constrained modulus M from a drained step of sigma_n on the same
+   packing (`fluid.model: drained`: P = P_inj everywhere, so the skeleton
+   alone answers): sigma_n − 0.05 sigma_n over 1500 t0, the swelling Δh
+   3000 t0 after the ramp, less the layer's own drift over as long at rest
+   before it; M = 0.05 sigma_n · h / Δh;
+2. the P_inj step of the pressure-step protocol (+0.05 sigma_n over 1500 t0,
+   k_c = 3e-8 d̄², watched 8 t_diff) on the coupled model with the scene's
+   fluid keys;
+3. the largest miss of the top pressure from the ramped consolidation
+   series with t_c = t_diff·(1 + 1/(M·β·φ)), M from step 1, in fractions of
+   the step; and what the layer did during the watch: the largest drop of
+   its thickness between two samples (a compaction burst), its slip and its
+   largest wall velocity.
+
+One JSON line per packing is appended to FILE as it finishes (units in
+every key); a packing already in FILE is not run again, so an interrupted
+run resumes. The acceptance asks for a miss below 0.05 on 7 packings of 8.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "client_py"))
+
+from gouge import Server  # noqa: E402
+from gouge.pressure_step import PressureStepSettings, pressure_step, ramped_series_fraction  # noqa: E402
+
+STEP = 0.05     # of sigma_n, both steps
+RAMP = 1500.0   # [t0]
+AFTER = 3000.0  # [t0] after the sigma_n ramp
+K_C = 3e-8      # [d̄²]: t_diff ≈ 3000 t0, about ten elastic periods
+
+
+def layer(seed: int, fluid: dict) -> dict:
+    return {"name": "consolidation-acceptance", "grains": {"interior": 600, "aspect": 1.0, "seed": seed},
+            "fluid": {"k_c": K_C, **fluid}, "load": {"tau_over_sigma_n": 0.0}}
+
+
+def drained_modulus(seed: int, cache: str) -> dict:
+    """M [E] of the packing from a drained unloading step of sigma_n."""
+    scene = layer(seed, {"model": "drained"})
+    with Server(scene=scene, cache=cache) as s, s.client(timeout=600) as c:
+        c.run(duration=2000.0, timeout=None)  # the packing's first creep under its loads
+        q = c.query()
+        h_rest, sigma_n = float(q.thickness), float(q.sigma_n)
+        c.run(duration=RAMP + AFTER, timeout=None)
+        drift = float(c.query().thickness) - h_rest
+        h0 = float(c.query().thickness)
+        c.set_load(sigma_n=(1.0 - STEP) * sigma_n, ramp=RAMP)
+        c.run(duration=RAMP + AFTER, timeout=None)
+        swelling = float(c.query().thickness) - h0 - drift
+    return {"modulus_E": STEP * sigma_n * h0 / swelling, "swelling_d": swelling, "drift_d": drift,
+            "thickness_d": h0}
+
+
+def consolidation_step(seed: int, fluid: dict, cache: str) -> dict:
+    settings = PressureStepSettings(tau_over_sigma_n=0.0, ramp=RAMP, diffusion_times=8.0,
+                                    samples_per_diffusion_time=50, settle_max=40000.0,
+                                    settle_pressure_over_sigma_n=0.002)
+    with Server(scene=layer(seed, fluid), cache=cache) as s, s.client(timeout=600) as c:
+        out = pressure_step(c, settings)
+        out["porosity_3d"] = (1.0 + 2.0 * float(c.query().porosity)) / 3.0
+        scene = json.loads(c.info().scene_json)
+    out["beta_per_E"] = scene["fluid"]["beta"]
+    out["coupling"] = scene["fluid"].get("coupling"), scene["fluid"].get("grid"), scene["fluid"]["spacing"]
+    return out
+
+
+def run_packing(seed: int, fluid: dict, cache: str) -> dict:
+    m = drained_modulus(seed, cache)
+    step = consolidation_step(seed, fluid, cache)
+    sc, series = step["scalars"], step["series"]
+    t = np.asarray(series["time_after_step_t0"])
+    f = np.asarray(series["top_pressure_rise_E"]) / step["step_E"]
+    thickness = np.asarray(series["thickness_change_d"])
+    t_diff = sc["diffusion_time_t0"]
+    beta_phi = step["beta_per_E"] * step["porosity_3d"]  # the storage of the fluid [1/E]
+    t_c = t_diff * (1.0 + 1.0 / (m["modulus_E"] * beta_phi))
+    miss = float(np.max(np.abs(f - ramped_series_fraction(t, t_c, RAMP))))
+    drops = -np.diff(thickness) if thickness.size > 1 else np.array([0.0])
+    return {"seed": seed, "fluid": fluid, "coupling_grid_spacing": step["coupling"],
+            "modulus_drained_E": m["modulus_E"], "modulus_swelling_E": sc["constrained_modulus_E"],
+            "drained_swelling_d": m["swelling_d"], "drained_drift_d": m["drift_d"],
+            "diffusion_time_t0": t_diff, "consolidation_time_t0": t_c,
+            "half_rise_t0": sc["half_rise_t0"], "settled": sc["settled"],
+            "max_miss_of_step": miss, "max_miss_swelling_modulus_of_step": sc["consolidation_max_deviation"],
+            "largest_compaction_between_samples_d": float(drops.max()),
+            "final_swelling_d": float(thickness[-1]) if thickness.size else math.nan}
+
+
+def parse_seeds(text: str) -> list[int]:
+    if "-" in text:
+        a, b = text.split("-")
+        return list(range(int(a), int(b) + 1))
+    return [int(s) for s in text.split(",")]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--out", required=True, type=Path)
+    ap.add_argument("--seeds", default="1-8")
+    ap.add_argument("--fluid", default="{}", help="fluid keys of the coupled runs (JSON)")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--cache", default=str(ROOT / "build" / "cache"))
+    args = ap.parse_args()
+    fluid = json.loads(args.fluid)
+    done = set()
+    if args.out.exists():
+        for line in args.out.read_text().splitlines():
+            r = json.loads(line)
+            if r["fluid"] == fluid:
+                done.add(r["seed"])
+    todo = [s for s in parse_seeds(args.seeds) if s not in done]
+    print(f"{len(done)} packings in {args.out} already, {len(todo)} to run", flush=True)
+    with ProcessPoolExecutor(max_workers=args.workers) as pool:
+        futures = {pool.submit(run_packing, s, fluid, args.cache): s for s in todo}
+        for fut in futures:
+            r = fut.result()
+            with args.out.open("a") as f:
+                f.write(json.dumps(r) + "\n")
+            print(f"packing {r['seed']}: M {r['modulus_drained_E']:.3f} E (swelling {r['modulus_swelling_E']:.3f}), "
+                  f"miss {r['max_miss_of_step']:.3f} of the step, largest compaction "
+                  f"{r['largest_compaction_between_samples_d']:.2e} d̄", flush=True)
+
+
+if __name__ == "__main__":
+    main()
