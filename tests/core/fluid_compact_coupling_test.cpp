@@ -54,10 +54,9 @@ TEST(FluidCompactCoupling, SeesThePressureModeTheCentralFormCannot) {
     EXPECT_GT(compact, 3e-6);
 }
 
-// Info's note warns where a coupling other than the default lets the
-// pressure run ahead of flow (t_diff/zeta_v ≥ 0.1: the central form on wall
-// rows, or any form on a grid coarser than 1 d̄) and names the default; on
-// the default, or where diffusion is fast, it does not.
+// Info's note warns where the coupled model lets the pressure run ahead of
+// flow (t_diff/zeta_v ≥ 0.1), with the measured miss of the form in force
+// and the form that missed least; where diffusion is fast it does not.
 TEST(FluidCompactCoupling, InfoWarnsWhereTheCouplingCarriesThePressure) {
     auto choice = [](double k_c, nlohmann::json fluid) {
         fluid["k_c"] = k_c;
@@ -65,17 +64,16 @@ TEST(FluidCompactCoupling, InfoWarnsWhereTheCouplingCarriesThePressure) {
             {"name", "coupling-note"}, {"grains", {{"interior", 300}, {"seed", 5}}}, {"fluid", fluid}};
         return assess_fluid_model(prepare_layer(parse_scene(j.dump())));
     };
-    const FluidModelChoice central = choice(1e-8, {{"coupling", "central"}, {"spacing", 2.0}});
+    const FluidModelChoice central = choice(1e-8, nlohmann::json::object());
     ASSERT_GE(central.ratio, kCouplingRatioLimit) << central.note;
     EXPECT_TRUE(central.coupling_poor);
-    EXPECT_NE(central.note.find("fluid.coupling \"compact\" on fluid.grid \"cells\""), std::string::npos)
+    EXPECT_NE(central.note.find("fluid.grid \"cells\" and fluid.spacing 1 missed it least"), std::string::npos)
         << central.note;
-    const FluidModelChoice coarse = choice(1e-8, {{"spacing", 2.0}});
-    EXPECT_TRUE(coarse.coupling_poor) << coarse.note;
-    const FluidModelChoice passing = choice(1e-8, nlohmann::json::object());
-    EXPECT_FALSE(passing.coupling_poor) << passing.note;
-    EXPECT_EQ(passing.note.find("faster than flow"), std::string::npos) << passing.note;
-    const FluidModelChoice fast = choice(1e-5, {{"coupling", "central"}, {"spacing", 2.0}});
+    const FluidModelChoice best = choice(1e-8, {{"coupling", "compact"}, {"grid", "cells"}, {"spacing", 1.0}});
+    EXPECT_TRUE(best.coupling_poor) << best.note;
+    EXPECT_NE(best.note.find("0.17–0.20"), std::string::npos) << best.note;
+    EXPECT_EQ(best.note.find("missed it least"), std::string::npos) << best.note;
+    const FluidModelChoice fast = choice(1e-5, nlohmann::json::object());
     ASSERT_LT(fast.ratio, kCouplingRatioLimit) << fast.note;
     EXPECT_FALSE(fast.coupling_poor) << fast.note;
 }

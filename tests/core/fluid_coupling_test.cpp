@@ -10,6 +10,7 @@
 #include "core/observe.h"
 #include "core/scene/packing.h"
 #include "core/fluid/pore_fluid.h"
+#include "test_support.h"
 
 namespace gouge {
 namespace {
@@ -256,8 +257,17 @@ TEST(FluidCoupling, ExplicitSceneAboveItsLimitIsRefused) {
         EXPECT_EQ(e.key(), "fluid.solver");
         EXPECT_NE(std::string(e.what()).find("stability limit"), std::string::npos) << e.what();
     }
-    j["fluid"]["k_c"] = 2e-9;  // the limit falls with the spacing squared: 1 d̄ cells
+    j["fluid"]["k_c"] = 5e-9;
     EXPECT_NO_THROW(parse_scene(j.dump()));
+    // On cells the first cell also drains through the half cell below it: the
+    // limit is 2/3 of the wall rows' at the same spacing (within the 1.25
+    // steps of the search).
+    const double rows = test::largest_accepted_k_c(j);
+    j["fluid"]["coupling"] = "compact";
+    j["fluid"]["grid"] = "cells";
+    const double cells = test::largest_accepted_k_c(j);
+    EXPECT_GE(cells / rows, (2.0 / 3.0) / 1.25);
+    EXPECT_LE(cells / rows, (2.0 / 3.0) * 1.25);
 }
 
 TEST(FluidCoupling, SceneRoundTripAndSiConversion) {

@@ -23,7 +23,7 @@
 namespace gouge {
 namespace {
 
-nlohmann::json wet_scene(double k_c, const std::string& form = "default") {
+nlohmann::json wet_scene(double k_c, const std::string& form = "central") {
     nlohmann::json fluid = test::fluid_form(form);
     fluid["k_c"] = k_c;
     return {{"name", "fluid-energy-test"}, {"grains", {{"interior", 300}, {"seed", 5}}}, {"fluid", fluid}};
@@ -80,7 +80,7 @@ TEST_P(FluidEnergyCoupling, GrainForcesAreTheTransposeOfTheSolidDivergence) {
     EXPECT_NEAR(grains_gain, fluid_loss, 1e-12 * scale);
 }
 
-INSTANTIATE_TEST_SUITE_P(BothForms, FluidEnergyCoupling, ::testing::Values("central", "compact_rows", "default"));
+INSTANTIATE_TEST_SUITE_P(BothForms, FluidEnergyCoupling, ::testing::Values("central", "compact_rows", "cells"));
 
 // The kinetic energy of `scene` sampled every 50 steps over the 2000 t0 that
 // follow `watch` t0 of running: its largest and mean values [E·d̄³].
@@ -103,9 +103,9 @@ std::pair<double, double> kinetic_energy_after(const nlohmann::json& scene, doub
 // time, so the fluid barely damps anything. With no shear load nothing
 // drives the grains: a layer prepared at rest must stay at rest, whatever
 // the pressure does, unless the coupling makes energy (3e-13 E·d̄³ measured
-// on the server's 300-grain layer).
+// on 1 d̄ cells).
 TEST(FluidEnergy, ALayerAtRestStaysAtRestAtLowPermeability) {
-    nlohmann::json scene = wet_scene(1e-9);
+    nlohmann::json scene = wet_scene(1e-9, "cells");
     scene["load"] = {{"tau_over_sigma_n", 0.0}};
     const auto [largest, mean] = kinetic_energy_after(scene, test::sanitizer_build() ? 2000.0 : 8000.0);
     test::report("at rest: largest kinetic energy in 2000 t0 [E·d̄³]", largest, 1e-9);
@@ -117,13 +117,13 @@ TEST(FluidEnergy, ALayerAtRestStaysAtRestAtLowPermeability) {
 // pressure swinging by half of sigma_n) for as long as it was watched
 // (1.2e-5 in this window). A coupling that makes no energy leaves what the
 // load does: on the central form of 2 d̄ wall rows a burst of 0.5 d̄ of slip
-// that compacts and pressurises the layer, then rest (3.4e-9 here); on the
-// default a slower creep (about 1e-5 d̄/t0, compacting and pressurising, with
+// that compacts and pressurises the layer, then rest (3.4e-9 here); on 1 d̄
+// cells a slower creep (about 1e-5 d̄/t0, compacting and pressurising, with
 // micro-slips up to a few 1e-6 E·d̄³: docs/fluid.md, "Where the reservoir
 // meets the layer"; mean 1.6e-7 here). The mean over the window tells both
 // from the energy-making form.
 TEST(FluidEnergy, ALoadedLayerCreepsWithoutMakingEnergyAtLowPermeability) {
-    for (const char* form : {"default", "central"}) {
+    for (const char* form : {"central", "cells"}) {
         const auto [largest, mean] = kinetic_energy_after(wet_scene(1e-9, form), test::sanitizer_build() ? 4000.0 : 8000.0);
         std::printf("[ measured ] %s: largest kinetic energy in 2000 t0 %.2e E·d̄³\n", form, largest);
         // A tenth of the energy-making form's least, ten times the default's.

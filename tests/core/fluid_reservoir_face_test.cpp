@@ -67,16 +67,16 @@ double largest_row_change_beyond(const nlohmann::json& fluid, double beyond, dou
     return largest;
 }
 
-TEST(FluidReservoirFace, NoFlowStepStaysAtTheFaceOnTheDefaultGrid) {
+TEST(FluidReservoirFace, NoFlowStepStaysAtTheFaceOnCells) {
     const double ramp = test::sanitizer_build() ? 300.0 : 1000.0;
     // Tolerance: the 2 % of the step the acceptance allows beyond 2 d̄. With
     // k_c = 1e-20 the flow in the watch is ~1e-14 of the step, so what is
     // measured is the coupling alone.
-    const double cells = largest_row_change_beyond(nlohmann::json::object(), 2.0, ramp, 500.0);
+    const double cells = largest_row_change_beyond(test::fluid_form("cells"), 2.0, ramp, 500.0);
     test::report("no-flow step, compact on 1 d̄ cells (beyond 2 d̄)", cells, 0.02);
     EXPECT_LT(cells, 0.02);
     // The coarser cell grid passes this test too: no pressure enters without flow.
-    const double coarse = largest_row_change_beyond({{"spacing", 2.0}}, 2.0, ramp, 500.0);
+    const double coarse = largest_row_change_beyond({{"coupling", "compact"}, {"grid", "cells"}, {"spacing", 2.0}}, 2.0, ramp, 500.0);
     test::report("no-flow step, compact on 2 d̄ cells (beyond 2 d̄)", coarse, 0.02);
     EXPECT_LT(coarse, 0.02);
 }
@@ -86,7 +86,7 @@ TEST(FluidReservoirFace, NoFlowStepStaysAtTheFaceOnTheDefaultGrid) {
 // layer no fluid reaches (half of it and more on 600-grain packings).
 TEST(FluidReservoirFace, NoFlowStepReachesTheLayerOnWallRows) {
     const double ramp = test::sanitizer_build() ? 300.0 : 1000.0;
-    const double rows = largest_row_change_beyond({{"grid", "wall_rows"}, {"spacing", 2.0}}, 2.0, ramp, 500.0);
+    const double rows = largest_row_change_beyond(test::fluid_form("compact_rows"), 2.0, ramp, 500.0);
     test::report("no-flow step, compact on 2 d̄ wall rows (beyond 2 d̄)", rows, 0.1);
     EXPECT_GT(rows, 0.1);
 }

@@ -37,12 +37,13 @@ inline Scene small_scene(const std::string& contact_json = "{}", int interior = 
 }
 
 // The fluid forms a test can name, as fluid-section keys: "central" (the
-// central coupling on 2 d̄ wall rows, the form of the results documented
-// before the cell grid), "compact_rows" (the compact coupling on the same
-// rows) and "default" (the compact coupling on 1 d̄ cells).
+// default: the central coupling on 2 d̄ wall rows, the form of every result
+// documented so far), "compact_rows" (the compact coupling on the same rows)
+// and "cells" (the compact coupling on 1 d̄ cells, the reservoir on the wall
+// face).
 inline nlohmann::json fluid_form(const std::string& name) {
-    if (name == "central") return {{"coupling", "central"}, {"spacing", 2.0}};
-    if (name == "compact_rows") return {{"coupling", "compact"}, {"grid", "wall_rows"}, {"spacing", 2.0}};
+    if (name == "compact_rows") return {{"coupling", "compact"}};
+    if (name == "cells") return {{"coupling", "compact"}, {"grid", "cells"}, {"spacing", 1.0}};
     return nlohmann::json::object();
 }
 

@@ -100,7 +100,7 @@ def test_a_drained_layer_follows_the_step_at_once(wet_scene_file, cache_dir):
     assert sc["overshoot"] == pytest.approx(0.0, abs=1e-12)  # P_top is P_inj exactly
 
 
-def test_a_layer_at_rest_follows_consolidation_on_the_default_coupling(cache_dir):
+def test_a_layer_at_rest_follows_consolidation_with_the_compact_coupling(cache_dir):
     # The consolidation test (docs/accuracy.md, "The consolidation test, at
     # rest"): a 600-grain layer prepared at tau = 0 (at rest: no drift of the
     # top pressure), k_c = 3e-8 d̄² so that t_diff ≈ 2600 t0 is about nine
@@ -108,12 +108,12 @@ def test_a_layer_at_rest_follows_consolidation_on_the_default_coupling(cache_dir
     # impulse), watched 8 t_diff so that the final swelling, and with it the
     # modulus M, is reached. The top pressure must stay within 5 % of the step
     # of the ramped consolidation series, c_v = (k/η)/(φβ + 1/M), over the
-    # whole watch. On the default (compact coupling, 1 d̄ cells) four packings
-    # missed by 0.039 (seed 1), 0.122 (2), 0.038 (3) and 0.037 (4); seed 3 is
-    # checked here. The central coupling on 2 d̄ wall rows (the default before)
-    # missed by 0.61–0.73, the compact one on 2 d̄ cells by 0.41–0.54.
+    # whole watch. Measured on four packings: 0.027 (seed 1), 0.024 (3),
+    # 0.068 (4, whose curve lags late, as a creeping skeleton would) and
+    # 0.127 (2: a compaction burst at ~3500 t0); seed 3 is checked here.
+    # With the default coupling (central, 2 d̄) it misses by 0.61–0.73.
     scene = {"name": "consolidation", "grains": {"interior": 600, "aspect": 1.0, "seed": 3},
-             "fluid": {"k_c": 3e-8}, "load": {"tau_over_sigma_n": 0.0}}
+             "fluid": {"k_c": 3e-8, "coupling": "compact", "spacing": 1.0}, "load": {"tau_over_sigma_n": 0.0}}
     settings = PressureStepSettings(tau_over_sigma_n=0.0, ramp=1500.0, diffusion_times=8.0,
                                     samples_per_diffusion_time=50, settle_max=40000.0,
                                     settle_pressure_over_sigma_n=0.002)

@@ -53,7 +53,7 @@ FluidSpec read_fluid_spec(SceneReader& reader, const Units& units, bool si) {
     f.model = reader.text("model", f.model, {"coupled", "drained", "undrained"});
     f.tolerance = reader.number("tolerance", f.tolerance, 1e-12, 0.1);
     f.coupling = reader.text("coupling", f.coupling, {"central", "compact"});
-    f.grid = reader.text("grid", f.coupling == "central" ? "wall_rows" : "cells", {"cells", "wall_rows"});
+    f.grid = reader.text("grid", f.grid, {"cells", "wall_rows"});
     if (f.coupling == "central" && f.grid != "wall_rows")
         throw SceneError("fluid.grid", "\"" + f.grid + "\"",
                          "the central coupling has nodes on the wall rows only: \"wall_rows\" (or "
@@ -120,11 +120,8 @@ nlohmann::json fluid_spec_to_json(const FluidSpec& f) {
     // choice existed keeps its text (and what is hashed from it).
     if (f.model != "coupled") j["model"] = f.model;
     if (f.tolerance != 1e-5) j["tolerance"] = f.tolerance;
-    // Always written: their default changed (docs/fluid.md, "Where the
-    // reservoir meets the layer"), and a resolved scene must say which form
-    // it ran with.
-    j["coupling"] = f.coupling;
-    j["grid"] = f.grid;
+    if (f.coupling != "central") j["coupling"] = f.coupling;
+    if (f.grid != "wall_rows") j["grid"] = f.grid;
     return j;
 }
 

@@ -15,9 +15,7 @@ struct FluidSpec {
     double eta = 2.6896e-8;  // fluid viscosity [E·t0]: 1e-3 Pa·s / (1e10 Pa · 3.718e-6 s)
     double k_c = 3.0e-6;     // permeability prefactor [d̄²] (3e-10 m²; docs/fluid.md)
     std::string permeability = "carman_kozeny";  // a name of permeability.h's table
-    // Grid spacing Delta [d̄]: one grain, where the coupling follows
-    // consolidation (docs/fluid.md, "Where the reservoir meets the layer").
-    double spacing = 1.0;
+    double spacing = 2.0;                        // grid spacing Delta [d̄]
     std::string solver = "implicit";             // "implicit" or "explicit"
     int n_f = 1;                                 // fluid step every n_f DEM steps
     double p_initial = 0.0;      // initial uniform excess pressure [E] (scene default: load.p_inj)
@@ -34,18 +32,18 @@ struct FluidSpec {
     // Matrix-free implicit solves stop when their error bound is this fraction
     // of the step's pressure increment (docs/fluid.md, "Tolerance").
     double tolerance = 1e-5;
-    // How grains and fluid exchange forces and volume: "compact" (on the
-    // faces between nodes, no odd-even mode: compact_coupling.h) or
-    // "central" (node velocities, central differences; the form of the
-    // results documented before docs/fluid.md, "Where the reservoir meets
-    // the layer").
-    std::string coupling = "compact";
+    // How grains and fluid exchange forces and volume: "central" (node
+    // velocities, central differences; the results documented so far) or
+    // "compact" (on the faces between nodes, no odd-even mode:
+    // compact_coupling.h, docs/fluid.md).
+    std::string coupling = "central";
     bool compact() const { return coupling == "compact"; }
-    // Where the nodes lie (fluid_grid.h): "cells" (cell centres, the
-    // reservoir on the wall face; the default) or "wall_rows" (rows on the
-    // wall faces, the bottom one held at P_inj; the only layout of the
-    // central coupling, and its default).
-    std::string grid = "cells";
+    // Where the nodes lie (fluid_grid.h): "wall_rows" (rows on the wall
+    // faces, the bottom one held at P_inj: every result documented so far)
+    // or "cells" (cell centres, the reservoir meeting the layer at the wall
+    // face, a deposit as wide as a grain's neighbourhood; the compact
+    // coupling only: docs/fluid.md, "Where the reservoir meets the layer").
+    std::string grid = "wall_rows";
     GridLayout layout() const { return grid == "cells" ? GridLayout::cells : GridLayout::wall_rows; }
 };
 

@@ -10,9 +10,9 @@
 namespace gouge {
 
 namespace {
-// The form and spacing whose consolidation test passed (docs/accuracy.md):
-// the compact coupling on cells no wider than a grain.
-bool passes_consolidation(const FluidSpec& f) { return f.compact() && f.grid == "cells" && f.spacing <= 1.0; }
+// The compact coupling on cells no wider than a grain: the form that missed
+// the consolidation test least (docs/accuracy.md).
+bool best_form(const FluidSpec& f) { return f.compact() && f.grid == "cells" && f.spacing <= 1.0; }
 }  // namespace
 
 FluidModelChoice assess_fluid_model(const World& world) {
@@ -67,13 +67,24 @@ FluidModelChoice assess_fluid_model(const World& world) {
                   c.model.c_str(), c.diffusion_time, c.momentum_time, kAssumedLambda, c.ratio, verdict);
     c.note = text;
     const FluidSpec& f = *scene.fluid;
-    c.coupling_poor = c.model == "coupled" && !passes_consolidation(f) && c.ratio >= kCouplingRatioLimit;
+    // No form passes the consolidation test at this ratio yet; the note says
+    // by how much the one in force, and the best one, miss it.
+    c.coupling_poor = c.model == "coupled" && c.ratio >= kCouplingRatioLimit;
     if (c.coupling_poor) {
-        std::snprintf(text, sizeof text,
-                      "; at this ratio the %s coupling on %s of %.3g d̄ lets a change of P_inj reach the layer "
-                      "faster than flow brings it: the default, fluid.coupling \"compact\" on fluid.grid "
-                      "\"cells\" with fluid.spacing 1, follows the consolidation test (docs/fluid.md)",
-                      f.coupling.c_str(), f.grid == "cells" ? "cells" : "wall rows", f.spacing);
+        if (best_form(f))
+            std::snprintf(text, sizeof text,
+                          "; at this ratio the pressure still reaches the layer faster than flow brings it: on "
+                          "this form (compact coupling, cells of %.3g d̄) a P_inj step at k_c 3e-8 d̄² missed the "
+                          "consolidation curve by 0.17–0.20 of the step (docs/accuracy.md)",
+                          f.spacing);
+        else
+            std::snprintf(text, sizeof text,
+                          "; at this ratio the %s coupling on %s of %.3g d̄ lets a change of P_inj reach the layer "
+                          "faster than flow brings it (a P_inj step at k_c 3e-8 d̄² missed the consolidation "
+                          "curve by 0.41–0.73 of the step on 2 d̄ grids); fluid.coupling \"compact\" with "
+                          "fluid.grid \"cells\" and fluid.spacing 1 missed it least, by 0.17–0.20 "
+                          "(docs/accuracy.md)",
+                          f.coupling.c_str(), f.grid == "cells" ? "cells" : "wall rows", f.spacing);
         c.note += text;
     }
     return c;

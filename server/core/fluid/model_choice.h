@@ -27,12 +27,12 @@ constexpr double kDrainedRatioLimit = 1e-3;
 // than the coupled one and arrests where it creeps; at 96 its dilation and
 // porosity agree within their errors.
 constexpr double kUndrainedRatioLimit = 100.0;
-// Above this t_diff/zeta_v a coupling other than the default (compact on a
-// cell grid of 1 d̄) lets the pressure reach the layer faster than flow
-// brings it (docs/fluid.md, "Where the reservoir meets the layer"): at 0.4
-// (k_c = 3e-8 d̄², a layer at rest) the top pressure of a ramped P_inj step
-// missed the consolidation curve by 0.61–0.73 of the step with the central
-// coupling on 2 d̄ wall rows and by 0.41–0.54 with the compact one on 2 d̄
+// Above this t_diff/zeta_v the coupled model lets the pressure reach the
+// layer faster than flow brings it (docs/fluid.md, "Where the reservoir
+// meets the layer"): at 0.4 (k_c = 3e-8 d̄², a layer at rest) the top
+// pressure of a ramped P_inj step missed the consolidation curve by
+// 0.61–0.73 of the step with the central coupling on 2 d̄ wall rows, by
+// 0.41–0.54 with the compact one on 2 d̄ cells and by 0.17–0.20 on 1 d̄
 // cells; at 0.012 (k_c = 1e-6 d̄²) the step rose slower than the rigid
 // series, as consolidation wants. The limit lies between; 0.1 is not
 // measured closer.
@@ -46,8 +46,8 @@ struct FluidModelChoice {
     double momentum_time = 0;
     double ratio = 0;          // t_diff / zeta_v
     bool poor = false;         // the model in force is a poor choice at this ratio
-    // The coupled model on a form or spacing other than the default's at a
-    // ratio where its error carries the pressure (the note says what passes).
+    // The coupled model at a ratio where the pressure runs ahead of flow
+    // (the note says by how much on the form in force, and the best form).
     bool coupling_poor = false;
     std::string note;          // one line saying which model applies, for Info and the log
 };
