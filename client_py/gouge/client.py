@@ -16,7 +16,7 @@ from typing import Any, Callable, Dict, Iterable, Iterator, Optional, Union
 import numpy as np
 import zmq
 
-from gouge._protocol import PROTOCOL_VERSION, pb
+from gouge.wire import PROTOCOL_VERSION, pb
 from gouge.errors import ServerError, ServerExited, ServerTimeout
 from gouge.keys import KeySpec, load_client_keys, make_curve_client
 from gouge.types import (Event, Info, RunResult, RunStatus, State, Units, loads_dict,

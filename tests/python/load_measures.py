@@ -14,7 +14,7 @@ from pathlib import Path
 
 import zmq
 
-from gouge._protocol import PROTOCOL_VERSION, pb
+from gouge.wire import PROTOCOL_VERSION, pb
 
 
 def thread_cpu(pid):

@@ -8,14 +8,16 @@ import math
 import numpy as np
 import pytest
 
-from gouge import accuracy, sweep
+from gouge import sweep
+from gouge.analysis.pareto import pareto_front
+from gouge.studies import accuracy
 from sweep_support import TINY_SCENE
 
 
 def test_pareto_front_keeps_only_settings_nothing_beats():
     # (speed, error): b beats a in both; c is fastest; d is most accurate.
     points = [(1.0, 0.5), (2.0, 0.4), (5.0, 0.9), (0.5, 0.1), (3.0, float("nan"))]
-    assert accuracy.pareto_front(points) == [3, 1, 2]
+    assert pareto_front(points) == [3, 1, 2]
 
 
 def test_a_tiny_battery_compares_each_setting_with_the_reference(tmp_path, cache_dir):

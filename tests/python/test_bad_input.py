@@ -7,7 +7,7 @@ import random
 import pytest
 
 from gouge import Client, ServerError, ServerTimeout
-from gouge._protocol import pb
+from gouge.wire import pb
 
 
 def _request(**command):

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from gouge import ServerError
-from gouge._protocol import pb
+from gouge.wire import pb
 
 
 def test_info(client):

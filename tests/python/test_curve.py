@@ -16,7 +16,7 @@ import zmq
 
 from gouge import Client, Server, ServerError, ServerTimeout
 from gouge import keys as gouge_keys
-from gouge._protocol import pb
+from gouge.wire import pb
 from gouge.server import find_server_binary
 
 ROOT = Path(__file__).resolve().parents[2]

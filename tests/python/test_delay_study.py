@@ -11,8 +11,8 @@ import h5py
 import numpy as np
 import pytest
 
-from gouge import delay_study
-from gouge.study_tables import mean_se, proportion_se
+from gouge.studies import delay as delay_study
+from gouge.analysis.stats import mean_se, proportion_se
 
 
 def _case(folder, name, k_c, seed, delay, zeta, t_start, t_diff_at_start, events=(), lam=None, layer=None):

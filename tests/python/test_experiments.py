@@ -9,23 +9,26 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gouge import Server, experiments, protocols
+from gouge import Server
+from gouge.analysis.loop import analyse
+from gouge.protocols import loop
+from gouge.protocols.shut_in import shut_in
 
 ROOT = Path(__file__).resolve().parents[2]
-SETTINGS = experiments.QUICK_SETTINGS
+SETTINGS = loop.QUICK_SETTINGS
 
 
 @pytest.fixture
 def wet_client(cache_dir, tmp_path):
-    with Server(scene=experiments.QUICK_WET_SCENE, cache=cache_dir,
+    with Server(scene=loop.QUICK_WET_SCENE, cache=cache_dir,
                 run_file=tmp_path / "run.h5") as s:
         with s.client(timeout=30) as c:
             yield c
 
 
 def test_setup_b_loop_fails_and_arrests_with_branches(wet_client):
-    experiments.settle(wet_client, SETTINGS)
-    res = experiments.run_loop(wet_client, SETTINGS)
+    loop.settle(wet_client, SETTINGS)
+    res = loop.run_loop(wet_client, SETTINGS)
     assert res.failed == [True] and res.arrested == [True]
     ups = [r for r in res.records if r.phase == "up"]
     downs = [r for r in res.records if r.phase == "down"]
@@ -37,7 +40,7 @@ def test_setup_b_loop_fails_and_arrests_with_branches(wet_client):
     assert all(r.tau == pytest.approx(0.2 * r.sigma_n) for r in res.records)
     amp = res.amplitude
     assert amp.mu_static[0] > 0.25
-    results = experiments.analyse(res, SETTINGS, wet_client.info())
+    results = analyse(res, SETTINGS, wet_client.info())
     json.dumps(results)  # JSON-serialisable as written to results.json
     assert results["failure"]["failed"]
 
@@ -50,13 +53,13 @@ def test_settling_waits_for_the_top_pressure_of_a_tight_layer(cache_dir, tmp_pat
     # the pressure criterion it ends only when P_top has stayed within the
     # tolerance over the last window, and not at all when that is impossible.
     import dataclasses
-    scene = dict(experiments.QUICK_WET_SCENE, fluid={"k_c": 1e-8})
+    scene = dict(loop.QUICK_WET_SCENE, fluid={"k_c": 1e-8})
     outcomes = {}
     for tol in (None, 0.05, 1e-6):
         settings = dataclasses.replace(SETTINGS, settle_max=8000.0, settle_pressure_over_sigma_n=tol)
         with Server(scene=scene, cache=cache_dir) as s, s.client(timeout=30) as c:
             sigma_n = c.query().sigma_n
-            outcomes[tol] = experiments.settle(c, settings)
+            outcomes[tol] = loop.settle(c, settings)
     by_velocity, waited, impossible = outcomes[None], outcomes[0.05], outcomes[1e-6]
     assert by_velocity["settled"] and waited["settled"] and not impossible["settled"]
     assert by_velocity["settle_time_t0"] < waited["settle_time_t0"] < impossible["settle_time_t0"]
@@ -69,9 +72,9 @@ def test_settling_waits_for_the_top_pressure_of_a_tight_layer(cache_dir, tmp_pat
 
 
 def test_shut_in_reports(wet_client):
-    experiments.settle(wet_client, SETTINGS)
+    loop.settle(wet_client, SETTINGS)
     sigma_n = wet_client.query().sigma_n
-    res = protocols.shut_in(wet_client, background=0.2 * sigma_n,
+    res = shut_in(wet_client, background=0.2 * sigma_n,
                             trigger={"velocity_above": 1e-3}, step=0.04 * sigma_n, hold=300.0,
                             sample_every=25.0, arrest_velocity=SETTINGS.arrest_velocity,
                             arrest_window=150.0, max_after=3000.0)

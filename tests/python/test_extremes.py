@@ -2,7 +2,7 @@
 --full): each ends finite throughout or is refused naming its rule."""
 import pytest
 
-from gouge import extremes
+from gouge.studies import extremes
 
 
 def test_the_fast_cases_end_finite_or_refused(tmp_path, cache_dir):

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from gouge import analysis, figures  # importable via conftest.py
+from gouge.figures import plots
 
 import matplotlib.image as mpimg  # noqa: E402  (after figures has chosen Agg)
 
@@ -104,7 +105,7 @@ def test_layer_with_force_chains(tmp_path):
 def test_periodic_segments_use_nearest_image():
     x = np.array([0.5, 9.5])
     z = np.array([1.0, 1.0])
-    segs, which = figures._periodic_segments(x, z, np.array([0]), np.array([1]), 10.0)
+    segs, which = plots._periodic_segments(x, z, np.array([0]), np.array([1]), 10.0)
     # Two half-chains across the seam, each of length 1 d̄, not one of 9 d̄.
     assert segs.shape == (2, 2, 2) and list(which) == [0, 0]
     lengths = np.hypot(*(segs[:, 1] - segs[:, 0]).T)

@@ -4,8 +4,9 @@ steps): each controller does what it says, at the moment it says."""
 import numpy as np
 import pytest
 
-from gouge import Server, experiments
-from gouge.injection_control import injection_control
+from gouge import Server
+from gouge.protocols.injection_control import injection_control
+from gouge.protocols.loop import QUICK_WET_SCENE
 
 QUICK = dict(hold=300.0, sample_every=25.0, arrest_window=150.0, failure_window=150.0, observe_after=3000.0,
              settle_max=3000.0, step_over_sigma_n=0.04)
@@ -13,7 +14,7 @@ QUICK = dict(hold=300.0, sample_every=25.0, arrest_window=150.0, failure_window=
 
 @pytest.fixture
 def wet(cache_dir):
-    with Server(scene=experiments.QUICK_WET_SCENE, cache=cache_dir) as s, s.client() as c:
+    with Server(scene=QUICK_WET_SCENE, cache=cache_dir) as s, s.client() as c:
         yield c
 
 
@@ -58,16 +59,16 @@ def test_a_family_gives_each_controller_the_run_it_would_have_alone(cache_dir, t
     # The shared run is checkpointed where the first controller would act;
     # each variant restores it. Each variant's samples must equal, bit for
     # bit, those of that controller run alone on a fresh server.
-    from gouge.injection_control import InjectionControlSettings, injection_control_family
+    from gouge.protocols.injection_control import InjectionControlSettings, injection_control_family
     settings = InjectionControlSettings(**QUICK)
     variants = [{"controller": "none"}, {"controller": "traffic_light", "reaction_time": 100.0},
                 {"controller": "ceiling", "drop_over_sigma_n": 0.02}]
-    with Server(scene=experiments.QUICK_WET_SCENE, cache=cache_dir, run_file=tmp_path / "family.h5") as s, \
+    with Server(scene=QUICK_WET_SCENE, cache=cache_dir, run_file=tmp_path / "family.h5") as s, \
             s.client() as c:
         family = injection_control_family(c, settings, variants)
     assert family["branch_time_t0"] > 0 and len(family["variants"]) == 3
     for variant, member in zip(variants, family["variants"]):
-        with Server(scene=experiments.QUICK_WET_SCENE, cache=cache_dir) as s, s.client() as c:
+        with Server(scene=QUICK_WET_SCENE, cache=cache_dir) as s, s.client() as c:
             alone = injection_control(c, settings, **variant)
         got = member["result"]
         assert got.controller == variant["controller"]
@@ -79,16 +80,16 @@ def test_a_family_gives_each_controller_the_run_it_would_have_alone(cache_dir, t
 
 
 def test_a_family_refuses_variants_that_differ_in_the_shared_run(wet):
-    from gouge.injection_control import InjectionControlSettings, injection_control_family
+    from gouge.protocols.injection_control import InjectionControlSettings, injection_control_family
     with pytest.raises(ValueError, match="hold cannot differ between variants"):
         injection_control_family(wet, InjectionControlSettings(**QUICK), [{"controller": "none", "hold": 10.0}])
 
 
 def test_the_family_protocol_of_a_sweep_case_reports_each_variant(cache_dir, tmp_path):
-    from gouge.sweep.protocols import ProtocolSpec, run_protocol
+    from gouge.sweep.protocol_spec import ProtocolSpec, run_protocol
     variants = [{"controller": "none"}, {"controller": "traffic_light", "red_velocity": 1e-3}]
     spec = ProtocolSpec(name="injection_control_family", settings=dict(QUICK, variants=variants))
-    with Server(scene=experiments.QUICK_WET_SCENE, cache=cache_dir, run_file=tmp_path / "run.h5") as s, \
+    with Server(scene=QUICK_WET_SCENE, cache=cache_dir, run_file=tmp_path / "run.h5") as s, \
             s.client() as c:
         out = run_protocol(c, spec, log=lambda line: None)
     assert [m["label"] for m in out["variants"]] == ["none", "traffic_light,red_velocity=0.001"]
@@ -96,11 +97,11 @@ def test_the_family_protocol_of_a_sweep_case_reports_each_variant(cache_dir, tmp
     assert out["scalars"]["traffic_light,red_velocity=0.001:actions"] == 1
     # What the case writes is what shut-in-study reads.
     import json
-    from gouge import shut_in_study
+    from gouge.studies import shut_in as shut_in_study
     case = tmp_path / "sweep" / "cases" / "one"
     case.mkdir(parents=True)
     (tmp_path / "sweep" / "sweep.json").write_text("{}")
-    (case / "scene.json").write_text(json.dumps(experiments.QUICK_WET_SCENE))
+    (case / "scene.json").write_text(json.dumps(QUICK_WET_SCENE))
     (case / "results.json").write_text(json.dumps(dict(out, case_id="one", seed=3), default=float))
     rows = shut_in_study.case_rows(tmp_path / "sweep")
     assert [r["label"] for r in rows] == ["none", "traffic_light,red_velocity=0.001"]

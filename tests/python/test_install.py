@@ -30,7 +30,7 @@ def test_copy_of_client_py_installs_and_drives_a_server(tmp_path, server):
                           "--no-deps", str(source)], capture_output=True, text=True, timeout=300)
     assert pip.returncode == 0, pip.stdout + pip.stderr
     shutil.rmtree(source)  # the installed package must not need its source
-    script = ("import sys, gouge, gouge._protocol as p\n"
+    script = ("import sys, gouge, gouge.wire as p\n"
               "assert 'site-packages' in p.pb.__file__, p.pb.__file__\n"
               "with gouge.Client(sys.argv[1], timeout=10) as c:\n"
               "    c.set_load(tau=0.3e-3)\n"

@@ -8,7 +8,7 @@ import math
 
 import pytest
 
-from gouge import model_study
+from gouge.studies import models as model_study
 
 
 def _case(folder, k_c, model, seed, velocity, dilation, porosity, ratio):

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from gouge import Server
-from gouge.pressure_step import (PressureStepSettings, analyse, consolidation, consolidation_deviation,
-                                 pressure_step, ramped_series_fraction, series_fraction, series_half_rise)
+from gouge.analysis.diffusion import (analyse, consolidation, consolidation_deviation, ramped_series_fraction,
+                                      series_fraction, series_half_rise)
+from gouge.protocols.pressure_step import PressureStepSettings, pressure_step
 
 
 def test_the_series_solution_is_the_diffusion_curve():

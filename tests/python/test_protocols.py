@@ -14,7 +14,10 @@ import types
 import numpy as np
 import pytest
 
-from gouge import analysis, protocols  # importable via conftest.py
+from gouge import analysis  # importable via conftest.py
+from gouge.protocols.controllers import SlipRateCeiling, TrafficLight, run_controlled
+from gouge.protocols.hysteresis import hysteresis_loop, setup_a, setup_b
+from gouge.protocols.shut_in import shut_in
 
 SIGMA_N = 1e-3  # 10 MPa in units of E = 10 GPa
 
@@ -94,7 +97,7 @@ def _branches(result):
 
 def test_setup_a_reaches_failure_and_arrest():
     client = ToyClient()
-    res = protocols.setup_a(client, step_fraction=0.01, **HOLD)
+    res = setup_a(client, step_fraction=0.01, **HOLD)
     assert res.failed == [True] and res.arrested == [True]
     br = _branches(res)
     ups = [b for b in br if b[0] == "up"]
@@ -125,7 +128,7 @@ def test_setup_a_reaches_failure_and_arrest():
 
 def test_multiple_cycles_restart_from_start():
     client = ToyClient()
-    res = protocols.hysteresis_loop(client, drive="tau", start=0.25 * SIGMA_N,
+    res = hysteresis_loop(client, drive="tau", start=0.25 * SIGMA_N,
                                     step=0.01 * SIGMA_N, cycles=2, **HOLD)
     assert res.failed == [True, True] and res.arrested == [True, True]
     assert analysis.cycles_of(res.records) == [0, 1]
@@ -136,7 +139,7 @@ def test_setup_b_wet_with_failure_delay():
     # Delay shorter than the hold: the protocol holds a step at least `hold`,
     # so a layer that fails later than that would be credited to a later step.
     client = ToyClient(delay=60.0)
-    res = protocols.setup_b(client, step_fraction=0.01, **HOLD)
+    res = setup_b(client, step_fraction=0.01, **HOLD)
     assert res.failed == [True] and res.arrested == [True]
     fail = [r for r in res.records if r.branch == 2]
     assert len(fail) == 1
@@ -152,24 +155,24 @@ def test_setup_b_wet_with_failure_delay():
 
 def test_a_loop_without_unloading_ends_at_the_failure_step():
     client = ToyClient(delay=60.0)
-    res = protocols.setup_b(client, step_fraction=0.01, unload=False, **HOLD)
+    res = setup_b(client, step_fraction=0.01, unload=False, **HOLD)
     assert res.failed == [True] and res.arrested == [False]
     assert res.records[-1].branch == 2 and not [r for r in res.records if r.phase == "down"]
     # The way up is the same as with unloading.
-    full = protocols.setup_b(ToyClient(delay=60.0), step_fraction=0.01, **HOLD)
+    full = setup_b(ToyClient(delay=60.0), step_fraction=0.01, **HOLD)
     assert [r.load for r in res.records] == [r.load for r in full.records if r.phase == "up"]
     assert res.records[-1].failure_delay == full.records[len(res.records) - 1].failure_delay
 
 
 def test_no_failure_within_max_load():
     client = ToyClient(mu_s=2.0)  # never fails below tau = sigma_n
-    res = protocols.hysteresis_loop(client, drive="tau", step=0.2 * SIGMA_N, **HOLD)
+    res = hysteresis_loop(client, drive="tau", step=0.2 * SIGMA_N, **HOLD)
     assert res.failed == [False] and all(r.branch == 1 for r in res.records)
 
 
 def test_shut_in_reports_arrest():
     client = ToyClient(p_inj=0.2 * SIGMA_N)
-    res = protocols.shut_in(client, background=0.2 * SIGMA_N, trigger={"velocity_above": 1e-3},
+    res = shut_in(client, background=0.2 * SIGMA_N, trigger={"velocity_above": 1e-3},
                             step=0.01 * SIGMA_N, hold=100.0, sample_every=5.0)
     assert res.triggered and res.arrested
     assert res.trigger_p_inj == pytest.approx(0.33 * SIGMA_N)
@@ -181,12 +184,12 @@ def test_shut_in_reports_arrest():
 
 def test_shut_in_arrest_time_is_the_end_of_the_quiet_window():
     client = ToyClient(p_inj=0.2 * SIGMA_N)
-    res = protocols.shut_in(client, background=0.2 * SIGMA_N, trigger={"velocity_above": 1e-3},
+    res = shut_in(client, background=0.2 * SIGMA_N, trigger={"velocity_above": 1e-3},
                             step=0.01 * SIGMA_N, hold=100.0, sample_every=5.0, arrest_window=50.0)
     t, v = res.series["time"], res.series["velocity"]
-    quiet = protocols.window_mean_velocity(t, v, None, res.arrest_time - 50.0, res.arrest_time)
+    quiet = analysis.window_mean_velocity(t, v, None, res.arrest_time - 50.0, res.arrest_time)
     assert abs(quiet) < res.arrest_velocity and res.arrest_time - 50.0 >= res.trigger_time
-    earlier = protocols.window_mean_velocity(t, v, None, res.arrest_time - 55.0, res.arrest_time - 5.0)
+    earlier = analysis.window_mean_velocity(t, v, None, res.arrest_time - 55.0, res.arrest_time - 5.0)
     assert abs(earlier) >= res.arrest_velocity  # the first such window
     assert not res.failed_after_shut_in
 
@@ -194,7 +197,7 @@ def test_shut_in_arrest_time_is_the_end_of_the_quiet_window():
 def test_shut_in_flags_a_failure_after_the_shut_in():
     # The background itself is above the kinetic friction: shutting in does not stop the slide.
     client = ToyClient(p_inj=0.3 * SIGMA_N)
-    res = protocols.shut_in(client, background=0.3 * SIGMA_N, trigger={"velocity_above": 2e-4},
+    res = shut_in(client, background=0.3 * SIGMA_N, trigger={"velocity_above": 2e-4},
                             step=0.01 * SIGMA_N, hold=100.0, sample_every=5.0, max_after=1000.0)
     assert res.triggered and not res.arrested
     assert res.failed_after_shut_in and res.failure_time >= res.trigger_time + 50.0
@@ -203,7 +206,7 @@ def test_shut_in_flags_a_failure_after_the_shut_in():
 
 def test_shut_in_dilation_trigger():
     client = ToyClient(p_inj=0.2 * SIGMA_N)
-    res = protocols.shut_in(client, background=0.2 * SIGMA_N, trigger={"dilation_above": 0.01},
+    res = shut_in(client, background=0.2 * SIGMA_N, trigger={"dilation_above": 0.01},
                             step=0.01 * SIGMA_N, hold=100.0, sample_every=5.0)
     assert res.triggered and res.arrested
 
@@ -211,9 +214,9 @@ def test_shut_in_dilation_trigger():
 def test_run_controlled_slip_rate_ceiling_is_deterministic():
     def once():
         client = ToyClient(p_inj=0.3 * SIGMA_N)
-        ctl = protocols.SlipRateCeiling(ceiling=2e-3, p_min=0.2 * SIGMA_N, p_max=0.4 * SIGMA_N,
+        ctl = SlipRateCeiling(ceiling=2e-3, p_min=0.2 * SIGMA_N, p_max=0.4 * SIGMA_N,
                                         drop=0.02 * SIGMA_N, rise_rate=1e-7)
-        return protocols.run_controlled(client, ctl, duration=3000.0, every=5.0)
+        return run_controlled(client, ctl, duration=3000.0, every=5.0)
     a, b = once(), once()
     assert np.array_equal(a.series["velocity"], b.series["velocity"])
     assert a.actions == b.actions
@@ -226,9 +229,9 @@ def test_run_controlled_slip_rate_ceiling_is_deterministic():
 
 def test_traffic_light_shuts_in_on_red():
     client = ToyClient(p_inj=0.3 * SIGMA_N)
-    ctl = protocols.TrafficLight(amber=5e-4, red=2e-3, background=0.2 * SIGMA_N,
+    ctl = TrafficLight(amber=5e-4, red=2e-3, background=0.2 * SIGMA_N,
                                  rise_rate=1e-7, p_max=0.4 * SIGMA_N)
-    res = protocols.run_controlled(client, ctl, duration=3000.0, every=5.0)
+    res = run_controlled(client, ctl, duration=3000.0, every=5.0)
     assert ctl.state == "red"  # latched: resume_after is infinite by default
     assert client.p_inj == pytest.approx(0.2 * SIGMA_N)
     assert res.series["velocity"][-1] < 1e-5  # slip stopped after shut-in

@@ -11,7 +11,7 @@ command was accepted.
 import math
 import random
 
-from gouge._protocol import PROTOCOL_VERSION, pb
+from gouge.wire import PROTOCOL_VERSION, pb
 from google.protobuf.descriptor import FieldDescriptor as F
 
 DOUBLES = [math.nan, math.inf, -math.inf, 0.0, -0.0, 5e-324, -1.0, 1e300, -1e300, 1e-4, 3e-4,

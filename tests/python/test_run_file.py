@@ -40,11 +40,11 @@ def test_contents_after_shutdown(scene_file, cache_dir, tmp_path):
 def test_a_chunked_controlled_run_is_one_run_in_the_file(scene_file, cache_dir, tmp_path):
     # run_controlled steps in 20 chunks; the file shows one run, then a
     # continued chunk closed by Stop, then an ordinary run.
-    from gouge import protocols
+    from gouge.protocols.controllers import run_controlled
     path = tmp_path / "run.h5"
     with Server(scene=scene_file, cache=cache_dir, run_file=path) as s, s.client() as c:
         c.set_load(tau=0.3e-3)
-        res = protocols.run_controlled(c, lambda frame: None, duration=20 * 2.0, every=2.0)
+        res = run_controlled(c, lambda frame: None, duration=20 * 2.0, every=2.0)
         assert len(res.series["time"]) == 21
         c.run(duration=2.0, continued=True)
         c.stop()

@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from gouge import shut_in_study
+from gouge.studies import shut_in as shut_in_study
 
 
 def _case(folder, name, k_c, seed, outcomes):

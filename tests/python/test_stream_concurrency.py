@@ -112,7 +112,7 @@ def test_killing_a_client_mid_request_harms_nothing(server, tmp_path):
     script = textwrap.dedent(f"""
         import zmq, sys
         sys.path.insert(0, {str(server._binary.parents[2] / 'client_py')!r})
-        from gouge._protocol import pb
+        from gouge.wire import pb
         s = zmq.Context().socket(zmq.DEALER)
         s.connect({server.endpoint!r})
         for k in range(50):

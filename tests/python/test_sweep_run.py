@@ -253,14 +253,14 @@ def test_a_case_whose_driver_is_gone_stops_its_server_on_a_running_cluster(tmp_p
 def test_the_loop_and_shut_in_protocols_report_their_scalars(tmp_path, cache_dir):
     """Setup B on the quick wet layer and a shut-in, as sweep cases: the
     scalars are those of the protocols' own results."""
-    from gouge import experiments
+    from gouge.protocols.loop import QUICK_WET_SCENE
 
     # Steps of 0.02 sigma_n: with 0.04 the first step down from failure already arrests, leaving no
     # sliding branch to score.
     settings = dict(setup="B", step_fraction=0.02, hold=300.0, max_hold=1200.0, sample_every=25.0,
                     window=150.0, failure_hold=600.0, settle_max=3000.0, preload_ramp=150.0,
                     profile_every=400)
-    loop = {"name": "loop", "scene": experiments.QUICK_WET_SCENE, "protocol": {"name": "loop", "settings": settings}}
+    loop = {"name": "loop", "scene": QUICK_WET_SCENE, "protocol": {"name": "loop", "settings": settings}}
     report = sweep.run(loop, tmp_path / "loop", sweep.Cluster(workers=1), progress=False, figures=False,
                        cache=str(cache_dir), printer=lambda line: None)
     assert report.ok, report.failed
@@ -279,7 +279,7 @@ def test_the_loop_and_shut_in_protocols_report_their_scalars(tmp_path, cache_dir
     assert rescore(tmp_path / "loop") == 1
     assert results(tmp_path / "loop", report.ran[0])["scalars"] == s
 
-    shut = {"name": "shut", "scene": experiments.QUICK_WET_SCENE,
+    shut = {"name": "shut", "scene": QUICK_WET_SCENE,
             "protocol": {"name": "shut_in", "settings": {"trigger": {"velocity_above": 1e-3}, "step_over_sigma_n": 0.1,
                                                           "hold": 300.0, "sample_every": 25.0, "arrest_window": 150.0,
                                                           "max_after": 3000.0}}}

@@ -99,8 +99,8 @@ def test_function_protocol_must_name_an_importable_function():
         parse_spec(dict(GOOD, protocol={"name": "function", "function": "no_such_module:f"}))
     with pytest.raises(SpecError, match="has no function 'nothing'"):
         parse_spec(dict(GOOD, protocol={"name": "function", "function": "gouge.protocols:nothing"}))
-    spec = parse_spec(dict(GOOD, protocol={"name": "function", "function": "gouge.protocols:shut_in"}))
-    assert spec.protocol.function == "gouge.protocols:shut_in"
+    spec = parse_spec(dict(GOOD, protocol={"name": "function", "function": "gouge.protocols.shut_in:shut_in"}))
+    assert spec.protocol.function == "gouge.protocols.shut_in:shut_in"
 
 
 def test_axes_and_seeds_expand_to_every_combination():

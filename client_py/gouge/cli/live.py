@@ -201,7 +201,7 @@ def cmd_snapshot(args):
 
 def _state_file_command(args, kind: str, request_type: str) -> None:
     """Checkpoint or Restore of NAME; prints the name, state hash, step and time."""
-    from gouge._protocol import pb
+    from gouge.wire import pb
 
     with connect(args) as c:
         reply = c.request(**{kind: getattr(pb, request_type)(path=os.fspath(args.path))})

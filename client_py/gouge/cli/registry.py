@@ -38,7 +38,7 @@ def command(name: str, help: str, args=(), server: bool = True):
     return register
 
 
-def _refuse_if_nobody_listens(endpoint: str, timeout: float):
+def refuse_if_nobody_listens(endpoint: str, timeout: float):
     """A ZeroMQ connect never fails, so without this a verb would wait its
     whole reply timeout for a server that is not there. A TCP connect to a
     closed local port is refused at once; anything else (a slow network, a
@@ -58,7 +58,7 @@ def _refuse_if_nobody_listens(endpoint: str, timeout: float):
 def connect(args):
     from gouge.client import Client
 
-    _refuse_if_nobody_listens(args.endpoint, args.timeout)
+    refuse_if_nobody_listens(args.endpoint, args.timeout)
     return Client(args.endpoint, timeout=args.timeout, keys=getattr(args, "keys", None))
 
 

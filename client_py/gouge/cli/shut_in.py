@@ -56,7 +56,7 @@ def _trigger(text):
               help="never inject above this [E] (default 0.999·sigma_n)"),
           arg("--out", help="also write the whole result (with the sampled series) as JSON here")])
 def cmd_shut_in(args):
-    from gouge import protocols
+    from gouge.protocols.shut_in import shut_in
 
     with connect(args) as c:
         info = c.info()
@@ -70,12 +70,10 @@ def cmd_shut_in(args):
         if not nd["step"] > 0:
             raise ValueError(f"--step = {args.step.text}: allowed a positive pressure increment")
         kind, threshold = args.trigger
-        res = protocols.shut_in(c, background=nd["background"],
-                                trigger={kind: threshold.to_nondimensional(u)}, step=nd["step"],
-                                hold=nd["hold"], max_p_inj=nd["max_p_inj"],
-                                sample_every=nd["sample_every"],
-                                arrest_velocity=nd["arrest_velocity"],
-                                arrest_window=nd["arrest_window"], max_after=nd["max_after"])
+        res = shut_in(c, background=nd["background"], trigger={kind: threshold.to_nondimensional(u)},
+                      step=nd["step"], hold=nd["hold"], max_p_inj=nd["max_p_inj"],
+                      sample_every=nd["sample_every"], arrest_velocity=nd["arrest_velocity"],
+                      arrest_window=nd["arrest_window"], max_after=nd["max_after"])
     print(summary(res, u))
     if args.out:
         Path(args.out).write_text(json.dumps(res.to_dict(), indent=1, default=float))

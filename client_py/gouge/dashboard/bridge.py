@@ -21,10 +21,10 @@ import numpy as np
 import zmq
 import zmq.asyncio
 
-from gouge._protocol import pb
+from gouge.wire import pb
 from gouge.client import Client
 from gouge.errors import GougeError, ServerError
-from gouge.protocols import TrafficLight
+from gouge.protocols.controllers import TrafficLight
 from gouge.types import State, loads_dict
 
 UPDATES_PER_SECOND = 10

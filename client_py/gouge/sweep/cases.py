@@ -18,6 +18,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any, Dict, List, Optional
 
+from gouge.protocols.registry import check_settings
 from gouge.server import find_server_binary
 from gouge.sweep.files import read_json, write_json_atomic
 from gouge.sweep.spec import SpecError, SweepSpec
@@ -96,8 +97,6 @@ PROTOCOL_AXIS = "protocol.settings."
 def protocol_of_case(spec: SweepSpec, axes: Dict[str, Any]) -> dict:
     """The spec's protocol with this combination's protocol axes set, checked
     like the spec's own settings."""
-    from gouge.sweep.protocols import check_settings
-
     protocol = spec.protocol.to_json()
     settings = dict(protocol["settings"])
     for key, value in axes.items():

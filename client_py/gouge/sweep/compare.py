@@ -14,25 +14,14 @@ import math
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence
 
-import numpy as np
+from gouge.analysis.stats import mean_se
+from gouge.sweep.tables import case_rows, scalar_names, scalar_values
 
-from gouge.sweep.tables import _number, case_rows, scalar_names
 
-
-def _pool(out: Path) -> Dict[str, np.ndarray]:
+def _pool(out: Path) -> Dict[str, List[float]]:
+    """Each scalar's values over the folder's finished cases."""
     rows = [r for r in case_rows(out) if r["state"] == "done"]
-    pooled = {}
-    for name in scalar_names(rows):
-        x = np.array([_number(r["scalars"].get(name)) for r in rows])
-        pooled[name] = x[np.isfinite(x)]
-    return pooled
-
-
-def _stats(x: np.ndarray) -> tuple[int, float, float]:
-    n = len(x)
-    mean = float(np.mean(x)) if n else math.nan
-    se = float(np.std(x, ddof=1) / math.sqrt(n)) if n > 1 else math.nan
-    return n, mean, se
+    return {name: scalar_values(rows, name) for name in scalar_names(rows)}
 
 
 def compare(a: Path, b: Path, quantities: Optional[Sequence[str]] = None) -> List[dict]:
@@ -45,8 +34,8 @@ def compare(a: Path, b: Path, quantities: Optional[Sequence[str]] = None) -> Lis
         raise KeyError(f"not a scalar of both sweeps: {', '.join(missing)}")
     out = []
     for q in names:
-        na, ma, sa = _stats(pa[q])
-        nb, mb, sb = _stats(pb[q])
+        na, ma, sa = mean_se(pa[q])
+        nb, mb, sb = mean_se(pb[q])
         se = math.hypot(sa, sb)
         diff = mb - ma
         out.append({"quantity": q, "n_a": na, "mean_a": ma, "stderr_a": sa, "n_b": nb, "mean_b": mb,
@@ -63,28 +52,3 @@ def format_comparison(rows: Sequence[dict], a: str, b: str) -> str:
                      f"{r['mean_b']:>12.5g} ± {r['stderr_b']:<7.2g}({r['n_b']:>2d}) "
                      f"{r['difference']:>12.4g} ± {r['stderr_difference']:<9.2g} {r['standard_errors']:>6.1f}")
     return "\n".join(lines)
-
-
-def comparison_figure(rows: Sequence[dict], a_label: str, b_label: str, path: Path) -> Path:
-    """One panel per quantity: both ensembles' means with standard-error bars."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from gouge.sweep.tables import _label
-
-    fig, axes = plt.subplots(1, len(rows), figsize=(2.3 * len(rows) + 0.6, 3.0), squeeze=False)
-    for ax, r in zip(axes[0], rows):
-        ax.errorbar([0, 1], [r["mean_a"], r["mean_b"]], yerr=[r["stderr_a"], r["stderr_b"]],
-                    fmt="o", capsize=4, color="C0")
-        ax.set_xticks([0, 1], [f"{a_label}\n(n={r['n_a']})", f"{b_label}\n(n={r['n_b']})"], fontsize=8)
-        ax.set_xlim(-0.5, 1.5)
-        ax.set_title(_label(r["quantity"]), fontsize=8)
-        ax.tick_params(axis="y", labelsize=8)
-        ax.annotate(f"Δ = {r['difference']:.3g} ± {r['stderr_difference']:.2g}", (0.5, 0.02),
-                    xycoords="axes fraction", ha="center", fontsize=7)
-    fig.suptitle("mean ± standard error over seeds", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return Path(path)

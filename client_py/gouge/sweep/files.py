@@ -8,7 +8,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from gouge.analysis import _jsonable
+from gouge.records import to_jsonable
 
 
 def write_text_atomic(path: Path, text: str) -> None:
@@ -30,7 +30,7 @@ def write_text_atomic(path: Path, text: str) -> None:
 
 def write_json_atomic(path: Path, value: Any) -> None:
     """JSON with NaN and infinities as null, written atomically."""
-    write_text_atomic(path, json.dumps(_jsonable(value), indent=2) + "\n")
+    write_text_atomic(path, json.dumps(to_jsonable(value), indent=2) + "\n")
 
 
 def read_json(path: Path, default: Any = None) -> Any:

@@ -30,7 +30,7 @@ import os
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple, Union
 
-from gouge.sweep import protocols
+from gouge.sweep import protocol_spec
 
 
 class SpecError(ValueError):
@@ -65,7 +65,7 @@ class SweepSpec:
     grid: Dict[str, list]
     zipped: Dict[str, list]
     seeds: Optional[List[int]]        # None: the base scene's own seed
-    protocol: protocols.ProtocolSpec
+    protocol: protocol_spec.ProtocolSpec
     limits: Limits
     checkpoint_every_s: float
     retries: int
@@ -221,7 +221,7 @@ def parse_spec(document: Any, base_dir: Union[str, os.PathLike] = ".") -> SweepS
     return SweepSpec(
         name=name, scene=scene, scene_is_file=is_file, grid=grid, zipped=zipped,
         seeds=_seeds(document.get("seeds")),
-        protocol=protocols.parse_protocol(document["protocol"], SpecError),
+        protocol=protocol_spec.parse_protocol(document["protocol"], SpecError),
         limits=_limits(document.get("limits")),
         checkpoint_every_s=_number(document.get("checkpoint_every_s", 60.0), "checkpoint_every_s", 0.0),
         retries=retries, source=document)

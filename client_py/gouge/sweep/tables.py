@@ -11,10 +11,10 @@ import math
 from pathlib import Path
 from typing import Any, Dict, List, Sequence
 
-import numpy as np
-
+from gouge.analysis.stats import number, spread
+from gouge.protocols import registry
 from gouge.sweep.cases import status_of
-from gouge.sweep.files import read_json
+from gouge.sweep.files import read_json, write_json_atomic
 
 
 def case_rows(out: Path) -> List[Dict[str, Any]]:
@@ -40,12 +40,10 @@ def case_rows(out: Path) -> List[Dict[str, Any]]:
     return rows
 
 
-def _number(value: Any) -> float:
-    if isinstance(value, bool):
-        return float(value)
-    if isinstance(value, (int, float)) and math.isfinite(value):
-        return float(value)
-    return math.nan
+def scalar_values(rows: Sequence[dict], name: str) -> List[float]:
+    """The scalar ``name`` of each row as a number (NaN where missing; a
+    yes/no as 1 or 0, so that its mean is a fraction)."""
+    return [number(r["scalars"].get(name), booleans=True) for r in rows]
 
 
 def _keys_in_order(rows: Sequence[dict], part: str) -> List[str]:
@@ -97,13 +95,9 @@ def summarise(rows: Sequence[dict]) -> List[Dict[str, Any]]:
     for key, members in groups.items():
         values_of_axes = dict(zip(axes, json.loads(key)))
         for s in scalars:
-            x = np.array([_number(m["scalars"].get(s)) for m in members])
-            x = x[np.isfinite(x)]
-            n = len(x)
-            mean = float(np.mean(x)) if n else math.nan
-            std = float(np.std(x, ddof=1)) if n > 1 else math.nan
-            out.append({"axes": values_of_axes, "quantity": s, "cases": len(members), "n": n,
-                        "mean": mean, "std": std, "stderr": std / math.sqrt(n) if n > 1 else math.nan})
+            e = spread(scalar_values(members, s))
+            out.append({"axes": values_of_axes, "quantity": s, "cases": len(members), "n": e.n,
+                        "mean": e.mean, "std": e.std, "stderr": e.se})
     return out
 
 
@@ -117,93 +111,22 @@ def write_summary_csv(summary: Sequence[dict], axes: Sequence[str], path: Path) 
     return path
 
 
-def _label(quantity: str) -> str:
-    """Axis label with the unit the key's suffix names."""
-    for suffix, unit in (("_d_per_t0", "d̄/t0"), ("_per_t0", "1/t0"), ("_t0", "t0"), ("_E", "E"),
-                         ("_d", "d̄"), ("_s", "s")):
-        if quantity.endswith(suffix) or f"{suffix}_at_" in quantity:
-            return f"{quantity} [{unit}]"
-    return f"{quantity} [-]"
-
-
-def write_figures(rows: Sequence[dict], summary: Sequence[dict], folder: Path) -> List[Path]:
-    """Each scalar against each axis (mean ± standard error over seeds; the
-    other axes' values as separate lines); with no axes, each scalar by seed
-    with the ensemble mean ± standard error."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    folder.mkdir(parents=True, exist_ok=True)
-    axes, paths = axis_names(rows), []
-    done = [r for r in rows if r["state"] == "done"]
-    for quantity in scalar_names(rows):
-        entries = [s for s in summary if s["quantity"] == quantity and s["n"] > 0]
-        if not entries:
-            continue
-        if not axes:
-            x = [r["seed"] for r in done]
-            y = [_number(r["scalars"].get(quantity)) for r in done]
-            s = entries[0]
-            fig, ax = plt.subplots(figsize=(5, 3.2))
-            ax.plot(x, y, "o", color="C0", label="cases")
-            ax.axhline(s["mean"], color="C1", label=f"mean {s['mean']:.4g} ± {s['stderr']:.2g} (n = {s['n']})")
-            if math.isfinite(s["stderr"]):
-                ax.axhspan(s["mean"] - s["stderr"], s["mean"] + s["stderr"], color="C1", alpha=0.2)
-            ax.set_xlabel("seed")
-            ax.set_ylabel(_label(quantity))
-            ax.legend(fontsize=7)
-            paths.append(_save(fig, folder / f"{quantity}_by_seed.png"))
-            continue
-        for axis in axes:
-            others = [a for a in axes if a != axis]
-            lines: Dict[str, list] = {}
-            for s in entries:
-                lines.setdefault(", ".join(f"{a}={s['axes'][a]}" for a in others), []).append(s)
-            fig, ax = plt.subplots(figsize=(5, 3.2))
-            for label, members in lines.items():
-                members = sorted(members, key=lambda m: _number(m["axes"][axis]))
-                xs = [m["axes"][axis] for m in members]
-                ax.errorbar(xs, [m["mean"] for m in members],
-                            yerr=[0 if not math.isfinite(m["stderr"]) else m["stderr"] for m in members],
-                            marker="o", capsize=3, label=label or None)
-            numeric = all(isinstance(m["axes"][axis], (int, float)) for m in entries)
-            values = [m["axes"][axis] for m in entries]
-            if numeric and min(values) > 0 and max(values) / min(values) > 50:
-                ax.set_xscale("log")
-            ax.set_xlabel(axis)
-            ax.set_ylabel(_label(quantity))
-            ax.set_title("mean ± standard error over seeds", fontsize=8)
-            if len(lines) > 1:
-                ax.legend(fontsize=7)
-            paths.append(_save(fig, folder / f"{quantity}_vs_{axis}.png"))
-    return paths
-
-
-def _save(fig, path: Path) -> Path:
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    import matplotlib.pyplot as plt
-    plt.close(fig)
-    return path
-
-
 def rescore(out: Path) -> int:
     """Computes the scalars of every finished case again from its
-    results.json with the current analysis (protocols in RESCORERS), and
+    results.json with the current analysis (protocols registered with a
+    ``rescore``), and
     rewrites them there with a note; returns how many changed. The
     simulation is not run again: its results are the same bits."""
-    from gouge.sweep.files import write_json_atomic
-    from gouge.sweep.protocols import RESCORERS
-
     changed = 0
     plan = read_json(Path(out) / "sweep.json", {})
     for case_id in plan.get("cases", []):
         path = Path(out) / "cases" / case_id / "results.json"
         results = read_json(path)
-        if results is None or results.get("protocol", {}).get("name") not in RESCORERS:
+        name = (results or {}).get("protocol", {}).get("name")
+        rescore_of = registry.get(name).rescore if name in registry.names() else None
+        if rescore_of is None:
             continue
-        scalars = RESCORERS[results["protocol"]["name"]](results)
+        scalars = rescore_of(results)
         if scalars != results.get("scalars"):
             results["scalars"] = scalars
             results["rescored"] = "scalars computed again from this file by 'sweep tables --rescore'"
@@ -220,5 +143,9 @@ def write_tables(out: Path, figures: bool = True) -> Dict[str, Any]:
     summary = summarise(rows)
     write_cases_csv(rows, out / "cases.csv")
     write_summary_csv(summary, axis_names(rows), out / "summary.csv")
-    paths = write_figures(rows, summary, out / "figures") if figures and rows else []
+    paths = []
+    if figures and rows:
+        from gouge.figures.sweep import write_figures  # the [analysis] extra: matplotlib
+
+        paths = write_figures(rows, summary, out / "figures", axis_names(rows), scalar_names(rows))
     return {"rows": rows, "summary": summary, "figures": paths}

@@ -27,7 +27,7 @@ from gouge.server import Server, find_server_binary
 from gouge.sweep import journal
 from gouge.sweep.cases import status_of
 from gouge.sweep.files import read_json, write_json_atomic
-from gouge.sweep.protocols import ProtocolSpec, run_protocol
+from gouge.sweep.protocol_spec import ProtocolSpec, run_protocol
 
 HEARTBEAT_S = 2.0
 

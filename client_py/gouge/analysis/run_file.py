@@ -1,0 +1,138 @@
+"""Reading a run file back: the loop's step records rebuilt from its series,
+the space–time sections from its depth profiles, its last snapshot and its
+scene (used by ``python -m gouge plot`` and the figures of a loop).
+
+Units as in the run file (docs/run-file.md): nondimensional, length d̄,
+stress E, time t0.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from gouge.analysis.windows import window_mean_velocity
+from gouge.records import BRANCH_FAILURE, BRANCH_SLIDING, BRANCH_STATIC, SERIES_KEYS, finite_or_none
+
+
+def space_time(run_file: Path) -> tuple | None:
+    """(t [t0], z [d̄], shear rate (z × t) [1/t0], pore pressure (z × t) [E] or
+    None) from the run file's profiles."""
+    import h5py
+
+    with h5py.File(run_file, "r") as f:
+        groups = [g for g in f.get("profiles", {}).values() if len(g["time"]) > 1]
+        if not groups:
+            return None
+        g = groups[0]
+        pressure = g["pressure"][:].T if "pressure" in g else None
+        return g["time"][:], np.mean(g["z"][:], axis=0), g["shear_rate"][:].T, pressure
+
+
+def last_snapshot(run_file: Path) -> dict | None:
+    import h5py
+
+    with h5py.File(run_file, "r") as f:
+        snaps = f.get("snapshots")
+        if not snaps or not len(snaps):
+            return None
+        g = snaps[sorted(snaps, key=lambda n: int(n.split("_")[1]))[-1]]
+        box = json.loads(f.attrs["scene_json"]) if "scene_json" in f.attrs else {}
+        out = {k: g[k][:] for k in g}
+        out["box_length"] = float(f.attrs.get("box_length", 0.0)) or _box_length_of(out, box)
+        return out
+
+
+def _box_length_of(snap: dict, scene: dict) -> float:
+    """Periodic length [d̄] when the run file does not store it: the wall row
+    spacing times the wall grains per row."""
+    bottom = np.sort(np.asarray(snap["x"])[np.asarray(snap["kind"]) == 1])
+    return float(bottom.size * np.median(np.diff(bottom))) if bottom.size > 1 else 0.0
+
+
+def _apply_labels(records: list[dict], labels: Sequence[dict] | None, tolerance: float) -> None:
+    """Takes cycle, phase, branch and state from the loop's own step table
+    (results.json "steps") for the records whose start matches one within
+    ``tolerance`` [t0]."""
+    if not labels:
+        return
+    starts = np.array([lab["t_start_t0"] for lab in labels], dtype=float)
+    for r in records:
+        k = int(np.argmin(np.abs(starts - r["t_start"])))
+        if abs(starts[k] - r["t_start"]) <= tolerance:
+            r.update(cycle=labels[k]["cycle"], phase=labels[k]["phase"],
+                     branch=labels[k]["branch"], state=labels[k]["state"])
+
+
+def step_records(run_file: Path, settings: Any,
+                 labels: Sequence[dict] | None = None) -> list[dict]:
+    """Step records rebuilt from a run file's series: one per constant value
+    of the driven load (p_inj if it changes, else tau). Branches come from
+    ``labels`` (the loop's results.json "steps") when given, else from the
+    protocol's rules applied to the series (way up until the first step
+    sliding at its end, then way down; arrested when the window-mean V is
+    below arrest_velocity), which may differ by a step when V hovers at a
+    threshold."""
+    import h5py
+
+    with h5py.File(run_file, "r") as f:
+        s = {k: f["series"][k][:].astype(float) for k in f["series"]}
+    drive = "p_inj" if np.ptp(s["p_inj"]) > 0 else "tau"
+    cuts = np.concatenate([[0], np.nonzero(np.diff(s[drive]) != 0)[0] + 1, [s["time"].size]])
+    records, cycle, phase = [], 0, "up"
+    for a, b in zip(cuts[:-1], cuts[1:]):
+        if b - a < 4:
+            continue
+        seg = {k: v[a:b] for k, v in s.items()}
+        rec = _segment_record(seg, cycle, phase, drive, settings)
+        records.append(rec)
+        if phase == "up" and rec["branch"] == BRANCH_FAILURE:
+            phase = "down"
+        elif phase == "down" and rec["branch"] == BRANCH_STATIC:
+            phase, cycle = "up", cycle + 1
+    _apply_labels(records, labels, 2.0 * settings.sample_every)
+    return records
+
+
+def _at_sampling(t: np.ndarray, every: float) -> np.ndarray:
+    """Indices of the rows nearest to t[0] + k·every [t0]: the instants at
+    which the protocol queried, so that the run file's finer series is judged
+    on the same samples."""
+    targets = np.arange(t[0], t[-1] + 1e-9, every)
+    return np.unique(np.clip(np.searchsorted(t, targets), 0, t.size - 1))
+
+
+def _segment_record(seg: dict, cycle: int, phase: str, drive: str, settings: Any) -> dict:
+    t, v = seg["time"], seg["velocity"]
+    last = t >= t[-1] - settings.window
+    mean_v = window_mean_velocity(t, v, seg["slip"], t[-1] - settings.window, t[-1])
+    if phase == "up":
+        k = _at_sampling(t, settings.sample_every)
+        sampled = v[k][t[k] >= t[-1] - settings.window]
+        branch = BRANCH_FAILURE if np.all(sampled > settings.failure_velocity) else BRANCH_STATIC
+    else:
+        branch = BRANCH_STATIC if abs(mean_v) < settings.arrest_velocity else BRANCH_SLIDING
+    h = float(np.mean(seg["thickness"][last]))
+    return {"cycle": cycle, "phase": phase, "branch": branch, "state": "from run file",
+            "load": float(seg[drive][0]), "tau": float(seg["tau"][-1]),
+            "sigma_n": float(seg["sigma_n"][-1]), "p_inj": float(seg["p_inj"][-1]),
+            "mu": float(np.mean(seg["mu"][last])), "velocity": mean_v,
+            "velocity_err": float("nan"), "shear_rate": mean_v / h,
+            "porosity": float(np.mean(seg["porosity"][last])),
+            "coordination": float(np.mean(seg["coordination"][last])),
+            "dilation": float(seg["dilation"][-1]), "thickness": h,
+            "t_start": float(t[0]), "duration": float(t[-1] - t[0]),
+            "series": {k: seg[k] for k in SERIES_KEYS if k in seg}}
+
+
+def scene_of(run_file: Path) -> dict:
+    """Scene name, grain count and dt [t0] from a run file's root attributes."""
+    import h5py
+
+    with h5py.File(run_file, "r") as f:
+        scene = json.loads(f.attrs["scene_json"]) if "scene_json" in f.attrs else {}
+        return {"name": str(f.attrs.get("scene_name", scene.get("name", "?"))),
+                "interior_grains": scene.get("grains", {}).get("interior", "?"),
+                "dt_t0": finite_or_none(f.attrs.get("dt")), "scene_json": scene}

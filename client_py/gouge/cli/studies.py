@@ -1,0 +1,107 @@
+"""The study commands: ``accuracy`` (runs its battery of sweeps), and the
+tables and figures of finished sweeps: ``model-study``, ``delay-study``,
+``shut-in-study``; ``extremes`` runs its battery of edge cases."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from gouge.cli.registry import arg, command
+
+
+@command("accuracy", "the speed knobs' price in accuracy: a battery over seeds at each knob setting "
+                     "against the reference (resumable sweeps)",
+         [arg("--out", required=True, help="folder of the battery's sweeps and its tables"),
+          arg("--seeds", type=int, default=8, help="seeds per setting (at least 8 for the published frontier)"),
+          arg("--members", nargs="+", help="battery members to run (default all)"),
+          arg("--knobs", nargs="+", help="knobs to vary (dotted scene keys; default all)"),
+          arg("--speeds", help="speed-ups measured by bench/knob_speeds.py, in place of the cases' timings"),
+          arg("--figures", help="folder for the figures (default OUT/figures)"),
+          arg("--markdown", help="also write the tables as Markdown to this file"),
+          arg("--workers", type=int, help="workers of the embedded cluster (default: one per core)"),
+          arg("--finished-only", action="store_true",
+              help="run nothing: the tables and figures of the cases finished so far"),
+          arg("--no-progress", action="store_true")], server=False)
+def cmd_accuracy(args):
+    from gouge import sweep
+    from gouge.studies import accuracy
+
+    try:
+        table = accuracy.run(args.out, seeds=args.seeds, members=args.members, knobs=args.knobs,
+                             cluster=sweep.Cluster(workers=args.workers),
+                             progress=not args.no_progress, speeds=args.speeds, figures=args.figures,
+                             finished_only=args.finished_only)
+    except (ValueError, OSError) as e:
+        print(f"gouge accuracy: {e}", file=sys.stderr)
+        return 2
+    print(accuracy.format_table(table))
+    if args.markdown:
+        Path(args.markdown).write_text(accuracy.format_markdown(table))
+
+
+@command("model-study", "the fluid models (coupled, undrained, drained) against each other over "
+                        "t_diff/zeta_v, from a finished steady-shear sweep over fluid.k_c x fluid.model",
+         [arg("sweep", help="the sweep folder (e.g. of experiments/fluid-models-over-ratio.json)"),
+          arg("--out", required=True, help="folder for model_cases.csv, model_summary.csv, "
+                                           "models_vs_ratio.png")], server=False)
+def cmd_model_study(args):
+    from gouge.studies import models
+
+    try:
+        print(models.run(Path(args.sweep), Path(args.out)))
+    except ValueError as e:
+        print(f"gouge model-study: {e}", file=sys.stderr)
+        return 2
+
+
+@command("delay-study", "the wet failure delay against diffusion time / momentum time, from finished "
+                        "loop sweeps (tables, events and a figure)",
+         [arg("wet", nargs="+", help="wet setup-B sweep folders (any k_c; grouped by k_c)"),
+          arg("--dry", help="a dry setup-A sweep folder: its delay is drawn as the acceleration time"),
+          arg("--out", required=True, help="folder for delay_cases.csv, delay_events.csv, "
+                                           "delay_summary.csv, delay_vs_ratio.png")], server=False)
+def cmd_delay_study(args):
+    from gouge.studies import delay
+
+    try:
+        print(delay.run([Path(w) for w in args.wet], Path(args.dry) if args.dry else None,
+                              Path(args.out)))
+    except ValueError as e:
+        print(f"gouge delay-study: {e}", file=sys.stderr)
+        return 2
+
+
+@command("shut-in-study", "closed-loop shut-in outcomes over packings (arrest probability, slip, "
+                          "peak V, pressure) from finished injection_control_family sweeps",
+         [arg("folders", nargs="+", help="injection_control_family sweep folders"),
+          arg("--out", required=True, help="folder for shut_in_cases.csv, shut_in_summary.csv, "
+                                           "slip_vs_threshold.png")], server=False)
+def cmd_shut_in_study(args):
+    from gouge.studies import shut_in
+
+    try:
+        print(shut_in.run([Path(f) for f in args.folders], Path(args.out)))
+    except ValueError as e:
+        print(f"gouge shut-in-study: {e}", file=sys.stderr)
+        return 2
+
+
+@command("extremes", "the extremes battery: layers and loads at the edges of what is accepted, each "
+                     "ending finite throughout or refused naming its rule",
+         [arg("--out", required=True, help="folder of the cases' run files, extremes.json and extremes.md"),
+          arg("--full", action="store_true", help="also the cases that take minutes (100k grains, 1e5 steps)"),
+          arg("--case", nargs="+", dest="only", help="run only these cases"),
+          arg("--cache", help="packing cache directory")], server=False)
+def cmd_extremes(args):
+    from gouge.studies import extremes
+
+    try:
+        outcomes = extremes.run(Path(args.out), full=args.full, only=args.only, cache=args.cache)
+    except ValueError as e:
+        print(f"gouge extremes: {e}", file=sys.stderr)
+        return 2
+    print(extremes.format_table(outcomes))
+    failed = [o.name for o in outcomes if not o.passed]
+    if failed:
+        print(f"gouge extremes: {len(failed)} case(s) failed: {', '.join(failed)}", file=sys.stderr)
+        return 1
