@@ -4,8 +4,10 @@ client_py is complete without the C++ build.
 ``gouge/_proto/gouge_pb2.py`` is generated from ``proto/gouge.proto`` (a
 copy of the repository's ``proto/gouge.proto``, kept identical by a test) with
 protoc: $PROTOC, else ``protoc`` on PATH (Debian: protobuf-compiler), else
-grpcio-tools' bundled compiler if installed. Metadata is in pyproject.toml.
+grpcio-tools' bundled compiler if installed. Metadata is in pyproject.toml,
+but for the client's dependencies, which are here (``dependencies``).
 """
+import importlib.metadata
 import os
 import shutil
 import subprocess
@@ -51,4 +53,23 @@ class BuildPyWithBindings(build_py):
             generate_bindings(Path(self.build_lib) / "gouge" / "_proto")
 
 
-setup(cmdclass={"build_py": BuildPyWithBindings})
+def h5py_requirement() -> str:
+    """The distribution that provides the h5py module here. Debian's
+    python3-h5py registers as "h5py._debian_h5py_serial" (or _mpi), so a pip
+    that asks for "h5py" without an index would find none and refuse: a
+    client installed over Debian's packages names the distribution that is
+    there (docs/install.md)."""
+    try:
+        importlib.metadata.distribution("h5py")
+        return "h5py"
+    except importlib.metadata.PackageNotFoundError:
+        pass
+    for dist in importlib.metadata.distributions():
+        name = dist.metadata["Name"] or ""
+        if name.lower().startswith("h5py.") and "h5py" in (dist.read_text("top_level.txt") or "h5py").split():
+            return name
+    return "h5py"
+
+
+setup(cmdclass={"build_py": BuildPyWithBindings},
+      install_requires=["pyzmq", "protobuf", "numpy", h5py_requirement(), "tqdm"])

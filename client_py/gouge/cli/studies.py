@@ -5,8 +5,20 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
+from typing import Callable
 
 from gouge.cli.registry import arg, command
+
+
+def _print_table(name: str, study: Callable[[], str]) -> int:
+    """Prints the table a study returns; a folder that is not what it reads
+    ends in one line and exit status 2."""
+    try:
+        print(study())
+    except ValueError as e:
+        print(f"gouge {name}: {e}", file=sys.stderr)
+        return 2
+    return 0
 
 
 @command("accuracy", "the speed knobs' price in accuracy: a battery over seeds at each knob setting "
@@ -47,11 +59,7 @@ def cmd_accuracy(args):
 def cmd_model_study(args):
     from gouge.studies import models
 
-    try:
-        print(models.run(Path(args.sweep), Path(args.out)))
-    except ValueError as e:
-        print(f"gouge model-study: {e}", file=sys.stderr)
-        return 2
+    return _print_table("model-study", lambda: models.run(Path(args.sweep), Path(args.out)))
 
 
 @command("delay-study", "the wet failure delay against diffusion time / momentum time, from finished "
@@ -63,12 +71,8 @@ def cmd_model_study(args):
 def cmd_delay_study(args):
     from gouge.studies import delay
 
-    try:
-        print(delay.run([Path(w) for w in args.wet], Path(args.dry) if args.dry else None,
-                              Path(args.out)))
-    except ValueError as e:
-        print(f"gouge delay-study: {e}", file=sys.stderr)
-        return 2
+    return _print_table("delay-study", lambda: delay.run([Path(w) for w in args.wet],
+                                                         Path(args.dry) if args.dry else None, Path(args.out)))
 
 
 @command("shut-in-study", "closed-loop shut-in outcomes over packings (arrest probability, slip, "
@@ -79,11 +83,7 @@ def cmd_delay_study(args):
 def cmd_shut_in_study(args):
     from gouge.studies import shut_in
 
-    try:
-        print(shut_in.run([Path(f) for f in args.folders], Path(args.out)))
-    except ValueError as e:
-        print(f"gouge shut-in-study: {e}", file=sys.stderr)
-        return 2
+    return _print_table("shut-in-study", lambda: shut_in.run([Path(f) for f in args.folders], Path(args.out)))
 
 
 @command("extremes", "the extremes battery: layers and loads at the edges of what is accepted, each "
