@@ -1,6 +1,6 @@
 """What an attached dashboard costs the simulation (docs/performance.md).
 
-    GOUGE_BUILD_DIR=build build/venv/bin/python tests/bench/dashboard_cost.py \
+    GOUGE_BUILD_DIR=build build/venv/bin/python bench/dashboard_cost.py \
         [--scene wet-1k] [--steps 20000] [--pairs 5]
 
 The same run (restored from one checkpoint, so the same physics and work) is
@@ -26,9 +26,9 @@ import threading
 import time
 from pathlib import Path
 
-HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent / "python"))
-sys.path.insert(0, str(HERE.parents[1] / "client_py"))
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests" / "python"))  # dashboard_fixtures
+sys.path.insert(0, str(ROOT / "client_py"))
 
 from dashboard_fixtures import dashboard_process  # noqa: E402
 from gouge import Server  # noqa: E402

@@ -1,6 +1,6 @@
 """Screenshot of the dashboard during a failing loop (docs/figures/dashboard.png).
 
-    GOUGE_BUILD_DIR=build build/venv/bin/python tests/bench/dashboard_screenshot.py [--out PNG]
+    GOUGE_BUILD_DIR=build build/venv/bin/python bench/dashboard_screenshot.py [--out PNG]
 
 Starts a server on default-wet, opens the dashboard in headless Chromium,
 and runs setup B coarsely through an ordinary Client (tau = 0.2·sigma_n,
@@ -13,9 +13,9 @@ import sys
 import time
 from pathlib import Path
 
-HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent / "python"))
-sys.path.insert(0, str(HERE.parents[1] / "client_py"))
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests" / "python"))  # dashboard_fixtures
+sys.path.insert(0, str(ROOT / "client_py"))
 
 from dashboard_fixtures import chromium, dashboard_process  # noqa: E402
 from gouge import Server  # noqa: E402
@@ -23,7 +23,7 @@ from gouge import Server  # noqa: E402
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default=str(HERE.parents[1] / "docs" / "figures" / "dashboard.png"))
+    parser.add_argument("--out", default=str(ROOT / "docs" / "figures" / "dashboard.png"))
     parser.add_argument("--scene", default="default-wet")
     args = parser.parse_args()
     with Server(scene=args.scene) as server, server.client(timeout=30) as c, \

@@ -5,7 +5,7 @@ the machine with whatever else runs).
     build/venv/bin/python bench/knob_speeds.py [--repeats 5] [--steps 40000] [--out docs/figures/accuracy/speeds.json]
 
 For each cost state (a 600-grain layer: dry sliding, wet sliding, wet at
-rest; docs/accuracy.md) and each knob setting of gouge.accuracy.KNOBS that
+rest; docs/accuracy.md) and each knob setting of gouge.studies.accuracy.KNOBS that
 applies to it, one `gouge-bench --threads 1` run of ``--steps`` steps;
 the settings alternate within a repeat so that each is compared with the
 reference of the same repeat. Speed-up = simulated time per wall second over
@@ -28,7 +28,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "client_py"))
 
-from gouge.accuracy import KNOBS, setting_label  # noqa: E402
+from gouge.studies.accuracy import KNOBS, setting_label  # noqa: E402
 from gouge.sweep.cases import set_dotted  # noqa: E402
 
 # The layer of the battery's members (600 grains, l/h = 1, default-wet's

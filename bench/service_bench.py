@@ -1,6 +1,6 @@
 """Service benchmarks (docs/performance.md, "Service").
 
-    /usr/bin/python3 tests/bench/service_bench.py [--scene dry-1k] [--steps 20000] [--repeats 3]
+    /usr/bin/python3 bench/service_bench.py [--scene dry-1k] [--steps 20000] [--repeats 3]
 
 1. Cost of streaming: a run with PUB frames every 100 steps (a subscriber
    attached) against frames effectively off; run-file recording is off in
@@ -21,7 +21,7 @@ import threading
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "client_py"))
 
 from gouge import Server  # noqa: E402

@@ -74,7 +74,8 @@ setup_venv() {
         if [[ ! -f $stamp || client_py/pyproject.toml -nt $stamp ]] \
             || ! "$VENV/bin/python" -c 'import gouge' >/dev/null 2>&1; then
             header "installing client_py"
-            "$VENV/bin/pip" install -q --no-build-isolation --no-deps -e client_py
+            # Offline over Debian's packages, every extra the tests use (docs/install.md).
+            "$VENV/bin/pip" install -q --no-build-isolation --no-index -e 'client_py[analysis,sweep,dashboard]'
             touch "$stamp"
         fi
     fi

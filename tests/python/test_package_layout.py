@@ -128,3 +128,16 @@ def test_the_sweep_engine_reaches_the_protocols_through_the_registry_alone():
     reached = {m for name in MODULES if name.startswith("gouge.sweep") for m in _graph()[name]
                if m.startswith("gouge.protocols")}
     assert reached == {"gouge.protocols.registry"}
+
+
+def test_the_readme_map_names_every_module_of_the_package():
+    readme = (PACKAGE.parents[1] / "README.md").read_text()
+    table = readme[readme.index("| layer | modules | what |"):].split("\n\n")[0].splitlines()[2:]
+    mapped = set()
+    for row in table:
+        layer, modules = (cell.strip() for cell in row.strip("|").split("|")[:2])
+        prefix = "gouge" if layer == "client" else "gouge." + layer.strip("`/")
+        mapped |= {f"{prefix}.{m.strip('` ')}" for m in modules.split(",") if not m.strip("` ").endswith("/")}
+    # The package roots and the entry point are not modules of their own to map.
+    roots = {"gouge", "gouge.__main__"} | {p for p, *_ in LAYERS}
+    assert mapped == set(MODULES) - roots

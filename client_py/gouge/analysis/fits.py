@@ -3,7 +3,7 @@ and mu_kinetic, the rate-strengthening fit, velocity transients and the
 strengthening coefficient lambda from them. Pure functions on numpy arrays
 (units: gouge.analysis).
 
-Per-step records (as produced by ``gouge.protocols.hysteresis_loop``) may be
+Per-step records (as produced by ``gouge.protocols.hysteresis.hysteresis_loop``) may be
 dicts or objects; the functions here read these fields by name:
 ``cycle`` (int, default 0), ``branch`` (1 static, 2 failure, 3 sliding on the
 way down), ``load``, ``mu`` [-], ``velocity`` [d̄/t0], ``thickness`` [d̄],
