@@ -16,11 +16,11 @@ from typing import Any, Callable, Dict, Iterable, Iterator, Optional, Union
 import numpy as np
 import zmq
 
-from gouge.wire import PROTOCOL_VERSION, pb
 from gouge.errors import ServerError, ServerExited, ServerTimeout
 from gouge.keys import KeySpec, load_client_keys, make_curve_client
 from gouge.types import (Event, Info, RunResult, RunStatus, State, Units, loads_dict,
                          profiles_to_arrays)
+from gouge.wire import PROTOCOL_VERSION, pb
 
 ConditionSpec = Union[str, tuple, dict]
 

@@ -5,5 +5,6 @@ that subscribes to the server's PUB socket, forwards frames and events to the
 page over a WebSocket at most ``UPDATES_PER_SECOND`` times a second, and
 turns the page's controls into ordinary commands through a Client. It never
 touches the World any other way. ``bridge`` is the protocol side, ``web`` the
-HTTP side (token, Origin check, static page), ``cli`` the command.
+HTTP side (token, Origin check, static page); the command is
+gouge.cli.dashboard.
 """

@@ -21,11 +21,11 @@ import numpy as np
 import zmq
 import zmq.asyncio
 
-from gouge.wire import pb
 from gouge.client import Client
 from gouge.errors import GougeError, ServerError
 from gouge.protocols.controllers import TrafficLight
 from gouge.types import State, loads_dict
+from gouge.wire import pb
 
 UPDATES_PER_SECOND = 10
 FRAMES_PER_UPDATE = 40     # frames since the last update, evenly thinned to at most this many

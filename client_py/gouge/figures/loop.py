@@ -8,10 +8,10 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from gouge.analysis.run_file import last_snapshot, space_time
 from gouge.analysis.contacts import contact_pairs
 from gouge.analysis.fits import fit_branch3
 from gouge.analysis.loop import series_of, transient_fits, up_phase_series
+from gouge.analysis.run_file import last_snapshot, space_time
 from gouge.figures import plots
 from gouge.records import BRANCH_SLIDING, field
 

@@ -12,11 +12,10 @@ import dataclasses
 from typing import Any, Callable, Optional
 
 from gouge.analysis.loop import analyse, loop_scalars
-from gouge.protocols.registry import ErrorFactory, Protocol, register
 from gouge.protocols.hysteresis import HysteresisResult, setup_a, setup_b
 from gouge.protocols.progress import ProgressClient
-from gouge.protocols.settle import Rest
-from gouge.protocols.settle import settle as settle_at_rest
+from gouge.protocols.registry import ErrorFactory, Protocol, register
+from gouge.protocols.settle import Rest, settle as settle_at_rest
 
 #: Small wet layer for tests and ``demo --quick`` (300 grains, l/h = 2, the
 #: demo's fluid); prepared in about a second.
@@ -28,7 +27,7 @@ QUICK_WET_SCENE = {"name": "quick-wet", "grains": {"interior": 300, "aspect": 2.
 class LoopSettings:
     """How a loop is driven. setup "A" (tau stepped, dry) or "B" (p_inj
     stepped at tau = 0.2·sigma_n); step_fraction: load step / sigma_n [-];
-    hold, max_hold, sample_every, window [t0] (see protocols.hysteresis_loop);
+    hold, max_hold, sample_every, window [t0] (see gouge.protocols.hysteresis.hysteresis_loop);
     failure_velocity, arrest_velocity (window-mean), event_velocity (slip-event
     threshold) [d̄/t0]; failure_hold: minimum hold of the failure step [t0]
     (so that its acceleration is seen to the end); settle_max: longest
