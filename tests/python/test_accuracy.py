@@ -4,6 +4,7 @@ ensembles' means with its standard error; the Pareto front is the set of
 settings nothing beats in both speed and error."""
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -162,3 +163,14 @@ def test_the_preset_knob_sets_what_the_server_does():
         wanted = dict(reference, **preset.keys_of(name))
         assert resolved["integration"]["c_dt"] == wanted["integration.c_dt"], name
         assert resolved["fluid"]["n_f"] == wanted["fluid.n_f"], name
+
+
+def test_the_committed_preset_table_is_what_its_finished_cases_give(tmp_path):
+    # studies/accuracy-presets keeps the cases' results.json, not their run
+    # files: tabulating them again (as studies/README.md's command does with
+    # --finished-only) must give the committed accuracy.csv to the byte.
+    study = Path(__file__).resolve().parents[2] / "studies" / "accuracy-presets"
+    (tmp_path / "loop-wet").symlink_to(study / "loop-wet")  # read only: the tables go to tmp_path
+    accuracy.run(tmp_path, members=["loop-wet"], knobs=["accuracy"], finished_only=True,
+                 figures=tmp_path / "figures", printer=lambda line: None)
+    assert (tmp_path / "accuracy.csv").read_text() == (study / "accuracy.csv").read_text()
