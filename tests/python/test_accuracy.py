@@ -174,3 +174,22 @@ def test_the_committed_preset_table_is_what_its_finished_cases_give(tmp_path):
     accuracy.run(tmp_path, members=["loop-wet"], knobs=["accuracy"], finished_only=True,
                  figures=tmp_path / "figures", printer=lambda line: None)
     assert (tmp_path / "accuracy.csv").read_text() == (study / "accuracy.csv").read_text()
+
+
+def test_the_committed_preset_cases_keep_their_ids():
+    # A case's id hashes its resolved scene, its protocol (name and settings
+    # as the spec gives them, with this case's protocol axes) and the server
+    # build. With the scene and build each case.json recorded, the spec the
+    # study ran gives every case the id of its folder again: the protocols'
+    # names and settings serialise as they did.
+    from gouge.sweep.cases import case_id, protocol_of_case
+    from gouge.sweep.spec import parse_spec
+
+    folder = Path(__file__).resolve().parents[2] / "studies" / "accuracy-presets" / "loop-wet"
+    recorded = json.loads((folder / "sweep.json").read_text())
+    spec = parse_spec(recorded["spec"])
+    for cid in recorded["cases"]:
+        case = json.loads((folder / "cases" / cid / "case.json").read_text())
+        protocol = protocol_of_case(spec, case["axes"])
+        assert protocol == case["protocol"]
+        assert case_id(case["resolved_scene"], protocol, case["server"]) == cid
