@@ -141,3 +141,11 @@ def test_the_readme_map_names_every_module_of_the_package():
     # The package roots and the entry point are not modules of their own to map.
     roots = {"gouge", "gouge.__main__"} | {p for p, *_ in LAYERS}
     assert mapped == set(MODULES) - roots
+
+
+def test_only_the_figures_draw():
+    drawing = sorted(name for name, path in MODULES.items()
+                     for node in ast.walk(ast.parse(path.read_text()))
+                     if (isinstance(node, ast.Import) and any(a.name.split(".")[0] == "matplotlib" for a in node.names))
+                     or (isinstance(node, ast.ImportFrom) and (node.module or "").split(".")[0] == "matplotlib"))
+    assert drawing and all(name.startswith("gouge.figures.") for name in drawing), drawing
