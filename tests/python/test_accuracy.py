@@ -4,18 +4,21 @@ ensembles' means with its standard error; the Pareto front is the set of
 settings nothing beats in both speed and error."""
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from gouge import accuracy, sweep
+from gouge import sweep
+from gouge.analysis.pareto import pareto_front
+from gouge.studies import accuracy
 from sweep_support import TINY_SCENE
 
 
 def test_pareto_front_keeps_only_settings_nothing_beats():
     # (speed, error): b beats a in both; c is fastest; d is most accurate.
     points = [(1.0, 0.5), (2.0, 0.4), (5.0, 0.9), (0.5, 0.1), (3.0, float("nan"))]
-    assert accuracy.pareto_front(points) == [3, 1, 2]
+    assert pareto_front(points) == [3, 1, 2]
 
 
 def test_a_tiny_battery_compares_each_setting_with_the_reference(tmp_path, cache_dir):
@@ -160,3 +163,33 @@ def test_the_preset_knob_sets_what_the_server_does():
         wanted = dict(reference, **preset.keys_of(name))
         assert resolved["integration"]["c_dt"] == wanted["integration.c_dt"], name
         assert resolved["fluid"]["n_f"] == wanted["fluid.n_f"], name
+
+
+def test_the_committed_preset_table_is_what_its_finished_cases_give(tmp_path):
+    # studies/accuracy-presets keeps the cases' results.json, not their run
+    # files: tabulating them again (as studies/README.md's command does with
+    # --finished-only) must give the committed accuracy.csv to the byte.
+    study = Path(__file__).resolve().parents[2] / "studies" / "accuracy-presets"
+    (tmp_path / "loop-wet").symlink_to(study / "loop-wet")  # read only: the tables go to tmp_path
+    accuracy.run(tmp_path, members=["loop-wet"], knobs=["accuracy"], finished_only=True,
+                 figures=tmp_path / "figures", printer=lambda line: None)
+    assert (tmp_path / "accuracy.csv").read_text() == (study / "accuracy.csv").read_text()
+
+
+def test_the_committed_preset_cases_keep_their_ids():
+    # A case's id hashes its resolved scene, its protocol (name and settings
+    # as the spec gives them, with this case's protocol axes) and the server
+    # build. With the scene and build each case.json recorded, the spec the
+    # study ran gives every case the id of its folder again: the protocols'
+    # names and settings serialise as they did.
+    from gouge.sweep.cases import case_id, protocol_of_case
+    from gouge.sweep.spec import parse_spec
+
+    folder = Path(__file__).resolve().parents[2] / "studies" / "accuracy-presets" / "loop-wet"
+    recorded = json.loads((folder / "sweep.json").read_text())
+    spec = parse_spec(recorded["spec"])
+    for cid in recorded["cases"]:
+        case = json.loads((folder / "cases" / cid / "case.json").read_text())
+        protocol = protocol_of_case(spec, case["axes"])
+        assert protocol == case["protocol"]
+        assert case_id(case["resolved_scene"], protocol, case["server"]) == cid
