@@ -24,6 +24,7 @@ For each packing of a 600-grain layer prepared at rest (tau = 0):
 One JSON line per packing is appended to FILE as it finishes (units in
 every key); a packing already in FILE is not run again, so an interrupted
 run resumes. The acceptance asks for a miss below 0.05 on 7 packings of 8.
+`--table` prints the table of every form in FILE (docs/accuracy.md).
 """
 from __future__ import annotations
 
@@ -40,7 +41,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "client_py"))
 
 from gouge import Server  # noqa: E402
-from gouge.pressure_step import PressureStepSettings, pressure_step, ramped_series_fraction  # noqa: E402
+from gouge.analysis.diffusion import ramped_series_fraction  # noqa: E402
+from gouge.protocols.pressure_step import PressureStepSettings, pressure_step  # noqa: E402
 
 STEP = 0.05     # of sigma_n, both steps
 RAMP = 1500.0   # [t0]
@@ -112,14 +114,37 @@ def parse_seeds(text: str) -> list[int]:
     return [int(s) for s in text.split(",")]
 
 
+def table(path: Path) -> str:
+    """The acceptance table of every form in the file, as markdown: the miss
+    of each packing (seed order), how many are below 0.05, and the moduli."""
+    forms: dict = {}
+    for line in path.read_text().splitlines():
+        r = json.loads(line)
+        forms.setdefault(json.dumps(r["fluid"], sort_keys=True), []).append(r)
+    rows = ["| fluid keys | packings | miss of the step, packings 1, 2, … | below 0.05 | M drained [E] | M from the swelling [E] |",
+            "|---|---|---|---|---|---|"]
+    for keys, rs in forms.items():
+        rs.sort(key=lambda r: r["seed"])
+        misses = ", ".join(f"{r['max_miss_of_step']:.3f}" for r in rs)
+        below = sum(r["max_miss_of_step"] < 0.05 for r in rs)
+        m_d = ", ".join(f"{r['modulus_drained_E']:.2f}" for r in rs)
+        m_s = ", ".join("–" if r["modulus_swelling_E"] is None else f"{r['modulus_swelling_E']:.2f}" for r in rs)
+        rows.append(f"| `{keys}` | {len(rs)} | {misses} | {below} of {len(rs)} | {m_d} | {m_s} |")
+    return "\n".join(rows)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", required=True, type=Path)
+    ap.add_argument("--table", action="store_true", help="print the table of FILE and stop")
     ap.add_argument("--seeds", default="1-8")
     ap.add_argument("--fluid", default="{}", help="fluid keys of the coupled runs (JSON)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--cache", default=str(ROOT / "build" / "cache"))
     args = ap.parse_args()
+    if args.table:
+        print(table(args.out))
+        return
     fluid = json.loads(args.fluid)
     done = set()
     if args.out.exists():
@@ -135,9 +160,9 @@ def main() -> None:
             r = fut.result()
             with args.out.open("a") as f:
                 f.write(json.dumps(r) + "\n")
-            print(f"packing {r['seed']}: M {r['modulus_drained_E']:.3f} E (swelling {r['modulus_swelling_E']:.3f}), "
-                  f"miss {r['max_miss_of_step']:.3f} of the step, largest compaction "
-                  f"{r['largest_compaction_between_samples_d']:.2e} d̄", flush=True)
+            print(f"packing {r['seed']}: M {r['modulus_drained_E']:.3g} E (from the swelling "
+                  f"{r['modulus_swelling_E']}), miss {r['max_miss_of_step']:.3f} of the step, largest "
+                  f"compaction {r['largest_compaction_between_samples_d']:.2e} d̄", flush=True)
 
 
 if __name__ == "__main__":

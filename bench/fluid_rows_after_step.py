@@ -2,7 +2,7 @@
 how the step enters the layer, not only what reaches its top.
 
     build/venv/bin/python bench/fluid_rows_after_step.py [--seed 1] [--k-c 3e-8] [--spacing 2] [--ramp 0]
-        [--coupling central|compact]
+        [--coupling central|compact] [--grid wall_rows|cells]
 
 A 600-grain layer (l/h = 1) is prepared at tau = 0 and left at rest for up
 to ten diffusion times (at most 2000 t0 each) while the top pressure's drift
@@ -36,10 +36,11 @@ def main() -> None:
     ap.add_argument("--spacing", type=float, default=2.0)
     ap.add_argument("--ramp", type=float, default=0.0)
     ap.add_argument("--coupling", default="central", choices=["central", "compact"])
+    ap.add_argument("--grid", default="wall_rows", choices=["wall_rows", "cells"])
     ap.add_argument("--cache", default=str(ROOT / "build" / "cache"))
     args = ap.parse_args()
     scene = {"name": "rows-after-step", "grains": {"interior": 600, "aspect": 1.0, "seed": args.seed},
-             "fluid": {"k_c": args.k_c, "spacing": args.spacing, "coupling": args.coupling}, "load": {"tau_over_sigma_n": 0.0}}
+             "fluid": {"k_c": args.k_c, "spacing": args.spacing, "coupling": args.coupling, "grid": args.grid}, "load": {"tau_over_sigma_n": 0.0}}
     with Server(scene=scene, cache=args.cache) as s, s.client(timeout=600) as c:
         q = c.query()
         sigma_n, t_diff = float(q.sigma_n), float(q.diffusion_time)
