@@ -50,8 +50,11 @@ AFTER = 3000.0  # [t0] after the sigma_n ramp
 K_C = 3e-8      # [d̄²]: t_diff ≈ 3000 t0, about ten elastic periods
 
 
+GRAINS: dict = {}  # extra grains keys (--grains), e.g. the lattice layout
+
+
 def layer(seed: int, fluid: dict) -> dict:
-    return {"name": "consolidation-acceptance", "grains": {"interior": 600, "aspect": 1.0, "seed": seed},
+    return {"name": "consolidation-acceptance", "grains": {"interior": 600, "aspect": 1.0, "seed": seed, **GRAINS},
             "fluid": {"k_c": K_C, **fluid}, "load": {"tau_over_sigma_n": 0.0}}
 
 
@@ -85,7 +88,9 @@ def consolidation_step(seed: int, fluid: dict, cache: str) -> dict:
     return out
 
 
-def run_packing(seed: int, fluid: dict, cache: str) -> dict:
+def run_packing(seed: int, fluid: dict, cache: str, grains: dict) -> dict:
+    GRAINS.clear()
+    GRAINS.update(grains)  # (a worker process of its own)
     m = drained_modulus(seed, cache)
     step = consolidation_step(seed, fluid, cache)
     sc, series = step["scalars"], step["series"]
@@ -97,7 +102,7 @@ def run_packing(seed: int, fluid: dict, cache: str) -> dict:
     t_c = t_diff * (1.0 + 1.0 / (m["modulus_E"] * beta_phi))
     miss = float(np.max(np.abs(f - ramped_series_fraction(t, t_c, RAMP))))
     drops = -np.diff(thickness) if thickness.size > 1 else np.array([0.0])
-    return {"seed": seed, "fluid": fluid, "coupling_grid_spacing": step["coupling"],
+    return {"seed": seed, "fluid": fluid, **({"grains": grains} if grains else {}), "coupling_grid_spacing": step["coupling"],
             "modulus_drained_E": m["modulus_E"], "modulus_swelling_E": sc["constrained_modulus_E"],
             "drained_swelling_d": m["swelling_d"], "drained_drift_d": m["drift_d"],
             "diffusion_time_t0": t_diff, "consolidation_time_t0": t_c,
@@ -120,7 +125,8 @@ def table(path: Path) -> str:
     forms: dict = {}
     for line in path.read_text().splitlines():
         r = json.loads(line)
-        forms.setdefault(json.dumps(r["fluid"], sort_keys=True), []).append(r)
+        key = json.dumps(r["fluid"], sort_keys=True) + ("" if "grains" not in r else " on " + json.dumps(r["grains"]))
+        forms.setdefault(key, []).append(r)
     rows = ["| fluid keys | packings | miss of the step, packings 1, 2, … | below 0.05 | M drained [E] | M from the swelling [E] |",
             "|---|---|---|---|---|---|"]
     for keys, rs in forms.items():
@@ -139,23 +145,24 @@ def main() -> None:
     ap.add_argument("--table", action="store_true", help="print the table of FILE and stop")
     ap.add_argument("--seeds", default="1-8")
     ap.add_argument("--fluid", default="{}", help="fluid keys of the coupled runs (JSON)")
+    ap.add_argument("--grains", default="{}", help='extra grains keys (JSON), e.g. {"layout": "lattice"}')
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--cache", default=str(ROOT / "build" / "cache"))
     args = ap.parse_args()
     if args.table:
         print(table(args.out))
         return
-    fluid = json.loads(args.fluid)
+    fluid, grains = json.loads(args.fluid), json.loads(args.grains)
     done = set()
     if args.out.exists():
         for line in args.out.read_text().splitlines():
             r = json.loads(line)
-            if r["fluid"] == fluid:
+            if r["fluid"] == fluid and r.get("grains", {}) == grains:
                 done.add(r["seed"])
     todo = [s for s in parse_seeds(args.seeds) if s not in done]
     print(f"{len(done)} packings in {args.out} already, {len(todo)} to run", flush=True)
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
-        futures = {pool.submit(run_packing, s, fluid, args.cache): s for s in todo}
+        futures = {pool.submit(run_packing, s, fluid, args.cache, grains): s for s in todo}
         for fut in futures:
             r = fut.result()
             with args.out.open("a") as f:

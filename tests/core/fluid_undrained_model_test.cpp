@@ -82,6 +82,13 @@ TEST(FluidUndrainedModel, DiffusionTimeIsTheCoupledModelsOfTheSameLayer) {
     const double coupled_t = observe(coupled_world).diffusion_time;
     test::report("|t_diff undrained / coupled - 1|", std::abs(lumped_t / coupled_t - 1), 0.15);
     EXPECT_NEAR(lumped_t / coupled_t, 1.0, 0.15);
+    // On 1 d̄ cells too: their deposit is as wide as the 2 d̄ grid's, so the
+    // permeability does not follow the spacing (45 % apart without it).
+    World cells_world(scene(R"({"coupling": "compact", "grid": "cells", "spacing": 1})"), prepared());
+    cells_world.reset_fluid(0.0);
+    const double cells_t = observe(cells_world).diffusion_time;
+    test::report("|t_diff undrained / coupled on 1 d̄ cells - 1|", std::abs(lumped_t / cells_t - 1), 0.15);
+    EXPECT_NEAR(lumped_t / cells_t, 1.0, 0.15);
 }
 
 // The fluid's volume balance on a sheared, dilating layer whose wall moves

@@ -52,7 +52,35 @@ void grow_grains(World& world, long steps_per_increment, int increments) {
 }
 }  // namespace
 
+namespace {
+// Equal discs of d̄ in hexagonal rows, on a bottom wall row of equal discs and
+// under a top one, each row shifted by half a disc from the one below:
+// touching, so the top wall's load compresses them elastically and nothing
+// rearranges.
+World lay_out_lattice(const Scene& scene) {
+    const int columns = scene.wall_grains_per_row();
+    const int rows = scene.grains.interior / columns;
+    const double row_spacing = std::sqrt(3.0) / 2.0;
+    Grains g;
+    for (int r = 1; r <= rows; ++r)
+        for (int c = 0; c < columns; ++c) g.add(GrainKind::interior, 1.0, c + 0.5 + 0.5 * (r % 2), r * row_spacing);
+    for (int c = 0; c < columns; ++c) g.add(GrainKind::bottom_wall, 1.0, c + 0.5, 0.0);
+    const double top_z = (rows + 1) * row_spacing;
+    const double top_shift = 0.5 * ((rows + 1) % 2);
+    TopWall wall;
+    wall.z = top_z;
+    for (int c = 0; c < columns; ++c) {
+        g.add(GrainKind::top_wall, 1.0, c + top_shift + 0.5, top_z);
+        wall.grain_dx.push_back(c + top_shift + 0.5);
+        wall.grain_dz.push_back(0.0);
+        wall.mass += g.mass.back();
+    }
+    return World(scene, std::move(g), std::move(wall));
+}
+}  // namespace
+
 World lay_out_layer(const Scene& scene) {
+    if (scene.grains.lattice()) return lay_out_lattice(scene);
     const GrainSpec& spec = scene.grains;
     Rng rng(spec.seed);
     const double l = scene.box_length();

@@ -84,7 +84,16 @@ double Scene::c_dt_limit() const {
 
 double Scene::mean_d_squared() const { return gouge::mean_d_squared(grains); }
 
+namespace {
+// Columns of a hexagonal lattice of `interior` discs at l/h = aspect: c·r = N
+// and c/(r·√3/2) = aspect.
+int lattice_columns(const GrainSpec& g) {
+    return std::max(3, static_cast<int>(std::lround(std::sqrt(g.interior * g.aspect * std::sqrt(3.0) / 2.0))));
+}
+}  // namespace
+
 double Scene::box_length() const {
+    if (grains.lattice()) return lattice_columns(grains);  // discs of d̄ side by side
     const double grain_area = grains.interior * M_PI / 4.0 * mean_d_squared();
     return std::sqrt(grain_area / kDenseAreaFraction * grains.aspect);
 }
@@ -172,6 +181,21 @@ Scene parse_scene(const std::string& json_text) {
         grains.accept("height");
     }
     s.grains.seed = static_cast<std::uint64_t>(grains.integer("seed", 1, 0, 1L << 62));
+    s.grains.layout = grains.text("layout", s.grains.layout, {"random", "lattice"});
+    if (s.grains.lattice()) {
+        // A resolved lattice scene names its law (0, 1, 1): that re-reads; another law is refused.
+        const std::pair<const char*, double> law[] = {
+            {"d_std", s.grains.d_std}, {"d_min", s.grains.d_min}, {"d_max", s.grains.d_max}};
+        for (const auto& [key, value] : law)
+            if (grains.has(key) && value != (std::string(key) == "d_std" ? 0.0 : 1.0))
+                throw SceneError(grains.key_path(key), std::to_string(value),
+                                 "a lattice is of equal discs of d̄: leave the diameter law out (or d_std 0, "
+                                 "d_min = d_max = 1)");
+        s.grains.d_std = 0.0;
+        s.grains.d_min = s.grains.d_max = 1.0;
+        const int columns = lattice_columns(s.grains);
+        s.grains.interior = columns * std::max(2, static_cast<int>(std::lround(double(s.grains.interior) / columns)));
+    }
     if (s.grains.d_min == s.grains.d_max && s.grains.d_min != 1.0)
         throw SceneError("grains.d_min", std::to_string(s.grains.d_min),
                          "d_min = d_max is only allowed for monodisperse grains of diameter 1");
@@ -294,6 +318,7 @@ std::string scene_to_json(const Scene& s) {
     j["grains"] = {{"interior", s.grains.interior}, {"aspect", s.grains.aspect},
                    {"d_std", s.grains.d_std},       {"d_min", s.grains.d_min},
                    {"d_max", s.grains.d_max},       {"seed", s.grains.seed}};
+    if (s.grains.lattice()) j["grains"]["layout"] = s.grains.layout;
     j["contact"] = {{"kt_over_kn", s.contact.kt_over_kn},
                     {"gamma_n", s.contact.gamma_n},
                     {"mu_g", s.contact.mu_g}};

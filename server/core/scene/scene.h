@@ -34,6 +34,14 @@ struct GrainSpec {
     double d_min = 0.8;           // truncation [d̄]
     double d_max = 1.2;           // truncation [d̄]
     std::uint64_t seed = 1;       // RNG seed of diameters, positions and velocities
+    // "random": the packing compacted from random grains (packing.cpp).
+    // "lattice": equal discs of d̄ in hexagonal rows between rows of equal
+    // wall discs, a crystal with no rattlers and no rearrangement: an elastic
+    // skeleton for checking the fluid's numerics (docs/fluid.md). Its box
+    // holds whole rows: l = round(sqrt(interior·aspect·√3/2)) d̄, and the
+    // count becomes the nearest whole number of rows.
+    std::string layout = "random";
+    bool lattice() const { return layout == "lattice"; }
 };
 
 struct ContactSpec {
