@@ -104,9 +104,13 @@ void compact_deposit(const FluidGrid& grid, const Grains& grains, const TopWall&
     // so it compresses nothing. The wall faces move with the walls.
     const double dx = grid.dx(), v_top = wall.held ? 0.0 : wall.vz;
     const int bottom = bottom_wall_face(grid);
+    faces.z_velocity.resize(zs.size());
+    faces.x_velocity.resize(xs.size());
     for (int f = 0; f <= nz; ++f)
         for (int i = 0; i < nx; ++i) {
             const int k = f * nx + i;
+            // The grains' own mean velocity (for their drag), before the clamp.
+            faces.z_velocity[k] = f <= bottom ? 0.0 : f == nz ? v_top : zs[k] > 0 ? uz[k] / zs[k] : 0.0;
             zs[k] = std::max(zs[k], min_solid(dx * grid.dz()));
             uz[k] = f <= bottom ? 0.0 : f == nz ? v_top : uz[k] / zs[k];
         }
@@ -115,6 +119,7 @@ void compact_deposit(const FluidGrid& grid, const Grains& grains, const TopWall&
     for (int j = 0; j < nz; ++j)
         for (int i = 0; i < nx; ++i) {
             const int k = grid.index(i, j);
+            faces.x_velocity[k] = nx > 1 && j >= first_row && xs[k] > 0 ? ux[k] / xs[k] : 0.0;
             xs[k] = std::max(xs[k], min_solid(dx * (j < first_row ? grid.dz() : grid.row_height(j))));
             ux[k] = nx > 1 && j >= first_row ? ux[k] / xs[k] : 0.0;
         }
@@ -181,6 +186,38 @@ template void compact_grain_forces<true>(const FluidGrid&, const FaceGradients&,
                                          double*, double*);
 template void compact_grain_forces<false>(const FluidGrid&, const FaceGradients&, const GrainStencils&, int, int,
                                           double*, double*);
+
+void compact_grain_drag(const FluidGrid& grid, const FaceDeposit& f, const GrainStencils& s,
+                        const std::vector<double>& drag, const Grains& grains, double dt, int begin, int end,
+                        double* fx, double* fz) {
+    const int nx = grid.nx;
+    const auto& uz = f.z_velocity;
+    const auto& ux = f.x_velocity;
+    for (int p = begin; p < end; ++p) {
+        const Place c = place_of(s, p, nx);
+        const Span z = z_faces(grid, s.across[p]);
+        const double solid_vz = (1 - z.upper_weight) * ((1 - c.fx) * uz[z.lower * nx + c.i] +
+                                                        c.fx * uz[z.lower * nx + c.right]) +
+                                z.upper_weight * ((1 - c.fx) * uz[(z.lower + 1) * nx + c.i] +
+                                                  c.fx * uz[(z.lower + 1) * nx + c.right]);
+        double solid_vx = 0.0;
+        if (nx > 1) {
+            const Span x = x_faces(c.i + c.fx, nx);
+            const int x1 = x.lower + 1 == nx ? 0 : x.lower + 1;
+            solid_vx = (1 - c.fz) * ((1 - x.upper_weight) * ux[grid.index(x.lower, c.j)] +
+                                     x.upper_weight * ux[grid.index(x1, c.j)]) +
+                       c.fz * ((1 - x.upper_weight) * ux[grid.index(x.lower, c.j + 1)] +
+                               x.upper_weight * ux[grid.index(x1, c.j + 1)]);
+        }
+        const int k00 = s.k00[p], k10 = s.k10[p];
+        const double per_volume = (1 - c.fz) * ((1 - c.fx) * drag[k00] + c.fx * drag[k10]) +
+                                  c.fz * ((1 - c.fx) * drag[k00 + nx] + c.fx * drag[k10 + nx]);
+        const double m = grains.mass[p];
+        const double rate = m / dt * -std::expm1(-per_volume * s.volume[p] * dt / m);
+        fx[p] -= rate * (grains.vx[p] - solid_vx);
+        fz[p] -= rate * (grains.vz[p] - solid_vz);
+    }
+}
 
 double compact_wall_force(const FluidGrid& grid, const std::vector<double>& p) {
     double top = 0.0;

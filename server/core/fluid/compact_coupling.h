@@ -42,6 +42,10 @@ struct FaceGradients {
 // The solid volume S_f behind each face [d̄³], indexed as FaceGradients.
 struct FaceDeposit {
     std::vector<double> z_solid, x_solid;
+    // The grains' mean velocity at each face [d̄/t0], Σ w V u / Σ w V without
+    // the bound on the solid (what a grain's drag is relative to); the wall
+    // faces' is the wall's.
+    std::vector<double> z_velocity, x_velocity;
 };
 
 // The grains on the faces, and the divergence q of each node's control area
@@ -59,6 +63,19 @@ void compact_gradients(const FluidGrid& grid, const std::vector<double>& pressur
 template <bool Hold>
 void compact_grain_forces(const FluidGrid& grid, const FaceGradients& g, const GrainStencils& stencils, int begin,
                           int end, double* fx, double* fz);
+
+// Darcy's drag on each grain's motion relative to the solid around it
+// (`fluid.grain_drag`, docs/fluid.md "Where the reservoir meets the
+// layer"): the mean seepage force above moves the solid as a whole; a grain
+// moving through it at u_i − U(x_i) (U the faces' solid velocity at its
+// centre, with the force's weights) meets the fluid's resistance
+// γ_i = V_i·η·φ²/(k·(1 − φ)) (`drag` per node, bilinear at the grain).
+// Added to fx/fz as the force that relaxes the relative velocity exactly
+// over one step, m_i/dt·(1 − exp(−γ_i·dt/m_i)), which is γ_i at small
+// γ_i·dt/m_i and stable at any: a low permeability makes γ large.
+void compact_grain_drag(const FluidGrid& grid, const FaceDeposit& faces, const GrainStencils& stencils,
+                        const std::vector<double>& drag, const Grains& grains, double dt, int begin, int end,
+                        double* fx, double* fz);
 
 // The top wall's share: Σ_i P(i, top row)·dx [E·d̄].
 double compact_wall_force(const FluidGrid& grid, const std::vector<double>& pressure);

@@ -54,6 +54,9 @@ FluidSpec read_fluid_spec(SceneReader& reader, const Units& units, bool si) {
     f.tolerance = reader.number("tolerance", f.tolerance, 1e-12, 0.1);
     f.coupling = reader.text("coupling", f.coupling, {"central", "compact"});
     f.grid = reader.text("grid", f.grid, {"cells", "wall_rows"});
+    f.grain_drag = reader.flag("grain_drag", f.grain_drag);
+    if (f.grain_drag && !f.compact())
+        throw SceneError("fluid.grain_drag", "true", "the grains' drag needs fluid.coupling \"compact\"");
     if (f.coupling == "central" && f.grid != "wall_rows")
         throw SceneError("fluid.grid", "\"" + f.grid + "\"",
                          "the central coupling has nodes on the wall rows only: \"wall_rows\" (or "
@@ -78,6 +81,10 @@ void finish_fluid_spec(Scene& s) {
                              "at or above sigma_n = " + number_text(s.load.sigma_n * p_unit) +
                                  unit + "; set fluid.allow_opening = true to allow it");
     }
+    if (f.grain_drag && f.n_f != 1)
+        throw SceneError("fluid.grain_drag", "true",
+                         "the grains' drag reads each step's velocity, so it needs fluid.n_f 1 (n_f is " +
+                             std::to_string(f.n_f) + ", from the scene or its accuracy preset)");
     if (f.solver == "explicit" && f.model == "coupled") {
         // Worst case over the porosity clamp range and the smallest node spacing
         // the grid can have (round() to the node count shrinks it by up to 1/3).
@@ -122,6 +129,7 @@ nlohmann::json fluid_spec_to_json(const FluidSpec& f) {
     if (f.tolerance != 1e-5) j["tolerance"] = f.tolerance;
     if (f.coupling != "central") j["coupling"] = f.coupling;
     if (f.grid != "wall_rows") j["grid"] = f.grid;
+    if (f.grain_drag) j["grain_drag"] = true;
     return j;
 }
 

@@ -45,6 +45,10 @@ struct FluidSpec {
     // coupling only: docs/fluid.md, "Where the reservoir meets the layer").
     std::string grid = "wall_rows";
     GridLayout layout() const { return grid == "cells" ? GridLayout::cells : GridLayout::wall_rows; }
+    // Darcy's drag on each grain's motion relative to the solid around it
+    // (compact_coupling.h): off in the reference study's model; the compact
+    // coupling with n_f = 1 only (the drag reads the velocity of the step).
+    bool grain_drag = false;
 };
 
 }  // namespace gouge

@@ -150,6 +150,13 @@ void PoreFluid::update_coefficients(const TopWall&) {
             coefficients_.k[k] = law_->k(state_.porosity[k], state_.porosity_2d[k], spec_.k_c);
         }
     }
+    if (spec_.grain_drag) {
+        node_drag_.resize(n);
+        for (int k = 0; k < n; ++k) {
+            const double phi = state_.porosity[k];
+            node_drag_[k] = spec_.eta * phi * phi / (coefficients_.k[k] * (1.0 - phi));
+        }
+    }
 }
 
 void PoreFluid::advance(const Grains& grains, const TopWall& wall, double p_bottom,
@@ -249,6 +256,7 @@ void PoreFluid::prepare(const Grains& grains, const TopWall& wall, const Loads& 
 }
 
 void PoreFluid::apply(Grains& grains, TopWall& wall, const Loads& loads, double, double dt, long step) {
+    step_dt_ = dt;
     if (step % spec_.n_f == 0) {
         if (prepared_step_ != step) advance(grains, wall, loads.p_inj, spec_.n_f * dt);
         prepared_step_ = -1;  // used: a later call for this step number advances afresh
@@ -338,6 +346,9 @@ void PoreFluid::add_grain_forces(Grains& g, int b, int e) {
     switch (ready_) {
     case Ready::fresh:
         grain_forces<false>(b, e, g.fx.data(), g.fz.data());
+        if (spec_.grain_drag && step_dt_ > 0)
+            compact_grain_drag(grid_, faces_deposit_, stencils_, node_drag_, g, step_dt_, b, e, g.fx.data(),
+                               g.fz.data());
         return;
     case Ready::held_in_order:
         add_in_order(e - b, held_fx_.data() + b, held_fz_.data() + b, g.fx.data() + b, g.fz.data() + b);

@@ -1,0 +1,87 @@
+// Darcy's drag on a grain's motion relative to the solid around it
+// (fluid.grain_drag, compact_coupling.h): nothing for grains moving with
+// the solid, a force against the motion for a grain moving through it.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "core/fluid/pore_fluid.h"
+#include "core/scene/packing.h"
+#include "test_support.h"
+
+namespace gouge {
+namespace {
+
+nlohmann::json drag_scene(bool drag) {
+    nlohmann::json fluid = test::fluid_form("cells");
+    fluid["k_c"] = 1e-8;
+    fluid["grain_drag"] = drag;
+    return {{"name", "grain-drag"}, {"grains", {{"interior", 300}, {"seed", 5}}}, {"fluid", fluid}};
+}
+
+// The fluid forces on the grains of `world` moving at the velocities `set`
+// gives them, with or without the drag, as one fluid step computes them.
+std::vector<double> fluid_forces(bool drag, const std::function<void(Grains&)>& set) {
+    World world = prepare_layer(parse_scene(drag_scene(drag).dump()));
+    Grains g = world.grains();
+    TopWall wall = world.top_wall();
+    wall.vz = 0.0;  // the top face moves with the wall: at rest, with the grains' z velocity
+    set(g);
+    PoreFluid fluid(world.scene(), g, wall, world.scene().box_length(), world.pore_fluid()->state());
+    for (int i = 0; i < g.size(); ++i) g.fx[i] = g.fz[i] = 0.0;
+    fluid.apply(g, wall, world.loads(), world.scene().box_length(), world.dt(), 0);
+    fluid.add_grain_forces(g, 0, g.n_interior);
+    std::vector<double> f;
+    for (int i = 0; i < g.n_interior; ++i) f.insert(f.end(), {g.fx[i], g.fz[i]});
+    return f;
+}
+
+TEST(FluidGrainDrag, NothingForGrainsMovingWithTheSolid) {
+    auto rigid = [](Grains& g) {
+        for (int i = 0; i < g.n_interior; ++i) g.vx[i] = 1e-3, g.vz[i] = 0.0;
+    };
+    const std::vector<double> with = fluid_forces(true, rigid), without = fluid_forces(false, rigid);
+    double largest = 0;
+    for (std::size_t k = 0; k < with.size(); ++k) largest = std::max(largest, std::abs(with[k] - without[k]));
+    // A rigid motion is the same velocity on every face (U_f = Σ w V u / Σ w V),
+    // so the relative velocity is rounding of 1e-3: against 5.6e-4 E·d̄² for one
+    // grain moving as fast through grains at rest (below).
+    test::report("rigid motion: largest drag [E·d̄²]", largest, 1e-15);
+    EXPECT_LE(largest, 1e-15);
+}
+
+TEST(FluidGrainDrag, OpposesAGrainMovingThroughTheSolid) {
+    const int moving = 150;
+    auto one = [&](Grains& g) {
+        for (int i = 0; i < g.n_interior; ++i) g.vx[i] = g.vz[i] = 0.0;
+        g.vz[moving] = 1e-3;  // [d̄/t0], through grains at rest
+    };
+    const std::vector<double> with = fluid_forces(true, one), without = fluid_forces(false, one);
+    const double drag_z = with[2 * moving + 1] - without[2 * moving + 1];
+    // γ = V·η·φ²/(k(1 − φ)) with k = k_c·φ³/(1 − φ)² (φ ≈ 0.4 here, k ≈ 3e-9):
+    // a few 1e-5 E·d̄² at 1e-3 d̄/t0; the grain's share of its faces' velocity
+    // lowers its relative velocity a little.
+    test::report("drag on the moving grain [E·d̄²]", drag_z, 0.0);
+    EXPECT_LT(drag_z, 0.0);
+    EXPECT_GT(-drag_z, 1e-7);
+    EXPECT_LT(std::abs(with[2 * moving] - without[2 * moving]), 0.1 * std::abs(drag_z)) << "along x: little";
+}
+
+TEST(FluidGrainDrag, RefusedWhereItCannotBeExact) {
+    nlohmann::json central = drag_scene(true);
+    central["fluid"] = {{"grain_drag", true}};
+    nlohmann::json subcycled = drag_scene(true);
+    subcycled["fluid"]["n_f"] = 2;
+    for (const auto& j : {central, subcycled}) {
+        try {
+            parse_scene(j.dump());
+            ADD_FAILURE() << "accepted " << j.dump();
+        } catch (const SceneError& e) {
+            EXPECT_EQ(e.key(), "fluid.grain_drag");
+        }
+    }
+}
+
+}  // namespace
+}  // namespace gouge
