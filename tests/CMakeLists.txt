@@ -35,3 +35,14 @@ if(GOUGE_SYSTEMD_ANALYZE AND TARGET gouge-server)
     add_test(NAME service_unit
         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/check_service_unit.sh $<TARGET_FILE:gouge-server>)
 endif()
+
+# The unit's sandbox, for real: the server started as the unit starts it,
+# under its seccomp filter, mounts, user and capabilities (needs root and
+# python3-seccomp; skipped without them).
+if(TARGET gouge-server AND NOT GOUGE_TESTS_ONLY)
+    add_test(NAME service_unit_sandbox
+        COMMAND ${GOUGE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/deploy/check_unit_sandbox.py
+                $<TARGET_FILE:gouge-server>)
+    set_tests_properties(service_unit_sandbox PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300
+        LABELS deploy)
+endif()
