@@ -14,8 +14,11 @@
 #include <optional>
 #include <string>
 
+#include <sys/stat.h>
+
 #include "core/fluid/model_choice.h"
 #include "io/packing_cache.h"
+#include "io/run_file_keep.h"
 #include "io/state_file.h"
 #include "service/command_server.h"
 #include "service/curve_keys.h"
@@ -39,7 +42,9 @@ const char* kUsage =
     "  --bind ENDPOINT      command socket (default tcp://127.0.0.1:5555; port 0 picks one)\n"
     "  --pub-bind ENDPOINT  diagnostics socket (default: same host, a free port)\n"
     "  --port-file PATH     write the bound endpoints there (JSON) once ready\n"
-    "  --run-file PATH.h5   record the run (HDF5; docs/run-file.md)\n"
+    "  --run-file PATH.h5   record the run (HDF5; docs/run-file.md); a file already there\n"
+    "                       is kept, renamed PATH.N.h5 (the first free N), never replaced\n"
+    "  --overwrite-run-file replace an existing run file instead of keeping it\n"
     "  --cache DIR          prepared packings (default build/cache)\n"
     "  --flush-seconds S    run-file flush period (default 1)\n"
     "  --data-dir DIR       where Checkpoint/Restore names live (default: the run file's folder)\n"
@@ -60,6 +65,7 @@ struct Options {
     std::string data_dir, keys, keygen;
     double flush_seconds = 1.0;
     bool allow_remote = false;
+    bool overwrite_run_file = false;
     int threads = 0;  // 0: not given
 };
 
@@ -98,6 +104,8 @@ Options parse(int argc, char** argv) {
             o.keygen = value();
         else if (a == "--allow-remote")
             o.allow_remote = true;
+        else if (a == "--overwrite-run-file")
+            o.overwrite_run_file = true;
         else if (a == "--threads")
             o.threads = gouge::parse_threads_option(value(), "gouge-server");
         else if (a == "-h" || a == "--help") {
@@ -174,6 +182,39 @@ gouge::service::DataDir data_directory(const Options& o) {
     return dir;
 }
 
+// A run file already at --run-file is an earlier run's record (with
+// Restart=on-failure, the crashed run's): kept under a new name unless the
+// operator asked to overwrite it. Either way the log and Info say so.
+struct RunFileStart {
+    gouge::KeptRunFile kept;
+    gouge::RunFile::Existing existing = gouge::RunFile::Existing::refuse;
+    std::string previous;  // for Info
+};
+
+RunFileStart start_run_file(const Options& o) {
+    RunFileStart start;
+    struct stat st {};
+    const bool exists = ::lstat(o.run_file.c_str(), &st) == 0;
+    if (o.overwrite_run_file) {
+        start.existing = gouge::RunFile::Existing::overwrite;
+        if (exists) {
+            start.previous = "overwritten";
+            std::cerr << "gouge-server: run file " << o.run_file
+                      << " existed: overwritten (--overwrite-run-file)\n";
+        }
+        return start;
+    }
+    if (!exists) return start;
+    start.kept = gouge::keep_existing_run_file(o.run_file);
+    start.previous = "kept as " + start.kept.run_file;
+    std::cerr << "gouge-server: run file " << o.run_file << " existed: kept as "
+              << start.kept.run_file
+              << (start.kept.xdmf.empty() ? "" : " (and its XDMF as " + start.kept.xdmf + ")")
+              << "; this run records to " << o.run_file
+              << " (--overwrite-run-file replaces instead)\n";
+    return start;
+}
+
 gouge::service::KeyPair server_key_pair(const std::string& keys_dir) {
     const std::string path = keys_dir + "/server.key_secret";
     gouge::service::KeyPair keys = gouge::service::read_secret_key(path);
@@ -230,21 +271,25 @@ int main(int argc, char** argv) {
         Publisher publisher(context, options.pub_bind, curve);
 
         std::unique_ptr<Recorder> recorder;
+        std::string run_file_previous;
         if (!options.run_file.empty()) {
+            const RunFileStart start = start_run_file(options);
+            run_file_previous = start.previous;
             gouge::RunFileHeader header{world.scene().name,
                                         gouge::scene_to_json(world.scene()),
                                         world.scene().units,
                                         world.dt(),
                                         server_version(),
                                         gouge::v1::PROTOCOL_VERSION,
-                                        world.scene().fluid.has_value()};
+                                        world.scene().fluid.has_value(),
+                                        start.kept.run_file};
             recorder = std::make_unique<Recorder>(
-                std::make_unique<gouge::RunFile>(options.run_file, header),
+                std::make_unique<gouge::RunFile>(options.run_file, header, start.existing),
                 std::chrono::milliseconds(static_cast<long>(options.flush_seconds * 1000)));
         }
         ServerOutputs outputs(&publisher, recorder.get());
         Processor processor(std::move(world), outputs,
-                            {publisher.endpoint(), options.run_file, data_dir});
+                            {publisher.endpoint(), options.run_file, data_dir, run_file_previous});
         if (!options.restore.empty()) processor.restore_checkpoint(options.restore);
         SimulationThread simulation(processor, context, commands.reply_endpoint());
 

@@ -209,12 +209,19 @@ struct RunFile::Impl {
     }
 };
 
-RunFile::RunFile(const std::string& path, const RunFileHeader& header)
+RunFile::RunFile(const std::string& path, const RunFileHeader& header, Existing existing)
     : impl_(std::make_unique<Impl>()), path_(path) {
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors are reported by exceptions
     Impl& m = *impl_;
-    m.file = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-    if (m.file < 0) fail("cannot create " + path);
+    // EXCL: a file that appeared since the caller kept the old one is not
+    // truncated either.
+    const unsigned mode = existing == Existing::overwrite ? H5F_ACC_TRUNC : H5F_ACC_EXCL;
+    m.file = H5Fcreate(path.c_str(), mode, H5P_DEFAULT, H5P_DEFAULT);
+    if (m.file < 0)
+        fail("cannot create " + path +
+             (existing == Existing::refuse ? " (an existing run file is never replaced unless "
+                                             "asked: --overwrite-run-file)"
+                                           : ""));
     m.string = string_type();
     write_attribute(m.file, "format", std::string("gouge-run"));
     write_attribute(m.file, "format_version", 1L);
@@ -231,6 +238,8 @@ RunFile::RunFile(const std::string& path, const RunFileHeader& header)
     write_attribute(m.file, "unit_time_s", header.units.time_s());
     write_attribute(m.file, "unit_velocity_m_s", header.units.velocity_m_s());
     write_attribute(m.file, "rho_s_kg_m3", header.units.rho_s_kg_m3);
+    if (!header.kept_run_file.empty())
+        write_attribute(m.file, "previous_run_file", header.kept_run_file);
 
     m.series_group = std::make_unique<Handle>(make_group(m.file, "series"), H5Gclose);
     m.series_step =

@@ -28,6 +28,9 @@ struct RunFileHeader {
     std::string gouge_version;
     int protocol_version = 0;
     bool wet = false;
+    // The earlier run file found at this path and kept under this name
+    // (io/run_file_keep.h); "" if there was none. Written as an attribute.
+    std::string kept_run_file;
 };
 
 struct JournalRow {
@@ -63,9 +66,12 @@ struct SnapshotColumns {
 
 class RunFile {
   public:
-    // Creates (truncates) `path` and writes the header attributes.
-    // Throws std::runtime_error naming the path.
-    RunFile(const std::string& path, const RunFileHeader& header);
+    enum class Existing { refuse, overwrite };
+    // Creates `path` and writes the header attributes. An existing file is
+    // refused (the caller keeps it first: io/run_file_keep.h) unless
+    // `existing` is overwrite. Throws std::runtime_error naming the path.
+    RunFile(const std::string& path, const RunFileHeader& header,
+            Existing existing = Existing::refuse);
     ~RunFile();
     RunFile(const RunFile&) = delete;
     RunFile& operator=(const RunFile&) = delete;

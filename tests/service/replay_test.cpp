@@ -29,7 +29,8 @@ TEST(Replay, JournalReproducesTheRun) {
     long final_step = 0;
     {
         RunFile file(path,
-                     {scene.name, scene_to_json(scene), scene.units, scene.dt(), "test", 1, false});
+                     {scene.name, scene_to_json(scene), scene.units, scene.dt(), "test", 1, false, ""},
+                     RunFile::Existing::overwrite);  // a scratch file of this test
         FileOutputs outputs(file);
         Processor live(testing::small_world(), outputs);
         auto send = [&](const v1::Request& r) {
