@@ -8,23 +8,24 @@
 #include <stdexcept>
 #include <vector>
 
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
+
+#include <cerrno>
+
+#include "io/state_check.h"
+#include "io/state_records.h"
 
 namespace gouge {
 
 namespace {
-constexpr char kMagic[8] = {'G', 'O', 'U', 'G', 'E', 'S', 'T', '1'};
-
+// Collects the records of a state, in the order they are written.
 class RecordWriter {
 public:
-    explicit RecordWriter(std::ofstream& out) : out_(out) {}
     void bytes(const std::string& name, const void* data, std::uint32_t element, std::uint64_t count) {
-        const auto n = static_cast<std::uint32_t>(name.size());
-        out_.write(reinterpret_cast<const char*>(&n), sizeof n);
-        out_.write(name.data(), n);
-        out_.write(reinterpret_cast<const char*>(&element), sizeof element);
-        out_.write(reinterpret_cast<const char*>(&count), sizeof count);
-        out_.write(static_cast<const char*>(data), static_cast<std::streamsize>(element * count));
+        records_.push_back({name, element,
+                            std::string(static_cast<const char*>(data), element * count)});
     }
     template <class T>
     void column(const std::string& name, const std::vector<T>& v) {
@@ -38,37 +39,57 @@ public:
     void optional_column(const std::string& name, const std::vector<T>& v) {
         column(name, v);
     }
+    std::vector<StateRecord>& records() { return records_; }
 
 private:
-    std::ofstream& out_;
+    std::vector<StateRecord> records_;
 };
 
-struct Record {
-    std::uint32_t element = 0;
-    std::vector<char> data;
-};
-
+// Hands out the records by name and type. Lengths are only taken here; what
+// they must be is io/state_check.h's business.
 class RecordReader {
 public:
-    RecordReader(std::map<std::string, Record> records, std::string path)
-        : records_(std::move(records)), path_(std::move(path)) {}
-    const Record& get(const std::string& name, std::uint32_t element) const {
+    RecordReader(std::vector<StateRecord> records, std::string path) : path_(std::move(path)) {
+        for (StateRecord& r : records) records_.emplace(r.name, std::move(r));
+    }
+    const StateRecord& get(const std::string& name, std::uint32_t element) const {
         auto it = records_.find(name);
         if (it == records_.end()) fail("record '" + name + "' is missing");
-        if (it->second.element != element) fail("record '" + name + "' has the wrong element size");
+        if (it->second.element != element)
+            fail("record '" + name + "' has elements of " + std::to_string(it->second.element) +
+                 " bytes; " + std::to_string(element) + " expected");
         return it->second;
     }
     template <class T>
     void column(const std::string& name, std::vector<T>& v) const {
-        const Record& r = get(name, sizeof(T));
-        v.resize(r.data.size() / sizeof(T));
-        if (!v.empty()) std::memcpy(v.data(), r.data.data(), r.data.size());
+        const StateRecord& r = get(name, sizeof(T));
+        v.resize(r.bytes.size() / sizeof(T));
+        if (!v.empty()) std::memcpy(v.data(), r.bytes.data(), r.bytes.size());
+    }
+    // Grain kinds: only the enum's values may become GrainKind.
+    void column(const std::string& name, std::vector<GrainKind>& v) const {
+        const StateRecord& r = get(name, 1);
+        v.resize(r.bytes.size());
+        for (std::size_t k = 0; k < v.size(); ++k) {
+            const auto b = static_cast<unsigned char>(r.bytes[k]);
+            if (b > 2)
+                fail("record '" + name + "'[" + std::to_string(k) + "] = " + std::to_string(b) +
+                     ": 0 (interior), 1 (bottom wall) or 2 (top wall)");
+            v[k] = static_cast<GrainKind>(b);
+        }
     }
     template <class T>
     void scalar(const std::string& name, T& v) const {
-        const Record& r = get(name, sizeof(T));
-        if (r.data.size() != sizeof(T)) fail("record '" + name + "' is not a scalar");
-        std::memcpy(&v, r.data.data(), sizeof(T));
+        const StateRecord& r = get(name, sizeof(T));
+        if (r.bytes.size() != sizeof(T)) fail("record '" + name + "' is not a scalar");
+        std::memcpy(&v, r.bytes.data(), sizeof(T));
+    }
+    // A bool may only be read from 0 or 1.
+    void scalar(const std::string& name, bool& v) const {
+        std::uint8_t b = 0;
+        scalar(name, b);
+        if (b > 1) fail("record '" + name + "' = " + std::to_string(b) + ": 0 or 1");
+        v = b == 1;
     }
     // A record files written by earlier versions lack: absent reads as empty.
     template <class T>
@@ -77,12 +98,13 @@ public:
         else v.clear();
     }
     bool has(const std::string& name) const { return records_.count(name) != 0; }
+    const std::map<std::string, StateRecord>& all() const { return records_; }
     [[noreturn]] void fail(const std::string& what) const {
         throw std::runtime_error("state file " + path_ + ": " + what);
     }
 
 private:
-    std::map<std::string, Record> records_;
+    std::map<std::string, StateRecord> records_;
     std::string path_;
 };
 
@@ -128,8 +150,20 @@ void fluid_records(Io& io, State& s) {
 }
 }  // namespace
 
+std::string encode_state(const World& world, const std::map<std::string, std::string>& extra) {
+    RecordWriter writer;
+    const std::string scene = scene_to_json(world.scene());
+    writer.bytes("scene", scene.data(), 1, scene.size());
+    WorldState state = world.export_state();
+    state_records(writer, state);
+    if (!state.fluid.empty()) fluid_records(writer, state);
+    for (const auto& [name, bytes] : extra) writer.bytes("extra." + name, bytes.data(), 1, bytes.size());
+    return encode_state_records(writer.records());
+}
+
 void save_state(const std::string& path, const World& world,
                 const std::map<std::string, std::string>& extra) {
+    const std::string bytes = encode_state(world, extra);
     // A name of this process's own: two servers preparing the same packing
     // into one cache must not write into each other's temporary file.
     const std::string temporary = path + ".tmp." + std::to_string(::getpid());
@@ -140,58 +174,72 @@ void save_state(const std::string& path, const World& world,
     {
         std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
         if (!out) throw std::runtime_error("cannot write state file " + temporary);
-        out.write(kMagic, sizeof kMagic);
-        RecordWriter writer(out);
-        const std::string scene = scene_to_json(world.scene());
-        writer.bytes("scene", scene.data(), 1, scene.size());
-        WorldState state = world.export_state();
-        state_records(writer, state);
-        if (!state.fluid.empty()) fluid_records(writer, state);
-        for (const auto& [name, bytes] : extra) writer.bytes("extra." + name, bytes.data(), 1, bytes.size());
+        out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
         out.flush();
-        if (!out) throw std::runtime_error("error while writing state file " + temporary);
+        if (!out) {
+            out.close();
+            std::remove(temporary.c_str());
+            throw std::runtime_error("error while writing state file " + temporary);
+        }
     }
-    if (std::rename(temporary.c_str(), path.c_str()) != 0)
+    if (std::rename(temporary.c_str(), path.c_str()) != 0) {
+        std::remove(temporary.c_str());
         throw std::runtime_error("cannot rename " + temporary + " to " + path);
+    }
 }
 
-LoadedState load_state(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw std::runtime_error("state file " + path + ": cannot be opened");
-    char magic[sizeof kMagic];
-    if (!in.read(magic, sizeof magic) || std::memcmp(magic, kMagic, sizeof kMagic) != 0)
-        throw std::runtime_error("state file " + path + ": not a Gouge state file (bad magic)");
-    std::map<std::string, Record> records;
-    for (;;) {
-        std::uint32_t name_length = 0;
-        if (!in.read(reinterpret_cast<char*>(&name_length), sizeof name_length)) break;
-        if (name_length > 256) throw std::runtime_error("state file " + path + ": corrupt record header");
-        std::string name(name_length, '\0');
-        Record r;
-        std::uint64_t count = 0;
-        if (!in.read(name.data(), name_length) || !in.read(reinterpret_cast<char*>(&r.element), sizeof r.element) ||
-            !in.read(reinterpret_cast<char*>(&count), sizeof count) || r.element == 0 || r.element > 64 ||
-            count > (1ULL << 34))
-            throw std::runtime_error("state file " + path + ": truncated or corrupt record '" + name + "'");
-        r.data.resize(r.element * count);
-        if (!in.read(r.data.data(), static_cast<std::streamsize>(r.data.size())))
-            throw std::runtime_error("state file " + path + ": truncated record '" + name + "'");
-        records.emplace(std::move(name), std::move(r));
-    }
+LoadedState decode_state(const std::string& bytes, const std::string& shown) {
+    RecordReader reader(decode_state_records(bytes, shown), shown);
     std::map<std::string, std::string> extra;
-    for (const auto& [name, r] : records)
-        if (name.rfind("extra.", 0) == 0 && r.element == 1)
-            extra.emplace(name.substr(6), std::string(r.data.begin(), r.data.end()));
-    RecordReader reader(std::move(records), path);
-    const Record& scene_record = reader.get("scene", 1);
-    LoadedState loaded{parse_scene(std::string(scene_record.data.begin(), scene_record.data.end())), {}, {}};
+    for (const auto& [name, r] : reader.all())
+        if (name.rfind("extra.", 0) == 0 && r.element == 1) extra.emplace(name.substr(6), r.bytes);
+    const StateRecord& scene_record = reader.get("scene", 1);
+    LoadedState loaded;
+    try {
+        loaded.scene = parse_scene(scene_record.bytes);
+    } catch (const std::exception& e) {  // SceneError, or JSON that does not parse
+        reader.fail(std::string("record 'scene': ") + e.what());
+    }
     state_records(reader, loaded.state);
     if (reader.has("fluid.pressure")) fluid_records(reader, loaded.state);
     loaded.extra = std::move(extra);
-    const std::size_t n = loaded.state.grains.x.size();
-    if (loaded.state.grains.id.size() != n || loaded.state.neighbours.row_start.size() != n + 1)
-        reader.fail("inconsistent array sizes");
+    check_state(loaded.scene, loaded.state, shown);
     return loaded;
+}
+
+LoadedState load_state(const std::string& path) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) throw std::runtime_error("state file " + path + ": cannot be opened (" +
+                                         std::strerror(errno) + ")");
+    try {
+        LoadedState loaded = load_state(fd, path);
+        ::close(fd);
+        return loaded;
+    } catch (...) {
+        ::close(fd);
+        throw;
+    }
+}
+
+LoadedState load_state(int fd, const std::string& shown) {
+    struct stat st {};
+    if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode))
+        throw std::runtime_error("state file " + shown + ": not a regular file");
+    if (st.st_size > kMaxStateFileBytes)
+        throw std::runtime_error("state file " + shown + ": " + std::to_string(st.st_size) +
+                                 " bytes; at most " + std::to_string(kMaxStateFileBytes) + " allowed");
+    std::string bytes(static_cast<std::size_t>(st.st_size), '\0');
+    std::size_t got = 0;
+    while (got < bytes.size()) {
+        const ssize_t n = ::pread(fd, bytes.data() + got, bytes.size() - got, static_cast<off_t>(got));
+        if (n < 0 && errno == EINTR) continue;
+        if (n < 0) throw std::runtime_error("state file " + shown + ": read error (" +
+                                            std::strerror(errno) + ")");
+        if (n == 0) break;  // shrank while being read: decoding finds it short
+        got += static_cast<std::size_t>(n);
+    }
+    bytes.resize(got);
+    return decode_state(bytes, shown);
 }
 
 }  // namespace gouge

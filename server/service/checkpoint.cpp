@@ -1,6 +1,12 @@
 // Checkpoints: the World's whole state (io/state_file.h) plus what the service
 // keeps beside it — the load schedule (ramps in progress) and the stream
 // settings — so that a restored server continues bit for bit.
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
 #include "io/state_file.h"
 #include "service/processor.h"
 
@@ -27,17 +33,58 @@ void Processor::save_checkpoint(const std::string& path) const {
                 {"service.stream_fields", "complete"}});
 }
 
+namespace {
+std::string fluid_model_of(const Scene& s) { return s.fluid ? s.fluid->model : "none (dry)"; }
+
+// A server's run file and Info describe one scene: a checkpoint of another
+// scene, or of the same scene under another fluid model, would continue a
+// different experiment under this one's name.
+void check_same_experiment(const Scene& running, const Scene& saved, const std::string& shown) {
+    if (saved.name != running.name)
+        throw std::runtime_error("state file " + shown + " holds scene '" + saved.name +
+                                 "'; this server runs scene '" + running.name +
+                                 "' and restores only its checkpoints (start a server with "
+                                 "--restore for another scene)");
+    if (fluid_model_of(saved) != fluid_model_of(running))
+        throw std::runtime_error("state file " + shown + " holds scene '" + saved.name +
+                                 "' with fluid model " + fluid_model_of(saved) +
+                                 "; this server runs it with fluid model " +
+                                 fluid_model_of(running));
+}
+}  // namespace
+
 void Processor::restore_checkpoint(const std::string& path, const std::string& shown) {
     // Everything is read and checked before anything is replaced.
-    LoadedState loaded = load_state(path);
+    // Messages name the file as the client named it, not where it lives.
+    const std::string named = shown.empty() ? path : shown;
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0)
+        throw std::runtime_error("state file " + named + ": cannot be opened (" +
+                                 std::strerror(errno) + ")");
+    LoadedState loaded;
+    try {
+        loaded = load_state(fd, named);
+    } catch (...) {
+        ::close(fd);
+        throw;
+    }
+    ::close(fd);
+    check_same_experiment(world_->scene(), loaded.scene, named);
     std::optional<LoadSchedule> schedule;
     if (auto it = loaded.extra.find("service.load_schedule"); it != loaded.extra.end())
-        schedule = LoadSchedule::deserialize(it->second);
+        try {
+            schedule = LoadSchedule::deserialize(it->second);
+        } catch (const std::exception& e) {
+            throw std::runtime_error("state file " + named + ": " + e.what());
+        }
     std::optional<v1::StreamRequest> settings;
     if (auto it = loaded.extra.find("service.stream"); it != loaded.extra.end()) {
         settings.emplace();
         if (!settings->ParseFromString(it->second))
-            throw std::runtime_error("state file " + path + ": corrupt stream settings");
+            throw std::runtime_error("state file " + named + ": corrupt stream settings");
+        // The bounds a Stream command has (a file is no more trusted than a client).
+        if (auto e = validate_stream(*settings))
+            throw std::runtime_error("state file " + named + ": stream settings: " + e->message());
     }
     auto world = std::make_unique<World>(loaded.scene, std::move(loaded.state));
     end_run("restored");  // the restored state is not the run's

@@ -1,5 +1,6 @@
 #include "service/load_schedule.h"
 
+#include <cmath>
 #include <cstdio>
 #include <sstream>
 #include <stdexcept>
@@ -48,6 +49,11 @@ std::string LoadSchedule::serialize() const {
     return out.str();
 }
 
+namespace {
+// Far beyond any run, and start + steps cannot overflow.
+constexpr long kMaxStep = 1L << 50;
+}  // namespace
+
 LoadSchedule LoadSchedule::deserialize(const std::string& text) {
     LoadSchedule s;
     std::istringstream in(text);
@@ -57,6 +63,12 @@ LoadSchedule LoadSchedule::deserialize(const std::string& text) {
             throw std::runtime_error("corrupt load schedule record");
         r->from = std::strtod(from.c_str(), nullptr);
         r->to = std::strtod(to.c_str(), nullptr);
+        if (!std::isfinite(r->from) || !std::isfinite(r->to) || r->start_step < 0 || r->steps < 0 ||
+            r->start_step > kMaxStep || r->steps > kMaxStep)
+            throw std::runtime_error("corrupt load schedule record (a ramp from " + from + " to " +
+                                     to + " over " + std::to_string(r->steps) + " steps from step " +
+                                     std::to_string(r->start_step) +
+                                     "; finite loads and steps in [0, 2^50] allowed)");
     }
     return s;
 }

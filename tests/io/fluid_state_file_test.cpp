@@ -5,12 +5,14 @@
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "core/scene/packing.h"
 #include "core/fluid/pore_fluid.h"
 #include "io/state_file.h"
+#include "io/state_records.h"
 
 namespace gouge {
 namespace {
@@ -42,28 +44,22 @@ TEST(FluidStateFile, RoundTripContinuesExactly) {
 
 // Copies a state file without the records whose names are in `drop` (the
 // format: magic, then records of name length, name, element size, count, data).
+// Writes `from` as a file of the version before checksums (magic GOUGEST1,
+// no checksum record) would have been, without the records in `drop`.
 void copy_without(const std::string& from, const std::string& to, const std::vector<std::string>& drop) {
     std::ifstream in(from, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     std::ofstream out(to, std::ios::binary | std::ios::trunc);
-    char magic[8];
-    in.read(magic, sizeof magic);
-    out.write(magic, sizeof magic);
-    std::uint32_t length = 0;
-    while (in.read(reinterpret_cast<char*>(&length), sizeof length)) {
-        std::string name(length, '\0');
-        std::uint32_t element = 0;
-        std::uint64_t count = 0;
-        in.read(name.data(), length);
-        in.read(reinterpret_cast<char*>(&element), sizeof element);
-        in.read(reinterpret_cast<char*>(&count), sizeof count);
-        std::vector<char> data(element * count);
-        in.read(data.data(), static_cast<std::streamsize>(data.size()));
-        if (std::find(drop.begin(), drop.end(), name) != drop.end()) continue;
+    out.write("GOUGEST1", 8);
+    for (const StateRecord& r : decode_state_records(bytes, from)) {
+        if (std::find(drop.begin(), drop.end(), r.name) != drop.end()) continue;
+        const auto length = static_cast<std::uint32_t>(r.name.size());
+        const std::uint64_t count = r.bytes.size() / r.element;
         out.write(reinterpret_cast<const char*>(&length), sizeof length);
-        out.write(name.data(), length);
-        out.write(reinterpret_cast<const char*>(&element), sizeof element);
+        out.write(r.name.data(), length);
+        out.write(reinterpret_cast<const char*>(&r.element), sizeof r.element);
         out.write(reinterpret_cast<const char*>(&count), sizeof count);
-        out.write(data.data(), static_cast<std::streamsize>(data.size()));
+        out.write(r.bytes.data(), static_cast<std::streamsize>(r.bytes.size()));
     }
 }
 
