@@ -283,9 +283,20 @@ int main(int argc, char** argv) {
                                         gouge::v1::PROTOCOL_VERSION,
                                         world.scene().fluid.has_value(),
                                         start.kept.run_file};
+            // A full disk stops the recording, not the server: clients hear of it
+            // as an error event (the run file cannot hold this one).
+            auto tell_clients = [&publisher](long step, double time, const std::string& why) {
+                gouge::v1::Event e;
+                e.set_step(step);
+                e.set_time(time);
+                e.set_kind("error");
+                e.set_detail(why);
+                publisher.publish(std::move(e));
+            };
             recorder = std::make_unique<Recorder>(
                 std::make_unique<gouge::RunFile>(options.run_file, header, start.existing),
-                std::chrono::milliseconds(static_cast<long>(options.flush_seconds * 1000)));
+                std::chrono::milliseconds(static_cast<long>(options.flush_seconds * 1000)),
+                tell_clients);
         }
         ServerOutputs outputs(&publisher, recorder.get());
         Processor processor(std::move(world), outputs,

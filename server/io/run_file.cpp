@@ -2,7 +2,13 @@
 
 #include <hdf5.h>
 
+#include <fcntl.h>
+#include <linux/falloc.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <stdexcept>
 #include <utility>
 
@@ -402,13 +408,51 @@ void RunFile::append_events(const std::vector<EventRow>& rows) {
     m.event_value->append(values.data(), rows.size());
 }
 
+namespace {
+// The descriptor of a file opened with HDF5's default (sec2) driver.
+int descriptor_of(hid_t file) {
+    void* handle = nullptr;
+    if (H5Fget_vfd_handle(file, H5P_DEFAULT, &handle) < 0 || !handle) return -1;
+    return *static_cast<int*>(handle);
+}
+}  // namespace
+
 void RunFile::flush() {
-    if (impl_->file >= 0 && H5Fflush(impl_->file, H5F_SCOPE_GLOBAL) < 0)
-        fail("cannot flush " + path_);
+    if (impl_->file < 0) return;
+    if (H5Fflush(impl_->file, H5F_SCOPE_GLOBAL) < 0) fail("cannot flush " + path_);
+    struct stat st {};
+    const int fd = descriptor_of(impl_->file);
+    if (fd >= 0 && ::fstat(fd, &st) == 0) flushed_bytes_ = static_cast<std::uint64_t>(st.st_size);
 }
 
 void RunFile::close() {
     if (impl_) impl_->close();
+}
+
+RunFile::Reserve RunFile::reserve(std::uint64_t bytes) {
+    if (impl_->file < 0) return Reserve::reserved;
+    const int fd = descriptor_of(impl_->file);
+    struct stat st {};
+    if (fd < 0 || ::fstat(fd, &st) != 0) return Reserve::unsupported;
+    if (::fallocate(fd, FALLOC_FL_KEEP_SIZE, st.st_size, static_cast<off_t>(bytes)) == 0)
+        return Reserve::reserved;
+    if (errno == ENOSPC || errno == EFBIG || errno == EDQUOT) return Reserve::no_space;
+    return Reserve::unsupported;
+}
+
+void RunFile::abandon() {
+    if (abandoned_ || !impl_ || impl_->file < 0) return;
+    abandoned_ = true;
+    const int fd = descriptor_of(impl_->file);
+    const int null = ::open("/dev/null", O_RDWR | O_CLOEXEC);
+    // HDF5's descriptor now writes nowhere (reads there come back empty, and
+    // the sec2 driver zero-fills them); the real file is closed with it.
+    if (fd >= 0 && null >= 0) (void)::dup2(null, fd);
+    if (null >= 0) ::close(null);
+    try {
+        impl_->close();
+    } catch (...) {
+    }
 }
 
 namespace {

@@ -83,12 +83,29 @@ class RunFile {
     void append_events(const std::vector<EventRow>& rows);
     void flush();
     void close();
+    // Reserves `bytes` of disk beyond the file's end (fallocate, size kept),
+    // so that writes of up to that much cannot fail for want of space. A
+    // flush that fails part-way may already have rewritten HDF5 metadata in
+    // place (the superblock's end address, dataset extents), and the file
+    // would no longer open; reserving first is what keeps a full disk from
+    // damaging it. `unsupported`: the file system cannot reserve.
+    enum class Reserve { reserved, no_space, unsupported };
+    Reserve reserve(std::uint64_t bytes);
+    // After a failed write: nothing more reaches the file (whatever HDF5
+    // still holds is flushed into /dev/null when it closes). Never throws;
+    // the RunFile is closed after it.
+    void abandon();
+    bool abandoned() const { return abandoned_; }
+    // The file's length at the last successful flush() [bytes].
+    std::uint64_t flushed_bytes() const { return flushed_bytes_; }
     const std::string& path() const { return path_; }
 
   private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
     std::string path_;
+    std::uint64_t flushed_bytes_ = 0;
+    bool abandoned_ = false;
 };
 
 // Reads the journal back (replay, tests). Throws std::runtime_error.

@@ -173,7 +173,10 @@ void save_state(const std::string& path, const World& world,
     std::remove(temporary.c_str());
     {
         std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-        if (!out) throw std::runtime_error("cannot write state file " + temporary);
+        if (!out) {
+            std::remove(temporary.c_str());
+            throw std::runtime_error("cannot write state file " + temporary);
+        }
         out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
         out.flush();
         if (!out) {

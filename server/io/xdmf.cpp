@@ -99,10 +99,17 @@ void write_xdmf(const std::string& xdmf_path, const std::string& h5,
     {
         std::ofstream out(tmp, std::ios::trunc);
         out << x.str();
-        if (!out) throw std::runtime_error("cannot write " + tmp);
+        out.flush();  // a full disk shows here, not in the destructor
+        if (!out) {
+            out.close();
+            std::remove(tmp.c_str());
+            throw std::runtime_error("cannot write " + tmp);
+        }
     }
-    if (std::rename(tmp.c_str(), xdmf_path.c_str()) != 0)
+    if (std::rename(tmp.c_str(), xdmf_path.c_str()) != 0) {
+        std::remove(tmp.c_str());
         throw std::runtime_error("cannot rename " + tmp + " to " + xdmf_path);
+    }
 }
 
 }  // namespace gouge

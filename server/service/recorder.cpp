@@ -2,18 +2,38 @@
 
 #include <algorithm>
 
+#include "service/run_file_space.h"
+
 #include <iostream>
 
 namespace gouge::service {
 
 namespace {
+BurstSize size_of(const Recorder::Buffers& b) {
+    BurstSize size;
+    size.series_rows = b.series.size();
+    size.profile_rows = b.profiles.size();
+    for (const auto& p : b.profiles)
+        size.profile_bins = std::max<std::uint64_t>(size.profile_bins, p.profiles.z.size());
+    for (const SnapshotColumns& s : b.snapshots) {
+        std::uint64_t bytes = 8 * (s.id.size() + s.kind.size() + s.contact_i.size() + s.contact_j.size()) +
+                              8 * (s.contact_normal.size() + s.contact_tangential.size() + s.pressure.size());
+        for (const auto& [name, column] : s.columns) bytes += 8 * column.size();
+        size.snapshot_bytes += bytes + 16 * 1024;  // and the group's metadata, the XDMF
+    }
+    for (const JournalRow& r : b.journal) size.text_bytes += 64 + r.command.size() + r.request.size() + r.client.size();
+    for (const EventRow& e : b.events) size.text_bytes += 64 + e.kind.size() + e.detail.size();
+    return size;
+}
+
 // Series rows kept in memory between flushes; beyond this they are dropped
 // (counted) rather than let memory grow without bound.
 constexpr std::size_t kMaxBufferedRows = 1 << 20;
 }  // namespace
 
-Recorder::Recorder(std::unique_ptr<RunFile> file, std::chrono::milliseconds flush_period)
-    : file_(std::move(file)), period_(flush_period) {
+Recorder::Recorder(std::unique_ptr<RunFile> file, std::chrono::milliseconds flush_period,
+                   StopNotice on_stop)
+    : file_(std::move(file)), period_(flush_period), on_stop_(std::move(on_stop)) {
     thread_ = std::thread([this] { loop(); });
 }
 
@@ -21,7 +41,7 @@ Recorder::~Recorder() { stop(); }
 
 void Recorder::series(const Observables& o) {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (pending_.series.size() >= kMaxBufferedRows) {
+    if (stopped_early_ || pending_.series.size() >= kMaxBufferedRows) {
         ++dropped_;
         return;
     }
@@ -30,7 +50,7 @@ void Recorder::series(const Observables& o) {
 
 void Recorder::profiles(long step, double time, const DepthProfiles& p) {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (pending_.profiles.size() >= kMaxBufferedRows) {
+    if (stopped_early_ || pending_.profiles.size() >= kMaxBufferedRows) {
         ++dropped_;
         return;
     }
@@ -39,22 +59,44 @@ void Recorder::profiles(long step, double time, const DepthProfiles& p) {
 
 void Recorder::snapshot(SnapshotColumns&& s) {
     std::lock_guard<std::mutex> lock(mutex_);
+    if (stopped_early_) {
+        ++dropped_;
+        return;
+    }
     pending_.snapshots.push_back(std::move(s));
 }
 
 void Recorder::journal(JournalRow&& row) {
     std::lock_guard<std::mutex> lock(mutex_);
+    if (stopped_early_) {
+        ++dropped_;
+        return;
+    }
     pending_.journal.push_back(std::move(row));
 }
 
 void Recorder::event(EventRow&& row) {
     std::lock_guard<std::mutex> lock(mutex_);
+    if (stopped_early_) {
+        ++dropped_;
+        return;
+    }
     pending_.events.push_back(std::move(row));
 }
 
 std::uint64_t Recorder::rows_dropped() const {
     std::lock_guard<std::mutex> lock(mutex_);
     return dropped_;
+}
+
+bool Recorder::stopped_early() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return stopped_early_;
+}
+
+std::string Recorder::stop_reason() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return stop_reason_;
 }
 
 void Recorder::stop() {
@@ -81,15 +123,67 @@ void Recorder::loop() {
             std::swap(batch, pending_);
             last = stopping_;
         }
-        try {
-            write(batch);
-            if (last) file_->close();
-        } catch (const std::exception& e) {
-            // A full disk must not take the simulation down; say so once per batch.
-            std::cerr << "gouge-server: " << e.what() << "\n";
+        bool stopped;
+        {
+            std::lock_guard<std::mutex> lock(mutex_);
+            stopped = stopped_early_;
+        }
+        if (!stopped) {
+            // Room for the burst is reserved before any of it is written;
+            // where the file system cannot reserve, free space is compared.
+            const std::uint64_t needed = burst_bytes(size_of(batch)) + kDiskMargin;
+            const RunFile::Reserve reserved = file_->reserve(needed);
+            const std::uint64_t free = reserved == RunFile::Reserve::unsupported
+                                           ? free_bytes(file_->path())
+                                           : reserved == RunFile::Reserve::reserved ? needed : 0;
+            if (free < needed) {
+                // Nothing of this burst is written: the file stays as the
+                // last flush left it, and closes cleanly.
+                stop_recording(batch, "the disk holding " + file_->path() +
+                                          " has no room for the next flush (up to " +
+                                          std::to_string(needed) + " bytes)");
+                try {
+                    file_->close();
+                } catch (const std::exception&) {
+                    file_->abandon();
+                }
+            } else {
+                try {
+                    write(batch);
+                    if (last) file_->close();
+                } catch (const std::exception& e) {
+                    // A write failed part-way: back to the last good flush.
+                    file_->abandon();
+                    stop_recording(batch, e.what());
+                }
+            }
         }
         if (last) return;
     }
+}
+
+void Recorder::stop_recording(const Buffers& b, const std::string& why) {
+    long step = 0;
+    double time = 0;
+    if (!b.series.empty()) step = b.series.back().step, time = b.series.back().time;
+    if (!b.journal.empty() && b.journal.back().step >= step)
+        step = b.journal.back().step, time = b.journal.back().time;
+    const std::string detail = "run file: recording stopped, the file holds everything up to "
+                               "its last flush (" + std::to_string(file_->flushed_bytes()) +
+                               " bytes); the run goes on unrecorded: " + why;
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        stopped_early_ = true;
+        stop_reason_ = detail;
+        dropped_ += b.series.size() + b.profiles.size() + b.snapshots.size() + b.journal.size() +
+                    b.events.size();
+        // What came in since the batch was taken is dropped too.
+        dropped_ += pending_.series.size() + pending_.profiles.size() + pending_.snapshots.size() +
+                    pending_.journal.size() + pending_.events.size();
+        pending_ = Buffers{};
+    }
+    std::cerr << "gouge-server: " << detail << std::endl;
+    if (on_stop_) on_stop_(step, time, detail);
 }
 
 // The journal goes first: a server killed part-way through this burst then
