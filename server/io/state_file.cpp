@@ -14,6 +14,7 @@
 
 #include <cerrno>
 
+#include "io/atomic_file.h"
 #include "io/state_check.h"
 #include "io/state_records.h"
 
@@ -163,31 +164,12 @@ std::string encode_state(const World& world, const std::map<std::string, std::st
 
 void save_state(const std::string& path, const World& world,
                 const std::map<std::string, std::string>& extra) {
-    const std::string bytes = encode_state(world, extra);
-    // A name of this process's own: two servers preparing the same packing
-    // into one cache must not write into each other's temporary file.
-    const std::string temporary = path + ".tmp." + std::to_string(::getpid());
-    // A stale temporary (or a symlink planted under its name) is removed, not
-    // followed: unlink acts on the link itself, so the write stays where the
-    // caller resolved `path` to be.
-    std::remove(temporary.c_str());
-    {
-        std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-        if (!out) {
-            std::remove(temporary.c_str());
-            throw std::runtime_error("cannot write state file " + temporary);
-        }
-        out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-        out.flush();
-        if (!out) {
-            out.close();
-            std::remove(temporary.c_str());
-            throw std::runtime_error("error while writing state file " + temporary);
-        }
-    }
-    if (std::rename(temporary.c_str(), path.c_str()) != 0) {
-        std::remove(temporary.c_str());
-        throw std::runtime_error("cannot rename " + temporary + " to " + path);
+    // Through a random temporary beside it (two servers preparing the same
+    // packing into one cache never share one), renamed over the name.
+    try {
+        write_file_atomically(path, encode_state(world, extra));
+    } catch (const std::exception& e) {
+        throw std::runtime_error(std::string("state file: ") + e.what());
     }
 }
 

@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <cstring>
 
+#include "io/atomic_file.h"
 #include "io/state_file.h"
 #include "service/processor.h"
 
@@ -25,12 +26,19 @@ v1::StreamRequest settings_message(const StreamSettings& s, double slip_velocity
 }
 }  // namespace
 
+std::map<std::string, std::string> Processor::checkpoint_extra() const {
+    return {{"service.load_schedule", schedule_.serialize()},
+            {"service.stream", settings_message(stream_, watch_.slip_velocity()).SerializeAsString()},
+            {"service.stream_fields", "complete"}};
+}
+
 void Processor::save_checkpoint(const std::string& path) const {
-    save_state(path, *world_,
-               {{"service.load_schedule", schedule_.serialize()},
-                {"service.stream",
-                 settings_message(stream_, watch_.slip_velocity()).SerializeAsString()},
-                {"service.stream_fields", "complete"}});
+    save_state(path, *world_, checkpoint_extra());
+}
+
+void Processor::save_checkpoint(const DataDir::WriteTarget& target, const std::string& shown) const {
+    write_file_atomically(target.folder.get(), target.name, encode_state(*world_, checkpoint_extra()),
+                          shown);
 }
 
 namespace {
@@ -54,21 +62,18 @@ void check_same_experiment(const Scene& running, const Scene& saved, const std::
 }  // namespace
 
 void Processor::restore_checkpoint(const std::string& path, const std::string& shown) {
-    // Everything is read and checked before anything is replaced.
-    // Messages name the file as the client named it, not where it lives.
     const std::string named = shown.empty() ? path : shown;
-    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd < 0)
+    UniqueFd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
+    if (!fd)
         throw std::runtime_error("state file " + named + ": cannot be opened (" +
                                  std::strerror(errno) + ")");
-    LoadedState loaded;
-    try {
-        loaded = load_state(fd, named);
-    } catch (...) {
-        ::close(fd);
-        throw;
-    }
-    ::close(fd);
+    restore_checkpoint(fd.get(), named);
+}
+
+void Processor::restore_checkpoint(int fd, const std::string& named) {
+    // Everything is read and checked before anything is replaced. Messages
+    // name the file as the client named it, not where it lives.
+    LoadedState loaded = load_state(fd, named);
     check_same_experiment(world_->scene(), loaded.scene, named);
     std::optional<LoadSchedule> schedule;
     if (auto it = loaded.extra.find("service.load_schedule"); it != loaded.extra.end())
@@ -103,7 +108,7 @@ void Processor::restore_checkpoint(const std::string& path, const std::string& s
         if (settings->slip_velocity() > 0) watch_.set_slip_velocity(settings->slip_velocity());
     }
     paused_ = false;
-    emit("restored", shown.empty() ? path : shown);
+    emit("restored", named);
 }
 
 }  // namespace gouge::service

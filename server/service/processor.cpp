@@ -101,10 +101,10 @@ std::optional<v1::Error> Processor::execute(const v1::Request& request, v1::Repl
             return std::nullopt;
         case v1::Request::kCheckpoint: {
             const std::string& name = request.checkpoint().path();
-            auto resolved = info_.data_dir.resolve("checkpoint.path", name, DataDir::Use::write);
-            if (auto* e = std::get_if<v1::Error>(&resolved)) return *e;
+            auto target = info_.data_dir.open_for_write("checkpoint.path", name);
+            if (auto* e = std::get_if<v1::Error>(&target)) return *e;
             try {
-                save_checkpoint(std::get<std::string>(resolved));
+                save_checkpoint(std::get<DataDir::WriteTarget>(target), name);
             } catch (const std::exception& e) {
                 return make_error("io_error", "checkpoint.path", name,
                                   std::string("a writable name (") + e.what() + ")");
@@ -115,10 +115,10 @@ std::optional<v1::Error> Processor::execute(const v1::Request& request, v1::Repl
         }
         case v1::Request::kRestore: {
             const std::string& name = request.restore().path();
-            auto resolved = info_.data_dir.resolve("restore.path", name, DataDir::Use::read);
-            if (auto* e = std::get_if<v1::Error>(&resolved)) return *e;
+            auto file = info_.data_dir.open_for_read("restore.path", name);
+            if (auto* e = std::get_if<v1::Error>(&file)) return *e;
             try {
-                restore_checkpoint(std::get<std::string>(resolved), name);
+                restore_checkpoint(std::get<UniqueFd>(file).get(), name);
             } catch (const std::exception& e) {
                 return make_error(
                     "io_error", "restore.path", name,

@@ -3,6 +3,7 @@
 // step boundaries and advances runs. Single-threaded and socket-free, so the
 // same code serves the server's simulation thread, tests and journal replay.
 #include <algorithm>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -76,10 +77,15 @@ class Processor {
     // (--restore, the operator's path); client names go through DataDir.
     void save_checkpoint(const std::string& path) const;
     // Throws; state untouched on failure. `shown` names the file in the
-    // "restored" event (default: the path).
+    // "restored" event and in errors (default: the path).
     void restore_checkpoint(const std::string& path, const std::string& shown = "");
+    // The same on a file DataDir opened (read once, by descriptor).
+    void restore_checkpoint(int fd, const std::string& shown);
+    // Into a folder DataDir opened, through a random O_EXCL temporary.
+    void save_checkpoint(const DataDir::WriteTarget& target, const std::string& shown) const;
 
   private:
+    std::map<std::string, std::string> checkpoint_extra() const;
     struct Run {
         bool active = false;
         std::uint64_t id = 0;
