@@ -93,6 +93,7 @@ void Processor::restore_checkpoint(int fd, const std::string& named) {
     }
     auto world = std::make_unique<World>(loaded.scene, std::move(loaded.state));
     end_run("restored");  // the restored state is not the run's
+    last_recorded_snapshot_ = -1;  // the step count starts again from the file's
     world_ = std::move(world);
     schedule_ = schedule ? *schedule : LoadSchedule(world_->loads());
     watch_ = MotionWatch(world_->dt(), thresholds_);

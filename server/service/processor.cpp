@@ -97,8 +97,7 @@ std::optional<v1::Error> Processor::execute(const v1::Request& request, v1::Repl
             query(request.query(), reply);
             return std::nullopt;
         case v1::Request::kSnapshot:
-            snapshot(request.snapshot(), reply);
-            return std::nullopt;
+            return snapshot(request.snapshot(), reply);
         case v1::Request::kCheckpoint: {
             const std::string& name = request.checkpoint().path();
             auto target = info_.data_dir.open_for_write("checkpoint.path", name);
@@ -288,8 +287,20 @@ void Processor::query(const v1::QueryRequest& r, v1::Reply& reply) const {
     q->set_frames_dropped(out_.frames_dropped());
 }
 
-void Processor::snapshot(const v1::SnapshotRequest& r, v1::Reply& reply) {
+std::optional<v1::Error> Processor::snapshot(const v1::SnapshotRequest& r, v1::Reply& reply) {
     const Grains& g = world_->grains();
+    // Recorded snapshots are spaced so that they add at most ~700 bytes of
+    // run file a step (validate.h).
+    const long spacing = std::max<long>(kMinRecordedSnapshotSpacing, g.size() / 4);
+    const long step = world_->step_count();
+    if (r.record() && last_recorded_snapshot_ >= 0 && step >= last_recorded_snapshot_ &&
+        step - last_recorded_snapshot_ < spacing)
+        return make_error("state", "snapshot.record", "true",
+                          "one recorded snapshot per " + std::to_string(spacing) +
+                              " steps (the last at step " + std::to_string(last_recorded_snapshot_) +
+                              "; the next from step " +
+                              std::to_string(last_recorded_snapshot_ + spacing) +
+                              "), or record: false");
     std::vector<int> order(g.size());
     std::iota(order.begin(), order.end(), 0);
     std::sort(order.begin(), order.end(), [&](int a, int b) { return g.id[a] < g.id[b]; });
@@ -329,7 +340,8 @@ void Processor::snapshot(const v1::SnapshotRequest& r, v1::Reply& reply) {
         s->add_contact_normal_force(c.normal);
         s->add_contact_tangential_force(c.tangential);
     }
-    if (!r.record()) return;
+    if (!r.record()) return std::nullopt;
+    last_recorded_snapshot_ = step;
     // The recorded snapshot also keeps the contacts and the pressure grid, so
     // the run file (and its XDMF description) hold the whole picture.
     columns.contact_i = {s->contact_i().begin(), s->contact_i().end()};
@@ -347,10 +359,18 @@ void Processor::snapshot(const v1::SnapshotRequest& r, v1::Reply& reply) {
         columns.pressure = fluid->state().pressure;
     }
     out_.snapshot(std::move(columns));
+    return std::nullopt;
 }
 
 std::optional<v1::Error> Processor::stream(const v1::StreamRequest& r, v1::Reply& reply) {
     if (auto e = validate_stream(r)) return e;
+    // Profiles no more often than every `bins` steps: 48 bytes a bin a row.
+    const long profile_every = r.profile_every() != 0 ? r.profile_every() : stream_.profile_every;
+    const int bins = r.profile_bins() > 0 ? r.profile_bins() : stream_.profile_bins;
+    if (profile_every > 0 && profile_every < bins)
+        return make_error("invalid_value", "stream.profile_every", std::to_string(profile_every),
+                          "at least profile_bins (" + std::to_string(bins) +
+                              ") steps, or -1 (never): a profile row is 48 bytes a bin");
     if (r.every() > 0) stream_.every = r.every();
     if (r.record_every() > 0) stream_.record_every = r.record_every();
     if (r.profile_every() != 0) stream_.profile_every = r.profile_every();

@@ -86,6 +86,8 @@ class Processor {
 
   private:
     std::map<std::string, std::string> checkpoint_extra() const;
+    // The step of the last recorded snapshot (-1: none since start or restore).
+    long last_recorded_snapshot_ = -1;
     struct Run {
         bool active = false;
         std::uint64_t id = 0;
@@ -101,7 +103,7 @@ class Processor {
     std::optional<v1::Error> set_load(const v1::SetLoadRequest& r, v1::Reply& reply);
     std::optional<v1::Error> start_run(const v1::RunRequest& r, v1::Reply& reply);
     void query(const v1::QueryRequest& r, v1::Reply& reply) const;
-    void snapshot(const v1::SnapshotRequest& r, v1::Reply& reply);
+    std::optional<v1::Error> snapshot(const v1::SnapshotRequest& r, v1::Reply& reply);
     std::optional<v1::Error> stream(const v1::StreamRequest& r, v1::Reply& reply);
     void info(v1::Reply& reply) const;
     void fill_status(v1::RunStatus* status) const;

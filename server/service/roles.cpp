@@ -22,12 +22,33 @@ std::optional<Role> parse_role(const std::string& name) {
     return std::nullopt;
 }
 
+namespace {
+// The run file is the experiment's record: what changes what it holds is
+// steering, whoever only watches may not. Frames (every, fields) are not
+// recorded.
+bool changes_recording(const v1::StreamRequest& s) {
+    return s.record_every() != 0 || s.profile_every() != 0 || s.profile_bins() != 0 ||
+           s.slip_velocity() != 0;  // slip events are recorded
+}
+
+std::string why_needed(const v1::Request& request) {
+    if (request.has_stream() && changes_recording(request.stream()))
+        return " (record_every, profile_every, profile_bins and slip_velocity change the run "
+               "file's record; every and fields are an observer's)";
+    if (request.has_snapshot() && request.snapshot().record())
+        return " (record: true adds to the run file; without it a snapshot is an observer's)";
+    return "";
+}
+}  // namespace
+
 Role role_needed(const v1::Request& request) {
     switch (request.command_case()) {
+        case v1::Request::kSnapshot:
+            return request.snapshot().record() ? Role::steer : Role::observe;
+        case v1::Request::kStream:
+            return changes_recording(request.stream()) ? Role::steer : Role::observe;
         case v1::Request::kInfo:
         case v1::Request::kQuery:
-        case v1::Request::kSnapshot:
-        case v1::Request::kStream:
             return Role::observe;
         case v1::Request::kSetLoad:
         case v1::Request::kRun:
@@ -52,7 +73,8 @@ std::optional<v1::Error> check_role(const v1::Request& request, Role caller,
     const std::string command = command_name(request);
     return make_error("forbidden", command, "key " + who + " has role " + role_name(caller),
                       "a key with role " + role_name(needed) +
-                          (needed == Role::admin ? "" : " or above") + " for " + command);
+                          (needed == Role::admin ? "" : " or above") + " for " + command +
+                          why_needed(request));
 }
 
 std::string user_id(Role role, const std::string& key_name) {

@@ -98,14 +98,22 @@ std::optional<v1::Error> validate_stream(const v1::StreamRequest& r) {
     if (r.every() < 0 || r.every() > kMaxSteps)
         return invalid("stream.every", std::to_string(r.every()),
                        "0 (unchanged) or 1 to 2^40 steps");
-    if (r.record_every() < 0 || r.record_every() > kMaxSteps)
+    // The bounds keep the recording within kMaxRecordBytesPerStep
+    // (validate.h): series rows of 208 bytes every 5 steps or more, profile
+    // rows of 40 bytes a bin (48 wet) no more often than every `bins` steps.
+    if (r.record_every() < 0 || (r.record_every() > 0 && r.record_every() < kMinRecordEvery) ||
+        r.record_every() > kMaxSteps)
         return invalid("stream.record_every", std::to_string(r.record_every()),
-                       "0 (unchanged) or 1 to 2^40 steps");
-    if (r.profile_every() < -1 || r.profile_every() > kMaxSteps)
+                       "0 (unchanged) or " + std::to_string(kMinRecordEvery) +
+                           " to 2^40 steps (a series row is 208 bytes of run file)");
+    if (r.profile_every() < -1 || (r.profile_every() > 0 && r.profile_every() < kMinProfileEvery) ||
+        r.profile_every() > kMaxSteps)
         return invalid("stream.profile_every", std::to_string(r.profile_every()),
-                       "-1 (never), 0 (unchanged) or 1 to 2^40 steps");
-    if (r.profile_bins() < 0 || r.profile_bins() > kMaxProfileBins)
-        return invalid("stream.profile_bins", std::to_string(r.profile_bins()), "0 to 10000");
+                       "-1 (never), 0 (unchanged) or " + std::to_string(kMinProfileEvery) +
+                           " to 2^40 steps, and at least profile_bins");
+    if (r.profile_bins() < 0 || r.profile_bins() > kMaxRecordedProfileBins)
+        return invalid("stream.profile_bins", std::to_string(r.profile_bins()),
+                       "0 (unchanged) to " + std::to_string(kMaxRecordedProfileBins));
     for (int k = 0; k < r.fields_size(); ++k)
         if (r.fields(k) != "observables" && r.fields(k) != "contacts" && r.fields(k) != "profiles")
             return invalid("stream.fields[" + std::to_string(k) + "]", r.fields(k),

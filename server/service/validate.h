@@ -24,6 +24,13 @@ std::optional<v1::Error> validate_path(const std::string& field, const std::stri
 
 // Upper bound on a run's length and on cadences [steps].
 constexpr long kMaxSteps = 1L << 40;
-constexpr int kMaxProfileBins = 10000;
+constexpr int kMaxProfileBins = 10000;  // Query's profiles (not recorded)
+// What a client may make the run file record, and what that costs at most:
+// series 208 B / 5 steps, profiles 48 B a bin / (bins steps), a snapshot of
+// N grains (~170 N bytes) per max(100, N / 4) steps: under 800 bytes a step.
+constexpr long kMinRecordEvery = 5;
+constexpr long kMinProfileEvery = 10;
+constexpr int kMaxRecordedProfileBins = 1000;
+constexpr long kMinRecordedSnapshotSpacing = 100;
 
 }  // namespace gouge::service
