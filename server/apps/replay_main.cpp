@@ -23,7 +23,6 @@
 namespace {
 const char* kUsage = "usage: gouge-replay --scene NAME|FILE RUN.h5 [--cache DIR] [--data-dir DIR]\n";
 
-bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -66,34 +65,16 @@ int main(int argc, char** argv) {
         service::Processor processor(
             load_or_prepare(scene_from_argument(scene), cache, [](const std::string&) {}), none,
             info);
-        const auto columns = series_columns();
-        // Journal rows act at step boundaries after that step's row was
-        // recorded, so the rows before a series step are replayed first.
-        std::size_t next = 0;
-        for (std::size_t r = 0; r < series.size(); ++r) {
-            const Observables& want = series[r];
-            std::vector<JournalRow> due;
-            while (next < journal.size() && journal[next].step < want.step) due.push_back(journal[next++]);
-            if (processor.world().step_count() > want.step) {
-                std::cerr << "gouge-replay: series row " << r << " at step " << want.step
-                          << " lies before the replay's step " << processor.world().step_count()
-                          << "\n";
-                return 1;
-            }
-            service::replay_journal(processor, due, want.step);
-            const Observables got = observe(processor.world());
-            for (const auto& [name, member] : columns)
-                if (!same_bits(got.*member, want.*member)) {
-                    std::cerr << "gouge-replay: series row " << r << " (step " << want.step
-                              << "): " << name << " is " << service::number_text(want.*member)
-                              << " in the file, " << service::number_text(got.*member)
-                              << " on replay\n";
-                    return 1;
-                }
+        const service::ReplayCheck check =
+            service::replay_and_check(processor, series, journal, read_hashes(run_file));
+        if (!check.problem.empty()) {
+            std::cerr << "gouge-replay: " << check.problem << "\n";
+            return 1;
         }
-        std::cout << "replayed " << journal.size() << " journal rows to step "
-                  << processor.world().step_count() << ": " << series.size()
-                  << " series rows identical bit for bit\n";
+        std::cout << "replayed " << journal.size() << " journal rows (" << check.restores
+                  << " restores) to step " << processor.world().step_count() << ": "
+                  << check.rows << " series rows identical bit for bit, " << check.hashes
+                  << " state hashes equal\n";
     } catch (const std::exception& e) {
         std::cerr << "gouge-replay: " << e.what() << "\n";
         return 1;

@@ -31,6 +31,7 @@ const std::map<std::string, std::string>& unit_of_name() {
         // journal and events
         {"request_id", "1"},       {"command", "text"},     {"request", "text"},
         {"detail", "text"},        {"value", "by kind"},
+        {"series_rows", "1"},      {"state_hash", "1"},
     };
     return table;
 }

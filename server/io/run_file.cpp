@@ -196,7 +196,9 @@ struct RunFile::Impl {
     };
     std::map<int, Profiles> profiles;  // by bin count
     std::unique_ptr<Extendable> journal_step, journal_time, journal_id, journal_command,
-        journal_request, journal_client;
+        journal_request, journal_client, journal_series_rows, journal_state_hash;
+    std::unique_ptr<Handle> hashes_group;
+    std::unique_ptr<Extendable> hash_step, hash_time, hash_value;
     std::unique_ptr<Extendable> event_step, event_time, event_kind, event_detail, event_value;
 
     void close() {
@@ -204,7 +206,9 @@ struct RunFile::Impl {
         series_step.reset();
         profiles.clear();
         journal_step.reset(), journal_time.reset(), journal_id.reset(), journal_command.reset(),
-            journal_request.reset(), journal_client.reset();
+            journal_request.reset(), journal_client.reset(), journal_series_rows.reset(),
+            journal_state_hash.reset();
+        hash_step.reset(), hash_time.reset(), hash_value.reset(), hashes_group.reset();
         event_step.reset(), event_time.reset(), event_kind.reset(), event_detail.reset(),
             event_value.reset();
         series_group.reset(), profiles_group.reset(), snapshots_group.reset(),
@@ -264,6 +268,16 @@ RunFile::RunFile(const std::string& path, const RunFileHeader& header, Existing 
     m.journal_command = std::make_unique<Extendable>(j, "command", m.string, m.string);
     m.journal_request = std::make_unique<Extendable>(j, "request", m.string, m.string);
     m.journal_client = std::make_unique<Extendable>(j, "client", m.string, m.string);
+    m.journal_series_rows =
+        std::make_unique<Extendable>(j, "series_rows", H5T_STD_I64LE, H5T_NATIVE_LONG);
+    m.journal_state_hash =
+        std::make_unique<Extendable>(j, "state_hash", H5T_STD_U64LE, H5T_NATIVE_UINT64);
+
+    m.hashes_group = std::make_unique<Handle>(make_group(m.file, "hashes"), H5Gclose);
+    hid_t h = *m.hashes_group;
+    m.hash_step = std::make_unique<Extendable>(h, "step", H5T_STD_I64LE, H5T_NATIVE_LONG);
+    m.hash_time = std::make_unique<Extendable>(h, "time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE);
+    m.hash_value = std::make_unique<Extendable>(h, "state_hash", H5T_STD_U64LE, H5T_NATIVE_UINT64);
 
     m.events_group = std::make_unique<Handle>(make_group(m.file, "events"), H5Gclose);
     hid_t e = *m.events_group;
@@ -273,7 +287,7 @@ RunFile::RunFile(const std::string& path, const RunFileHeader& header, Existing 
     m.event_detail = std::make_unique<Extendable>(e, "detail", m.string, m.string);
     m.event_value = std::make_unique<Extendable>(e, "value", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE);
     m.units = header.units;
-    for (hid_t g : {hid_t(*m.series_group), j, e}) label_datasets(g, m.units);
+    for (hid_t g : {hid_t(*m.series_group), j, e, h}) label_datasets(g, m.units);
     flush();
 }
 
@@ -372,8 +386,12 @@ void RunFile::append_journal(const std::vector<JournalRow>& rows) {
     std::vector<double> times;
     std::vector<std::uint64_t> ids;
     std::vector<const char*> commands, requests, clients;
+    std::vector<long> series_rows;
+    std::vector<std::uint64_t> hashes;
     for (const JournalRow& r : rows) {
         clients.push_back(r.client.c_str());
+        series_rows.push_back(r.series_rows);
+        hashes.push_back(r.state_hash);
         steps.push_back(r.step);
         times.push_back(r.time);
         ids.push_back(r.request_id);
@@ -386,6 +404,24 @@ void RunFile::append_journal(const std::vector<JournalRow>& rows) {
     m.journal_command->append(commands.data(), rows.size());
     m.journal_request->append(requests.data(), rows.size());
     m.journal_client->append(clients.data(), rows.size());
+    m.journal_series_rows->append(series_rows.data(), rows.size());
+    m.journal_state_hash->append(hashes.data(), rows.size());
+}
+
+void RunFile::append_hashes(const std::vector<HashRow>& rows) {
+    Impl& m = *impl_;
+    if (rows.empty() || m.file < 0) return;
+    std::vector<long> steps;
+    std::vector<double> times;
+    std::vector<std::uint64_t> hashes;
+    for (const HashRow& r : rows) {
+        steps.push_back(r.step);
+        times.push_back(r.time);
+        hashes.push_back(r.state_hash);
+    }
+    m.hash_step->append(steps.data(), rows.size());
+    m.hash_time->append(times.data(), rows.size());
+    m.hash_value->append(hashes.data(), rows.size());
 }
 
 void RunFile::append_events(const std::vector<EventRow>& rows) {
@@ -506,9 +542,32 @@ std::vector<JournalRow> read_journal(const std::string& path) {
     // from unauthenticated clients.
     std::vector<std::string> clients(n);
     if (H5Lexists(group, "client", H5P_DEFAULT) > 0) clients = read_strings(group, "client", n);
+    // Files from before these columns: no place among the series rows, no hash.
+    std::vector<long> series_rows(n, -1);
+    std::vector<std::uint64_t> hashes(n, 0);
+    if (H5Lexists(group, "series_rows", H5P_DEFAULT) > 0)
+        series_rows = read_column<long>(group, "series_rows", H5T_NATIVE_LONG, n);
+    if (H5Lexists(group, "state_hash", H5P_DEFAULT) > 0)
+        hashes = read_column<std::uint64_t>(group, "state_hash", H5T_NATIVE_UINT64, n);
     std::vector<JournalRow> rows(n);
     for (hsize_t k = 0; k < n; ++k)
-        rows[k] = {steps[k], times[k], ids[k], commands[k], requests[k], clients[k]};
+        rows[k] = {steps[k],    times[k],       ids[k],   commands[k],
+                   requests[k], clients[k], series_rows[k], hashes[k]};
+    return rows;
+}
+
+std::vector<HashRow> read_hashes(const std::string& path) {
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    Handle file(check(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "cannot open " + path),
+                H5Fclose);
+    if (H5Lexists(file, "hashes", H5P_DEFAULT) <= 0) return {};
+    Handle group(check(H5Gopen2(file, "hashes", H5P_DEFAULT), path + " has no hashes"), H5Gclose);
+    hsize_t n = 0;
+    const std::vector<long> steps = read_longs(group, "step", n);
+    const auto times = read_column<double>(group, "time", H5T_NATIVE_DOUBLE, n);
+    const auto hashes = read_column<std::uint64_t>(group, "state_hash", H5T_NATIVE_UINT64, n);
+    std::vector<HashRow> rows(n);
+    for (hsize_t k = 0; k < n; ++k) rows[k] = {steps[k], times[k], hashes[k]};
     return rows;
 }
 

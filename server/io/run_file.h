@@ -40,6 +40,21 @@ struct JournalRow {
     std::string command;  // e.g. "set_load"
     std::string request;  // the whole request as JSON (protobuf JSON mapping)
     std::string client;   // who sent it: the CURVE key's name, "" without keys
+    // Series rows recorded before this command: the journal's place among
+    // them, which steps alone cannot give once a restore goes back in time.
+    // -1: not known (files from before this column).
+    long series_rows = -1;
+    // Checkpoint and restore: World::state_hash of the state saved or
+    // brought; a replay refuses a checkpoint that changed since. 0 otherwise.
+    std::uint64_t state_hash = 0;
+};
+
+// World::state_hash at a step, recorded once per flush: a replay checks the
+// whole state there, not only the series columns.
+struct HashRow {
+    long step = 0;
+    double time = 0;  // [t0]
+    std::uint64_t state_hash = 0;
 };
 
 struct EventRow {
@@ -81,6 +96,7 @@ class RunFile {
     void write_snapshot(const SnapshotColumns& snapshot);
     void append_journal(const std::vector<JournalRow>& rows);
     void append_events(const std::vector<EventRow>& rows);
+    void append_hashes(const std::vector<HashRow>& rows);
     void flush();
     void close();
     // Reserves `bytes` of disk beyond the file's end (fallocate, size kept),
@@ -110,6 +126,9 @@ class RunFile {
 
 // Reads the journal back (replay, tests). Throws std::runtime_error.
 std::vector<JournalRow> read_journal(const std::string& path);
+
+// Reads /hashes back (empty for files from before it). Throws std::runtime_error.
+std::vector<HashRow> read_hashes(const std::string& path);
 
 // Reads the series back: step and the recorded Observables columns; other
 // members stay 0. If a killed writer left columns of unequal length, only

@@ -20,6 +20,10 @@ class Outputs {
     virtual void series(const Observables&) {}
     virtual void profiles(long /*step*/, double /*time*/, const DepthProfiles&) {}
     virtual void snapshot(SnapshotColumns&&) {}
+    // The run file takes a World::state_hash once per flush: asked for here
+    // before a series row, given with state_hash().
+    virtual bool wants_state_hash() const { return false; }
+    virtual void state_hash(const HashRow&) {}
     virtual std::uint64_t frames_dropped() const { return 0; }
 };
 

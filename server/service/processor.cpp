@@ -63,7 +63,12 @@ v1::Reply Processor::handle(const v1::Request& request, const std::string& clien
     if (request.command_case() == v1::Request::kInfo ||
         request.command_case() == v1::Request::kQuery)
         return reply;
-    JournalRow row{step, time, request.request_id(), command_name(request), {}, client};
+    JournalRow row{step, time, request.request_id(), command_name(request), {}, client,
+                   series_rows_, 0};
+    // What a checkpoint holds, or a restore brought: a replay refuses a
+    // checkpoint that has changed since.
+    if (request.command_case() == v1::Request::kCheckpoint) row.state_hash = reply.checkpoint().state_hash();
+    if (request.command_case() == v1::Request::kRestore) row.state_hash = reply.restore().state_hash();
     google::protobuf::util::JsonPrintOptions options;
     options.preserve_proto_field_names = true;
     (void)google::protobuf::util::MessageToJsonString(request, &row.request, options);
@@ -447,7 +452,12 @@ void Processor::after_step() {
     std::optional<DepthProfiles> profiles;
     if (profiles_due || (frame_due && stream_.frame_profiles))
         profiles = depth_profiles(*world_, stream_.profile_bins);
-    if (record_due) out_.series(o);
+    if (record_due) {
+        // Once per flush, the whole state's hash at this row's step.
+        if (out_.wants_state_hash()) out_.state_hash({step, o.time, world_->state_hash()});
+        out_.series(o);
+        ++series_rows_;
+    }
     if (profiles_due) out_.profiles(step, o.time, *profiles);
     if (frame_due) {
         v1::Frame frame;

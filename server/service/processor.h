@@ -88,6 +88,7 @@ class Processor {
     std::map<std::string, std::string> checkpoint_extra() const;
     // The step of the last recorded snapshot (-1: none since start or restore).
     long last_recorded_snapshot_ = -1;
+    long series_rows_ = 0;  // series rows sent to the run file so far
     struct Run {
         bool active = false;
         std::uint64_t id = 0;

@@ -84,6 +84,13 @@ void Recorder::event(EventRow&& row) {
     pending_.events.push_back(std::move(row));
 }
 
+void Recorder::state_hash(const HashRow& row) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    hash_wanted_.store(false, std::memory_order_relaxed);
+    if (stopped_early_) return;
+    pending_.hashes.push_back(row);
+}
+
 std::uint64_t Recorder::rows_dropped() const {
     std::lock_guard<std::mutex> lock(mutex_);
     return dropped_;
@@ -195,7 +202,9 @@ void Recorder::write(Buffers& b) {
     for (const ProfileRow& p : b.profiles) file_->append_profiles(p.step, p.time, p.profiles);
     for (const SnapshotColumns& s : b.snapshots) file_->write_snapshot(s);
     file_->append_events(b.events);
+    file_->append_hashes(b.hashes);
     file_->flush();
+    hash_wanted_.store(true, std::memory_order_relaxed);
 }
 
 }  // namespace gouge::service

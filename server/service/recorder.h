@@ -12,6 +12,7 @@
 // closed. A write that fails anyway abandons the file (RunFile::abandon).
 // Either way the recorder stops for good, tells `on_stop` once, and drops
 // what it is given from then on (counted).
+#include <atomic>
 #include <chrono>
 #include <functional>
 #include <string>
@@ -41,6 +42,9 @@ class Recorder {
     void snapshot(SnapshotColumns&& s);
     void journal(JournalRow&& row);
     void event(EventRow&& row);
+    // One state hash per flush: wanted again once a flush has been written.
+    bool wants_state_hash() const { return hash_wanted_.load(std::memory_order_relaxed); }
+    void state_hash(const HashRow& row);
     // Writes everything buffered, flushes and closes the file.
     void stop();
     std::uint64_t rows_dropped() const;
@@ -60,6 +64,7 @@ class Recorder {
         std::vector<SnapshotColumns> snapshots;
         std::vector<JournalRow> journal;
         std::vector<EventRow> events;
+        std::vector<HashRow> hashes;
     };
 
   private:
@@ -77,6 +82,7 @@ class Recorder {
     std::string stop_reason_;
     std::uint64_t dropped_ = 0;
     StopNotice on_stop_;
+    std::atomic<bool> hash_wanted_{true};
     std::thread thread_;
 };
 

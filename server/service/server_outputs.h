@@ -31,6 +31,10 @@ class ServerOutputs : public Outputs {
     void snapshot(SnapshotColumns&& s) override {
         if (recorder_) recorder_->snapshot(std::move(s));
     }
+    bool wants_state_hash() const override { return recorder_ && recorder_->wants_state_hash(); }
+    void state_hash(const HashRow& row) override {
+        if (recorder_) recorder_->state_hash(row);
+    }
     std::uint64_t frames_dropped() const override { return publisher_ ? publisher_->dropped() : 0; }
 
   private:
