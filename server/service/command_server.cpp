@@ -13,6 +13,7 @@ namespace {
 // ZeroMQ itself drops (and disconnects) anything far larger than our limit,
 // so a hostile peer cannot make us buffer gigabytes.
 constexpr std::int64_t kHardMessageLimit = 64 * static_cast<std::int64_t>(kMaxRequestBytes);
+constexpr int kMaxQueuedRepliesPerPeer = 32;
 }  // namespace
 
 CommandServer::CommandServer(zmq::context_t& context, const std::string& endpoint,
@@ -23,7 +24,11 @@ CommandServer::CommandServer(zmq::context_t& context, const std::string& endpoin
     if (curve) make_curve_server(router_, *curve);
     router_.set(zmq::sockopt::maxmsgsize, kHardMessageLimit);
     router_.set(zmq::sockopt::linger, 1000);
-    router_.set(zmq::sockopt::sndhwm, 10000);
+    // Replies queued for one peer that does not read them: at most this
+    // many, then ROUTER drops them. A client waits for each reply (or keeps
+    // a few in flight); 10,000 let one that never read grow the server by
+    // 716 MB in 8,000 Snapshot requests.
+    router_.set(zmq::sockopt::sndhwm, kMaxQueuedRepliesPerPeer);
     endpoint_ = bind_socket(router_, endpoint);
     reply_endpoint_ = "inproc://gouge-replies";
     replies_.bind(reply_endpoint_);

@@ -69,6 +69,11 @@ std::optional<v1::Error> validate_run(const v1::RunRequest& r, const ValidationC
         return invalid("run", "(nothing given)", "steps > 0, duration > 0 or an until condition");
     if (r.duration() > 0 && r.duration() / c.dt > static_cast<double>(kMaxSteps))
         return invalid("run.duration", number_text(r.duration()), "at most 2^40 steps");
+    // Every condition is checked after every step: 40,000 of them cut the
+    // step rate to a fifth.
+    if (r.until_size() > kMaxConditions)
+        return invalid("run.until", std::to_string(r.until_size()) + " conditions",
+                       "at most " + std::to_string(kMaxConditions) + " conditions per run");
     for (int k = 0; k < r.until_size(); ++k) {
         const v1::Condition& cond = r.until(k);
         const std::string field = "run.until[" + std::to_string(k) + "]";

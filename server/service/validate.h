@@ -28,6 +28,7 @@ constexpr int kMaxProfileBins = 10000;  // Query's profiles (not recorded)
 // What a client may make the run file record, and what that costs at most:
 // series 208 B / 5 steps, profiles 48 B a bin / (bins steps), a snapshot of
 // N grains (~170 N bytes) per max(100, N / 4) steps: under 800 bytes a step.
+constexpr int kMaxConditions = 16;  // until conditions per run
 constexpr long kMinRecordEvery = 5;
 constexpr long kMinProfileEvery = 10;
 constexpr int kMaxRecordedProfileBins = 1000;
