@@ -113,10 +113,12 @@ def main():
                     server_alive=lambda: server.poll() is None) as c:
             info = c.info()
             stream = c.stream(events=True, frames=True)
-            run_id = c.start_run(steps=3000)
+            # A run that lasts until stopped, so that frames still come when
+            # the subscription takes.
+            c.start_run(steps=10**9)
             next(stream)  # the diagnostics socket works through the sandbox too
             stream.close()
-            c.wait(run_id["run_id"])
+            c.stop()
             state_now = c.query(profile_bins=8)
             c.snapshot(record=True)
             c.checkpoint("a.state")

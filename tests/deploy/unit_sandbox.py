@@ -191,8 +191,6 @@ def exec_lines(settings, key, env, binary):
         may_fail = line.startswith("-")
         line = line.lstrip("-@:+!")
         argv = [substitute(a, env) for a in shlex.split(line)]
-        if argv[0] == INSTALLED_BINARY:
-            argv[0] = binary
         out.append((may_fail, argv))
     return out
 
@@ -205,6 +203,15 @@ mount --make-rprivate /
 mount -t tmpfs tmpfs /mnt
 mkdir /mnt/dev
 mount --rbind /dev /mnt/dev
+# The server where the unit names it, and this script and the unit beside it,
+# copied in while the source tree is still visible (ProtectHome= hides a tree
+# under /home or /root).
+mount -t tmpfs -o mode=0755 tmpfs /usr/local/bin
+cp "$BINARY" {bin}/gouge-server
+cp "$WRAPPER" {bin}/.unit-sandbox.py
+cp "$UNIT" {bin}/.gouge-server.service
+chmod 0755 {bin}/gouge-server
+chmod 0644 {bin}/.unit-sandbox.py {bin}/.gouge-server.service
 # ProtectSystem=strict: every mount read-only ...
 for m in $(awk '{print $2}' /proc/self/mounts | sort -u); do
     case $m in /proc*|/sys*|/dev*|/mnt*) continue ;; esac
@@ -228,7 +235,7 @@ for n in null zero full random urandom tty; do
 done
 umount -l /mnt
 exec "$@"
-""".replace("{state}", STATE_MOUNT)
+""".replace("{state}", STATE_MOUNT).replace("{bin}", "/usr/local/bin")
 
 
 def cmd_run(unit, state, assignments, strace_file):
@@ -266,7 +273,11 @@ def cmd_run(unit, state, assignments, strace_file):
         if os.path.isdir(os.path.join(state, sub)):
             os.chmod(os.path.join(state, sub), mode)
 
-    wrapper = [sys.executable, os.path.realpath(__file__), "exec", os.path.realpath(unit), "--"]
+    # System Python: python3-seccomp is a Debian package, and a venv in the
+    # source tree would be hidden.
+    python = "/usr/bin/python3" if os.path.exists("/usr/bin/python3") else sys.executable
+    wrapper = [python, "/usr/local/bin/.unit-sandbox.py", "exec", "/usr/local/bin/.gouge-server.service",
+               "--"]
     user = ["setpriv", f"--reuid={SANDBOX_UID}", f"--regid={SANDBOX_UID}", "--clear-groups",
             "--no-new-privs", "--bounding-set=-all", "--inh-caps=-all"]
     status = 0
@@ -280,7 +291,10 @@ def cmd_run(unit, state, assignments, strace_file):
             command = ["unshare", "--mount", "--ipc", "--uts", "--pid", "--fork", "--kill-child",
                        "sh", "-c", MOUNT_SCRIPT, "sandbox"] + inner
             calls = " ".join(sorted(allowed_calls(settings)))
-            rc = subprocess.run(command, env=dict(env, STATE=state, **{CALLS_VARIABLE: calls})).returncode
+            rc = subprocess.run(command, env=dict(env, STATE=state, BINARY=binary,
+                                                  WRAPPER=os.path.realpath(__file__),
+                                                  UNIT=os.path.realpath(unit),
+                                                  **{CALLS_VARIABLE: calls})).returncode
             if key == "ExecStartPre" and rc != 0 and not may_fail:
                 return rc
             status = rc
