@@ -69,7 +69,7 @@ void check_grains(const Checker& c, const Scene& scene, const Grains& g) {
     if (n > kMaxGrains) c.fail("the state has " + std::to_string(n) + " grains; at most " +
                                std::to_string(kMaxGrains) + " allowed");
     const std::size_t size = static_cast<std::size_t>(n);
-    const_cast<Grains&>(g).for_each_field([&](const char* name, const auto& column) {
+    g.for_each_field([&](const char* name, const auto& column) {
         c.length(std::string("grains.") + name, column, size, "one per grain");
     });
     for (auto [name, column] : {std::pair{"x", &g.x}, {"z", &g.z}, {"vx", &g.vx}, {"vz", &g.vz},

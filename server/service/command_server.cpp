@@ -13,7 +13,7 @@ namespace {
 // ZeroMQ itself drops (and disconnects) anything far larger than our limit,
 // so a hostile peer cannot make us buffer gigabytes.
 constexpr std::int64_t kHardMessageLimit = 64 * static_cast<std::int64_t>(kMaxRequestBytes);
-constexpr int kMaxQueuedRepliesPerPeer = 32;
+constexpr int kMaxQueuedRepliesPerPeer = 256;
 }  // namespace
 
 CommandServer::CommandServer(zmq::context_t& context, const std::string& endpoint,
@@ -25,9 +25,9 @@ CommandServer::CommandServer(zmq::context_t& context, const std::string& endpoin
     router_.set(zmq::sockopt::maxmsgsize, kHardMessageLimit);
     router_.set(zmq::sockopt::linger, 1000);
     // Replies queued for one peer that does not read them: at most this
-    // many, then ROUTER drops them. A client waits for each reply (or keeps
-    // a few in flight); 10,000 let one that never read grow the server by
-    // 716 MB in 8,000 Snapshot requests.
+    // many, then ROUTER drops them. A client waits for each reply or keeps a
+    // few dozen in flight; 10,000 let one that never read grow the server by
+    // 716 MB in 8,000 Snapshot requests (256 of those: ~23 MB).
     router_.set(zmq::sockopt::sndhwm, kMaxQueuedRepliesPerPeer);
     endpoint_ = bind_socket(router_, endpoint);
     reply_endpoint_ = "inproc://gouge-replies";

@@ -141,7 +141,19 @@ def test_ten_thousand_random_messages_then_a_session(client):
              _request(query=pb.QueryRequest(profile_bins=3)).SerializeToString()]
     sock = client._socket
     before = _hash(client)
+    received = 0
+
+    def drain(until, timeout_ms=2000):
+        nonlocal received
+        while received < until and sock.poll(timeout_ms):
+            sock.recv_multipart()
+            received += 1
+
     for k in range(10_000):
+        # Replies are read 64 behind at most: a peer that reads none gets
+        # only 256 queued (docs/deploy.md, "Greedy peers").
+        if k % 64 == 0:
+            drain(k)
         kind = k % 4
         if kind == 0:
             data = bytes(rng.getrandbits(8) for _ in range(rng.randint(0, 64)))
@@ -158,10 +170,8 @@ def test_ten_thousand_random_messages_then_a_session(client):
             continue
         sock.send_multipart([b"", data])
     # Drain the replies (they are all answered, errors or not).
-    received = 0
-    while sock.poll(2000):
-        sock.recv_multipart()
-        received += 1
+    drain(10_000)
+    assert not sock.poll(500)  # and no more than one reply each
     assert received == 10_000
     # A normal run of commands afterwards, and the state moved only if a mutated
     # message happened to be a valid set_load.

@@ -1,5 +1,5 @@
 """A peer that never reads its replies costs the server at most its
-per-peer reply queue (32 replies), not one reply per request: 8,000 unread
+per-peer reply queue (256 replies), not one reply per request: 8,000 unread
 Snapshot requests used to grow it by hundreds of MB."""
 from peer_probe import unread_snapshots
 

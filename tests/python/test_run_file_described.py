@@ -50,7 +50,8 @@ def test_every_dataset_carries_its_unit(wet_run):
     # Names the unit table does not know would be labelled "1": none may slip through.
     dimensionless = {n.rsplit("/", 1)[1] for n, (units, _, _) in labelled.items() if units == "1"}
     assert dimensionless <= {"mu", "porosity", "coordination", "coordination_no_rattlers",
-                             "rattler_fraction", "clamped_porosity_nodes", "id", "kind", "request_id", "contacts"}
+                             "rattler_fraction", "clamped_porosity_nodes", "id", "kind", "request_id", "contacts",
+                             "series_rows", "state_hash"}
 
 
 def _hdf_items(root):
