@@ -4,6 +4,7 @@
 // journal replay use the do-nothing base. Implementations must return quickly:
 // they run between steps.
 #include <cstdint>
+#include <string>
 
 #include "core/observe.h"
 #include "gouge.pb.h"
@@ -24,6 +25,8 @@ class Outputs {
     // before a series row, given with state_hash().
     virtual bool wants_state_hash() const { return false; }
     virtual void state_hash(const HashRow&) {}
+    // Why the run file stopped recording early ("" while it records).
+    virtual std::string recording_stopped() const { return ""; }
     virtual std::uint64_t frames_dropped() const { return 0; }
 };
 

@@ -177,6 +177,7 @@ void Processor::info(v1::Reply& reply) const {
     i->set_pub_endpoint(info_.pub_endpoint);
     i->set_run_file(info_.run_file);
     i->set_run_file_previous(info_.run_file_previous);
+    i->set_recording_stopped(out_.recording_stopped());
     for (const char* c : {"ramp", "until.velocity_above", "until.velocity_below",
                           "until.dilation_above", "until.failure", "until.arrest",
                           "until.steady_state", "profiles", "snapshot", "checkpoint", "pause"})

@@ -31,6 +31,9 @@ class ServerOutputs : public Outputs {
     void snapshot(SnapshotColumns&& s) override {
         if (recorder_) recorder_->snapshot(std::move(s));
     }
+    std::string recording_stopped() const override {
+        return recorder_ ? recorder_->stop_reason() : "";
+    }
     bool wants_state_hash() const override { return recorder_ && recorder_->wants_state_hash(); }
     void state_hash(const HashRow& row) override {
         if (recorder_) recorder_->state_hash(row);

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from gouge import Server
+from gouge._protocol import pb
 from gouge.errors import ServerError
 
 
@@ -63,6 +64,9 @@ def test_a_full_disk_stops_recording_not_the_server(scene_file, cache_dir, small
                       for e in events):
             assert time.monotonic() < deadline, f"no error event; events: {events}"
             time.sleep(0.1)
+        # Info says so too, for a client that connects later.
+        info = c.request(info=pb.InfoRequest()).info
+        assert info.recording_stopped.startswith("run file: recording stopped"), info
         # Still simulating and answering.
         first = c.query().step
         time.sleep(0.5)
