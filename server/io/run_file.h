@@ -28,6 +28,9 @@ struct RunFileHeader {
     std::string gouge_version;
     int protocol_version = 0;
     bool wet = false;
+    // The earlier run file found at this path and kept under this name
+    // (io/run_file_keep.h); "" if there was none. Written as an attribute.
+    std::string kept_run_file;
 };
 
 struct JournalRow {
@@ -37,6 +40,21 @@ struct JournalRow {
     std::string command;  // e.g. "set_load"
     std::string request;  // the whole request as JSON (protobuf JSON mapping)
     std::string client;   // who sent it: the CURVE key's name, "" without keys
+    // Series rows recorded before this command: the journal's place among
+    // them, which steps alone cannot give once a restore goes back in time.
+    // -1: not known (files from before this column).
+    long series_rows = -1;
+    // Checkpoint and restore: World::state_hash of the state saved or
+    // brought; a replay refuses a checkpoint that changed since. 0 otherwise.
+    std::uint64_t state_hash = 0;
+};
+
+// World::state_hash at a step, recorded once per flush: a replay checks the
+// whole state there, not only the series columns.
+struct HashRow {
+    long step = 0;
+    double time = 0;  // [t0]
+    std::uint64_t state_hash = 0;
 };
 
 struct EventRow {
@@ -63,9 +81,12 @@ struct SnapshotColumns {
 
 class RunFile {
   public:
-    // Creates (truncates) `path` and writes the header attributes.
-    // Throws std::runtime_error naming the path.
-    RunFile(const std::string& path, const RunFileHeader& header);
+    enum class Existing { refuse, overwrite };
+    // Creates `path` and writes the header attributes. An existing file is
+    // refused (the caller keeps it first: io/run_file_keep.h) unless
+    // `existing` is overwrite. Throws std::runtime_error naming the path.
+    RunFile(const std::string& path, const RunFileHeader& header,
+            Existing existing = Existing::refuse);
     ~RunFile();
     RunFile(const RunFile&) = delete;
     RunFile& operator=(const RunFile&) = delete;
@@ -75,18 +96,39 @@ class RunFile {
     void write_snapshot(const SnapshotColumns& snapshot);
     void append_journal(const std::vector<JournalRow>& rows);
     void append_events(const std::vector<EventRow>& rows);
+    void append_hashes(const std::vector<HashRow>& rows);
     void flush();
     void close();
+    // Reserves `bytes` of disk beyond the file's end (fallocate, size kept),
+    // so that writes of up to that much cannot fail for want of space. A
+    // flush that fails part-way may already have rewritten HDF5 metadata in
+    // place (the superblock's end address, dataset extents), and the file
+    // would no longer open; reserving first is what keeps a full disk from
+    // damaging it. `unsupported`: the file system cannot reserve.
+    enum class Reserve { reserved, no_space, unsupported };
+    Reserve reserve(std::uint64_t bytes);
+    // After a failed write: nothing more reaches the file (whatever HDF5
+    // still holds is flushed into /dev/null when it closes). Never throws;
+    // the RunFile is closed after it.
+    void abandon();
+    bool abandoned() const { return abandoned_; }
+    // The file's length at the last successful flush() [bytes].
+    std::uint64_t flushed_bytes() const { return flushed_bytes_; }
     const std::string& path() const { return path_; }
 
   private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
     std::string path_;
+    std::uint64_t flushed_bytes_ = 0;
+    bool abandoned_ = false;
 };
 
 // Reads the journal back (replay, tests). Throws std::runtime_error.
 std::vector<JournalRow> read_journal(const std::string& path);
+
+// Reads /hashes back (empty for files from before it). Throws std::runtime_error.
+std::vector<HashRow> read_hashes(const std::string& path);
 
 // Reads the series back: step and the recorded Observables columns; other
 // members stay 0. If a killed writer left columns of unequal length, only

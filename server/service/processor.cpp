@@ -63,7 +63,12 @@ v1::Reply Processor::handle(const v1::Request& request, const std::string& clien
     if (request.command_case() == v1::Request::kInfo ||
         request.command_case() == v1::Request::kQuery)
         return reply;
-    JournalRow row{step, time, request.request_id(), command_name(request), {}, client};
+    JournalRow row{step, time, request.request_id(), command_name(request), {}, client,
+                   series_rows_, 0};
+    // What a checkpoint holds, or a restore brought: a replay refuses a
+    // checkpoint that has changed since.
+    if (request.command_case() == v1::Request::kCheckpoint) row.state_hash = reply.checkpoint().state_hash();
+    if (request.command_case() == v1::Request::kRestore) row.state_hash = reply.restore().state_hash();
     google::protobuf::util::JsonPrintOptions options;
     options.preserve_proto_field_names = true;
     (void)google::protobuf::util::MessageToJsonString(request, &row.request, options);
@@ -97,14 +102,13 @@ std::optional<v1::Error> Processor::execute(const v1::Request& request, v1::Repl
             query(request.query(), reply);
             return std::nullopt;
         case v1::Request::kSnapshot:
-            snapshot(request.snapshot(), reply);
-            return std::nullopt;
+            return snapshot(request.snapshot(), reply);
         case v1::Request::kCheckpoint: {
             const std::string& name = request.checkpoint().path();
-            auto resolved = info_.data_dir.resolve("checkpoint.path", name, DataDir::Use::write);
-            if (auto* e = std::get_if<v1::Error>(&resolved)) return *e;
+            auto target = info_.data_dir.open_for_write("checkpoint.path", name);
+            if (auto* e = std::get_if<v1::Error>(&target)) return *e;
             try {
-                save_checkpoint(std::get<std::string>(resolved));
+                save_checkpoint(std::get<DataDir::WriteTarget>(target), name);
             } catch (const std::exception& e) {
                 return make_error("io_error", "checkpoint.path", name,
                                   std::string("a writable name (") + e.what() + ")");
@@ -115,10 +119,10 @@ std::optional<v1::Error> Processor::execute(const v1::Request& request, v1::Repl
         }
         case v1::Request::kRestore: {
             const std::string& name = request.restore().path();
-            auto resolved = info_.data_dir.resolve("restore.path", name, DataDir::Use::read);
-            if (auto* e = std::get_if<v1::Error>(&resolved)) return *e;
+            auto file = info_.data_dir.open_for_read("restore.path", name);
+            if (auto* e = std::get_if<v1::Error>(&file)) return *e;
             try {
-                restore_checkpoint(std::get<std::string>(resolved), name);
+                restore_checkpoint(std::get<UniqueFd>(file).get(), name);
             } catch (const std::exception& e) {
                 return make_error(
                     "io_error", "restore.path", name,
@@ -172,6 +176,8 @@ void Processor::info(v1::Reply& reply) const {
     }
     i->set_pub_endpoint(info_.pub_endpoint);
     i->set_run_file(info_.run_file);
+    i->set_run_file_previous(info_.run_file_previous);
+    i->set_recording_stopped(out_.recording_stopped());
     for (const char* c : {"ramp", "until.velocity_above", "until.velocity_below",
                           "until.dilation_above", "until.failure", "until.arrest",
                           "until.steady_state", "profiles", "snapshot", "checkpoint", "pause"})
@@ -288,8 +294,20 @@ void Processor::query(const v1::QueryRequest& r, v1::Reply& reply) const {
     q->set_frames_dropped(out_.frames_dropped());
 }
 
-void Processor::snapshot(const v1::SnapshotRequest& r, v1::Reply& reply) {
+std::optional<v1::Error> Processor::snapshot(const v1::SnapshotRequest& r, v1::Reply& reply) {
     const Grains& g = world_->grains();
+    // Recorded snapshots are spaced so that they add at most ~700 bytes of
+    // run file a step (validate.h).
+    const long spacing = std::max<long>(kMinRecordedSnapshotSpacing, g.size() / 4);
+    const long step = world_->step_count();
+    if (r.record() && last_recorded_snapshot_ >= 0 && step >= last_recorded_snapshot_ &&
+        step - last_recorded_snapshot_ < spacing)
+        return make_error("state", "snapshot.record", "true",
+                          "one recorded snapshot per " + std::to_string(spacing) +
+                              " steps (the last at step " + std::to_string(last_recorded_snapshot_) +
+                              "; the next from step " +
+                              std::to_string(last_recorded_snapshot_ + spacing) +
+                              "), or record: false");
     std::vector<int> order(g.size());
     std::iota(order.begin(), order.end(), 0);
     std::sort(order.begin(), order.end(), [&](int a, int b) { return g.id[a] < g.id[b]; });
@@ -329,7 +347,8 @@ void Processor::snapshot(const v1::SnapshotRequest& r, v1::Reply& reply) {
         s->add_contact_normal_force(c.normal);
         s->add_contact_tangential_force(c.tangential);
     }
-    if (!r.record()) return;
+    if (!r.record()) return std::nullopt;
+    last_recorded_snapshot_ = step;
     // The recorded snapshot also keeps the contacts and the pressure grid, so
     // the run file (and its XDMF description) hold the whole picture.
     columns.contact_i = {s->contact_i().begin(), s->contact_i().end()};
@@ -347,10 +366,18 @@ void Processor::snapshot(const v1::SnapshotRequest& r, v1::Reply& reply) {
         columns.pressure = fluid->state().pressure;
     }
     out_.snapshot(std::move(columns));
+    return std::nullopt;
 }
 
 std::optional<v1::Error> Processor::stream(const v1::StreamRequest& r, v1::Reply& reply) {
     if (auto e = validate_stream(r)) return e;
+    // Profiles no more often than every `bins` steps: 48 bytes a bin a row.
+    const long profile_every = r.profile_every() != 0 ? r.profile_every() : stream_.profile_every;
+    const int bins = r.profile_bins() > 0 ? r.profile_bins() : stream_.profile_bins;
+    if (profile_every > 0 && profile_every < bins)
+        return make_error("invalid_value", "stream.profile_every", std::to_string(profile_every),
+                          "at least profile_bins (" + std::to_string(bins) +
+                              ") steps, or -1 (never): a profile row is 48 bytes a bin");
     if (r.every() > 0) stream_.every = r.every();
     if (r.record_every() > 0) stream_.record_every = r.record_every();
     if (r.profile_every() != 0) stream_.profile_every = r.profile_every();
@@ -427,7 +454,12 @@ void Processor::after_step() {
     std::optional<DepthProfiles> profiles;
     if (profiles_due || (frame_due && stream_.frame_profiles))
         profiles = depth_profiles(*world_, stream_.profile_bins);
-    if (record_due) out_.series(o);
+    if (record_due) {
+        // Once per flush, the whole state's hash at this row's step.
+        if (out_.wants_state_hash()) out_.state_hash({step, o.time, world_->state_hash()});
+        out_.series(o);
+        ++series_rows_;
+    }
     if (profiles_due) out_.profiles(step, o.time, *profiles);
     if (frame_due) {
         v1::Frame frame;

@@ -3,6 +3,7 @@
 // step boundaries and advances runs. Single-threaded and socket-free, so the
 // same code serves the server's simulation thread, tests and journal replay.
 #include <algorithm>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -22,6 +23,7 @@ struct ServiceInfo {
     std::string pub_endpoint;  // reported by Info
     std::string run_file;      // reported by Info ("" if none)
     DataDir data_dir;          // where Checkpoint and Restore names live
+    std::string run_file_previous;  // Info: what became of an earlier file there
 };
 
 // Diagnostics and recording cadence (StreamRequest in gouge.proto).
@@ -75,10 +77,18 @@ class Processor {
     // (--restore, the operator's path); client names go through DataDir.
     void save_checkpoint(const std::string& path) const;
     // Throws; state untouched on failure. `shown` names the file in the
-    // "restored" event (default: the path).
+    // "restored" event and in errors (default: the path).
     void restore_checkpoint(const std::string& path, const std::string& shown = "");
+    // The same on a file DataDir opened (read once, by descriptor).
+    void restore_checkpoint(int fd, const std::string& shown);
+    // Into a folder DataDir opened, through a random O_EXCL temporary.
+    void save_checkpoint(const DataDir::WriteTarget& target, const std::string& shown) const;
 
   private:
+    std::map<std::string, std::string> checkpoint_extra() const;
+    // The step of the last recorded snapshot (-1: none since start or restore).
+    long last_recorded_snapshot_ = -1;
+    long series_rows_ = 0;  // series rows sent to the run file so far
     struct Run {
         bool active = false;
         std::uint64_t id = 0;
@@ -94,7 +104,7 @@ class Processor {
     std::optional<v1::Error> set_load(const v1::SetLoadRequest& r, v1::Reply& reply);
     std::optional<v1::Error> start_run(const v1::RunRequest& r, v1::Reply& reply);
     void query(const v1::QueryRequest& r, v1::Reply& reply) const;
-    void snapshot(const v1::SnapshotRequest& r, v1::Reply& reply);
+    std::optional<v1::Error> snapshot(const v1::SnapshotRequest& r, v1::Reply& reply);
     std::optional<v1::Error> stream(const v1::StreamRequest& r, v1::Reply& reply);
     void info(v1::Reply& reply) const;
     void fill_status(v1::RunStatus* status) const;

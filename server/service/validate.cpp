@@ -69,6 +69,11 @@ std::optional<v1::Error> validate_run(const v1::RunRequest& r, const ValidationC
         return invalid("run", "(nothing given)", "steps > 0, duration > 0 or an until condition");
     if (r.duration() > 0 && r.duration() / c.dt > static_cast<double>(kMaxSteps))
         return invalid("run.duration", number_text(r.duration()), "at most 2^40 steps");
+    // Every condition is checked after every step: 40,000 of them cut the
+    // step rate to a fifth.
+    if (r.until_size() > kMaxConditions)
+        return invalid("run.until", std::to_string(r.until_size()) + " conditions",
+                       "at most " + std::to_string(kMaxConditions) + " conditions per run");
     for (int k = 0; k < r.until_size(); ++k) {
         const v1::Condition& cond = r.until(k);
         const std::string field = "run.until[" + std::to_string(k) + "]";
@@ -98,14 +103,22 @@ std::optional<v1::Error> validate_stream(const v1::StreamRequest& r) {
     if (r.every() < 0 || r.every() > kMaxSteps)
         return invalid("stream.every", std::to_string(r.every()),
                        "0 (unchanged) or 1 to 2^40 steps");
-    if (r.record_every() < 0 || r.record_every() > kMaxSteps)
+    // The bounds keep the recording within kMaxRecordBytesPerStep
+    // (validate.h): series rows of 208 bytes every 5 steps or more, profile
+    // rows of 40 bytes a bin (48 wet) no more often than every `bins` steps.
+    if (r.record_every() < 0 || (r.record_every() > 0 && r.record_every() < kMinRecordEvery) ||
+        r.record_every() > kMaxSteps)
         return invalid("stream.record_every", std::to_string(r.record_every()),
-                       "0 (unchanged) or 1 to 2^40 steps");
-    if (r.profile_every() < -1 || r.profile_every() > kMaxSteps)
+                       "0 (unchanged) or " + std::to_string(kMinRecordEvery) +
+                           " to 2^40 steps (a series row is 208 bytes of run file)");
+    if (r.profile_every() < -1 || (r.profile_every() > 0 && r.profile_every() < kMinProfileEvery) ||
+        r.profile_every() > kMaxSteps)
         return invalid("stream.profile_every", std::to_string(r.profile_every()),
-                       "-1 (never), 0 (unchanged) or 1 to 2^40 steps");
-    if (r.profile_bins() < 0 || r.profile_bins() > kMaxProfileBins)
-        return invalid("stream.profile_bins", std::to_string(r.profile_bins()), "0 to 10000");
+                       "-1 (never), 0 (unchanged) or " + std::to_string(kMinProfileEvery) +
+                           " to 2^40 steps, and at least profile_bins");
+    if (r.profile_bins() < 0 || r.profile_bins() > kMaxRecordedProfileBins)
+        return invalid("stream.profile_bins", std::to_string(r.profile_bins()),
+                       "0 (unchanged) to " + std::to_string(kMaxRecordedProfileBins));
     for (int k = 0; k < r.fields_size(); ++k)
         if (r.fields(k) != "observables" && r.fields(k) != "contacts" && r.fields(k) != "profiles")
             return invalid("stream.fields[" + std::to_string(k) + "]", r.fields(k),
