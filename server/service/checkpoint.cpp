@@ -42,7 +42,14 @@ void Processor::save_checkpoint(const DataDir::WriteTarget& target, const std::s
 }
 
 namespace {
-std::string fluid_model_of(const Scene& s) { return s.fluid ? s.fluid->model : "none (dry)"; }
+// The model, and for the coupled one its coupling and grid: a cell grid's
+// rows are not a wall-row grid's, though their count may agree.
+std::string fluid_model_of(const Scene& s) {
+    if (!s.fluid) return "none (dry)";
+    if (s.fluid->model != "coupled") return s.fluid->model;
+    return "coupled (" + s.fluid->coupling + " coupling on " + (s.fluid->grid == "cells" ? "cells" : "wall rows") +
+           (s.fluid->grain_drag ? ", with the grains' drag" : "") + ")";
+}
 
 // A server's run file and Info describe one scene: a checkpoint of another
 // scene, or of the same scene under another fluid model, would continue a

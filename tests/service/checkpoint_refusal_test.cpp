@@ -118,6 +118,27 @@ TEST(CheckpointRefusal, TheSameSceneWithAnotherFluidModelIsRefused) {
     EXPECT_FALSE(p.world().scene().fluid.has_value());
 }
 
+// A cell grid can have as many rows as the wall rows of the same layer: the
+// shapes agree, the meaning does not, so the form is compared by name.
+TEST(CheckpointRefusal, TheSameSceneOnAnotherGridIsRefused) {
+    const char* rows = R"({"name": "service-test", "grains": {"interior": 200, "aspect": 2.0, "seed": 5},
+                           "integration": {"c_dt": 0.2}, "fluid": {"coupling": "compact"}})";
+    const char* cells = R"({"name": "service-test", "grains": {"interior": 200, "aspect": 2.0, "seed": 5},
+                            "integration": {"c_dt": 0.2}, "fluid": {"coupling": "compact", "grid": "cells"}})";
+    Outputs none;
+    Processor p(world_of(rows), none, testing::with_data_dir());
+    const std::uint64_t hash = p.world().state_hash();
+    const std::string name = testing::temp_name("refusal-cells.state");
+    save_state(testing::temp_path("refusal-cells.state"), world_of(cells));
+    const v1::Reply reply = restore(p, name);
+    ASSERT_FALSE(reply.ok());
+    EXPECT_NE(reply.error().message().find("compact coupling on cells"), std::string::npos)
+        << reply.error().message();
+    EXPECT_NE(reply.error().message().find("compact coupling on wall rows"), std::string::npos)
+        << reply.error().message();
+    EXPECT_EQ(p.world().state_hash(), hash);
+}
+
 TEST(CheckpointRefusal, SettingsBeyondTheStreamBoundsAreRefused) {
     Outputs none;
     Processor p(testing::small_world(), none, testing::with_data_dir());
