@@ -3,7 +3,8 @@
 Every value is nondimensional — length d̄, stress E, time t0, velocity d̄/t0 —
 unless a docstring says otherwise; ``Client.info().units`` gives their SI size.
 Each call waits at most ``timeout`` seconds for the reply and then raises
-ServerTimeout, so a dead or silent server never hangs the caller.
+ServerTimeout, so a dead or silent server never hangs the caller (unless the
+caller asked for no limit: ``timeout=None``).
 """
 from __future__ import annotations
 
@@ -16,13 +17,21 @@ from typing import Any, Callable, Dict, Iterable, Iterator, Optional, Union
 import numpy as np
 import zmq
 
-from gouge.errors import ServerError, ServerExited, ServerTimeout
+from gouge.errors import GougeError, HandshakeRefused, ServerError, ServerExited, ServerTimeout
 from gouge.keys import KeySpec, load_client_keys, make_curve_client
 from gouge.types import (Event, Info, RunResult, RunStatus, State, Units, loads_dict,
                          profiles_to_arrays)
 from gouge.wire import PROTOCOL_VERSION, pb
 
 ConditionSpec = Union[str, tuple, dict]
+
+# libzmq's code for "the peer speaks another security mechanism" (NULL
+# against CURVE): zmq.h's ZMQ_PROTOCOL_ERROR_ZMTP_MECHANISM_MISMATCH.
+_MECHANISM_MISMATCH = 0x11000002
+_HANDSHAKE_FAILURES = zmq.EVENT_HANDSHAKE_FAILED_PROTOCOL | zmq.EVENT_HANDSHAKE_FAILED_AUTH
+
+# What ZeroMQ can connect to; a bare host:port is the common slip.
+_TRANSPORTS = ("tcp://", "ipc://", "inproc://")
 
 _CONDITION_KINDS = {
     "velocity_above": pb.Condition.VELOCITY_ABOVE,
@@ -55,6 +64,17 @@ def condition(kind: str, threshold: float = 0.0, window: float = 0.0):
     return pb.Condition(kind=_CONDITION_KINDS[kind], threshold=threshold, window=window)
 
 
+def check_endpoint(endpoint: str) -> str:
+    """The endpoint, or a GougeError naming it and what is allowed: ZeroMQ's
+    own complaint about "127.0.0.1:5555" is "Invalid argument" and a traceback."""
+    if not isinstance(endpoint, str) or not endpoint.startswith(_TRANSPORTS) \
+            or not endpoint.split("://", 1)[1]:
+        hint = f" (did you mean tcp://{endpoint}?)" if isinstance(endpoint, str) and ":" in endpoint \
+            and "://" not in endpoint else ""
+        raise GougeError(f"endpoint = {endpoint!r}: allowed tcp://HOST:PORT (or ipc://PATH){hint}")
+    return endpoint
+
+
 def _to_condition(spec: ConditionSpec):
     if isinstance(spec, pb.Condition):
         return spec
@@ -69,46 +89,90 @@ class Client:
     """Connection to one gouge-server.
 
     endpoint: the command socket, e.g. ``tcp://127.0.0.1:5555``.
-    timeout: seconds to wait for any reply before raising ServerTimeout.
+    timeout: seconds to wait for any reply before raising ServerTimeout
+    (None: no limit).
     keys: for a server started with --keys: a folder holding this client's
     NAME.key_secret and the server's server.key, a (secret file, server.key)
     pair, or gouge.keys.ClientKeys. Both the commands and the diagnostics
     stream are then authenticated and encrypted (CURVE). A key the server
-    does not list gets no reply at all (ServerTimeout).
+    does not list, or no key for a server that needs one, raises
+    HandshakeRefused at once (the server is there and said no), not a
+    timeout.
     """
 
-    def __init__(self, endpoint: str = "tcp://127.0.0.1:5555", timeout: float = 10.0,
+    def __init__(self, endpoint: str = "tcp://127.0.0.1:5555", timeout: Optional[float] = 10.0,
                  context: Optional[zmq.Context] = None, keys: Optional[KeySpec] = None,
                  server_alive: Optional[Callable[[], bool]] = None):
         """server_alive: for a client of a server this program started, a test
         that its process still runs; a reply is then waited for only while it
         does (a dead server is reported within half a second, not at the
         timeout)."""
-        self.endpoint = endpoint
-        self.timeout = float(timeout)
+        self.endpoint = check_endpoint(endpoint)
+        self.timeout = None if timeout is None else float(timeout)
         self._server_alive = server_alive
         self._keys = None if keys is None else load_client_keys(keys)
         self._context = context or zmq.Context.instance()
         self._ids = itertools.count(int.from_bytes(os.urandom(3), "little") << 20)
         self._socket = None
+        self._monitor = None
         self._info: Optional[Info] = None
         self._connect()
 
     # ------------------------------------------------------------ plumbing
     def _connect(self):
-        if self._socket is not None:
-            self._socket.close(linger=0)
+        self._close_sockets()
         self._socket = self._context.socket(zmq.DEALER)
         self._socket.setsockopt(zmq.LINGER, 0)
         if self._keys is not None:
             make_curve_client(self._socket, self._keys)
+        # A refused handshake is otherwise silent (ZeroMQ just retries), and a
+        # server that wants keys would look like no server at all.
+        address = f"inproc://gouge-monitor-{id(self):x}-{next(self._ids):x}"
+        self._socket.monitor(address, _HANDSHAKE_FAILURES)
+        self._monitor = self._context.socket(zmq.PAIR)
+        self._monitor.setsockopt(zmq.LINGER, 0)
+        self._monitor.connect(address)
         self._socket.connect(self.endpoint)
+
+    def _close_sockets(self):
+        if self._socket is not None:
+            self._socket.disable_monitor()
+            self._socket.close(linger=0)
+            self._socket = None
+        if self._monitor is not None:
+            self._monitor.close(linger=0)
+            self._monitor = None
 
     def close(self):
         """Closes the connection (the server keeps running)."""
-        if self._socket is not None:
-            self._socket.close(linger=0)
-            self._socket = None
+        self._close_sockets()
+
+    def _refusal(self) -> HandshakeRefused:
+        """The HandshakeRefused the monitor's queued event means."""
+        from zmq.utils.monitor import recv_monitor_message
+
+        event = recv_monitor_message(self._monitor)
+        keys_hint = ("give --keys DIR (a folder with NAME.key_secret and the server's server.key; "
+                     "`python -m gouge keygen NAME --server-keys ... --role ...` makes one, "
+                     "docs/deploy.md)")
+        if event["event"] == zmq.EVENT_HANDSHAKE_FAILED_AUTH:
+            reason, text = "key_not_listed", (
+                f"the server at {self.endpoint} refused this client's key ({self._keys.public}): "
+                "it is not listed in the server's keys/{observe,steer,admin}/; ask the server's "
+                "admin to add it (`python -m gouge keygen ... --server-keys KEYS --role ROLE`)")
+        elif self._keys is None:
+            reason, text = "keys_needed", (
+                f"a server is there at {self.endpoint} but refused the handshake: it needs "
+                f"keys; {keys_hint}")
+        elif event["value"] == _MECHANISM_MISMATCH:
+            reason, text = "no_keys_on_server", (
+                f"the server at {self.endpoint} runs without keys but this client gave some: "
+                "drop --keys (or keys=)")
+        else:
+            reason, text = "key_mismatch", (
+                f"the server at {self.endpoint} refused the encrypted handshake: the server.key "
+                "beside this client's key is not that server's public key")
+        return HandshakeRefused(text, reason)
 
     def __enter__(self):
         return self
@@ -123,11 +187,19 @@ class Client:
         return self._receive(None, timeout)
 
     def _receive(self, request_id: Optional[int], timeout: Optional[float]):
-        deadline = _time.monotonic() + (self.timeout if timeout is None else timeout)
+        limit = self.timeout if timeout is None else timeout
+        deadline = float("inf") if limit is None else _time.monotonic() + limit
         while True:
             remaining = deadline - _time.monotonic()
-            wait = remaining if self._server_alive is None else min(remaining, 0.5)
-            if remaining <= 0 or not self._socket.poll(int(wait * 1000) + 1):
+            # Polls of at most half a second: a dead server this program
+            # started is noticed, and "no limit" needs no infinite poll.
+            wait = min(remaining, 0.5) if self._server_alive is not None or limit is None else remaining
+            ready = dict(self._poller().poll(int(wait * 1000) + 1)) if remaining > 0 else {}
+            if self._monitor in ready:
+                refusal = self._refusal()
+                self._connect()  # ZeroMQ would retry the handshake for ever
+                raise refusal
+            if self._socket not in ready:
                 exited = self._server_alive is not None and not self._server_alive()
                 if remaining > wait and not exited:
                     continue  # still within the timeout, and the server still runs
@@ -136,14 +208,19 @@ class Client:
                 self._connect()
                 if exited:
                     raise ServerExited(f"the server at {self.endpoint} exited before replying")
-                raise ServerTimeout(f"no reply from {self.endpoint} within "
-                                    f"{self.timeout if timeout is None else timeout:g} s")
+                raise ServerTimeout(f"no reply from {self.endpoint} within {limit:g} s")
             frames = self._socket.recv_multipart()
             reply = pb.Reply()
             reply.ParseFromString(frames[-1])
             if request_id is None or reply.request_id == request_id or reply.request_id == 0:
                 return reply
             # A late reply to an earlier, timed-out request: ignore it.
+
+    def _poller(self) -> zmq.Poller:
+        poller = zmq.Poller()
+        poller.register(self._socket, zmq.POLLIN)
+        poller.register(self._monitor, zmq.POLLIN)
+        return poller
 
     def request(self, timeout: Optional[float] = None, **command) -> "pb.Reply":
         """Sends one command (e.g. ``query=pb.QueryRequest()``) and returns the

@@ -37,3 +37,17 @@ class ServerExited(GougeError):
     def __init__(self, message: str, log: str = ""):
         super().__init__(message + ("\n--- server log ---\n" + log if log else ""))
         self.log = log
+
+
+class HandshakeRefused(GougeError):
+    """A server answers at the endpoint but refused the connection's handshake:
+    it needs keys this client did not give, does not list the key given, or
+    runs without keys while this client brought some. ``reason`` is one of
+    "keys_needed", "key_not_listed", "no_keys_on_server", "key_mismatch"."""
+
+    def __init__(self, message: str, reason: str):
+        super().__init__(message)
+        self.reason = reason
+
+    def __reduce__(self):
+        return HandshakeRefused, (str(self), self.reason)

@@ -29,7 +29,7 @@ def test_stream_returns_on_an_idle_server(server):
     out = gouge_cli("stream", "--count", "2", "--timeout", "3", "--endpoint", server.endpoint)
     assert time.monotonic() - start < 15
     line = one_line_error(out)
-    assert "no diagnostics within 3 s" in line and "while a run goes on" in line
+    assert "nothing published within 3 s" in line and "no run is going on" in line
 
 
 def test_stream_every_leaves_the_server_cadence_alone(client, server):

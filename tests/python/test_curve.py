@@ -14,7 +14,7 @@ import h5py
 import pytest
 import zmq
 
-from gouge import Client, Server, ServerError, ServerTimeout
+from gouge import Client, HandshakeRefused, Server, ServerError
 from gouge import keys as gouge_keys
 from gouge.wire import pb
 from gouge.server import find_server_binary
@@ -50,16 +50,22 @@ def curve_server(key_tree, scene_file, cache_dir, tmp_path):
         yield s, folders
 
 
-def test_listed_keys_are_served_and_others_get_nothing(curve_server):
+def test_listed_keys_are_served_and_others_are_told_why_not(curve_server):
     server, keys = curve_server
     with server.client(keys=keys["carol"]) as carol:
         assert carol.query().step == 0
-    with server.client(keys=keys["mallory"], timeout=1.0) as mallory:
-        with pytest.raises(ServerTimeout):
+    # Refused at the handshake, and said so at once: not a timeout that
+    # looks like a dead server.
+    with server.client(keys=keys["mallory"], timeout=5.0) as mallory:
+        started = time.monotonic()
+        with pytest.raises(HandshakeRefused) as refused:
             mallory.query()
-    with Client(server.endpoint, timeout=1.0) as plain:  # no CURVE at all
-        with pytest.raises(ServerTimeout):
+        assert refused.value.reason == "key_not_listed" and "not listed" in str(refused.value)
+        assert time.monotonic() - started < 2.0
+    with Client(server.endpoint, timeout=5.0) as plain:  # no CURVE at all
+        with pytest.raises(HandshakeRefused) as refused:
             plain.query()
+        assert refused.value.reason == "keys_needed" and "--keys" in str(refused.value)
     # The refused ones did not disturb the server.
     with server.client(keys=keys["bob"]) as bob:
         assert bob.info().scene_name == "pytest-small"
@@ -143,13 +149,31 @@ def test_a_removed_key_is_refused_at_its_next_connection(curve_server, key_tree)
         carol.query()
     (server_keys / "observe" / "carol.key").unlink()
     with server.client(keys=keys["carol"], timeout=1.0) as carol:
-        with pytest.raises(ServerTimeout):
+        with pytest.raises(HandshakeRefused):
             carol.query()
 
 
 def _server_run(*args, timeout=60):
     return subprocess.run([str(find_server_binary()), *args], capture_output=True, text=True,
                           timeout=timeout)
+
+
+def test_keys_given_to_a_server_without_keys_are_named_as_the_problem(server, key_tree):
+    _, folders = key_tree
+    with Client(server.endpoint, timeout=5.0, keys=folders["carol"]) as c:
+        with pytest.raises(HandshakeRefused) as refused:
+            c.query()
+    assert refused.value.reason == "no_keys_on_server" and "drop --keys" in str(refused.value)
+
+
+def test_the_command_line_says_keys_are_needed_not_that_no_server_runs(curve_server):
+    server, keys = curve_server
+    out = subprocess.run([sys.executable, "-m", "gouge", "query", "--endpoint", server.endpoint],
+                         capture_output=True, text=True, timeout=60,
+                         env=dict(os.environ, PYTHONPATH=str(ROOT / "client_py")))
+    assert out.returncode == 1
+    assert "refused the handshake: it needs keys" in out.stderr
+    assert "is a server running there" not in out.stderr and "Traceback" not in out.stderr
 
 
 def test_remote_binding_needs_keys_and_says_how_to_make_them(scene_file):

@@ -16,7 +16,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from gouge import quantities
-from gouge.cli.registry import DEFAULT_ENDPOINT, arg, command, connect, print_json
+from gouge.cli.registry import DEFAULT_ENDPOINT, arg, command, connect, print_json, timeout_of
 from gouge.errors import GougeError, ServerError
 
 # Conditions and the kind of their threshold; None: the threshold is optional.
@@ -227,17 +227,21 @@ def cmd_restore(args):
          [arg("--every", type=int, default=0,
               help="print a frame only every this many steps [steps] (this viewer only; the "
                    "server's frame cadence is `set-stream --every`)"),
-          arg("--events", action="store_true"), arg("--count", type=int, default=0,
-                                                    help="stop after this many messages (0: no limit)")])
+          arg("--events", action="store_true", help="events too (run started/finished, slip, ...)"),
+          arg("--events-only", action="store_true", help="events and no frames"),
+          arg("--count", type=int, default=0, help="stop after this many messages (0: no limit)")])
 def cmd_stream(args):
+    """Exit 0 once it printed what came (a quiet spell then ends it); 1 when
+    nothing came at all, with why."""
     from gouge.errors import ServerTimeout
 
-    silence = args.timeout if args.timeout > 0 else None
+    silence = timeout_of(args)
     last_step = None
     printed = 0
     with connect(args) as c:
         try:
-            for item in c.stream(events=args.events, timeout=silence):
+            for item in c.stream(events=args.events or args.events_only, frames=not args.events_only,
+                                 timeout=silence):
                 step = item.state.step if hasattr(item, "state") else None
                 if step is not None and args.every and last_step is not None \
                         and step - last_step < args.every:
@@ -250,10 +254,27 @@ def cmd_stream(args):
                 if args.count and printed >= args.count:
                     return 0
         except ServerTimeout:
-            print(f"gouge: no diagnostics within {silence:g} s after {printed} message(s): frames "
-                  "are published only while a run goes on (`python -m gouge run ...`); "
-                  "--timeout 0 waits forever", file=sys.stderr)
+            if printed:
+                return 0
+            print(f"gouge: nothing published within {silence:g} s: {_why_silent(c, args)}; "
+                  "--timeout 0 waits for ever", file=sys.stderr)
             return 1
+
+
+def _why_silent(c, args) -> str:
+    """Why a stream saw nothing, from what the server says now."""
+    status = c.status()
+    wanted = "events" if args.events_only else "frames"
+    if status.state == "idle":
+        return (f"no run is going on and {wanted} are published only while one runs "
+                "(`python -m gouge run ...`)")
+    try:
+        cadence = f"every {c.set_stream()['every']} steps"
+    except GougeError:  # a role that may not ask
+        cadence = "at the server's cadence"
+    return (f"a run is {status.state} ({status.steps_done} of {status.max_steps} steps done) but "
+            f"no {wanted} reached this client: frames go out {cadence} (`set-stream --every`) "
+            f"on {c.info().pub_endpoint}, which must be reachable from here")
 
 
 @command("set-stream", "server-wide diagnostics settings: frame cadence for every client, "

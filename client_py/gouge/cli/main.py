@@ -11,7 +11,7 @@ import sys
 
 # Importing a command module registers its commands; the order is --help's.
 from gouge.cli import keygen, live, shut_in, dashboard, loop, sweep, studies  # noqa: F401
-from gouge.cli.registry import COMMANDS, DEFAULT_ENDPOINT, START_HINT
+from gouge.cli.registry import COMMANDS, DEFAULT_ENDPOINT, START_HINT, reply_timeout
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
@@ -28,7 +28,7 @@ def build_parser() -> argparse.ArgumentParser:
         if server:
             p.add_argument("--endpoint", default=DEFAULT_ENDPOINT,
                            help="command socket of the server (default %(default)s)")
-            p.add_argument("--timeout", type=float, default=10.0,
+            p.add_argument("--timeout", type=reply_timeout, default=10.0,
                            help="reply timeout [s] (stream: longest silence; 0 = none) "
                                 "(default %(default)s)")
             p.add_argument("--keys", help="client key folder (NAME.key_secret + server.key) "

@@ -7,10 +7,11 @@ a server get ``--endpoint`` and ``--timeout`` and a connected client via
 """
 from __future__ import annotations
 
+import argparse
 import json
 import socket
 from dataclasses import asdict
-from typing import Callable, Dict, List, Tuple
+from typing import Callable, Dict, List, Optional, Tuple
 from urllib.parse import urlparse
 
 from gouge.errors import GougeError
@@ -38,7 +39,24 @@ def command(name: str, help: str, args=(), server: bool = True):
     return register
 
 
-def refuse_if_nobody_listens(endpoint: str, timeout: float):
+def reply_timeout(text: str) -> float:
+    """--timeout: seconds ≥ 0, where 0 means no limit."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not value >= 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"--timeout = {text!r}: allowed a number of seconds ≥ 0 "
+                                         "(0 = no limit)")
+    return value
+
+
+def timeout_of(args) -> Optional[float]:
+    """The client timeout --timeout asks for: None for 0 (no limit)."""
+    return args.timeout or None
+
+
+def refuse_if_nobody_listens(endpoint: str, timeout: Optional[float]):
     """A ZeroMQ connect never fails, so without this a verb would wait its
     whole reply timeout for a server that is not there. A TCP connect to a
     closed local port is refused at once; anything else (a slow network, a
@@ -47,7 +65,7 @@ def refuse_if_nobody_listens(endpoint: str, timeout: float):
     if url.scheme != "tcp" or not url.hostname or not url.port:
         return
     try:
-        with socket.create_connection((url.hostname, url.port), timeout=min(timeout, 2.0)):
+        with socket.create_connection((url.hostname, url.port), timeout=min(timeout or 2.0, 2.0)):
             pass
     except ConnectionRefusedError:
         raise GougeError(f"no server at {endpoint} (connection refused): {START_HINT}") from None
@@ -56,10 +74,11 @@ def refuse_if_nobody_listens(endpoint: str, timeout: float):
 
 
 def connect(args):
-    from gouge.client import Client
+    from gouge.client import Client, check_endpoint
 
-    refuse_if_nobody_listens(args.endpoint, args.timeout)
-    return Client(args.endpoint, timeout=args.timeout, keys=getattr(args, "keys", None))
+    check_endpoint(args.endpoint)
+    refuse_if_nobody_listens(args.endpoint, timeout_of(args))
+    return Client(args.endpoint, timeout=timeout_of(args), keys=getattr(args, "keys", None))
 
 
 def print_json(value):
