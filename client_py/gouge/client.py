@@ -246,6 +246,21 @@ class Client:
                           i.fluid_model_note, i.fluid_model_poor, i.accuracy_preset, i.accuracy_measured)
         return self._info
 
+    def may_steer(self) -> bool:
+        """Whether this client's key may steer (set loads, run, pause, stop).
+        Asks with a Run that gives nothing to run: a key that may steer has it
+        refused as invalid and one that may not as forbidden, so either way
+        nothing changes and nothing is journaled."""
+        try:
+            self.request(run=pb.RunRequest())
+        except ServerError as e:
+            if e.code == "forbidden":
+                return False
+            if e.code == "invalid_value":
+                return True
+            raise
+        raise GougeError("the server ran an empty Run request; it should have refused it")
+
     def set_load(self, tau: Optional[float] = None, sigma_n: Optional[float] = None,
                  p_inj: Optional[float] = None, ramp: Optional[float] = None,
                  allow_p_inj_at_or_above_sigma_n: bool = False) -> dict:

@@ -15,11 +15,11 @@ CHROMIUM = "/usr/bin/chromium"
 
 
 @contextmanager
-def dashboard_process(endpoint, port=0):
-    """`python -m gouge dashboard --connect endpoint`; yields its URL (with token)."""
+def dashboard_process(endpoint, port=0, options=()):
+    """`python -m gouge dashboard --connect endpoint [options]`; yields its URL (with token)."""
     env = dict(os.environ, PYTHONPATH=str(ROOT / "client_py"), PYTHONUNBUFFERED="1")
     process = subprocess.Popen([sys.executable, "-m", "gouge", "dashboard", "--connect", endpoint,
-                                "--port", str(port)], stdout=subprocess.PIPE,
+                                "--port", str(port), *options], stdout=subprocess.PIPE,
                                stderr=subprocess.STDOUT, text=True, env=env)
     try:
         url, seen, deadline = None, [], time.monotonic() + 30

@@ -7,7 +7,8 @@ import contextlib
 import signal
 import sys
 
-from gouge.cli.registry import DEFAULT_ENDPOINT, arg, command, refuse_if_nobody_listens
+from gouge.cli.registry import (DEFAULT_ENDPOINT, arg, command, refuse_if_nobody_listens,
+                                reply_timeout, timeout_of)
 from gouge.errors import GougeError
 
 
@@ -18,7 +19,11 @@ from gouge.errors import GougeError
           arg("--run-file", help="with --scene: HDF5 run file to record"),
           arg("--cache", help="with --scene: prepared packings (default as for serve)"),
           arg("--port", type=int, default=8765, help="web port on 127.0.0.1 (0: any free one)"),
-          arg("--timeout", type=float, default=10.0, help="reply timeout of commands [s]")],
+          arg("--timeout", type=reply_timeout, default=10.0,
+              help="reply timeout of commands [s] (0 = none)"),
+          arg("--keys", help="client key folder (NAME.key_secret + server.key) for a server "
+                             "started with --keys; the page acts with the key's role (an observe "
+                             "key gives a page without controls)")],
          server=False)
 def cmd_dashboard(args):
     try:
@@ -49,7 +54,10 @@ def cmd_dashboard(args):
                 raise
             stack.callback(server.stop)
             endpoint = server.endpoint
-        refuse_if_nobody_listens(endpoint, args.timeout)
+        from gouge.client import check_endpoint
+
+        check_endpoint(endpoint)
+        refuse_if_nobody_listens(endpoint, timeout_of(args))
         try:
             asyncio.run(_main(endpoint, args))
         except KeyboardInterrupt:
@@ -85,10 +93,12 @@ async def _main(endpoint, args):
     from gouge.dashboard.bridge import Bridge
     from gouge.dashboard.web import new_token, serve
 
-    bridge = Bridge(endpoint, timeout=args.timeout)
+    bridge = Bridge(endpoint, timeout=timeout_of(args), keys=args.keys)
 
     def ready(url):
-        print(f"gouge dashboard for {bridge.info.scene_name} at {endpoint}:\n    {url}", flush=True)
+        role = "" if bridge.may_steer else " (observing: this key may not steer)"
+        print(f"gouge dashboard for {bridge.info.scene_name} at {endpoint}{role}:\n    {url}",
+              flush=True)
         print("(Ctrl-C ends the dashboard" + ("; the simulation keeps running)" if args.connect
                                                else " and the server it started)"),
               file=sys.stderr, flush=True)

@@ -23,6 +23,7 @@ import zmq.asyncio
 
 from gouge.client import Client
 from gouge.errors import GougeError, ServerError
+from gouge.keys import KeySpec, load_client_keys, make_curve_client
 from gouge.protocols.controllers import TrafficLight
 from gouge.types import State, loads_dict
 from gouge.wire import pb
@@ -82,13 +83,18 @@ class Bridge:
     """Owns the subscription, the command client and the set of open pages.
     ``send`` is how a page is written to (set by the web layer)."""
 
-    def __init__(self, endpoint: str, timeout: float = 10.0):
+    def __init__(self, endpoint: str, timeout: Optional[float] = 10.0, keys: Optional[KeySpec] = None):
         self.endpoint = endpoint
         self._worker = concurrent.futures.ThreadPoolExecutor(max_workers=1,
                                                              thread_name_prefix="gouge-commands")
         self._client: Optional[Client] = None
         self._timeout = timeout
+        self._keys = None if keys is None else load_client_keys(keys)
+        self.may_steer = False
         self.info = self._call(self._connect)
+        #: The loads the server holds now [E] (tau, sigma_n, p_inj).
+        self.loads: Dict[str, float] = dict(self.info.loads)
+        self._loads_sent: Dict[str, float] = {}
         self.pages: Set[Any] = set()
         self.send: Optional[Callable[[Any, Dict[str, Any]], Any]] = None
         self.frames_in = 0
@@ -104,8 +110,14 @@ class Bridge:
 
     # ------------------------------------------------------------ worker thread
     def _connect(self):
-        self._client = Client(self.endpoint, timeout=self._timeout)
-        return self._client.info()
+        self._client = Client(self.endpoint, timeout=self._timeout, keys=self._keys)
+        info = self._client.info()
+        self.may_steer = self._client.may_steer()
+        return info
+
+    def _current_loads(self) -> Dict[str, float]:
+        state = self._client.query()
+        return {"tau": state.tau, "sigma_n": state.sigma_n, "p_inj": state.p_inj}
 
     def _call(self, function, *args, **kwargs):
         return self._worker.submit(function, *args, **kwargs).result()
@@ -114,13 +126,19 @@ class Bridge:
         loop = asyncio.get_running_loop()
         return await loop.run_in_executor(self._worker, lambda: function(*args, **kwargs))
 
-    def hello(self) -> Dict[str, Any]:
+    async def hello(self) -> Dict[str, Any]:
+        """The first message to a page: what it shows before any frame, with
+        the loads read from the server as the page opens."""
+        try:
+            self.loads = await self.run_in_worker(self._current_loads)
+        except GougeError:
+            pass  # the last loads known; the status poll says the server is unreachable
         i = self.info
         return {"type": "hello", "scene": i.scene_name, "wet": i.wet, "dt": i.dt,
-                "units": asdict(i.units), "loads": i.loads, "endpoint": self.endpoint,
+                "units": asdict(i.units), "loads": self.loads, "endpoint": self.endpoint,
                 "grains": i.grains, "updates_per_second": UPDATES_PER_SECOND,
                 "events": self.recent_events[-100:], "status": self.status,
-                "traffic": self._traffic_state()}
+                "traffic": self._traffic_state(), "may_steer": self.may_steer}
 
     # ------------------------------------------------------------ lifecycle
     async def start(self):
@@ -141,6 +159,8 @@ class Bridge:
         socket = self._context.socket(zmq.SUB)
         socket.setsockopt(zmq.LINGER, 0)
         socket.setsockopt(zmq.RCVHWM, 100000)
+        if self._keys is not None:
+            make_curve_client(socket, self._keys)
         for topic in (b"frame", b"event"):
             socket.setsockopt(zmq.SUBSCRIBE, topic)
         socket.connect(self.info.pub_endpoint)
@@ -165,6 +185,11 @@ class Bridge:
                              "loads": loads_dict(e.loads)}
                     self._events.append(event)
                     self.recent_events = (self.recent_events + [event])[-500:]
+                    if e.kind == "load_changed" and event["loads"]:
+                        # The loads as the change took effect, whichever client made it
+                        # (a ramp's then go on moving: the status poll follows them).
+                        self.loads = {k: event["loads"][k] for k in ("tau", "sigma_n", "p_inj")
+                                      if k in event["loads"]} or self.loads
         finally:
             socket.close(linger=0)
 
@@ -175,12 +200,15 @@ class Bridge:
             # finished run publishes none, and the page would go on saying
             # "running".
             if not self.pages or not (self._frames or self._events
-                                      or self.status != self._status_sent):
+                                      or self.status != self._status_sent
+                                      or self.loads != self._loads_sent):
                 continue
             message = {"type": "update", "frames": thin(self._frames, FRAMES_PER_UPDATE),
                        "events": self._events, "frames_in": self.frames_in,
-                       "traffic": self._traffic_state(), "status": self.status}
-            self._frames, self._events, self._status_sent = [], [], self.status
+                       "traffic": self._traffic_state(), "status": self.status,
+                       "loads": self.loads}
+            self._frames, self._events = [], []
+            self._status_sent, self._loads_sent = self.status, self.loads
             await self.to_pages(message)
 
     async def to_pages(self, message: Dict[str, Any]):
@@ -208,8 +236,11 @@ class Bridge:
         while True:
             if self.pages:
                 try:
-                    status = await self.run_in_worker(self._client.status)
-                    self.status = asdict(status)
+                    state = await self.run_in_worker(self._client.query)
+                    self.status = asdict(state.status)
+                    # Between runs no frame says what the loads are: without
+                    # this a shut-in while idle would leave the page behind.
+                    self.loads = {"tau": state.tau, "sigma_n": state.sigma_n, "p_inj": state.p_inj}
                 except GougeError:
                     self.status = {"state": "unreachable"}
             await asyncio.sleep(STATUS_SECONDS)
@@ -225,8 +256,17 @@ class Bridge:
 
     async def _dispatch(self, op: str, a: Dict[str, Any]):
         c = self._client
+        if not self.may_steer:
+            raise ValueError(f"{op}: this dashboard's key may only observe; controls need a key "
+                             "with role steer (`python -m gouge keygen NAME --server-keys KEYS "
+                             "--role steer`)")
         if op == "set_load":
+            # Only what the person changed: a field they left alone is not
+            # sent (it would set a load back to what the page last showed).
             loads = {k: float(a[k]) for k in ("tau", "sigma_n", "p_inj") if a.get(k) is not None}
+            if not loads:
+                raise ValueError("set_load: nothing to change; allowed one or more of tau, "
+                                 "sigma_n, p_inj")
             ramp = float(a["ramp"]) if a.get("ramp") else None
             return await self.run_in_worker(c.set_load, ramp=ramp, **loads)
         if op == "run":

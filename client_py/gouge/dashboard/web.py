@@ -72,7 +72,7 @@ def make_app(bridge: Bridge, token: str) -> web.Application:
         ws = web.WebSocketResponse(heartbeat=20.0)
         await ws.prepare(request)
         bridge.pages.add(ws)
-        await ws.send_json(bridge.hello())
+        await ws.send_json(await bridge.hello())
         try:
             async for message in ws:
                 if message.type != WSMsgType.TEXT:

@@ -6,6 +6,13 @@
 const token = new URLSearchParams(location.search).get("token") || "";
 const $ = id => document.getElementById(id);
 let units = null, ws = null, nextId = 1, framesShown = 0;
+// The server's loads now [E], as the bridge last reported them. The load
+// fields show them until the person edits one; "Set loads" sends only the
+// edited fields whose value differs from the server's, so a field left alone
+// can never put a load back to what the page happened to show.
+let serverLoads = null, lastClock = null;
+const LOAD_FIELDS = ["tau", "p_inj"];
+const edited = new Set();
 const pending = new Map();  // request id -> control name, to put its reply next to it
 
 const plots = {
@@ -74,9 +81,43 @@ function control(control, op, build, errorNames) {
   };
 }
 
-$("set_load").onclick = control("set_load", "set_load",
-  () => ({tau: nondimensional("tau"), p_inj: nondimensional("p_inj"), ramp: nondimensional("ramp")}),
-  ["set_load", "tau", "p_inj", "ramp"]);
+function sameLoad(a, b) { return Math.abs(a - b) <= 1e-9 * Math.max(Math.abs(a), Math.abs(b)); }
+
+function editedLoads() {
+  const args = {};
+  for (const id of LOAD_FIELDS) {
+    if (!edited.has(id)) continue;
+    const v = nondimensional(id);
+    if (v === null) throw {field: id, message: `${id} is empty: allowed a number in MPa`};
+    if (!serverLoads || !sameLoad(v, serverLoads[id])) args[id] = v;
+  }
+  if (Object.keys(args).length === 0)
+    throw {field: "set_load", message: "nothing to change: the fields show the server's loads; edit tau or P_inj first"};
+  const ramp = nondimensional("ramp");
+  if (ramp) args.ramp = ramp;
+  return args;
+}
+
+function showLoads(loads) {
+  serverLoads = loads;
+  for (const id of LOAD_FIELDS)
+    if (!edited.has(id) && loads[id] !== undefined) {
+      $(id).value = String(Number((loads[id] * MPA()).toPrecision(4)));
+      showNondimensional(id);
+    }
+  showNow();
+}
+
+function showNow() {
+  if (!serverLoads || !units) return;
+  const clock = lastClock ? `step ${lastClock.step}, t = ${(lastClock.time * SECONDS()).toExponential(3)} s ` +
+    `(${lastClock.time.toFixed(1)} t0), ` : "";
+  $("now").textContent = clock + `P_inj = ${(serverLoads.p_inj * MPA()).toFixed(3)} MPa ` +
+    `(${serverLoads.p_inj.toExponential(3)} E), tau = ${(serverLoads.tau * MPA()).toFixed(3)} MPa`;
+}
+
+for (const id of LOAD_FIELDS) $(id).addEventListener("input", () => edited.add(id));
+$("set_load").onclick = control("set_load", "set_load", editedLoads, ["set_load", "tau", "p_inj", "ramp"]);
 $("run").onclick = control("run", "run", () => ({duration: nondimensional("duration")}));
 for (const op of ["pause", "resume", "stop"]) $(op).onclick = control("run", op, () => ({}));
 $("shut_in").onclick = control("shut_in", "shut_in", () => ({background: nondimensional("background")}));
@@ -91,6 +132,11 @@ function onReply(m) {
   const name = pending.get(m.id) || "set_load";
   pending.delete(m.id);
   if (m.ok) {
+    if (name === "set_load" || name === "shut_in") {
+      // The fields sent are the server's now: they follow it again.
+      for (const id of LOAD_FIELDS) if (m.result.target[id] !== undefined) edited.delete(id);
+      showLoads(m.result.target);
+    }
     if (name === "set_load") $("ok_set_load").textContent = `set at step ${m.result.step}`;
     if (name === "traffic_light") showLight(m.result);
     return;
@@ -116,8 +162,9 @@ function onFrame(f) {
   if (lastPinj !== null && f.p_inj !== lastPinj) branch = f.p_inj > lastPinj ? 0 : 1;
   lastPinj = f.p_inj;
   if (v > 0) plots.muv.add(branch, Math.log10(v), f.mu);
-  $("now").textContent = `step ${f.step}, t = ${t.toExponential(3)} s (${f.time.toFixed(1)} t0), ` +
-    `P_inj = ${(f.p_inj * MPA()).toFixed(3)} MPa (${f.p_inj.toExponential(3)} E), tau = ${(f.tau * MPA()).toFixed(3)} MPa`;
+  lastClock = {step: f.step, time: f.time};
+  serverLoads = {...(serverLoads || {}), tau: f.tau, sigma_n: f.sigma_n, p_inj: f.p_inj};
+  showNow();
 }
 
 function onEvents(events) {
@@ -191,13 +238,16 @@ function connect() {
     if (m.type === "hello") {
       units = m.units;
       $("scene").textContent = `${m.scene} (${m.grains} grains, ${m.wet ? "wet" : "dry"}) at ${m.endpoint}`;
-      if ($("tau").value === "") $("tau").value = (m.loads.tau * MPA()).toPrecision(4);
-      if ($("p_inj").value === "") $("p_inj").value = (m.loads.p_inj * MPA()).toPrecision(4);
+      showLoads(m.loads);
       for (const id of Object.keys(inputs)) showNondimensional(id);
+      // A key that may only observe gets the view without the controls.
+      for (const panel of document.querySelectorAll(".steer")) panel.hidden = !m.may_steer;
+      $("observing").hidden = m.may_steer;
       onEvents(m.events || []);
       showLight(m.traffic);
     } else if (m.type === "update") {
       for (const f of m.frames || []) onFrame(f);
+      if (m.loads) showLoads(m.loads);
       onEvents(m.events || []);
       $("frames_count").textContent = String(framesShown);
       if (m.status && m.status.state) $("status").textContent = m.status.state;
