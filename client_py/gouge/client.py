@@ -304,21 +304,29 @@ class Client:
                 "max_steps": r.run.max_steps}
 
     def wait(self, run_id: int, timeout: Optional[float] = None, progress: bool = False,
-             poll: float = 0.02) -> RunResult:
+             poll: float = 0.02, start_step: Optional[int] = None,
+             max_steps: Optional[int] = None) -> RunResult:
         """Blocks until run `run_id` has finished (timeout [s] of wall time, None
-        = forever; each poll still times out after the client timeout)."""
+        = forever; each poll still times out after the client timeout).
+        progress: a tqdm bar on stderr, drawn to the steps the run took when it
+        ends and left on its own line (start_step and max_steps, as start_run
+        returned them, let it start at once and end exactly)."""
         deadline = None if timeout is None else _time.monotonic() + timeout
         bar = None
-        start_step = None
+        if progress and max_steps:
+            bar = self._progress_bar(max_steps)
         try:
             while True:
                 status = self.status()
                 if status.last_finished >= run_id:
+                    if bar is not None and start_step is not None:
+                        bar.update(status.last_end_step - start_step - bar.n)
+                    elif bar is not None and status.last_reason in ("steps", "duration"):
+                        bar.update(bar.total - bar.n)
                     return RunResult(run_id, start_step if start_step is not None else -1,
                                      status.last_end_step, status.last_reason)
                 if progress and bar is None and status.run_id == run_id:
-                    from tqdm import tqdm
-                    bar = tqdm(total=status.max_steps, unit="step", leave=False)
+                    bar = self._progress_bar(status.max_steps)
                 if bar is not None and status.run_id == run_id:
                     bar.update(status.steps_done - bar.n)
                 if deadline is not None and _time.monotonic() > deadline:
@@ -329,13 +337,20 @@ class Client:
             if bar is not None:
                 bar.close()
 
+    @staticmethod
+    def _progress_bar(total: int):
+        from tqdm import tqdm
+
+        return tqdm(total=total, unit="step", leave=True)
+
     def run(self, steps: Optional[int] = None, duration: Optional[float] = None,
             until=None, timeout: Optional[float] = None, max_duration: Optional[float] = None,
             progress: bool = False, continued: bool = False) -> RunResult:
         """Runs and blocks until the run ends (see start_run for the arguments;
         timeout [s] of wall time, None = no limit; progress: a tqdm bar)."""
         started = self.start_run(steps, duration, until, max_duration, continued)
-        result = self.wait(started["run_id"], timeout=timeout, progress=progress)
+        result = self.wait(started["run_id"], timeout=timeout, progress=progress,
+                           start_step=started["start_step"], max_steps=started["max_steps"])
         return RunResult(result.run_id, started["start_step"], result.end_step, result.reason)
 
     def status(self) -> RunStatus:

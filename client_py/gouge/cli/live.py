@@ -35,7 +35,11 @@ def _loads_with_units(loads: dict, units) -> dict:
 @command("info", "versions, scene, units (nondimensional and SI), capabilities")
 def cmd_info(args):
     with connect(args) as c:
-        print_json(c.info())
+        info = asdict(c.info())
+    # The scene as the JSON object it is, not a string of JSON inside JSON.
+    info = {**{k: v for k, v in info.items() if k != "scene_json"},
+            "scene": json.loads(info["scene_json"])} if info["scene_json"] else info
+    print_json(info)
 
 
 @command("query", "observables now (nondimensional; --si adds SI beside each value)",

@@ -11,7 +11,8 @@ import sys
 
 # Importing a command module registers its commands; the order is --help's.
 from gouge.cli import keygen, live, shut_in, dashboard, loop, sweep, studies  # noqa: F401
-from gouge.cli.registry import COMMANDS, DEFAULT_ENDPOINT, START_HINT, reply_timeout
+from gouge.cli.registry import (COMMANDS, DEFAULT_ENDPOINT, START_HINT, negative_values_joined,
+                                reply_timeout)
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
@@ -40,7 +41,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = build_parser().parse_args(negative_values_joined(argv))
     from gouge.errors import GougeError, ServerTimeout
 
     try:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import socket
 from dataclasses import asdict
 from typing import Callable, Dict, List, Optional, Tuple
@@ -82,6 +83,35 @@ def connect(args):
 
 
 def print_json(value):
+    """JSON for a person: units in their own letters (d̄, not \\u0304) and
+    floats to 12 significant digits, so that a unit conversion's last-bit
+    noise (3200000.0000000005) does not show; a double carries about 16."""
     if hasattr(value, "__dataclass_fields__"):
         value = asdict(value)
-    print(json.dumps(value, indent=2, default=str))
+    print(json.dumps(_without_float_noise(value), indent=2, default=str, ensure_ascii=False))
+
+
+def _without_float_noise(value):
+    if isinstance(value, float):
+        return float(f"{value:.12g}")
+    if isinstance(value, dict):
+        return {k: _without_float_noise(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_without_float_noise(v) for v in value]
+    return value
+
+
+def negative_values_joined(argv: List[str]) -> List[str]:
+    """argparse reads "--tau -1MPa" as two options (only bare numbers such as
+    -1 pass as values): an option followed by something that starts like a
+    negative number is joined into "--tau=-1MPa", which argparse takes."""
+    out: List[str] = []
+    for word in argv:
+        if out and out[-1].startswith("--") and "=" not in out[-1] and _NEGATIVE.match(word):
+            out[-1] = f"{out[-1]}={word}"
+        else:
+            out.append(word)
+    return out
+
+
+_NEGATIVE = re.compile(r"^-(\d|\.\d)")
