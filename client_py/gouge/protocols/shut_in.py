@@ -30,7 +30,10 @@ class ShutInResult(JsonRecord):
     comes at or after arrest_time (the ringing of the top wall delays it).
     ``failed_after_shut_in``: V stayed above ``failure_velocity`` for a whole
     ``failure_window`` after the shut-in (the server's failure rule on the
-    sampled series); ``failure_time`` is the end of that window."""
+    sampled series); ``failure_time`` is the end of that window.
+    ``injection_start`` is the time the first pressure step was set: the
+    times above are the server's clock, and less this the time since the
+    injection started."""
     background: float
     triggered: bool
     trigger: dict
@@ -47,6 +50,11 @@ class ShutInResult(JsonRecord):
     failure_time: float = float("nan")
     arrest_velocity: float = 1e-5
     arrest_window: float = 50.0
+    injection_start: float = float("nan")
+
+    def since_injection(self, time: float) -> float:
+        """`time` [t0] on the server's clock as time since the injection started."""
+        return time - self.injection_start
 
 
 def _trigger_hit(q: Any, trigger: Mapping[str, float]) -> bool:
@@ -77,6 +85,7 @@ def shut_in(client: Any, background: float, trigger: Mapping[str, float],
     dt = hold / 20.0 if sample_every is None else sample_every
     win = float(arrest_window)
     q = client.query()
+    t_injection = float(field(q, "time"))  # nothing steps before the first pressure step
     p_cap = 0.999 * float(field(q, "sigma_n")) if max_p_inj is None else max_p_inj
     series = Series()
     series.add(q)
@@ -119,7 +128,7 @@ def shut_in(client: Any, background: float, trigger: Mapping[str, float],
               if hit else float("nan"))
     return ShutInResult(background, hit, dict(trigger), t_trig, p_trig,
                         math.isfinite(arrest_t), arrest_t, arrest_t - t_trig, slip, peak,
-                        steps, a, math.isfinite(fail_t), fail_t, arrest_velocity, win)
+                        steps, a, math.isfinite(fail_t), fail_t, arrest_velocity, win, t_injection)
 
 
 @dataclasses.dataclass
