@@ -137,7 +137,8 @@ def summary(res, units) -> str:
               f"P_inj = {p(res.trigger_p_inj)}",
               f"peak V after        {v(res.peak_velocity_after_shut_in)}",
               f"slip after shut-in  {quantities.describe(res.slip_after_shut_in, 'length', units)}",
-              "failure after       " + (f"yes, sustained sliding at t = {t(res.failure_time)}"
+              "failure after       " + (f"yes, sustained sliding {t(since(res.failure_time))} "
+                                         "after the injection started"
                                         if res.failed_after_shut_in else "no")]
     if res.arrested and math.isfinite(res.arrest_time):
         lines.append(f"arrested            yes, {t(since(res.arrest_time))} after the injection "
