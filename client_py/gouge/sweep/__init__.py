@@ -95,12 +95,16 @@ def run(spec: Union[str, os.PathLike, dict, SweepSpec], out: Union[str, os.PathL
     spec, cases = prepare(spec, out)
     out = Path(out).resolve()
     binary = str(binary or find_server_binary())
-    states = {c.id: status_of(c.folder(out)).get("state") for c in cases}
+    statuses = {c.id: status_of(c.folder(out)) for c in cases}
+    states = {i: st.get("state") for i, st in statuses.items()}
     skipped = [c.id for c in cases if states[c.id] == "done"]
     refused = [c for c in cases if c.refusal]
     todo = [c for c in cases if states[c.id] != "done" and not c.refusal]
+    # An interrupted case with a checkpoint goes on from there, not from the start.
+    resumable = sum(1 for c in todo if statuses[c.id].get("checkpoint"))
     printer(f"sweep '{spec.name}': {len(cases)} cases in {out}; {len(skipped)} finished before, "
-            f"{len(refused)} refused by the server, {len(todo)} to run")
+            f"{len(refused)} refused by the server, {len(todo)} to run"
+            + (f", {resumable} of them resumed from a checkpoint" if resumable else ""))
     finished = run_cases(todo, out, cluster or Cluster(), spec.retries, binary, cache,
                          show_progress=progress, printer=printer) if todo else {}
     tables = write_tables(out, figures=figures)

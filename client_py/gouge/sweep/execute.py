@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import logging
 import os
+import signal
 import threading
 import time
 from dataclasses import dataclass, field
@@ -50,6 +51,17 @@ def _orphan_watch(parent: int) -> None:
     threading.Thread(target=watch, daemon=True, name="gouge-orphan-watch").start()
 
 
+def _leave_ctrl_c_to_the_driver() -> None:
+    """In an embedded cluster's worker: ignore SIGINT. A terminal's Ctrl-C
+    reaches every process of its group; the driver alone should act on it
+    (it closes the cluster, which ends the workers, and prints how to
+    resume), not each worker with a traceback of its own."""
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the worker's main thread: nothing to install here
+        pass
+
+
 def _orphan_watch_plugin():
     """A Dask worker plugin that starts _orphan_watch in each worker process."""
     from distributed.diagnostics.plugin import WorkerPlugin
@@ -59,6 +71,7 @@ def _orphan_watch_plugin():
 
         def setup(self, worker):
             _orphan_watch(os.getppid())
+            _leave_ctrl_c_to_the_driver()
 
     return OrphanWatch()
 
@@ -76,9 +89,15 @@ def connect(cluster: Cluster, retries: int):
     # A lost worker is a retry of its case; past `retries` losses the case fails.
     dask.config.set({"distributed.scheduler.allowed-failures": retries})
     logging.getLogger("distributed").setLevel(logging.ERROR)  # stale-lock notes and the like
-    local = LocalCluster(n_workers=cluster.workers or os.cpu_count() or 1, threads_per_worker=1,
-                         processes=True, silence_logs=40,
-                         dashboard_address="127.0.0.1:0")  # None would mean 8787 on all interfaces
+    # Workers started while SIGINT is ignored keep ignoring it (Python leaves
+    # an inherited SIG_IGN alone), so a Ctrl-C during start-up is the driver's too.
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        local = LocalCluster(n_workers=cluster.workers or os.cpu_count() or 1, threads_per_worker=1,
+                             processes=True, silence_logs=40,
+                             dashboard_address="127.0.0.1:0")  # None would mean 8787 on all interfaces
+    finally:
+        signal.signal(signal.SIGINT, previous)
     client = Client(local)
     client.register_worker_plugin(_orphan_watch_plugin())
     return client, local
