@@ -114,6 +114,19 @@ def test_shut_in_while_idle_updates_the_field(browser, url, control):
     assert control.query().tau == pytest.approx(2e-4)
 
 
+def test_an_open_page_leaves_the_servers_stream_settings_alone(browser, url, control):
+    """The page thins what it draws on its own side (the bridge): the frame
+    cadence and the run file's, shared by every client, stay as they were."""
+    before = control.set_stream()
+    open_page(browser, url)
+    control.start_run(duration=1e6)
+    try:
+        wait(browser, lambda d: int(text_of(d, "frames_count")) > 5, message="no frames reached the page")
+    finally:
+        control.stop()
+    assert control.set_stream() == before
+
+
 # ---------------------------------------------------------------- keys and roles
 @pytest.fixture(scope="module")
 def keyed(wet_scene_file, cache_dir, tmp_path_factory):
