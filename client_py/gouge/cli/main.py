@@ -11,7 +11,8 @@ import sys
 
 # Importing a command module registers its commands; the order is --help's.
 from gouge.cli import keygen, live, shut_in, dashboard, loop, sweep, studies  # noqa: F401
-from gouge.cli.registry import COMMANDS, DEFAULT_ENDPOINT, START_HINT
+from gouge.cli.registry import (COMMANDS, DEFAULT_ENDPOINT, START_HINT, negative_values_joined,
+                                reply_timeout)
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
@@ -28,7 +29,7 @@ def build_parser() -> argparse.ArgumentParser:
         if server:
             p.add_argument("--endpoint", default=DEFAULT_ENDPOINT,
                            help="command socket of the server (default %(default)s)")
-            p.add_argument("--timeout", type=float, default=10.0,
+            p.add_argument("--timeout", type=reply_timeout, default=10.0,
                            help="reply timeout [s] (stream: longest silence; 0 = none) "
                                 "(default %(default)s)")
             p.add_argument("--keys", help="client key folder (NAME.key_secret + server.key) "
@@ -40,7 +41,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = build_parser().parse_args(negative_values_joined(argv))
     from gouge.errors import GougeError, ServerTimeout
 
     try:
