@@ -67,12 +67,15 @@ TEST(FluidCompactCoupling, InfoWarnsWhereTheCouplingCarriesThePressure) {
     const FluidModelChoice central = choice(1e-8, nlohmann::json::object());
     ASSERT_GE(central.ratio, kCouplingRatioLimit) << central.note;
     EXPECT_TRUE(central.coupling_poor);
-    EXPECT_NE(central.note.find("fluid.grid \"cells\" and fluid.spacing 1 missed it least"), std::string::npos)
-        << central.note;
+    EXPECT_NE(central.note.find("fluid.grain_drag true missed it least"), std::string::npos) << central.note;
     const FluidModelChoice best = choice(1e-8, {{"coupling", "compact"}, {"grid", "cells"}, {"spacing", 1.0}});
     EXPECT_TRUE(best.coupling_poor) << best.note;
-    EXPECT_NE(best.note.find("0.17–0.20"), std::string::npos) << best.note;
-    EXPECT_EQ(best.note.find("missed it least"), std::string::npos) << best.note;
+    EXPECT_NE(best.note.find("0.17–0.33"), std::string::npos) << best.note;
+    EXPECT_NE(best.note.find("fluid.grain_drag true missed it by 0.08–0.23"), std::string::npos) << best.note;
+    const FluidModelChoice dragged =
+        choice(1e-8, {{"coupling", "compact"}, {"grid", "cells"}, {"spacing", 1.0}, {"grain_drag", true}});
+    EXPECT_NE(dragged.note.find("the grains' drag) a P_inj step"), std::string::npos) << dragged.note;
+    EXPECT_EQ(dragged.note.find("fluid.grain_drag true"), std::string::npos) << dragged.note;
     const FluidModelChoice fast = choice(1e-5, nlohmann::json::object());
     ASSERT_LT(fast.ratio, kCouplingRatioLimit) << fast.note;
     EXPECT_FALSE(fast.coupling_poor) << fast.note;

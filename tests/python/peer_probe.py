@@ -7,7 +7,7 @@ import time
 
 import zmq
 
-from gouge._protocol import PROTOCOL_VERSION, pb
+from gouge.wire import PROTOCOL_VERSION, pb
 from load_measures import rss_kib
 
 

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from gouge import Server
-from gouge._protocol import pb
+from gouge.wire import pb
 from gouge.errors import ServerError
 
 

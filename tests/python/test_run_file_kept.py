@@ -4,7 +4,7 @@ log and in Info; only --overwrite-run-file replaces it, and says that."""
 import h5py
 
 from gouge import Server
-from gouge._protocol import pb
+from gouge.wire import pb
 
 
 def series_rows(path):

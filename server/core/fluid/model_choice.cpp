@@ -10,8 +10,8 @@
 namespace gouge {
 
 namespace {
-// The compact coupling on cells no wider than a grain: the form that missed
-// the consolidation test least (docs/accuracy.md).
+// The compact coupling on cells no wider than a grain: with the grains' drag
+// the form that missed the consolidation test least (docs/accuracy.md).
 bool best_form(const FluidSpec& f) { return f.compact() && f.grid == "cells" && f.spacing <= 1.0; }
 }  // namespace
 
@@ -74,16 +74,18 @@ FluidModelChoice assess_fluid_model(const World& world) {
         if (best_form(f))
             std::snprintf(text, sizeof text,
                           "; at this ratio the pressure still reaches the layer faster than flow brings it: on "
-                          "this form (compact coupling, cells of %.3g d̄) a P_inj step at k_c 3e-8 d̄² missed the "
-                          "consolidation curve by 0.17–0.20 of the step (docs/accuracy.md)",
-                          f.spacing);
+                          "this form (compact coupling, cells of %.3g d̄%s) a P_inj step at k_c 3e-8 d̄² missed the "
+                          "consolidation curve by %s of the step on 8 packings (docs/accuracy.md)%s",
+                          f.spacing, f.grain_drag ? ", the grains' drag" : "",
+                          f.grain_drag ? "0.08–0.23" : "0.17–0.33",
+                          f.grain_drag ? "" : "; fluid.grain_drag true missed it by 0.08–0.23");
         else
             std::snprintf(text, sizeof text,
                           "; at this ratio the %s coupling on %s of %.3g d̄ lets a change of P_inj reach the layer "
                           "faster than flow brings it (a P_inj step at k_c 3e-8 d̄² missed the consolidation "
-                          "curve by 0.41–0.73 of the step on 2 d̄ grids); fluid.coupling \"compact\" with "
-                          "fluid.grid \"cells\" and fluid.spacing 1 missed it least, by 0.17–0.20 "
-                          "(docs/accuracy.md)",
+                          "curve by 0.37–1.7 of the step on 2 d̄ grids); fluid.coupling \"compact\" with "
+                          "fluid.grid \"cells\", fluid.spacing 1 and fluid.grain_drag true missed it least, "
+                          "by 0.08–0.23 (docs/accuracy.md)",
                           f.coupling.c_str(), f.grid == "cells" ? "cells" : "wall rows", f.spacing);
         c.note += text;
     }
