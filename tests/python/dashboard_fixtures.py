@@ -9,6 +9,10 @@ import time
 from contextlib import contextmanager
 from pathlib import Path
 
+import pytest
+
+from gouge import Server
+
 ROOT = Path(__file__).resolve().parents[2]
 CHROMEDRIVER = "/usr/bin/chromedriver"
 CHROMIUM = "/usr/bin/chromium"
@@ -55,3 +59,17 @@ def chromium(width=1500, height=1000):
 
 def browser_available() -> bool:
     return Path(CHROMEDRIVER).exists() and Path(CHROMIUM).exists()
+
+
+# The page's server and its dashboard, shared by a test module (import both
+# names into it: pytest takes fixtures from the module's namespace).
+@pytest.fixture(scope="module")
+def wet_server(wet_scene_file, cache_dir):
+    with Server(scene=wet_scene_file, cache=cache_dir) as s:
+        yield s
+
+
+@pytest.fixture(scope="module")
+def url(wet_server):
+    with dashboard_process(wet_server.endpoint) as u:
+        yield u

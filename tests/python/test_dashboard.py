@@ -15,23 +15,11 @@ from pathlib import Path
 
 import pytest
 
-from dashboard_fixtures import ROOT, browser_available, chromium, dashboard_process
+from dashboard_fixtures import ROOT, browser_available, chromium, dashboard_process, url, wet_server  # noqa: F401 (fixtures)
 from gouge import Client, Server
 from gouge.dashboard.bridge import FRAMES_PER_UPDATE, UPDATES_PER_SECOND, thin
 
 pytestmark = pytest.mark.skipif(not browser_available(), reason="needs chromium and chromium-driver")
-
-
-@pytest.fixture(scope="module")
-def wet_server(wet_scene_file, cache_dir):
-    with Server(scene=wet_scene_file, cache=cache_dir) as s:
-        yield s
-
-
-@pytest.fixture(scope="module")
-def url(wet_server):
-    with dashboard_process(wet_server.endpoint) as u:
-        yield u
 
 
 @pytest.fixture(scope="module")

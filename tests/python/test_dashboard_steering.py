@@ -7,24 +7,12 @@ import json
 
 import pytest
 
-from dashboard_fixtures import browser_available, chromium, dashboard_process
+from dashboard_fixtures import browser_available, chromium, dashboard_process, url, wet_server  # noqa: F401 (fixtures)
 from gouge import Server
 from gouge import keys as gouge_keys
 from test_dashboard import text_of, type_into, wait, ws_url_of, origin_of
 
 pytestmark = pytest.mark.skipif(not browser_available(), reason="needs chromium and chromium-driver")
-
-
-@pytest.fixture(scope="module")
-def wet_server(wet_scene_file, cache_dir):
-    with Server(scene=wet_scene_file, cache=cache_dir) as s:
-        yield s
-
-
-@pytest.fixture(scope="module")
-def url(wet_server):
-    with dashboard_process(wet_server.endpoint) as u:
-        yield u
 
 
 @pytest.fixture(scope="module")
