@@ -166,7 +166,8 @@ class Client:
                           Units.from_proto(i.units), i.dt, i.grains, i.interior_grains,
                           i.box_length, i.wet, i.pub_endpoint, i.run_file, list(i.capabilities),
                           loads_dict(i.loads), r.step, i.fluid_model, i.diffusion_over_momentum,
-                          i.fluid_model_note, i.fluid_model_poor, i.accuracy_preset, i.accuracy_measured)
+                          i.fluid_model_note, i.fluid_model_poor, i.accuracy_preset, i.accuracy_measured,
+                          i.c_dt, i.n_f, i.fluid_coupling, i.time_knobs)
         return self._info
 
     def set_load(self, tau: Optional[float] = None, sigma_n: Optional[float] = None,

@@ -53,10 +53,18 @@ class Info:
     diffusion_over_momentum: float = 0.0
     fluid_model_note: str = ""
     fluid_model_poor: bool = False
-    # The scene's speed preset ("accuracy": fast | balanced | reference; ""
-    # none) and what the accuracy frontier measured for it (docs/accuracy.md).
+    # The preset the time knobs in force are (fast | balanced | reference,
+    # named by the scene or not; "" none) and what the accuracy frontier
+    # measured for it ("" where not measured on this fluid form;
+    # docs/accuracy.md, "Presets").
     accuracy_preset: str = ""
     accuracy_measured: str = ""
+    # The time knobs in force: c_dt, n_f and the coupling (wet; 0 / "" dry),
+    # and one line saying so with the preset they are.
+    c_dt: float = 0.0
+    n_f: int = 0
+    fluid_coupling: str = ""
+    time_knobs: str = ""
 
 
 @dataclass(frozen=True)

@@ -184,7 +184,7 @@ LoadedState load_state(const std::string& path) {
             extra.emplace(name.substr(6), std::string(r.data.begin(), r.data.end()));
     RecordReader reader(std::move(records), path);
     const Record& scene_record = reader.get("scene", 1);
-    LoadedState loaded{parse_scene(std::string(scene_record.data.begin(), scene_record.data.end())), {}, {}};
+    LoadedState loaded{parse_recorded_scene(std::string(scene_record.data.begin(), scene_record.data.end())), {}, {}};
     state_records(reader, loaded.state);
     if (reader.has("fluid.pressure")) fluid_records(reader, loaded.state);
     loaded.extra = std::move(extra);

@@ -166,10 +166,16 @@ void Processor::info(v1::Reply& reply) const {
         i->set_fluid_model_note(choice.note);
         i->set_fluid_model_poor(choice.poor);
     }
-    if (const AccuracyPreset* preset = find_accuracy_preset(s.accuracy)) {
-        i->set_accuracy_preset(preset->name);
-        i->set_accuracy_measured(preset->measured);
+    // The preset the knobs in force are, not the one the scene named.
+    const PresetMatch match = match_accuracy_preset(s);
+    if (match.preset) i->set_accuracy_preset(match.preset->name);
+    if (match.measured_here) i->set_accuracy_measured(match.preset->measured);
+    i->set_c_dt(s.integration.c_dt);
+    if (s.fluid) {
+        i->set_n_f(s.fluid->n_f);
+        i->set_fluid_coupling(s.fluid->coupling);
     }
+    i->set_time_knobs(match.summary);
     i->set_pub_endpoint(info_.pub_endpoint);
     i->set_run_file(info_.run_file);
     for (const char* c : {"ramp", "until.velocity_above", "until.velocity_below",

@@ -134,21 +134,3 @@ def test_undrained_model_through_the_service(wet_scene_file, cache_dir):
     # which lowers P (consolidation; measured here, 0.67 of the mode).
     assert 0.3 < q.top_pressure / (0.2 * sigma_n * (1 - math.exp(-1))) < 1.0, q.top_pressure
 
-
-def test_info_reports_the_accuracy_preset_and_what_was_measured(wet_scene_file, cache_dir):
-    # A preset sets the defaults of the speed knobs; the scene's own c_dt
-    # wins, n_f (not given) comes from the preset; Info names the preset and
-    # carries its measured errors.
-    import json
-    from gouge import Server
-    base = json.loads(open(wet_scene_file).read())
-    with Server(scene=dict(base, accuracy="fast"), cache=cache_dir) as s, s.client() as c:
-        info = c.info()
-    scene = json.loads(info.scene_json)
-    assert info.accuracy_preset == "fast" and scene["accuracy"] == "fast"
-    assert "mu_kinetic" in info.accuracy_measured and "wet loop" in info.accuracy_measured
-    assert scene["fluid"]["n_f"] == 4
-    assert scene["integration"]["c_dt"] == base["integration"]["c_dt"]
-    with Server(scene=base, cache=cache_dir) as s, s.client() as c:
-        plain = c.info()
-    assert plain.accuracy_preset == "" and plain.accuracy_measured == ""

@@ -1,5 +1,10 @@
 #include "core/scene/accuracy_preset.h"
 
+#include <cmath>
+#include <sstream>
+
+#include "core/scene/scene.h"
+
 namespace gouge {
 
 // Measured by `python -m gouge accuracy` (docs/accuracy.md, "The frontier"
@@ -37,6 +42,32 @@ const AccuracyPreset* find_accuracy_preset(const std::string& name) {
     for (const AccuracyPreset& p : accuracy_presets())
         if (p.name == name) return &p;
     return nullptr;
+}
+
+PresetMatch match_accuracy_preset(const Scene& s) {
+    PresetMatch m;
+    const bool wet = s.fluid.has_value();
+    for (const AccuracyPreset& p : accuracy_presets())
+        if (std::abs(s.integration.c_dt - p.c_dt) <= 1e-9 * p.c_dt && (!wet || s.fluid->n_f == p.n_f)) m.preset = &p;
+    // The form of the battery's wet members (docs/accuracy.md, "Presets").
+    const bool measured_form = !wet || (s.fluid->model == "coupled" && s.fluid->coupling == "central" &&
+                                        s.fluid->grid == "wall_rows");
+    m.measured_here = m.preset && measured_form;
+    std::ostringstream out;
+    out.precision(4);
+    out << "c_dt " << s.integration.c_dt << " (dt " << s.dt() << " t0)";
+    if (wet) out << ", n_f " << s.fluid->n_f << ", " << s.fluid->model << " model, " << s.fluid->coupling
+                 << " coupling on " << (s.fluid->grid == "cells" ? "cells" : "wall rows");
+    if (!m.preset) {
+        out << ": no preset's time knobs";
+    } else {
+        out << ": the " << m.preset->name << " preset's" << (s.accuracy == m.preset->name ? " (named by the scene)" : "");
+        if (!m.measured_here)
+            out << "; its errors were measured with the coupled model, central coupling on wall rows, "
+                   "not with this form";
+    }
+    m.summary = out.str();
+    return m;
 }
 
 }  // namespace gouge

@@ -150,8 +150,11 @@ World prepare_layer(const Scene& scene, PreparationReport* report,
                     const std::function<void(long, double)>& progress) {
     // Packings are prepared drained (dry): the same packing serves dry and wet
     // scenes alike (preparation_hash ignores the fluid); the wet world takes it over.
+    // The packing is compacted at the preparation's own step, not the
+    // experiment's, so that it is the same for every setting of the time knobs.
     Scene dry = scene;
     dry.fluid.reset();
+    dry.integration.c_dt = scene.preparation.c_dt;
     World dry_world = lay_out_layer(dry);
     const PreparationReport r = compact(dry_world, progress);
     if (report) *report = r;

@@ -5,6 +5,7 @@
 #include <limits>
 #include <map>
 #include <set>
+#include <sstream>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -93,7 +94,22 @@ int Scene::wall_grains_per_row() const {
     return std::max(1, static_cast<int>(std::lround(box_length())));
 }
 
-Scene parse_scene(const std::string& json_text) {
+namespace {
+// The text of a refusal of a time knob given beside a preset.
+std::string preset_conflict(const AccuracyPreset& p, const Scene& s, const std::string& key) {
+    std::ostringstream out;
+    out.precision(6);
+    out << "given with \"accuracy\": \"" << p.name << "\", which sets the time step itself (c_dt " << p.c_dt
+        << ", dt " << p.c_dt * std::sqrt(s.m_min() / s.contact.k_n) << " t0) and fluid.n_f " << p.n_f
+        << ": remove " << key << " to run at the preset (the built-in scenes give a time step: `gouge-scene "
+        << "--source NAME` prints one to edit), or remove \"accuracy\" to keep this value";
+    return out.str();
+}
+
+// Equal up to the round-off of converting dt or steps_per_collision to c_dt.
+bool same_c_dt(double a, double b) { return std::abs(a - b) <= 1e-9 * std::abs(b); }
+
+Scene parse_scene_text(const std::string& json_text, bool recorded) {
     nlohmann::json root;
     // The JSON reader refuses a number too large for a double (1e999) instead
     // of reading it as inf; track the key path so that the error can name it.
@@ -121,7 +137,9 @@ Scene parse_scene(const std::string& json_text) {
     Scene s;
     SceneReader top(root, "");
     s.name = top.free_text("name", s.name);
-    // A preset sets the defaults of the speed knobs; keys the scene gives win.
+    // A preset sets the time knobs (c_dt and n_f); a scene that gives another
+    // value of either is refused below (docs/decisions.md, "A preset or the
+    // scene's time step, never both").
     std::set<std::string> preset_names;
     for (const AccuracyPreset& p : accuracy_presets()) preset_names.insert(p.name);
     s.accuracy = top.text("accuracy", "", preset_names);
@@ -224,6 +242,24 @@ Scene parse_scene(const std::string& json_text) {
     } else {
         integration.accept("steps_per_collision");
     }
+    // A preset is a fourth way of giving the step, and c_dt, dt and
+    // steps_per_collision already exclude one another: the same step given
+    // twice is no conflict (a written scene reads back), another one is.
+    const char* step_key = integration.has("c_dt")   ? "c_dt"
+                           : integration.has("dt") ? "dt"
+                           : integration.has("steps_per_collision") ? "steps_per_collision"
+                                                                    : nullptr;
+    if (preset && step_key) {
+        if (same_c_dt(s.integration.c_dt, preset->c_dt)) {
+            s.integration.c_dt = preset->c_dt;
+        } else if (recorded) {
+            preset = nullptr;  // what ran is the recorded step, not the name
+            s.accuracy.clear();
+        } else {
+            throw SceneError(integration.key_path(step_key), SceneReader::describe(root["integration"][step_key]),
+                             preset_conflict(*preset, s, integration.key_path(step_key)));
+        }
+    }
     if (s.integration.c_dt >= c_limit && preset && !integration.has("c_dt"))
         throw SceneError("accuracy", s.accuracy,
                          "a preset whose c_dt = " + std::to_string(preset->c_dt) + " is at or above " + limit_text +
@@ -262,6 +298,9 @@ Scene parse_scene(const std::string& json_text) {
     load.finish();
 
     auto prep = top.section("preparation");
+    s.preparation.c_dt = prep.number("c_dt", std::min(0.1, 0.5 * c_limit), 0.0, kInf, true);
+    if (s.preparation.c_dt >= c_limit)
+        throw SceneError("preparation.c_dt", std::to_string(s.preparation.c_dt), "at or above " + limit_text);
     s.preparation.damping = prep.number("damping", s.preparation.damping, 0.0, 10.0);
     s.preparation.ke_per_grain = prep.number("ke_per_grain", s.preparation.ke_per_grain, 0.0, kInf, true);
     s.preparation.max_steps = prep.integer("max_steps", s.preparation.max_steps, 1, 1L << 40);
@@ -270,7 +309,15 @@ Scene parse_scene(const std::string& json_text) {
     if (top.has("fluid")) {
         auto fluid = top.section("fluid");
         s.fluid = read_fluid_spec(fluid, s.units, s.written_in_si);
-        if (preset && !fluid.has("n_f")) s.fluid->n_f = preset->n_f;
+        if (preset && !fluid.has("n_f")) {
+            s.fluid->n_f = preset->n_f;
+        } else if (preset && s.fluid->n_f != preset->n_f) {
+            if (!recorded)
+                throw SceneError("fluid.n_f", SceneReader::describe(root["fluid"]["n_f"]),
+                                 preset_conflict(*preset, s, "fluid.n_f"));
+            preset = nullptr;
+            s.accuracy.clear();
+        }
         fluid.finish();
     } else {
         top.accept("fluid");
@@ -283,6 +330,10 @@ Scene parse_scene(const std::string& json_text) {
     if (s.fluid) finish_fluid_spec(s);
     return s;
 }
+}  // namespace
+
+Scene parse_scene(const std::string& json_text) { return parse_scene_text(json_text, false); }
+Scene parse_recorded_scene(const std::string& json_text) { return parse_scene_text(json_text, true); }
 
 std::string scene_to_json(const Scene& s) {
     nlohmann::json j;
@@ -303,7 +354,8 @@ std::string scene_to_json(const Scene& s) {
     // takes its thread count from its own command line.
     j["integration"] = {{"c_dt", s.integration.c_dt}, {"skin", s.integration.skin}};
     j["load"] = {{"sigma_n", s.load.sigma_n}, {"tau", s.load.tau}, {"p_inj", s.load.p_inj}};
-    j["preparation"] = {{"damping", s.preparation.damping},
+    j["preparation"] = {{"c_dt", s.preparation.c_dt},
+                        {"damping", s.preparation.damping},
                         {"ke_per_grain", s.preparation.ke_per_grain},
                         {"max_steps", s.preparation.max_steps}};
     if (s.fluid) j["fluid"] = fluid_spec_to_json(*s.fluid);
@@ -315,10 +367,13 @@ std::string scene_to_json(const Scene& s) {
 std::uint64_t preparation_hash(const Scene& s) {
     nlohmann::json j = nlohmann::json::parse(scene_to_json(s));
     j.erase("name");
+    // The experiment's time knobs: the packing is compacted at preparation.c_dt.
+    j["integration"].erase("c_dt");
+    j.erase("accuracy");
     j["load"].erase("tau");
     j["load"].erase("p_inj");
     j.erase("fluid");
-    j["preparation"]["algorithm"] = 2;  // bump when lay_out_layer or compact change
+    j["preparation"]["algorithm"] = 3;  // bump when lay_out_layer or compact change
     std::uint64_t hash = 1469598103934665603ULL;  // FNV-1a
     for (unsigned char c : j.dump()) hash = (hash ^ c) * 1099511628211ULL;
     return hash;
@@ -326,16 +381,24 @@ std::uint64_t preparation_hash(const Scene& s) {
 
 namespace {
 constexpr int kBenchmarkFluidInterval = 4;
+constexpr double kBenchmarkDt = 0.04;
 
 std::string benchmark_scene(int interior, double tau_over_sigma_n, const std::string& name) {
     // Contact law and time step of the LAMMPS peer benchmark (shared/peers/lammps):
-    // kt = 2/7 kn, restitution 0.7, dt = t0/25, skin 0.2.
+    // kt = 2/7 kn, restitution 0.7, dt = t0/25, skin 0.2. The packing is
+    // compacted at that same step, as it was before the preparation had a step
+    // of its own, so that these scenes keep their packings and the states
+    // documented for them (docs/performance.md); the expression is parse_scene's
+    // conversion of dt, so the step is the same bits.
+    const Scene defaults;
+    const double preparation_c_dt = kBenchmarkDt / std::sqrt(defaults.m_min() / defaults.contact.k_n);
     nlohmann::json j = {
         {"name", name},
         {"grains", {{"interior", interior}, {"aspect", 1.0}, {"seed", 1}}},
         {"contact", {{"kt_over_kn", 2.0 / 7.0}, {"restitution", 0.7}, {"mu_g", 0.5}}},
-        {"integration", {{"dt", 0.04}, {"skin", 0.2}}},
-        {"load", {{"sigma_n", 1e-3}, {"tau_over_sigma_n", tau_over_sigma_n}}}};
+        {"integration", {{"dt", kBenchmarkDt}, {"skin", 0.2}}},
+        {"load", {{"sigma_n", 1e-3}, {"tau_over_sigma_n", tau_over_sigma_n}}},
+        {"preparation", {{"c_dt", preparation_c_dt}}}};
     return j.dump();
 }
 }  // namespace

@@ -59,6 +59,11 @@ struct LoadSpec {
 };
 
 struct PreparationSpec {
+    // Time step of the preparation, apart from the experiment's, so that every
+    // setting of the time knobs (and every preset) starts from the same packing
+    // and a comparison of them mixes in no packing noise. parse_scene's
+    // default is this, or half the stability limit where that is lower.
+    double c_dt = 0.1;
     double damping = 0.05;        // viscous damping rate of grains while compacting [1/t0]
     double ke_per_grain = 1e-12;  // static when mean kinetic energy per grain is below [E·d̄³]
     long max_steps = 400000;      // give up (error) after this many steps
@@ -74,8 +79,9 @@ struct Scene {
     LoadSpec load;
     PreparationSpec preparation;
     std::optional<FluidSpec> fluid;  // absent: a dry scene
-    // The speed knobs' preset the scene asked for ("" none): its values are
-    // the defaults of c_dt and n_f (core/scene/accuracy_preset.h).
+    // The speed knobs' preset the scene asked for ("" none): it sets c_dt and
+    // n_f, and a scene that gives either otherwise is refused
+    // (core/scene/accuracy_preset.h).
     std::string accuracy;
 
     // Derived quantities (pure functions of the above).
@@ -89,6 +95,10 @@ struct Scene {
 
 // Parses and validates a scene from JSON text. Throws SceneError.
 Scene parse_scene(const std::string& json_text);
+// The same for a scene recorded by a run (state files, checkpoints): what ran
+// is its knobs, so a preset name that older builds recorded beside other
+// time knobs (they let the knobs win) is dropped instead of refused.
+Scene parse_recorded_scene(const std::string& json_text);
 
 // Built-in scenes by name ("default", "dry-4k", "dry-4k-sliding", ...), as JSON
 // text. Returns std::nullopt for an unknown name.
@@ -99,7 +109,8 @@ std::string builtin_scene_names();  // comma-separated, for messages
 // preparation cache and for writing scene attributes.
 std::string scene_to_json(const Scene& scene);
 
-// Hash of everything that determines the prepared packing.
+// Hash of everything that determines the prepared packing: not the time
+// knobs of the experiment (c_dt, n_f, the preset), nor its loads or fluid.
 std::uint64_t preparation_hash(const Scene& scene);
 
 }  // namespace gouge
