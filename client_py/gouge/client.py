@@ -167,7 +167,7 @@ class Client:
                           i.box_length, i.wet, i.pub_endpoint, i.run_file, list(i.capabilities),
                           loads_dict(i.loads), r.step, i.fluid_model, i.diffusion_over_momentum,
                           i.fluid_model_note, i.fluid_model_poor, i.accuracy_preset, i.accuracy_measured,
-                          i.c_dt, i.n_f, i.fluid_coupling, i.time_knobs)
+                          i.c_dt, i.n_f, i.fluid_coupling, i.time_knobs, i.threads, i.threads_source)
         return self._info
 
     def set_load(self, tau: Optional[float] = None, sigma_n: Optional[float] = None,

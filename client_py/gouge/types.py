@@ -65,6 +65,10 @@ class Info:
     n_f: int = 0
     fluid_coupling: str = ""
     time_knobs: str = ""
+    # Threads of the step and why that many (--threads, the scene, the layer's
+    # size, or the CPUs the process may use: affinity mask, cgroup quota).
+    threads: int = 0
+    threads_source: str = ""
 
 
 @dataclass(frozen=True)

@@ -8,6 +8,8 @@
 #include <iostream>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "core/observe.h"
 #include "core/fluid/pore_fluid.h"
 #include "io/packing_cache.h"
@@ -32,7 +34,7 @@ double peak_rss_bytes() {
 void usage() {
     std::cerr << "usage: gouge-bench --scene NAME|FILE --steps N [--warmup W] [--json] [--cache DIR] [--threads N]\n"
                  "  --threads N: threads of the step (default: the scene's integration.threads, else every\n"
-                 "  core from 4000 grains, 1 below)\n"
+                 "  CPU the process may use (affinity mask, cgroup quota) from 4000 grains, 1 below)\n"
                  "  built-in scenes: "
               << gouge::builtin_scene_names() << "\n";
 }
@@ -70,7 +72,8 @@ int main(int argc, char** argv) {
     }
     try {
         gouge::Scene scene = gouge::scene_from_argument(scene_arg);
-        scene.integration.threads = gouge::chosen_threads(threads, scene);
+        const gouge::ThreadChoice choice = gouge::choose_threads(threads, scene, gouge::cpu_budget());
+        scene.integration.threads = choice.threads;
         gouge::World world = gouge::load_or_prepare(scene, cache, [](const std::string& line) {
             std::cerr << line << "\n";
         });
@@ -88,10 +91,11 @@ int main(int argc, char** argv) {
             std::printf("{\"scene\": \"%s\", \"grains\": %d, \"interior_grains\": %d, \"steps\": %ld, "
                         "\"wall_s\": %.6f, \"grain_steps_per_s\": %.6e, \"wall_velocity_end\": %.6e, "
                         "\"neighbour_builds\": %ld, \"peak_rss_bytes_per_grain\": %.1f, \"state_hash\": \"%016llx\", "
-                        "\"threads\": %d, \"stages\": {",
+                        "\"threads\": %d, \"threads_source\": %s, \"stages\": {",
                         scene.name.c_str(), grains, world.grains().n_interior, steps, wall_s, rate, o.velocity,
                         world.neighbours().builds, peak_rss_bytes() / grains,
-                        static_cast<unsigned long long>(world.state_hash()), world.threads());
+                        static_cast<unsigned long long>(world.state_hash()), world.threads(),
+                        nlohmann::json(choice.source).dump().c_str());
             for (int s = 0; s < static_cast<int>(gouge::Stage::count); ++s)
                 std::printf("%s\"%s\": %.4f", s ? ", " : "", gouge::stage_name(static_cast<gouge::Stage>(s)),
                             timer.seconds(static_cast<gouge::Stage>(s)) / wall_s);
@@ -105,8 +109,9 @@ int main(int argc, char** argv) {
             }
             std::printf("}\n");
         } else {
-            std::printf("scene %s: %d grains (%d interior), %ld steps in %.3f s on %d thread(s)\n",
-                        scene.name.c_str(), grains, world.grains().n_interior, steps, wall_s, world.threads());
+            std::printf("scene %s: %d grains (%d interior), %ld steps in %.3f s on %d thread(s) (%s)\n",
+                        scene.name.c_str(), grains, world.grains().n_interior, steps, wall_s, world.threads(),
+                        choice.source.c_str());
             std::printf("  %.4g grain-steps/s, wall velocity %.4g d/t0 at the end\n", rate, o.velocity);
             std::printf("  peak memory %.0f bytes per grain (whole process)\n", peak_rss_bytes() / grains);
             for (int s = 0; s < static_cast<int>(gouge::Stage::count); ++s)

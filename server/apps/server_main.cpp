@@ -46,7 +46,8 @@ const char* kUsage =
     "  --keys DIR           CURVE: DIR/server.key_secret and client keys in DIR/{observe,steer,admin}/\n"
     "  --allow-remote       allow binding a non-loopback address (needs --keys)\n"
     "  --threads N          threads of the step (default: the scene's integration.threads, else\n"
-    "                       every core from 4000 grains, 1 below); any N gives the same results\n";
+    "                       every CPU the process may use (affinity mask, cgroup quota) from 4000\n"
+    "                       grains, 1 below); any N gives the same results\n";
 
 const char* kHowToMakeKeys =
     "make keys with:\n"
@@ -127,16 +128,21 @@ Options parse(int argc, char** argv) {
     return o;
 }
 
-gouge::World initial_world(const Options& o) {
+// `threads_source`: why the step has the thread count it was given (Info).
+gouge::World initial_world(const Options& o, std::string& threads_source) {
     auto log = [](const std::string& line) { std::cerr << "gouge-server: " << line << "\n"; };
     if (!o.restore.empty()) {
         gouge::LoadedState loaded = gouge::load_state(o.restore);
         gouge::World world(loaded.scene, std::move(loaded.state));
-        world.set_threads(gouge::chosen_threads(o.threads, world.scene()));
+        const gouge::ThreadChoice choice = gouge::choose_threads(o.threads, world.scene(), gouge::cpu_budget());
+        world.set_threads(choice.threads);
+        threads_source = choice.source;
         return world;
     }
     gouge::Scene scene = gouge::scene_from_argument(o.scene);
-    scene.integration.threads = gouge::chosen_threads(o.threads, scene);  // preparation too
+    const gouge::ThreadChoice choice = gouge::choose_threads(o.threads, scene, gouge::cpu_budget());
+    scene.integration.threads = choice.threads;  // preparation too
+    threads_source = choice.source;
     return gouge::load_or_prepare(scene, o.cache, log);
 }
 
@@ -220,7 +226,8 @@ int main(int argc, char** argv) {
         const DataDir data_dir = data_directory(options);
         std::optional<KeyPair> server_keys;
         if (!options.keys.empty()) server_keys = server_key_pair(options.keys);
-        gouge::World world = initial_world(options);
+        std::string threads_source;
+        gouge::World world = initial_world(options, threads_source);
         zmq::context_t context(1);
         // The ZAP handler binds first, so that no handshake goes unchecked.
         std::unique_ptr<ZapHandler> zap;
@@ -244,7 +251,7 @@ int main(int argc, char** argv) {
         }
         ServerOutputs outputs(&publisher, recorder.get());
         Processor processor(std::move(world), outputs,
-                            {publisher.endpoint(), options.run_file, data_dir});
+                            {publisher.endpoint(), options.run_file, data_dir, threads_source});
         if (!options.restore.empty()) processor.restore_checkpoint(options.restore);
         SimulationThread simulation(processor, context, commands.reply_endpoint());
 
@@ -254,6 +261,7 @@ int main(int argc, char** argv) {
                   << "pub endpoint " << publisher.endpoint() << "\n"
                   << "data directory "
                   << (data_dir.configured() ? data_dir.root() : "(none: no checkpoints)") << "\n"
+                  << "threads " << processor.world().threads() << " (" << threads_source << ")\n"
                   << "authentication "
                   << (curve ? "CURVE, keys in " + options.keys : std::string("none (loopback)"))
                   << std::endl;

@@ -176,6 +176,8 @@ void Processor::info(v1::Reply& reply) const {
         i->set_fluid_coupling(s.fluid->coupling);
     }
     i->set_time_knobs(match.summary);
+    i->set_threads(world_->threads());
+    i->set_threads_source(info_.threads_source);
     i->set_pub_endpoint(info_.pub_endpoint);
     i->set_run_file(info_.run_file);
     for (const char* c : {"ramp", "until.velocity_above", "until.velocity_below",

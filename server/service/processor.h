@@ -22,6 +22,7 @@ struct ServiceInfo {
     std::string pub_endpoint;  // reported by Info
     std::string run_file;      // reported by Info ("" if none)
     DataDir data_dir;          // where Checkpoint and Restore names live
+    std::string threads_source;  // why the step has its thread count, reported by Info
 };
 
 // Diagnostics and recording cadence (StreamRequest in gouge.proto).

@@ -257,15 +257,26 @@ TEST(ThreadPool, RefusesCountsOutOfRange) {
 
 
 // Without --threads or integration.threads, small layers run on one thread
-// (two were measured slower there) and large ones on every core.
-TEST(ThreadCount, DefaultFollowsTheLayerSize) {
+// (two were measured slower there) and large ones on every CPU the process
+// may use, not the machine's count.
+TEST(ThreadCount, DefaultFollowsTheLayerSizeAndTheAllowedCpus) {
     const Scene small = parse_scene(R"({"grains": {"interior": 3999}})");
     const Scene large = parse_scene(R"({"grains": {"interior": 4000}})");
     const Scene asked = parse_scene(R"({"grains": {"interior": 3999}, "integration": {"threads": 3}})");
-    EXPECT_EQ(chosen_threads(0, small), 1);
-    EXPECT_EQ(chosen_threads(0, large), ThreadPool::machine_threads());
-    EXPECT_EQ(chosen_threads(0, asked), 3);
-    EXPECT_EQ(chosen_threads(2, asked), 2);  // the command line wins
+    const CpuBudget three{3, "test budget"}, one{1, "one CPU"};
+    EXPECT_EQ(choose_threads(0, small, three).threads, 1);
+    EXPECT_EQ(choose_threads(0, large, three).threads, 3);
+    EXPECT_EQ(choose_threads(0, large, three).source, "test budget");
+    EXPECT_EQ(choose_threads(0, large, one).threads, 1);
+    EXPECT_EQ(choose_threads(0, asked, one).threads, 3);
+    EXPECT_EQ(choose_threads(0, asked, one).source, "the scene's integration.threads");
+    EXPECT_EQ(choose_threads(2, asked, one).threads, 2);  // the command line wins
+    EXPECT_EQ(choose_threads(2, asked, one).source, "--threads");
+    // This process's own budget is a count it may use.
+    const CpuBudget mine = cpu_budget();
+    EXPECT_GE(mine.cpus, 1);
+    EXPECT_LE(mine.cpus, static_cast<int>(std::thread::hardware_concurrency()));
+    EXPECT_FALSE(mine.source.empty());
 }
 
 }  // namespace
