@@ -13,6 +13,7 @@
 #include "core/observe.h"
 #include "core/fluid/pore_fluid.h"
 #include "io/packing_cache.h"
+#include "preparation_guard.h"
 #include "threads_option.h"
 
 namespace {
@@ -74,9 +75,10 @@ int main(int argc, char** argv) {
         gouge::Scene scene = gouge::scene_from_argument(scene_arg);
         const gouge::ThreadChoice choice = gouge::choose_threads(threads, scene, gouge::cpu_budget());
         scene.integration.threads = choice.threads;
-        gouge::World world = gouge::load_or_prepare(scene, cache, [](const std::string& line) {
-            std::cerr << line << "\n";
-        });
+        gouge::World world = gouge::load_or_prepare(
+            scene, cache,
+            gouge::preparation_hooks([](const std::string& line) { std::cerr << line << "\n"; },
+                                     scene.integration.threads, 0, nullptr));
         world.set_threads(scene.integration.threads);
         world.run(warmup);  // not timed, as the LAMMPS peer's warm-up run
         world.timer().reset();

@@ -27,6 +27,8 @@
 #include "service/server_outputs.h"
 #include "service/simulation_thread.h"
 #include "service/zap_handler.h"
+#include "core/scene/packing.h"
+#include "preparation_guard.h"
 #include "threads_option.h"
 
 namespace {
@@ -45,6 +47,8 @@ const char* kUsage =
     "  --data-dir DIR       where Checkpoint/Restore names live (default: the run file's folder)\n"
     "  --keys DIR           CURVE: DIR/server.key_secret and client keys in DIR/{observe,steer,admin}/\n"
     "  --allow-remote       allow binding a non-loopback address (needs --keys)\n"
+    "  --max-memory SIZE    refuse a layer whose preparation would need more (e.g. 8G; default: the\n"
+    "                       machine's MemAvailable)\n"
     "  --threads N          threads of the step (default: the scene's integration.threads, else\n"
     "                       every CPU the process may use (affinity mask, cgroup quota) from 4000\n"
     "                       grains, 1 below); any N gives the same results\n";
@@ -60,6 +64,7 @@ struct Options {
     std::string cache = "build/cache";
     std::string data_dir, keys, keygen;
     double flush_seconds = 1.0;
+    double max_memory = 0;  // bytes; 0: MemAvailable
     bool allow_remote = false;
     int threads = 0;  // 0: not given
 };
@@ -101,6 +106,15 @@ Options parse(int argc, char** argv) {
             o.allow_remote = true;
         else if (a == "--threads")
             o.threads = gouge::parse_threads_option(value(), "gouge-server");
+        else if (a == "--max-memory") {
+            const std::string text = value();
+            o.max_memory = gouge::parse_bytes(text);
+            if (!(o.max_memory > 0)) {
+                std::cerr << "gouge-server: --max-memory " << text
+                          << ": expected a size in bytes, or with k, M or G (e.g. 8G)\n";
+                std::exit(2);
+            }
+        }
         else if (a == "-h" || a == "--help") {
             std::cout << kUsage;
             std::exit(0);
@@ -143,7 +157,8 @@ gouge::World initial_world(const Options& o, std::string& threads_source) {
     const gouge::ThreadChoice choice = gouge::choose_threads(o.threads, scene, gouge::cpu_budget());
     scene.integration.threads = choice.threads;  // preparation too
     threads_source = choice.source;
-    return gouge::load_or_prepare(scene, o.cache, log);
+    return gouge::load_or_prepare(scene, o.cache,
+                                  gouge::preparation_hooks(log, scene.integration.threads, o.max_memory, &g_stop));
 }
 
 int keygen(const Options& o) {
@@ -287,6 +302,10 @@ int main(int argc, char** argv) {
         if (zap) zap->stop();
         std::cout << "gouge-server: stopped at step " << processor.world().step_count()
                   << std::endl;
+    } catch (const gouge::PreparationCancelled& e) {
+        // Stopped as asked, before serving: a clean exit, as after serving.
+        std::cerr << "gouge-server: stopped by a signal while preparing the layer: " << e.what() << "\n";
+        return 0;
     } catch (const std::exception& e) {
         std::cerr << "gouge-server: " << e.what() << "\n";
         return 1;

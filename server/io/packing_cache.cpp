@@ -1,6 +1,7 @@
 #include "io/packing_cache.h"
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -11,8 +12,47 @@
 
 namespace gouge {
 
+namespace {
+// A progress line every few seconds: often at first, so that a person sees
+// at once that a large layer is being prepared, then every half minute.
+class ProgressLines {
+public:
+    explicit ProgressLines(const std::function<void(const std::string&)>& log) : log_(log) {}
+
+    void operator()(const PreparationProgress& p) {
+        if (!log_) return;
+        const double seconds = elapsed();
+        if (seconds < next_) return;
+        next_ = seconds + (seconds < 60 ? 5 : 30);
+        std::ostringstream line;
+        line.precision(3);
+        line << "preparing: " << p.stage << ", step " << p.steps;
+        if (p.kinetic_energy_per_grain >= 0)
+            line << ", kinetic energy per grain " << p.kinetic_energy_per_grain << " E·d̄³ (done below "
+                 << p.ke_target << ")";
+        line << ", " << std::lround(seconds) << " s";
+        log_(line.str());
+    }
+    double elapsed() const {
+        return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    }
+
+private:
+    const std::function<void(const std::string&)>& log_;
+    std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+    double next_ = 5;
+};
+}  // namespace
+
 World load_or_prepare(const Scene& scene, const std::string& cache_dir,
                       const std::function<void(const std::string&)>& log) {
+    PreparationHooks hooks;
+    hooks.log = log;
+    return load_or_prepare(scene, cache_dir, hooks);
+}
+
+World load_or_prepare(const Scene& scene, const std::string& cache_dir, const PreparationHooks& hooks) {
+    const auto& log = hooks.log;
     char key[32];
     std::snprintf(key, sizeof key, "%016llx", static_cast<unsigned long long>(preparation_hash(scene)));
     const std::filesystem::path path = std::filesystem::path(cache_dir) / (std::string("packing-") + key + ".state");
@@ -30,16 +70,16 @@ World load_or_prepare(const Scene& scene, const std::string& cache_dir,
         }
         if (log) log("cached packing " + path.string() + " belongs to another scene; preparing anew");
     }
-    const auto start = std::chrono::steady_clock::now();
+    if (hooks.before_preparing) hooks.before_preparing(scene);
     PreparationReport report;
-    World world = prepare_layer(scene, &report, [&](long steps, double ke) {
-        if (log) {
-            std::ostringstream line;
-            line << "preparing: " << steps << " steps, kinetic energy per grain " << ke << " E·d̄³";
-            log(line.str());
-        }
+    ProgressLines lines(log);
+    World world = prepare_layer(scene, &report, [&](const PreparationProgress& p) {
+        if (hooks.stop_requested && hooks.stop_requested())
+            throw PreparationCancelled("preparation stopped at step " + std::to_string(p.steps) + " (" + p.stage +
+                                       "); nothing was saved");
+        lines(p);
     });
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double seconds = lines.elapsed();
     std::filesystem::create_directories(cache_dir);
     save_state(path.string(), world);
     if (log) {

@@ -25,7 +25,17 @@ std::string scientific(double value) {
 double mean_ke_per_grain(const World& world) {
     return observe(world).kinetic_energy / std::max(1, world.grains().n_interior);
 }
-void grow_grains(World& world, long steps_per_increment, int increments) {
+// Steps `world` `steps` times, telling `progress` after each step.
+void run_watched(World& world, long steps, PreparationProgress& where, const PreparationCallback& progress) {
+    for (long k = 0; k < steps; ++k) {
+        world.step();
+        ++where.steps;
+        if (progress) progress(where);
+    }
+}
+
+void grow_grains(World& world, long steps_per_increment, int increments, PreparationProgress& where,
+                 const PreparationCallback& progress) {
     Grains& g = world.mutable_grains();
     // Interior grains carry the ids 0 .. n_interior − 1 (they are laid out first).
     std::vector<double> start(g.n_interior);
@@ -34,7 +44,10 @@ void grow_grains(World& world, long steps_per_increment, int increments) {
         start[g.id[i]] = g.radius[i];
         shrunk |= g.radius[i] < 0.5 * std::cbrt(g.mass[i]) * (1 - 1e-12);
     }
-    if (!shrunk) return;
+    if (!shrunk) {
+        where.steps += steps_per_increment * increments;  // as if grown: the step count is the same either way
+        return;
+    }
     const bool was_held = world.top_wall().held;
     world.hold_top_wall(true);
     for (int k = 1; k <= increments; ++k) {
@@ -46,7 +59,7 @@ void grow_grains(World& world, long steps_per_increment, int increments) {
             grains.radius[i] = initial + (full - initial) * k / increments;
         }
         world.rebuild_neighbours();
-        world.run(steps_per_increment);
+        run_watched(world, steps_per_increment, where, progress);
     }
     world.hold_top_wall(was_held);
 }
@@ -99,41 +112,44 @@ World lay_out_layer(const Scene& scene) {
     return World(scene, std::move(g), std::move(wall));
 }
 
-PreparationReport compact(World& world, const std::function<void(long, double)>& progress) {
+PreparationReport compact(World& world, const PreparationCallback& progress) {
     const PreparationSpec& prep = world.scene().preparation;
     Loads loads = world.loads();
     loads.tau = 0.0;
     loads.p_inj = 0.0;
     world.set_loads(loads);
     const long chunk = 1000;
-    long steps = 0;
+    PreparationProgress where;
+    where.ke_target = prep.ke_per_grain;
     double ke = mean_ke_per_grain(world);
     // Stage 0: grow the grains back to their size (r = m^(1/3)/2, as m = d³)
     // between held walls, with damping, rebuilding the list after each increment
     // since a grown radius may reach past the skin.
     world.set_damping(prep.damping);
-    grow_grains(world, chunk / 4, 20);
-    steps += 20 * chunk / 4;
+    where.stage = "growing";
+    grow_grains(world, chunk / 4, 20, where, progress);
     // Stage 1: compaction under sigma_n with damping until the kinetic energy is tiny.
-    for (; steps < prep.max_steps; steps += chunk) {
-        world.run(chunk);
+    where.stage = "compacting";
+    for (; where.steps < prep.max_steps;) {
+        run_watched(world, chunk, where, progress);
         ke = mean_ke_per_grain(world);
-        if (progress && steps % (10 * chunk) == 0) progress(steps, ke);
-        if (steps >= 5 * chunk && ke < prep.ke_per_grain) break;
+        where.kinetic_energy_per_grain = ke;
+        if (where.steps >= 5 * chunk && ke < prep.ke_per_grain) break;
     }
     if (ke >= prep.ke_per_grain)
-        throw std::runtime_error("preparation: the layer is not static after " + std::to_string(steps) +
+        throw std::runtime_error("preparation: the layer is not static after " + std::to_string(where.steps) +
                                  " steps (kinetic energy per grain " + scientific(ke) + " E·d̄³, asked below " +
                                  scientific(prep.ke_per_grain) +
                                  "); raise preparation.max_steps or preparation.ke_per_grain");
     // Stage 2: release the damping; only the contacts' own damping remains.
     world.set_damping(0.0);
-    world.run(2 * chunk);
-    steps += 2 * chunk;
+    where.stage = "relaxing";
+    run_watched(world, 2 * chunk, where, progress);
     ke = mean_ke_per_grain(world);
-    if (progress) progress(steps, ke);
+    where.kinetic_energy_per_grain = ke;
+    if (progress) progress(where);
     const Observables o = observe(world);
-    return {steps, ke, o.porosity, o.thickness};
+    return {where.steps, ke, o.porosity, o.thickness};
 }
 
 void start_experiment(World& world) {
@@ -146,8 +162,7 @@ void start_experiment(World& world) {
     world.set_clock(0, 0.0);
 }
 
-World prepare_layer(const Scene& scene, PreparationReport* report,
-                    const std::function<void(long, double)>& progress) {
+World prepare_layer(const Scene& scene, PreparationReport* report, const PreparationCallback& progress) {
     // Packings are prepared drained (dry): the same packing serves dry and wet
     // scenes alike (preparation_hash ignores the fluid); the wet world takes it over.
     // The packing is compacted at the preparation's own step, not the
