@@ -15,6 +15,7 @@
 #include <string>
 
 #include "core/fluid/model_choice.h"
+#include "core/scene/accuracy_preset.h"
 #include "io/packing_cache.h"
 #include "io/state_file.h"
 #include "service/command_server.h"
@@ -277,6 +278,7 @@ int main(int argc, char** argv) {
                   << "data directory "
                   << (data_dir.configured() ? data_dir.root() : "(none: no checkpoints)") << "\n"
                   << "threads " << processor.world().threads() << " (" << threads_source << ")\n"
+                  << "time step " << gouge::match_accuracy_preset(processor.world().scene()).summary << "\n"
                   << "authentication "
                   << (curve ? "CURVE, keys in " + options.keys : std::string("none (loopback)"))
                   << std::endl;
