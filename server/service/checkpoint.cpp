@@ -40,6 +40,9 @@ void Processor::restore_checkpoint(const std::string& path, const std::string& s
             throw std::runtime_error("state file " + path + ": corrupt stream settings");
     }
     auto world = std::make_unique<World>(loaded.scene, std::move(loaded.state));
+    // The thread count is the server's (how it runs, not what it computes:
+    // checkpoints do not hold it), so Info's count and its source stay true.
+    world->set_threads(world_->threads());
     end_run("restored");  // the restored state is not the run's
     world_ = std::move(world);
     schedule_ = schedule ? *schedule : LoadSchedule(world_->loads());
