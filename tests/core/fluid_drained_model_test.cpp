@@ -14,9 +14,12 @@ namespace {
 
 constexpr double kSigma = 1e-3, kPinj = 4e-4, kTau = 1.5e-4;
 
+// Prepared at the experiment's step, as every packing was before the
+// preparation had its own: the control below is measured on this packing.
 Scene scene(const char* fluid) {
     return parse_scene(std::string(R"({"grains": {"interior": 300, "aspect": 2.0, "seed": 5},
-        "integration": {"c_dt": 0.2}, "load": {"sigma_n": 1e-3, "tau": 1.5e-4})") +
+        "integration": {"c_dt": 0.2}, "load": {"sigma_n": 1e-3, "tau": 1.5e-4},
+        "preparation": {"c_dt": 0.2})") +
                        fluid + "}");
 }
 
