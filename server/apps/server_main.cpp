@@ -17,6 +17,7 @@
 #include <sys/stat.h>
 
 #include "core/fluid/model_choice.h"
+#include "core/scene/accuracy_preset.h"
 #include "io/packing_cache.h"
 #include "io/run_file_keep.h"
 #include "io/state_file.h"
@@ -30,6 +31,8 @@
 #include "service/server_outputs.h"
 #include "service/simulation_thread.h"
 #include "service/zap_handler.h"
+#include "core/scene/packing.h"
+#include "preparation_guard.h"
 #include "threads_option.h"
 
 namespace {
@@ -50,8 +53,11 @@ const char* kUsage =
     "  --data-dir DIR       where Checkpoint/Restore names live (default: the run file's folder)\n"
     "  --keys DIR           CURVE: DIR/server.key_secret and client keys in DIR/{observe,steer,admin}/\n"
     "  --allow-remote       allow binding a non-loopback address (needs --keys)\n"
+    "  --max-memory SIZE    refuse a layer whose preparation would need more (e.g. 8G; default: the\n"
+    "                       machine's MemAvailable)\n"
     "  --threads N          threads of the step (default: the scene's integration.threads, else\n"
-    "                       every core from 4000 grains, 1 below); any N gives the same results\n";
+    "                       every CPU the process may use (affinity mask, cgroup quota) from 4000\n"
+    "                       grains, 1 below); any N gives the same results\n";
 
 const char* kHowToMakeKeys =
     "make keys with:\n"
@@ -64,6 +70,7 @@ struct Options {
     std::string cache = "build/cache";
     std::string data_dir, keys, keygen;
     double flush_seconds = 1.0;
+    double max_memory = 0;  // bytes; 0: MemAvailable
     bool allow_remote = false;
     bool overwrite_run_file = false;
     int threads = 0;  // 0: not given
@@ -108,6 +115,15 @@ Options parse(int argc, char** argv) {
             o.overwrite_run_file = true;
         else if (a == "--threads")
             o.threads = gouge::parse_threads_option(value(), "gouge-server");
+        else if (a == "--max-memory") {
+            const std::string text = value();
+            o.max_memory = gouge::parse_bytes(text);
+            if (!(o.max_memory > 0)) {
+                std::cerr << "gouge-server: --max-memory " << text
+                          << ": expected a size in bytes, or with k, M or G (e.g. 8G)\n";
+                std::exit(2);
+            }
+        }
         else if (a == "-h" || a == "--help") {
             std::cout << kUsage;
             std::exit(0);
@@ -135,17 +151,23 @@ Options parse(int argc, char** argv) {
     return o;
 }
 
-gouge::World initial_world(const Options& o) {
+// `threads_source`: why the step has the thread count it was given (Info).
+gouge::World initial_world(const Options& o, std::string& threads_source) {
     auto log = [](const std::string& line) { std::cerr << "gouge-server: " << line << "\n"; };
     if (!o.restore.empty()) {
         gouge::LoadedState loaded = gouge::load_state(o.restore);
         gouge::World world(loaded.scene, std::move(loaded.state));
-        world.set_threads(gouge::chosen_threads(o.threads, world.scene()));
+        const gouge::ThreadChoice choice = gouge::choose_threads(o.threads, world.scene(), gouge::cpu_budget());
+        world.set_threads(choice.threads);
+        threads_source = choice.source;
         return world;
     }
     gouge::Scene scene = gouge::scene_from_argument(o.scene);
-    scene.integration.threads = gouge::chosen_threads(o.threads, scene);  // preparation too
-    return gouge::load_or_prepare(scene, o.cache, log);
+    const gouge::ThreadChoice choice = gouge::choose_threads(o.threads, scene, gouge::cpu_budget());
+    scene.integration.threads = choice.threads;  // preparation too
+    threads_source = choice.source;
+    return gouge::load_or_prepare(scene, o.cache,
+                                  gouge::preparation_hooks(log, scene.integration.threads, o.max_memory, &g_stop));
 }
 
 int keygen(const Options& o) {
@@ -261,7 +283,8 @@ int main(int argc, char** argv) {
         const DataDir data_dir = data_directory(options);
         std::optional<KeyPair> server_keys;
         if (!options.keys.empty()) server_keys = server_key_pair(options.keys);
-        gouge::World world = initial_world(options);
+        std::string threads_source;
+        gouge::World world = initial_world(options, threads_source);
         zmq::context_t context(1);
         // The ZAP handler binds first, so that no handshake goes unchecked.
         std::unique_ptr<ZapHandler> zap;
@@ -300,7 +323,7 @@ int main(int argc, char** argv) {
         }
         ServerOutputs outputs(&publisher, recorder.get());
         Processor processor(std::move(world), outputs,
-                            {publisher.endpoint(), options.run_file, data_dir, run_file_previous});
+                            {publisher.endpoint(), options.run_file, data_dir, run_file_previous, threads_source});
         if (!options.restore.empty()) processor.restore_checkpoint(options.restore);
         SimulationThread simulation(processor, context, commands.reply_endpoint());
 
@@ -310,6 +333,8 @@ int main(int argc, char** argv) {
                   << "pub endpoint " << publisher.endpoint() << "\n"
                   << "data directory "
                   << (data_dir.configured() ? data_dir.root() : "(none: no checkpoints)") << "\n"
+                  << "threads " << processor.world().threads() << " (" << threads_source << ")\n"
+                  << "time step " << gouge::match_accuracy_preset(processor.world().scene()).summary << "\n"
                   << "authentication "
                   << (curve ? "CURVE, keys in " + options.keys : std::string("none (loopback)"))
                   << std::endl;
@@ -335,6 +360,10 @@ int main(int argc, char** argv) {
         if (zap) zap->stop();
         std::cout << "gouge-server: stopped at step " << processor.world().step_count()
                   << std::endl;
+    } catch (const gouge::PreparationCancelled& e) {
+        // Stopped as asked, before serving: a clean exit, as after serving.
+        std::cerr << "gouge-server: stopped by a signal while preparing the layer: " << e.what() << "\n";
+        return 0;
     } catch (const std::exception& e) {
         std::cerr << "gouge-server: " << e.what() << "\n";
         return 1;

@@ -181,7 +181,7 @@ LoadedState decode_state(const std::string& bytes, const std::string& shown) {
     const StateRecord& scene_record = reader.get("scene", 1);
     LoadedState loaded;
     try {
-        loaded.scene = parse_scene(scene_record.bytes);
+        loaded.scene = parse_recorded_scene(scene_record.bytes);
     } catch (const std::exception& e) {  // SceneError, or JSON that does not parse
         reader.fail(std::string("record 'scene': ") + e.what());
     }

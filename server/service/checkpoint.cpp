@@ -99,6 +99,9 @@ void Processor::restore_checkpoint(int fd, const std::string& named) {
             throw std::runtime_error("state file " + named + ": stream settings: " + e->message());
     }
     auto world = std::make_unique<World>(loaded.scene, std::move(loaded.state));
+    // The thread count is the server's (how it runs, not what it computes:
+    // checkpoints do not hold it), so Info's count and its source stay true.
+    world->set_threads(world_->threads());
     end_run("restored");  // the restored state is not the run's
     last_recorded_snapshot_ = -1;  // the step count starts again from the file's
     world_ = std::move(world);

@@ -24,6 +24,7 @@ struct ServiceInfo {
     std::string run_file;      // reported by Info ("" if none)
     DataDir data_dir;          // where Checkpoint and Restore names live
     std::string run_file_previous;  // Info: what became of an earlier file there
+    std::string threads_source;  // why the step has its thread count, reported by Info
 };
 
 // Diagnostics and recording cadence (StreamRequest in gouge.proto).
