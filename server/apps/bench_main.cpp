@@ -12,26 +12,12 @@
 
 #include "core/observe.h"
 #include "core/fluid/pore_fluid.h"
+#include "io/machine.h"
 #include "io/packing_cache.h"
 #include "preparation_guard.h"
 #include "threads_option.h"
 
 namespace {
-// Peak resident memory of this process [bytes], from /proc (0 if unavailable).
-double peak_rss_bytes() {
-    std::ifstream status("/proc/self/status");
-    std::string key;
-    while (status >> key) {
-        if (key == "VmHWM:") {
-            double kib = 0;
-            status >> kib;
-            return kib * 1024.0;
-        }
-        status.ignore(1 << 20, '\n');
-    }
-    return 0.0;
-}
-
 void usage() {
     std::cerr << "usage: gouge-bench --scene NAME|FILE --steps N [--warmup W] [--json] [--cache DIR] [--threads N]\n"
                  "  --threads N: threads of the step (default: the scene's integration.threads, else every\n"
@@ -95,7 +81,7 @@ int main(int argc, char** argv) {
                         "\"neighbour_builds\": %ld, \"peak_rss_bytes_per_grain\": %.1f, \"state_hash\": \"%016llx\", "
                         "\"threads\": %d, \"threads_source\": %s, \"stages\": {",
                         scene.name.c_str(), grains, world.grains().n_interior, steps, wall_s, rate, o.velocity,
-                        world.neighbours().builds, peak_rss_bytes() / grains,
+                        world.neighbours().builds, gouge::peak_resident_bytes() / grains,
                         static_cast<unsigned long long>(world.state_hash()), world.threads(),
                         nlohmann::json(choice.source).dump().c_str());
             for (int s = 0; s < static_cast<int>(gouge::Stage::count); ++s)
@@ -115,7 +101,7 @@ int main(int argc, char** argv) {
                         scene.name.c_str(), grains, world.grains().n_interior, steps, wall_s, world.threads(),
                         choice.source.c_str());
             std::printf("  %.4g grain-steps/s, wall velocity %.4g d/t0 at the end\n", rate, o.velocity);
-            std::printf("  peak memory %.0f bytes per grain (whole process)\n", peak_rss_bytes() / grains);
+            std::printf("  peak memory %.0f bytes per grain (whole process)\n", gouge::peak_resident_bytes() / grains);
             for (int s = 0; s < static_cast<int>(gouge::Stage::count); ++s)
                 std::printf("  %-11s %5.1f %%\n", gouge::stage_name(static_cast<gouge::Stage>(s)),
                             100.0 * timer.seconds(static_cast<gouge::Stage>(s)) / wall_s);
