@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <map>
+#include <vector>
 
 namespace gouge {
 
@@ -37,10 +38,9 @@ const std::map<std::string, std::string>& unit_of_name() {
 }
 }  // namespace
 
-DatasetUnit dataset_unit(const std::string& name, const Units& u) {
-    const auto it = unit_of_name().find(name);
-    const std::string nd = it == unit_of_name().end() ? "1" : it->second;
-    // events/kind is text, snapshots/kind a number: the event columns say so.
+namespace {
+// A nondimensional unit with its SI counterpart and size.
+DatasetUnit with_si(const std::string& nd, const Units& u) {
     if (nd == "t0") return {nd, "s", u.time_s()};
     if (nd == "E") return {nd, "Pa", u.stress_pa()};
     if (nd == "d̄") return {nd, "m", u.length_m()};
@@ -54,6 +54,13 @@ DatasetUnit dataset_unit(const std::string& name, const Units& u) {
         return {"by kind: slip_event d̄, failure/arrest d̄/t0, load_changed t0",
                 "by kind: m, m/s, s", std::nan("")};
     return {nd, nd, 1.0};  // 1, rad, steps, text
+}
+}  // namespace
+
+DatasetUnit dataset_unit(const std::string& name, const Units& u) {
+    const auto it = unit_of_name().find(name);
+    // events/kind is text, snapshots/kind a number: the event columns say so.
+    return with_si(it == unit_of_name().end() ? "1" : it->second, u);
 }
 
 namespace {
@@ -106,6 +113,54 @@ void label_datasets(std::int64_t group, const Units& units) {
     LabelContext context{&units};
     H5Literate(static_cast<hid_t>(group), H5_INDEX_NAME, H5_ITER_NATIVE, nullptr, label_one,
                 &context);
+}
+
+namespace {
+// Group attribute name -> its unit: nondimensional ones as the datasets'
+// table says, the SI unit sizes in the SI unit their name ends in.
+const std::map<std::string, std::string>& nondimensional_attribute() {
+    static const std::map<std::string, std::string> table = {
+        {"step", "steps"}, {"time", "t0"}, {"dt", "t0"},
+        {"pressure_dx", "d̄"}, {"pressure_dz", "d̄"}, {"pressure_z0", "d̄"},
+    };
+    return table;
+}
+const std::map<std::string, std::string>& si_attribute() {
+    static const std::map<std::string, std::string> table = {
+        {"unit_length_m", "m"},    {"unit_mass_kg", "kg"},  {"unit_stress_pa", "Pa"},
+        {"unit_time_s", "s"},      {"unit_velocity_m_s", "m/s"}, {"rho_s_kg_m3", "kg/m³"},
+    };
+    return table;
+}
+
+herr_t collect_name(hid_t, const char* name, const H5A_info_t*, void* data) {
+    static_cast<std::vector<std::string>*>(data)->push_back(name);
+    return 0;
+}
+}  // namespace
+
+std::optional<DatasetUnit> attribute_unit(const std::string& name, const Units& units) {
+    if (const auto it = nondimensional_attribute().find(name); it != nondimensional_attribute().end())
+        return with_si(it->second, units);
+    if (const auto it = si_attribute().find(name); it != si_attribute().end())
+        return DatasetUnit{it->second, it->second, 1.0};
+    return std::nullopt;
+}
+
+void label_attributes(std::int64_t object, const Units& units) {
+    const hid_t o = static_cast<hid_t>(object);
+    // Collected first: attributes are not added while HDF5 iterates over them.
+    std::vector<std::string> names;
+    hsize_t at = 0;
+    H5Aiterate2(o, H5_INDEX_NAME, H5_ITER_NATIVE, &at, collect_name, &names);
+    for (const std::string& name : names) {
+        const auto u = attribute_unit(name, units);
+        const std::string label = name + "_units";
+        if (!u || H5Aexists(o, label.c_str()) > 0) continue;
+        put(o, label.c_str(), u->units);
+        put(o, (name + "_si_units").c_str(), u->si_units);
+        put(o, (name + "_si_factor").c_str(), u->si_factor);
+    }
 }
 
 }  // namespace gouge

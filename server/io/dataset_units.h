@@ -4,6 +4,7 @@
 // `units` (the nondimensional unit, e.g. "E"), `si_units` ("Pa") and
 // `si_factor` (multiply by it to get SI; the running scene's unit size).
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "core/units.h"
@@ -22,5 +23,15 @@ DatasetUnit dataset_unit(const std::string& name, const Units& units);
 
 // Labels every dataset directly inside `group` that has no `units` yet.
 void label_datasets(std::int64_t group, const Units& units);  // group: an hid_t
+
+// The unit of the group attribute called `name` if it carries a physical
+// value (step, time, dt, spacings, the SI unit sizes); nullopt for those that
+// do not (versions, flags, text).
+std::optional<DatasetUnit> attribute_unit(const std::string& name, const Units& units);
+
+// An attribute cannot carry attributes, so each physical attribute NAME of
+// `object` (a group or the file) gets siblings NAME_units, NAME_si_units and
+// NAME_si_factor, as datasets get units, si_units and si_factor.
+void label_attributes(std::int64_t object, const Units& units);  // object: an hid_t
 
 }  // namespace gouge

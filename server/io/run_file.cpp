@@ -250,6 +250,7 @@ RunFile::RunFile(const std::string& path, const RunFileHeader& header, Existing 
     write_attribute(m.file, "rho_s_kg_m3", header.units.rho_s_kg_m3);
     if (!header.kept_run_file.empty())
         write_attribute(m.file, "previous_run_file", header.kept_run_file);
+    label_attributes(m.file, header.units);
 
     m.series_group = std::make_unique<Handle>(make_group(m.file, "series"), H5Gclose);
     m.series_step =
@@ -371,6 +372,7 @@ void RunFile::write_snapshot(const SnapshotColumns& s) {
         write_attribute(group, "pressure_z0", s.pressure_z0);
     }
     label_datasets(group, m.units);
+    label_attributes(group, m.units);
     m.xdmf.push_back({name, s.step, s.time, static_cast<long>(s.id.size()),
                       static_cast<long>(s.contact_i.size()), grid ? s.pressure_nx : 0,
                       grid ? s.pressure_nz : 0, s.pressure_dx, s.pressure_dz, s.pressure_z0});

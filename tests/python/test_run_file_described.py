@@ -92,3 +92,33 @@ def test_xdmf_parses_and_points_at_datasets_that_exist(wet_run):
             assert float(origin.text.split()[0]) == pytest.approx(group.attrs["pressure_z0"])
             assert all("[" in a.get("Name") for a in grid.iter("Attribute")
                        if not a.get("Name").startswith(("kind", "id"))), "attribute without a unit"
+
+
+# Group attributes with a physical value, and those without one.
+_PLAIN_ATTRIBUTES = {"format", "format_version", "gouge_version", "protocol_version", "hdf5_version",
+                     "scene_name", "scene_json", "wet", "previous_run_file"}
+
+
+def test_every_physical_group_attribute_carries_its_unit(wet_run):
+    path, u = wet_run
+    with h5py.File(path, "r") as f:
+        groups = [f] + [f["snapshots"][n] for n in f["snapshots"]]
+        assert len(groups) == 3
+        for group in groups:
+            attrs = dict(group.attrs)
+            labels = {n for n in attrs if n.endswith(("_units", "_si_units", "_si_factor"))}
+            physical = set(attrs) - labels - _PLAIN_ATTRIBUTES
+            assert physical, group.name
+            for name in physical:
+                assert f"{name}_units" in attrs and f"{name}_si_units" in attrs \
+                    and f"{name}_si_factor" in attrs, f"{group.name}: {name} has no unit"
+        root = f.attrs
+        assert (root["dt_units"], root["dt_si_units"]) == ("t0", "s")
+        assert root["dt_si_factor"] == u.time_s
+        assert (root["unit_stress_pa_units"], root["unit_stress_pa_si_factor"]) == ("Pa", 1.0)
+        assert root["rho_s_kg_m3_units"] == "kg/m³"
+        snap = next(iter(f["snapshots"].values()))
+        assert (snap.attrs["step_units"], snap.attrs["time_units"]) == ("steps", "t0")
+        assert snap.attrs["time_si_factor"] == u.time_s
+        assert (snap.attrs["pressure_dx_units"], snap.attrs["pressure_dx_si_units"]) == ("d̄", "m")
+        assert snap.attrs["pressure_z0_si_factor"] == u.length_m
