@@ -435,13 +435,14 @@ class Client:
     def set_stream(self, every: Optional[int] = None, record_every: Optional[int] = None,
                    profile_every: Optional[int] = None, profile_bins: Optional[int] = None,
                    profiles: Optional[bool] = None, slip_velocity: Optional[float] = None,
-                   contacts: Optional[bool] = None) -> dict:
+                   contacts: Optional[bool] = None, snapshot_every: Optional[int] = None) -> dict:
         """Diagnostics cadence [steps] (every: PUB frames; record_every: run-file
         series; profile_every: run-file profiles, -1 never), profile bins, whether
         frames carry profiles, whether they carry the coordination (`contacts`:
         about half a step's work per frame; NaN in frames without it; run-file
-        rows and queries always have it), slip-event threshold [d̄/t0].
-        None = unchanged."""
+        rows and queries always have it), slip-event threshold [d̄/t0],
+        recorded snapshots (snapshot_every [steps], 0 never; at least
+        max(100, grains/4)). None = unchanged."""
         fields = []
         if profiles is not None or contacts is not None:
             now = set(self.request(stream=pb.StreamRequest()).stream.fields)
@@ -449,13 +450,15 @@ class Client:
                 if wanted is not None:
                     now = now | {name} if wanted else now - {name}
             fields = ["observables"] + [n for n in ("contacts", "profiles") if n in now]
-        r = self.request(stream=pb.StreamRequest(
+        request = pb.StreamRequest(
             every=every or 0, record_every=record_every or 0, profile_every=profile_every or 0,
-            profile_bins=profile_bins or 0, fields=fields, slip_velocity=slip_velocity or 0.0))
-        s = r.stream
+            profile_bins=profile_bins or 0, fields=fields, slip_velocity=slip_velocity or 0.0)
+        if snapshot_every is not None:  # a field with presence: 0 is "never", not "unchanged"
+            request.snapshot_every = snapshot_every
+        s = self.request(stream=request).stream
         return {"every": s.every, "record_every": s.record_every, "profile_every": s.profile_every,
                 "profile_bins": s.profile_bins, "fields": list(s.fields),
-                "slip_velocity": s.slip_velocity}
+                "slip_velocity": s.slip_velocity, "snapshot_every": s.snapshot_every}
 
     def shutdown(self) -> int:
         """Stops the server cleanly (run file flushed and closed); returns the last step."""

@@ -22,6 +22,7 @@ v1::StreamRequest settings_message(const StreamSettings& s, double slip_velocity
     m.set_profile_bins(s.profile_bins);
     for (const std::string& name : frame_fields(s)) m.add_fields(name);
     m.set_slip_velocity(slip_velocity);
+    m.set_snapshot_every(s.snapshot_every);
     return m;
 }
 }  // namespace
@@ -95,7 +96,7 @@ void Processor::restore_checkpoint(int fd, const std::string& named) {
         if (!settings->ParseFromString(it->second))
             throw std::runtime_error("state file " + named + ": corrupt stream settings");
         // The bounds a Stream command has (a file is no more trusted than a client).
-        if (auto e = validate_stream(*settings))
+        if (auto e = validate_stream(*settings, static_cast<long>(loaded.state.grains.size())))
             throw std::runtime_error("state file " + named + ": stream settings: " + e->message());
     }
     auto world = std::make_unique<World>(loaded.scene, std::move(loaded.state));
@@ -114,6 +115,8 @@ void Processor::restore_checkpoint(int fd, const std::string& named) {
         // lists no "contacts" but had it in every frame; later ones say so.
         if (!loaded.extra.count("service.stream_fields")) stream_.frame_contacts = true;
         if (settings->slip_velocity() > 0) watch_.set_slip_velocity(settings->slip_velocity());
+        // Checkpoints from before the setting recorded no snapshots on a cadence.
+        stream_.snapshot_every = settings->has_snapshot_every() ? settings->snapshot_every() : 0;
     }
     paused_ = false;
     emit("restored", named);

@@ -294,20 +294,10 @@ void Processor::query(const v1::QueryRequest& r, v1::Reply& reply) const {
     q->set_frames_dropped(out_.frames_dropped());
 }
 
-std::optional<v1::Error> Processor::snapshot(const v1::SnapshotRequest& r, v1::Reply& reply) {
+// The whole picture at this step, ordered by grain id: the grains, the
+// touching pairs with their forces and, in a wet scene, the pressure grid.
+SnapshotColumns Processor::snapshot_columns() const {
     const Grains& g = world_->grains();
-    // Recorded snapshots are spaced so that they add at most ~700 bytes of
-    // run file a step (validate.h).
-    const long spacing = std::max<long>(kMinRecordedSnapshotSpacing, g.size() / 4);
-    const long step = world_->step_count();
-    if (r.record() && last_recorded_snapshot_ >= 0 && step >= last_recorded_snapshot_ &&
-        step - last_recorded_snapshot_ < spacing)
-        return make_error("state", "snapshot.record", "true",
-                          "one recorded snapshot per " + std::to_string(spacing) +
-                              " steps (the last at step " + std::to_string(last_recorded_snapshot_) +
-                              "; the next from step " +
-                              std::to_string(last_recorded_snapshot_ + spacing) +
-                              "), or record: false");
     std::vector<int> order(g.size());
     std::iota(order.begin(), order.end(), 0);
     std::sort(order.begin(), order.end(), [&](int a, int b) { return g.id[a] < g.id[b]; });
@@ -325,6 +315,55 @@ std::optional<v1::Error> Processor::snapshot(const v1::SnapshotRequest& r, v1::R
         columns.id.push_back(g.id[i]);
         columns.kind.push_back(static_cast<int>(g.kind[i]));
     }
+    for (const ContactForce& c :
+         contact_forces(g, world_->neighbours(), world_->law(), world_->box_length())) {
+        columns.contact_i.push_back(c.id_i);
+        columns.contact_j.push_back(c.id_j);
+        columns.contact_normal.push_back(c.normal);
+        columns.contact_tangential.push_back(c.tangential);
+    }
+    if (const PoreFluid* fluid = world_->pore_fluid()) {
+        const auto& grid = fluid->grid();
+        columns.pressure_nx = grid.nx;
+        columns.pressure_nz = grid.nz;
+        columns.pressure_dx = grid.dx();
+        columns.pressure_dz = grid.dz();
+        columns.pressure_z0 = grid.z0;
+        columns.pressure = fluid->state().pressure;
+    }
+    return columns;
+}
+
+// Snapshot(record: true) and Stream's snapshot_every both end here, so the
+// run file (and its XDMF description) holds the same thing either way.
+void Processor::record_snapshot(SnapshotColumns&& columns) {
+    last_recorded_snapshot_ = columns.step;
+    out_.snapshot(std::move(columns));
+}
+
+std::optional<v1::Error> Processor::snapshot(const v1::SnapshotRequest& r, v1::Reply& reply) {
+    // Recorded snapshots are spaced so that they add at most ~700 bytes of
+    // run file a step (validate.h).
+    const long spacing = recorded_snapshot_spacing(world_->grains().size());
+    const long step = world_->step_count();
+    if (r.record() && last_recorded_snapshot_ >= 0 && step >= last_recorded_snapshot_ &&
+        step - last_recorded_snapshot_ < spacing)
+        return make_error("state", "snapshot.record", "true",
+                          "one recorded snapshot per " + std::to_string(spacing) +
+                              " steps (the last at step " + std::to_string(last_recorded_snapshot_) +
+                              "; the next from step " +
+                              std::to_string(last_recorded_snapshot_ + spacing) +
+                              "), or record: false");
+    // Nor too close before the next one snapshot_every records: the bound
+    // holds for both kinds together, and the cadence stays regular.
+    const long every = stream_.snapshot_every;
+    const long next_due = every > 0 ? (step / every + 1) * every : 0;
+    if (r.record() && every > 0 && next_due - step < spacing)
+        return make_error("state", "snapshot.record", "true",
+                          "one recorded snapshot per " + std::to_string(spacing) +
+                              " steps (snapshot_every records the next at step " +
+                              std::to_string(next_due) + "), or record: false");
+    SnapshotColumns columns = snapshot_columns();
     v1::SnapshotReply* s = reply.mutable_snapshot();
     *s->mutable_id() = {columns.id.begin(), columns.id.end()};
     *s->mutable_kind() = {columns.kind.begin(), columns.kind.end()};
@@ -340,37 +379,18 @@ std::optional<v1::Error> Processor::snapshot(const v1::SnapshotRequest& r, v1::R
     copy("omega", s->mutable_omega());
     copy("radius", s->mutable_radius());
     s->set_box_length(world_->box_length());
-    for (const ContactForce& c :
-         contact_forces(g, world_->neighbours(), world_->law(), world_->box_length())) {
-        s->add_contact_i(c.id_i);
-        s->add_contact_j(c.id_j);
-        s->add_contact_normal_force(c.normal);
-        s->add_contact_tangential_force(c.tangential);
-    }
-    if (!r.record()) return std::nullopt;
-    last_recorded_snapshot_ = step;
-    // The recorded snapshot also keeps the contacts and the pressure grid, so
-    // the run file (and its XDMF description) hold the whole picture.
-    columns.contact_i = {s->contact_i().begin(), s->contact_i().end()};
-    columns.contact_j = {s->contact_j().begin(), s->contact_j().end()};
-    columns.contact_normal = {s->contact_normal_force().begin(), s->contact_normal_force().end()};
-    columns.contact_tangential = {s->contact_tangential_force().begin(),
-                                  s->contact_tangential_force().end()};
-    if (const PoreFluid* fluid = world_->pore_fluid()) {
-        const auto& grid = fluid->grid();
-        columns.pressure_nx = grid.nx;
-        columns.pressure_nz = grid.nz;
-        columns.pressure_dx = grid.dx();
-        columns.pressure_dz = grid.dz();
-        columns.pressure_z0 = grid.z0;
-        columns.pressure = fluid->state().pressure;
-    }
-    out_.snapshot(std::move(columns));
+    *s->mutable_contact_i() = {columns.contact_i.begin(), columns.contact_i.end()};
+    *s->mutable_contact_j() = {columns.contact_j.begin(), columns.contact_j.end()};
+    *s->mutable_contact_normal_force() = {columns.contact_normal.begin(),
+                                          columns.contact_normal.end()};
+    *s->mutable_contact_tangential_force() = {columns.contact_tangential.begin(),
+                                              columns.contact_tangential.end()};
+    if (r.record()) record_snapshot(std::move(columns));
     return std::nullopt;
 }
 
 std::optional<v1::Error> Processor::stream(const v1::StreamRequest& r, v1::Reply& reply) {
-    if (auto e = validate_stream(r)) return e;
+    if (auto e = validate_stream(r, world_->grains().size())) return e;
     // Profiles no more often than every `bins` steps: 48 bytes a bin a row.
     const long profile_every = r.profile_every() != 0 ? r.profile_every() : stream_.profile_every;
     const int bins = r.profile_bins() > 0 ? r.profile_bins() : stream_.profile_bins;
@@ -384,6 +404,7 @@ std::optional<v1::Error> Processor::stream(const v1::StreamRequest& r, v1::Reply
     if (r.profile_bins() > 0) stream_.profile_bins = r.profile_bins();
     if (r.fields_size() > 0) set_frame_fields(r.fields(), stream_);
     if (r.slip_velocity() > 0) watch_.set_slip_velocity(r.slip_velocity());
+    if (r.has_snapshot_every()) stream_.snapshot_every = r.snapshot_every();
     v1::StreamReply* s = reply.mutable_stream();
     s->set_every(stream_.every);
     s->set_record_every(stream_.record_every);
@@ -391,6 +412,7 @@ std::optional<v1::Error> Processor::stream(const v1::StreamRequest& r, v1::Reply
     s->set_profile_bins(stream_.profile_bins);
     for (const std::string& name : frame_fields(stream_)) s->add_fields(name);
     s->set_slip_velocity(watch_.slip_velocity());
+    s->set_snapshot_every(stream_.snapshot_every);
     return std::nullopt;
 }
 
@@ -446,6 +468,10 @@ void Processor::after_step() {
     const bool frame_due = step % stream_.every == 0;
     const bool record_due = step % stream_.record_every == 0;
     const bool profiles_due = stream_.profile_every > 0 && step % stream_.profile_every == 0;
+    // Snapshot(record: true) keeps clear of these (Processor::snapshot), so
+    // the cadence never waits for it.
+    if (stream_.snapshot_every > 0 && step % stream_.snapshot_every == 0)
+        record_snapshot(snapshot_columns());
     if (!frame_due && !record_due && !profiles_due) return;
     // The run file's rows carry the coordination; a frame only if asked.
     const Observables o = observe(*world_, record_due || (frame_due && stream_.frame_contacts)

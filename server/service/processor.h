@@ -32,6 +32,7 @@ struct StreamSettings {
     long record_every = 100;  // run-file series row every this many steps
     long profile_every = -1;  // run-file depth profiles; -1 = never
     int profile_bins = 20;
+    long snapshot_every = 0;  // recorded snapshots; 0 = never
     bool frame_profiles = false;
     bool frame_contacts = true;  // coordination in frames ("contacts" field)
 };
@@ -105,6 +106,8 @@ class Processor {
     std::optional<v1::Error> start_run(const v1::RunRequest& r, v1::Reply& reply);
     void query(const v1::QueryRequest& r, v1::Reply& reply) const;
     std::optional<v1::Error> snapshot(const v1::SnapshotRequest& r, v1::Reply& reply);
+    SnapshotColumns snapshot_columns() const;
+    void record_snapshot(SnapshotColumns&& columns);
     std::optional<v1::Error> stream(const v1::StreamRequest& r, v1::Reply& reply);
     void info(v1::Reply& reply) const;
     void fill_status(v1::RunStatus* status) const;

@@ -28,12 +28,14 @@ namespace {
 // recorded.
 bool changes_recording(const v1::StreamRequest& s) {
     return s.record_every() != 0 || s.profile_every() != 0 || s.profile_bins() != 0 ||
-           s.slip_velocity() != 0;  // slip events are recorded
+           s.slip_velocity() != 0 ||  // slip events are recorded
+           s.has_snapshot_every();    // even 0: it stops what the record holds
 }
 
 std::string why_needed(const v1::Request& request) {
     if (request.has_stream() && changes_recording(request.stream()))
-        return " (record_every, profile_every, profile_bins and slip_velocity change the run "
+        return " (record_every, profile_every, profile_bins, slip_velocity and snapshot_every "
+               "change the run "
                "file's record; every and fields are an observer's)";
     if (request.has_snapshot() && request.snapshot().record())
         return " (record: true adds to the run file; without it a snapshot is an observer's)";

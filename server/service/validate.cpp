@@ -99,7 +99,7 @@ std::optional<v1::Error> validate_query(const v1::QueryRequest& r) {
     return std::nullopt;
 }
 
-std::optional<v1::Error> validate_stream(const v1::StreamRequest& r) {
+std::optional<v1::Error> validate_stream(const v1::StreamRequest& r, long grains) {
     if (r.every() < 0 || r.every() > kMaxSteps)
         return invalid("stream.every", std::to_string(r.every()),
                        "0 (unchanged) or 1 to 2^40 steps");
@@ -119,6 +119,15 @@ std::optional<v1::Error> validate_stream(const v1::StreamRequest& r) {
     if (r.profile_bins() < 0 || r.profile_bins() > kMaxRecordedProfileBins)
         return invalid("stream.profile_bins", std::to_string(r.profile_bins()),
                        "0 (unchanged) to " + std::to_string(kMaxRecordedProfileBins));
+    // A snapshot is ~170 bytes a grain: the spacing Snapshot's record obeys.
+    const long spacing = recorded_snapshot_spacing(grains);
+    if (r.has_snapshot_every() &&
+        (r.snapshot_every() < 0 || (r.snapshot_every() > 0 && r.snapshot_every() < spacing) ||
+         r.snapshot_every() > kMaxSteps))
+        return invalid("stream.snapshot_every", std::to_string(r.snapshot_every()),
+                       "0 (never) or " + std::to_string(spacing) + " to 2^40 steps (one recorded "
+                       "snapshot per max(100, grains/4) steps; " + std::to_string(grains) +
+                       " grains here)");
     for (int k = 0; k < r.fields_size(); ++k)
         if (r.fields(k) != "observables" && r.fields(k) != "contacts" && r.fields(k) != "profiles")
             return invalid("stream.fields[" + std::to_string(k) + "]", r.fields(k),

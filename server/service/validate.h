@@ -19,7 +19,8 @@ struct ValidationContext {
 std::optional<v1::Error> validate_set_load(const v1::SetLoadRequest& r, const ValidationContext& c);
 std::optional<v1::Error> validate_run(const v1::RunRequest& r, const ValidationContext& c);
 std::optional<v1::Error> validate_query(const v1::QueryRequest& r);
-std::optional<v1::Error> validate_stream(const v1::StreamRequest& r);
+// `grains`: the running world's, which sets the spacing of recorded snapshots.
+std::optional<v1::Error> validate_stream(const v1::StreamRequest& r, long grains);
 std::optional<v1::Error> validate_path(const std::string& field, const std::string& path);
 
 // Upper bound on a run's length and on cadences [steps].
@@ -33,5 +34,11 @@ constexpr long kMinRecordEvery = 5;
 constexpr long kMinProfileEvery = 10;
 constexpr int kMaxRecordedProfileBins = 1000;
 constexpr long kMinRecordedSnapshotSpacing = 100;
+
+// The fewest steps between recorded snapshots of `grains` grains, whether
+// asked one by one (Snapshot record: true) or by Stream's snapshot_every.
+inline long recorded_snapshot_spacing(long grains) {
+    return grains / 4 > kMinRecordedSnapshotSpacing ? grains / 4 : kMinRecordedSnapshotSpacing;
+}
 
 }  // namespace gouge::service

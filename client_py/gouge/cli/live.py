@@ -282,18 +282,22 @@ def _why_silent(c, args) -> str:
 
 
 @command("set-stream", "server-wide diagnostics settings: frame cadence for every client, "
-                       "run-file cadence, profiles, slip-event threshold",
+                       "run-file cadence, profiles, recorded snapshots, slip-event threshold",
          [arg("--every", type=int, help="publish a frame every N steps [steps] (all clients)"),
           arg("--record-every", type=int, help="run-file series every N steps [steps]"),
           arg("--profile-every", type=int, help="run-file profiles every N steps [steps], -1 never"),
           arg("--profile-bins", type=int, help="z bins of profiles"),
           arg("--profiles", action=argparse.BooleanOptionalAction, help="frames carry depth profiles"),
-          arg("--slip-velocity", type=float, help="slip-event threshold [d̄/t0]")])
+          arg("--slip-velocity", type=float, help="slip-event threshold [d̄/t0]"),
+          arg("--snapshot-every", type=int,
+              help="record a snapshot (run file and its XDMF) every N steps [steps], 0 never; "
+                   "at least max(100, grains/4)")])
 def cmd_set_stream(args):
     with connect(args) as c:
         print_json(c.set_stream(every=args.every, record_every=args.record_every,
                                 profile_every=args.profile_every, profile_bins=args.profile_bins,
-                                profiles=args.profiles, slip_velocity=args.slip_velocity))
+                                profiles=args.profiles, slip_velocity=args.slip_velocity,
+                                snapshot_every=args.snapshot_every))
 
 
 @command("shutdown", "stop the server cleanly")
