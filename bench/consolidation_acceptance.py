@@ -50,17 +50,15 @@ AFTER = 3000.0  # [t0] after the sigma_n ramp
 K_C = 3e-8      # [d̄²]: t_diff ≈ 3000 t0, about ten elastic periods
 
 
-GRAINS: dict = {}  # extra grains keys (--grains), e.g. the lattice layout
-
-
-def layer(seed: int, fluid: dict) -> dict:
-    return {"name": "consolidation-acceptance", "grains": {"interior": 600, "aspect": 1.0, "seed": seed, **GRAINS},
+def layer(seed: int, fluid: dict, grains: dict) -> dict:
+    """The scene; `grains` adds grains keys (--grains), e.g. the lattice layout."""
+    return {"name": "consolidation-acceptance", "grains": {"interior": 600, "aspect": 1.0, "seed": seed, **grains},
             "fluid": {"k_c": K_C, **fluid}, "load": {"tau_over_sigma_n": 0.0}}
 
 
-def drained_modulus(seed: int, cache: str) -> dict:
+def drained_modulus(seed: int, cache: str, grains: dict) -> dict:
     """M [E] of the packing from a drained unloading step of sigma_n."""
-    scene = layer(seed, {"model": "drained"})
+    scene = layer(seed, {"model": "drained"}, grains)
     with Server(scene=scene, cache=cache) as s, s.client(timeout=600) as c:
         c.run(duration=2000.0, timeout=None)  # the packing's first creep under its loads
         q = c.query()
@@ -75,11 +73,11 @@ def drained_modulus(seed: int, cache: str) -> dict:
             "thickness_d": h0}
 
 
-def consolidation_step(seed: int, fluid: dict, cache: str) -> dict:
+def consolidation_step(seed: int, fluid: dict, cache: str, grains: dict) -> dict:
     settings = PressureStepSettings(tau_over_sigma_n=0.0, ramp=RAMP, diffusion_times=8.0,
                                     samples_per_diffusion_time=50, settle_max=40000.0,
                                     settle_pressure_over_sigma_n=0.002)
-    with Server(scene=layer(seed, fluid), cache=cache) as s, s.client(timeout=600) as c:
+    with Server(scene=layer(seed, fluid, grains), cache=cache) as s, s.client(timeout=600) as c:
         out = pressure_step(c, settings)
         out["porosity_3d"] = (1.0 + 2.0 * float(c.query().porosity)) / 3.0
         scene = json.loads(c.info().scene_json)
@@ -89,10 +87,8 @@ def consolidation_step(seed: int, fluid: dict, cache: str) -> dict:
 
 
 def run_packing(seed: int, fluid: dict, cache: str, grains: dict) -> dict:
-    GRAINS.clear()
-    GRAINS.update(grains)  # (a worker process of its own)
-    m = drained_modulus(seed, cache)
-    step = consolidation_step(seed, fluid, cache)
+    m = drained_modulus(seed, cache, grains)
+    step = consolidation_step(seed, fluid, cache, grains)
     sc, series = step["scalars"], step["series"]
     t = np.asarray(series["time_after_step_t0"])
     f = np.asarray(series["top_pressure_rise_E"]) / step["step_E"]
@@ -159,10 +155,10 @@ def main() -> None:
             r = json.loads(line)
             if r["fluid"] == fluid and r.get("grains", {}) == grains:
                 done.add(r["seed"])
-    todo = [s for s in parse_seeds(args.seeds) if s not in done]
-    print(f"{len(done)} packings in {args.out} already, {len(todo)} to run", flush=True)
+    remaining = [s for s in parse_seeds(args.seeds) if s not in done]
+    print(f"{len(done)} packings in {args.out} already, {len(remaining)} to run", flush=True)
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
-        futures = {pool.submit(run_packing, s, fluid, args.cache, grains): s for s in todo}
+        futures = {pool.submit(run_packing, s, fluid, args.cache, grains): s for s in remaining}
         for fut in futures:
             r = fut.result()
             with args.out.open("a") as f:

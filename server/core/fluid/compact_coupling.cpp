@@ -151,33 +151,47 @@ void compact_gradients(const FluidGrid& grid, const std::vector<double>& p, cons
             }
 }
 
+namespace {
+// A face field (z faces, x faces) at grain p's centre, with the weights its
+// deposit gave those faces: what the force reads from the face gradients and
+// the drag from the face velocities.
+struct AtGrain {
+    double x, z;
+};
+
+AtGrain at_grain(const FluidGrid& grid, const GrainStencils& s, int p, const std::vector<double>& on_z,
+                 const std::vector<double>& on_x) {
+    const int nx = grid.nx;
+    const Place c = place_of(s, p, nx);
+    const Span z = z_faces(grid, s.across[p]);
+    const double at_z = (1 - z.upper_weight) * ((1 - c.fx) * on_z[z.lower * nx + c.i] + c.fx * on_z[z.lower * nx + c.right]) +
+                        z.upper_weight * ((1 - c.fx) * on_z[(z.lower + 1) * nx + c.i] +
+                                          c.fx * on_z[(z.lower + 1) * nx + c.right]);
+    double at_x = 0.0;
+    if (nx > 1) {
+        const Span x = x_faces(c.i + c.fx, nx);
+        const int x1 = x.lower + 1 == nx ? 0 : x.lower + 1;
+        at_x = (1 - c.fz) * ((1 - x.upper_weight) * on_x[grid.index(x.lower, c.j)] +
+                             x.upper_weight * on_x[grid.index(x1, c.j)]) +
+               c.fz * ((1 - x.upper_weight) * on_x[grid.index(x.lower, c.j + 1)] +
+                       x.upper_weight * on_x[grid.index(x1, c.j + 1)]);
+    }
+    return {at_x, at_z};
+}
+}  // namespace
+
 template <bool Hold>
 void compact_grain_forces(const FluidGrid& grid, const FaceGradients& g, const GrainStencils& s, int begin, int end,
                           double* fx, double* fz) {
-    const int nx = grid.nx;
     for (int p = begin; p < end; ++p) {
-        const Place c = place_of(s, p, nx);
-        const Span z = z_faces(grid, s.across[p]);
-        const double ez = (1 - z.upper_weight) * ((1 - c.fx) * g.gz[z.lower * nx + c.i] +
-                                                  c.fx * g.gz[z.lower * nx + c.right]) +
-                          z.upper_weight * ((1 - c.fx) * g.gz[(z.lower + 1) * nx + c.i] +
-                                            c.fx * g.gz[(z.lower + 1) * nx + c.right]);
-        double ex = 0.0;
-        if (nx > 1) {
-            const Span x = x_faces(c.i + c.fx, nx);
-            const int x1 = x.lower + 1 == nx ? 0 : x.lower + 1;
-            ex = (1 - c.fz) * ((1 - x.upper_weight) * g.gx[grid.index(x.lower, c.j)] +
-                               x.upper_weight * g.gx[grid.index(x1, c.j)]) +
-                 c.fz * ((1 - x.upper_weight) * g.gx[grid.index(x.lower, c.j + 1)] +
-                         x.upper_weight * g.gx[grid.index(x1, c.j + 1)]);
-        }
+        const AtGrain e = at_grain(grid, s, p, g.gz, g.gx);
         const double v = s.volume[p];
         if (Hold) {
-            fx[p] = v * ex;
-            fz[p] = v * ez;
+            fx[p] = v * e.x;
+            fz[p] = v * e.z;
         } else {
-            fx[p] += v * ex;
-            fz[p] += v * ez;
+            fx[p] += v * e.x;
+            fz[p] += v * e.z;
         }
     }
 }
@@ -191,31 +205,16 @@ void compact_grain_drag(const FluidGrid& grid, const FaceDeposit& f, const Grain
                         const std::vector<double>& drag, const Grains& grains, double dt, int begin, int end,
                         double* fx, double* fz) {
     const int nx = grid.nx;
-    const auto& uz = f.z_velocity;
-    const auto& ux = f.x_velocity;
     for (int p = begin; p < end; ++p) {
-        const Place c = place_of(s, p, nx);
-        const Span z = z_faces(grid, s.across[p]);
-        const double solid_vz = (1 - z.upper_weight) * ((1 - c.fx) * uz[z.lower * nx + c.i] +
-                                                        c.fx * uz[z.lower * nx + c.right]) +
-                                z.upper_weight * ((1 - c.fx) * uz[(z.lower + 1) * nx + c.i] +
-                                                  c.fx * uz[(z.lower + 1) * nx + c.right]);
-        double solid_vx = 0.0;
-        if (nx > 1) {
-            const Span x = x_faces(c.i + c.fx, nx);
-            const int x1 = x.lower + 1 == nx ? 0 : x.lower + 1;
-            solid_vx = (1 - c.fz) * ((1 - x.upper_weight) * ux[grid.index(x.lower, c.j)] +
-                                     x.upper_weight * ux[grid.index(x1, c.j)]) +
-                       c.fz * ((1 - x.upper_weight) * ux[grid.index(x.lower, c.j + 1)] +
-                               x.upper_weight * ux[grid.index(x1, c.j + 1)]);
-        }
+        const AtGrain solid = at_grain(grid, s, p, f.z_velocity, f.x_velocity);
         const int k00 = s.k00[p], k10 = s.k10[p];
-        const double per_volume = (1 - c.fz) * ((1 - c.fx) * drag[k00] + c.fx * drag[k10]) +
-                                  c.fz * ((1 - c.fx) * drag[k00 + nx] + c.fx * drag[k10 + nx]);
+        const double cx = s.fx[p], cz = s.fz[p];
+        const double per_volume = (1 - cz) * ((1 - cx) * drag[k00] + cx * drag[k10]) +
+                                  cz * ((1 - cx) * drag[k00 + nx] + cx * drag[k10 + nx]);
         const double m = grains.mass[p];
         const double rate = m / dt * -std::expm1(-per_volume * s.volume[p] * dt / m);
-        fx[p] -= rate * (grains.vx[p] - solid_vx);
-        fz[p] -= rate * (grains.vz[p] - solid_vz);
+        fx[p] -= rate * (grains.vx[p] - solid.x);
+        fz[p] -= rate * (grains.vz[p] - solid.z);
     }
 }
 
