@@ -137,17 +137,19 @@ def flood_slowdown(server, client, steps, repeats, checkpoint):
             "stream_us": med(extra["stream"]), "steps": steps, "repeats": repeats}
 
 
-def connection_churn(server, cycles, clients=100, keys=None, warmup=None):
+def connection_churn(server, cycles, clients=100, keys=None, windows=1):
     """`clients` connections at a time, each sending a Query and vanishing
     (half of them before the reply came), `cycles` connections in all.
-    Returns RSS [KiB] after `warmup` cycles (default a tenth: the heap of a
-    fresh server grows to its working size first) and at the end."""
-    warmup = cycles // 10 if warmup is None else warmup
+    Returns the server's RSS [KiB] at `windows` + 1 evenly spaced counts, the
+    first after a warm-up window as long as each of the others (the heap of
+    a fresh server grows to its working size first, and how soon depends on
+    how many sessions were alive at once, so on the machine's load)."""
     from gouge.keys import load_client_keys, make_curve_client
     context = zmq.Context.instance()
     request = pb.Request(protocol=PROTOCOL_VERSION, request_id=1, query=pb.QueryRequest())
     payload = request.SerializeToString()
     client_keys = None if keys is None else load_client_keys(keys)
+    window = cycles // (windows + 1)
     rss = []
     done = 0
     while done < cycles:
@@ -165,12 +167,19 @@ def connection_churn(server, cycles, clients=100, keys=None, warmup=None):
                 s.poll(5000)
             s.close()
         done += clients
-        if not rss and done >= warmup:
+        if done >= window * (len(rss) + 1) and len(rss) < windows:
             time.sleep(0.5)
             rss.append(rss_kib(server.pid))
     time.sleep(0.5)
     rss.append(rss_kib(server.pid))
-    return rss[0], rss[-1]
+    return rss
+
+
+def smallest_growth(rss):
+    """The least RSS growth [KiB] over one window of `connection_churn`: a
+    leak grows every window alike, the heap's one late step to its working
+    size only one of them."""
+    return min(b - a for a, b in zip(rss, rss[1:]))
 
 
 def main():
@@ -197,9 +206,9 @@ def main():
               f"thread CPU {s['base_cpu_s']:.3f} s without a flood; with Query at "
               f"{s['query_rate']:.0f}/s x{s['query']:.4f}; with Stream changes at "
               f"{s['stream_rate']:.0f}/s x{s['stream']:.4f}")
-        first, last = connection_churn(server, a.cycles)
-        print(f"{a.cycles} connect/query/vanish cycles, 100 at a time: RSS {first} KiB after "
-              f"{a.cycles // 10}, {last} KiB at the end ({last - first:+d} KiB)")
+        rss = connection_churn(server, a.cycles, windows=3)
+        print(f"{a.cycles} connect/query/vanish cycles, 100 at a time: RSS [KiB] after each "
+              f"quarter {rss}, least growth over a quarter {smallest_growth(rss):+d} KiB")
 
 
 if __name__ == "__main__":

@@ -2,7 +2,7 @@
 that come and go leave no memory behind (figures: docs/performance.md)."""
 from gouge import Server
 
-from load_measures import (connection_churn, flood_slowdown, simulation_cpu,
+from load_measures import (connection_churn, flood_slowdown, simulation_cpu, smallest_growth,
                            steps_for_cpu_seconds, stream_change_request)
 
 def test_query_and_stream_floods_leave_the_run_alone(server, client):
@@ -29,12 +29,13 @@ def test_query_and_stream_floods_leave_the_run_alone(server, client):
 
 
 def test_ten_thousand_connections_leave_no_memory_behind(server, client):
-    # A fresh server's heap grows by ~3 MB over its first 2000 connections to
-    # its working size, then stays within a few hundred KiB (measured). A
-    # leaked connection would hold at least a ZeroMQ session and its pipes,
-    # over a KiB: 10,000 of them would add more than 10 MB.
-    first, last = connection_churn(server, 12_000, warmup=2_000)
-    assert last - first < 2048, (first, last)
+    # A fresh server's heap grows by ~3 MB to its working size, then stays
+    # within a few hundred KiB (measured). A leaked connection would hold at
+    # least a ZeroMQ session and its pipes, over a KiB: every window of 3000
+    # connections would add more than 3 MB, not only the one where the heap
+    # took its last step.
+    rss = connection_churn(server, 12_000, windows=3)
+    assert smallest_growth(rss) < 1024, rss
     assert client.query().step == 0  # and the server still answers
 
 
@@ -45,9 +46,11 @@ def test_connections_under_curve_leave_no_memory_behind(scene_file, cache_dir, t
     keys.authorize(public, tmp_path / "keys", "observe")
     (tmp_path / "client" / "server.key").write_bytes((tmp_path / "keys" / "server.key").read_bytes())
     with Server(scene=scene_file, cache=cache_dir, keys=tmp_path / "keys") as server:
-        # CURVE sessions take ~2000 connections to bring the heap to its
-        # working size (measured: +4 MB, then flat within ±0.5 MB over
-        # 14,000). A leaked session would hold several KiB (ZeroMQ session,
-        # pipes, CURVE buffers): 3000 of them would add more than 10 MB.
-        first, last = connection_churn(server, 5_000, keys=tmp_path / "client", warmup=2_000)
-        assert last - first < 2048, (first, last)
+        # CURVE sessions bring the heap to its working size in one step of
+        # ~4 MB, at connection 1000 on an idle machine and later on a loaded
+        # one (once between 2000 and 5000), then it stays flat within ±0.5 MB
+        # (measured over 14,000). A leaked session would hold several KiB
+        # (ZeroMQ session, pipes, CURVE buffers): every window of 2000 would
+        # grow by more than 4 MB.
+        rss = connection_churn(server, 8_000, keys=tmp_path / "client", windows=3)
+        assert smallest_growth(rss) < 1024, rss
