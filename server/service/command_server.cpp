@@ -6,6 +6,7 @@
 #include "service/protocol.h"
 #include "service/roles.h"
 #include "service/simulation_thread.h"
+#include "service/validate.h"
 
 namespace gouge::service {
 
@@ -14,6 +15,11 @@ namespace {
 // so a hostile peer cannot make us buffer gigabytes.
 constexpr std::int64_t kHardMessageLimit = 64 * static_cast<std::int64_t>(kMaxRequestBytes);
 constexpr int kMaxQueuedRepliesPerPeer = 256;
+// Queries waiting for the next view, from all peers together. A client waits
+// for each reply or keeps a few dozen in flight, and a view comes at least
+// every few milliseconds of a run, so only a peer that sends without reading
+// meets the limit; what it holds here stays a few hundred KiB.
+constexpr std::size_t kMaxWaitingQueries = 4096;
 }  // namespace
 
 CommandServer::CommandServer(zmq::context_t& context, const std::string& endpoint,
@@ -44,24 +50,63 @@ void CommandServer::serve(SimulationThread& simulation, const std::atomic<bool>&
             if (e.num() == EINTR) continue;  // a signal: the loop condition decides
             throw;
         }
-        if (items[1].revents & ZMQ_POLLIN) forward_reply();
+        if (items[1].revents & ZMQ_POLLIN) forward_reply(simulation);
         if (items[0].revents & ZMQ_POLLIN) on_request(simulation);
         if (simulation.finished()) {
             // Shutdown executed: pass on the replies still in the pipe.
-            while (replies_.get(zmq::sockopt::events) & ZMQ_POLLIN) forward_reply();
+            while (replies_.get(zmq::sockopt::events) & ZMQ_POLLIN) forward_reply(simulation);
             return;
         }
     }
 }
 
-void CommandServer::forward_reply() {
+void CommandServer::forward_reply(SimulationThread& simulation) {
+    zmq::message_t part;
+    if (!replies_.recv(part, zmq::recv_flags::dontwait)) return;
+    if (!part.more() && part.size() == 0) {  // a new view (a reply has a route)
+        if (auto view = simulation.query_view()) answer_queries(*view);
+        return;
+    }
     for (;;) {
-        zmq::message_t part;
-        if (!replies_.recv(part, zmq::recv_flags::dontwait)) return;
         const bool more = part.more();
         // Unroutable (the client is gone): ROUTER drops it, which is what we want.
         router_.send(part, more ? zmq::send_flags::sndmore : zmq::send_flags::dontwait);
-        if (!more) return;
+        if (!more || !replies_.recv(part, zmq::recv_flags::dontwait)) return;
+    }
+}
+
+void CommandServer::send(std::vector<zmq::message_t>& route, const v1::Reply& reply) {
+    send(route, reply.SerializeAsString());
+}
+
+void CommandServer::send(std::vector<zmq::message_t>& route, const std::string& bytes) {
+    for (zmq::message_t& part : route) router_.send(part, zmq::send_flags::sndmore);
+    router_.send(zmq::buffer(bytes), zmq::send_flags::dontwait);
+}
+
+void CommandServer::wait_for_view(SimulationThread& simulation,
+                                  std::vector<zmq::message_t>&& route,
+                                  const v1::Request& request) {
+    std::optional<v1::Error> refusal = validate_query(request.query());
+    if (!refusal && waiting_.size() >= kMaxWaitingQueries)
+        refusal = make_error("busy", "query", std::to_string(waiting_.size()) + " waiting",
+                             "at most " + std::to_string(kMaxWaitingQueries) +
+                                 " Queries waiting for the next step boundary, from all "
+                                 "clients: read the replies before asking again");
+    if (refusal) {
+        send(route, error_reply(request.request_id(), *refusal));
+        return;
+    }
+    const std::uint64_t number = simulation.ask(request.query());
+    waiting_.push_back({number, std::move(route), request.request_id(), request.query()});
+}
+
+void CommandServer::answer_queries(const QueryView& view) {
+    const QueryAnswers answers(view);
+    while (!waiting_.empty() && waiting_.front().number <= view.through) {
+        WaitingQuery& q = waiting_.front();
+        send(q.route, answers.bytes(q.request_id, q.query));
+        waiting_.pop_front();
     }
 }
 
@@ -115,13 +160,15 @@ void CommandServer::on_request(SimulationThread& simulation) {
             client = caller->key_name;
         }
     }
+    if (request && request->command_case() == v1::Request::kQuery) {
+        wait_for_view(simulation, std::move(route), *request);
+        return;
+    }
     if (request) {
         simulation.submit({std::move(route), std::move(*request), std::move(client)});
         return;
     }
-    const std::string bytes = error.SerializeAsString();
-    for (zmq::message_t& part : route) router_.send(part, zmq::send_flags::sndmore);
-    router_.send(zmq::buffer(bytes), zmq::send_flags::dontwait);
+    send(route, error);
 }
 
 }  // namespace gouge::service

@@ -6,12 +6,15 @@
 // With CURVE keys, each request's key (its ZAP user id) decides what it may
 // do (service/roles.h); a command beyond the key's role is refused here.
 #include <atomic>
+#include <deque>
 #include <functional>
 #include <memory>
 #include <string>
 #include <zmq.hpp>
 
+#include "gouge.pb.h"
 #include "service/curve_keys.h"
+#include "service/query_board.h"
 
 namespace gouge::service {
 
@@ -31,14 +34,28 @@ class CommandServer {
     void serve(SimulationThread& simulation, const std::atomic<bool>& stop);
 
   private:
+    struct WaitingQuery {
+        std::uint64_t number;  // from SimulationThread::ask
+        std::vector<zmq::message_t> route;
+        std::uint64_t request_id;
+        v1::QueryRequest query;
+    };
+
     void on_request(SimulationThread& simulation);
-    void forward_reply();
+    void forward_reply(SimulationThread& simulation);
+    // A Query, or the error that refuses it (the client waits too far behind).
+    void wait_for_view(SimulationThread& simulation, std::vector<zmq::message_t>&& route,
+                       const v1::Request& request);
+    void answer_queries(const QueryView& view);
+    void send(std::vector<zmq::message_t>& route, const v1::Reply& reply);
+    void send(std::vector<zmq::message_t>& route, const std::string& bytes);
 
     zmq::socket_t router_;
     zmq::socket_t replies_;
     std::string endpoint_;
     std::string reply_endpoint_;
     bool authenticated_ = false;
+    std::deque<WaitingQuery> waiting_;  // in the order of their numbers
 };
 
 }  // namespace gouge::service

@@ -99,7 +99,7 @@ std::optional<v1::Error> Processor::execute(const v1::Request& request, v1::Repl
             return std::nullopt;
         case v1::Request::kQuery:
             if (auto e = validate_query(request.query())) return e;
-            query(request.query(), reply);
+            query(request.query(), reply.mutable_query());
             return std::nullopt;
         case v1::Request::kSnapshot:
             return snapshot(request.snapshot(), reply);
@@ -275,24 +275,12 @@ void Processor::fill_status(v1::RunStatus* s) const {
     s->set_last_end_step(last_end_step_);
 }
 
-void Processor::query(const v1::QueryRequest& r, v1::Reply& reply) const {
-    v1::QueryReply* q = reply.mutable_query();
+void Processor::query(const v1::QueryRequest& r, v1::QueryReply* q) const {
     to_proto(observe(*world_), q->mutable_observables());
     fill_status(q->mutable_status());
     if (r.profile_bins() > 0)
         to_proto(depth_profiles(*world_, r.profile_bins()), q->mutable_profiles());
-    if (r.pressure())
-        if (const PoreFluid* fluid = world_->pore_fluid()) {
-            v1::PressureGrid* grid = q->mutable_pressure();
-            grid->set_nx(fluid->grid().nx);
-            grid->set_nz(fluid->grid().nz);
-            grid->set_spacing(fluid->grid().dx());
-            grid->set_spacing_z(fluid->grid().dz());
-            grid->set_z0(fluid->grid().z0);
-            for (int j = 0; j < fluid->grid().nz; ++j) grid->add_row_z(fluid->grid().row_z(j));
-            const auto& p = fluid->state().pressure;
-            *grid->mutable_pressure() = {p.begin(), p.end()};
-        }
+    if (r.pressure() && world_->pore_fluid()) pressure_grid(q->mutable_pressure());
     // The hash walks every byte of the state (~0.1 ms for 300 grains, more
     // than ten steps): computed for every Query of a running layer it let a
     // Query flood slow the run by a tenth. A moving state's hash is stale on
@@ -300,6 +288,29 @@ void Processor::query(const v1::QueryRequest& r, v1::Reply& reply) const {
     // run, or paused); 0 otherwise.
     if (!wants_to_step()) q->set_state_hash(world_->state_hash());
     q->set_frames_dropped(out_.frames_dropped());
+}
+
+void Processor::pressure_grid(v1::PressureGrid* grid) const {
+    const PoreFluid* fluid = world_->pore_fluid();
+    grid->set_nx(fluid->grid().nx);
+    grid->set_nz(fluid->grid().nz);
+    grid->set_spacing(fluid->grid().dx());
+    grid->set_spacing_z(fluid->grid().dz());
+    grid->set_z0(fluid->grid().z0);
+    for (int j = 0; j < fluid->grid().nz; ++j) grid->add_row_z(fluid->grid().row_z(j));
+    const auto& p = fluid->state().pressure;
+    *grid->mutable_pressure() = {p.begin(), p.end()};
+}
+
+QueryView Processor::query_view(const QueryWants& wants) const {
+    QueryView view;
+    view.through = wants.through;
+    view.step = world_->step_count();
+    view.time = world_->time();
+    query(v1::QueryRequest(), &view.plain);
+    for (int bins : wants.profile_bins) to_proto(depth_profiles(*world_, bins), &view.profiles[bins]);
+    if (wants.pressure && world_->pore_fluid()) pressure_grid(&view.pressure.emplace());
+    return view;
 }
 
 // The whole picture at this step, ordered by grain id: the grains, the

@@ -15,6 +15,7 @@
 #include "service/data_dir.h"
 #include "service/load_schedule.h"
 #include "service/outputs.h"
+#include "service/query_board.h"
 #include "service/validate.h"
 
 namespace gouge::service {
@@ -71,6 +72,9 @@ class Processor {
     void advance();
 
     bool shutdown_requested() const { return shutdown_; }
+    // What the Queries of `wants` are answered from (service/query_board.h):
+    // the same fields as Query's reply, at this step boundary.
+    QueryView query_view(const QueryWants& wants) const;
     const World& world() const { return *world_; }
     const LoadSchedule& schedule() const { return schedule_; }
     const StreamSettings& stream_settings() const { return stream_; }
@@ -105,7 +109,8 @@ class Processor {
     ValidationContext validation_context() const;
     std::optional<v1::Error> set_load(const v1::SetLoadRequest& r, v1::Reply& reply);
     std::optional<v1::Error> start_run(const v1::RunRequest& r, v1::Reply& reply);
-    void query(const v1::QueryRequest& r, v1::Reply& reply) const;
+    void query(const v1::QueryRequest& r, v1::QueryReply* q) const;
+    void pressure_grid(v1::PressureGrid* grid) const;  // a wet scene's only
     std::optional<v1::Error> snapshot(const v1::SnapshotRequest& r, v1::Reply& reply);
     SnapshotColumns snapshot_columns() const;
     void record_snapshot(SnapshotColumns&& columns);

@@ -22,6 +22,14 @@ void SimulationThread::submit(PendingCommand&& command) {
     wake_.notify_one();
 }
 
+std::uint64_t SimulationThread::ask(const v1::QueryRequest& query) {
+    const std::uint64_t number = board_.ask(query);
+    // Taking the lock orders the wish before a waiting thread's next look.
+    { std::lock_guard<std::mutex> lock(mutex_); }
+    wake_.notify_one();
+    return number;
+}
+
 void SimulationThread::stop() {
     stop_.store(true);
     wake_.notify_one();
@@ -36,14 +44,34 @@ void SimulationThread::execute(std::deque<PendingCommand>& batch) {
     }
 }
 
+bool SimulationThread::query_due() const {
+    return board_.asked() &&
+           (!processor_.wants_to_step() || pacing_.due(QueryPacing::Clock::now()));
+}
+
+void SimulationThread::publish_query_view(const QueryWants& wants) {
+    const auto start = QueryPacing::Clock::now();
+    board_.publish(std::make_shared<const QueryView>(processor_.query_view(wants)));
+    pacing_.built(start, QueryPacing::Clock::now());
+    replies_.send(zmq::message_t(), zmq::send_flags::none);  // "a new view"
+}
+
 void SimulationThread::loop() {
     while (!stop_.load()) {
-        std::deque<PendingCommand> batch;
         {
             std::unique_lock<std::mutex> lock(mutex_);
             if (!processor_.wants_to_step())
-                wake_.wait_for(lock, std::chrono::milliseconds(100),
-                               [&] { return !queue_.empty() || stop_.load(); });
+                wake_.wait_for(lock, std::chrono::milliseconds(100), [&] {
+                    return !queue_.empty() || board_.asked() || stop_.load();
+                });
+        }
+        // The wishes before the commands: every command sent before a Query
+        // taken here is then in the batch, and acts before its view is built.
+        QueryWants wants;
+        if (query_due()) wants = board_.take();
+        std::deque<PendingCommand> batch;
+        {
+            std::lock_guard<std::mutex> lock(mutex_);
             std::swap(batch, queue_);
             has_commands_.store(false, std::memory_order_relaxed);
         }
@@ -52,9 +80,11 @@ void SimulationThread::loop() {
             finished_.store(true);
             break;
         }
-        // Step until a command arrives: one relaxed atomic load per step.
+        if (wants.through > 0) publish_query_view(wants);
+        // Step until a command arrives or a view is due: one relaxed atomic
+        // load per step, and a clock read while someone waits for a view.
         while (processor_.wants_to_step() && !has_commands_.load(std::memory_order_acquire) &&
-               !stop_.load(std::memory_order_relaxed))
+               !query_due() && !stop_.load(std::memory_order_relaxed))
             processor_.step();
     }
     replies_.close();

@@ -2,7 +2,10 @@
 // The simulation thread owns the Processor (and so the World). Commands come
 // in through a locked queue; the thread takes them between steps, so they act
 // at step boundaries while a run goes on. Replies go back to the I/O thread
-// over an inproc PAIR socket, with the routing frames they came with.
+// over an inproc PAIR socket, with the routing frames they came with. Queries
+// do not come through the queue: the thread publishes views for them
+// (service/query_board.h) and tells the I/O thread of each new one with a
+// single empty frame on the same PAIR.
 #include <atomic>
 #include <condition_variable>
 #include <deque>
@@ -13,6 +16,7 @@
 
 #include "gouge.pb.h"
 #include "service/processor.h"
+#include "service/query_board.h"
 
 namespace gouge::service {
 
@@ -30,6 +34,10 @@ class SimulationThread {
     ~SimulationThread();
 
     void submit(PendingCommand&& command);
+    // Registers a Query for the next view and returns its number (I/O thread).
+    std::uint64_t ask(const v1::QueryRequest& query);
+    // The latest view (I/O thread; null before the first).
+    std::shared_ptr<const QueryView> query_view() const { return board_.latest(); }
     void stop();  // ends the thread after the current step
     // True once a Shutdown command was executed and its reply sent.
     bool finished() const { return finished_.load(); }
@@ -37,6 +45,9 @@ class SimulationThread {
   private:
     void loop();
     void execute(std::deque<PendingCommand>& batch);
+    // Someone asked, and a view may be built now (QueryPacing).
+    bool query_due() const;
+    void publish_query_view(const QueryWants& wants);
 
     Processor& processor_;
     zmq::socket_t replies_;
@@ -46,6 +57,8 @@ class SimulationThread {
     std::atomic<bool> has_commands_{false};
     std::atomic<bool> stop_{false};
     std::atomic<bool> finished_{false};
+    QueryBoard board_;
+    QueryPacing pacing_;  // the simulation thread's alone
     std::thread thread_;
 };
 

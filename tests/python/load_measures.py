@@ -72,6 +72,51 @@ class Flood:
         socket.close()
 
 
+class InFlightFlood:
+    """A thread on one connection keeping `in_flight` Queries outstanding,
+    a new one sent for each reply: as many as the server will answer."""
+
+    def __init__(self, endpoint, in_flight=64, make_request=None, keep_every=1000):
+        self.endpoint, self.in_flight, self.keep_every = endpoint, in_flight, keep_every
+        self.make_request = make_request or query_request
+        self.sent = self.answered = 0
+        self.replies = []  # every keep_every-th, parsed, for checks
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._loop, daemon=True)
+
+    def __enter__(self):
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self._stop.set()
+        self._thread.join()
+
+    def _send(self, socket):
+        request = self.make_request()
+        request.protocol, request.request_id = PROTOCOL_VERSION, self.sent + 1
+        socket.send_multipart([b"", request.SerializeToString()])
+        self.sent += 1
+
+    def _loop(self):
+        socket = zmq.Context.instance().socket(zmq.DEALER)
+        socket.setsockopt(zmq.LINGER, 0)
+        socket.connect(self.endpoint)
+        for _ in range(self.in_flight):
+            self._send(socket)
+        while not self._stop.is_set():
+            if not socket.poll(100):
+                continue
+            payload = socket.recv_multipart()[-1]
+            self.answered += 1
+            if self.answered % self.keep_every == 1:
+                reply = pb.Reply()
+                reply.ParseFromString(payload)
+                self.replies.append(reply)
+            self._send(socket)
+        socket.close()
+
+
 def query_request():
     return pb.Request(query=pb.QueryRequest())
 
@@ -137,6 +182,57 @@ def flood_slowdown(server, client, steps, repeats, checkpoint):
             "stream_us": med(extra["stream"]), "steps": steps, "repeats": repeats}
 
 
+def pin_threads(pid, cpu):
+    """Every thread of `pid` (ZeroMQ's and the server's own) onto CPU `cpu`."""
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        os.sched_setaffinity(int(task.name), {cpu})
+
+
+def step_rate(client, seconds):
+    """Steps per second of wall time of the run going on, over `seconds`;
+    each end is the middle of a Query's round trip."""
+    def sample():
+        t0 = time.perf_counter()
+        step = client.query().step
+        return step, (t0 + time.perf_counter()) / 2
+    s0, t0 = sample()
+    time.sleep(seconds)
+    s1, t1 = sample()
+    return (s1 - s0) / (t1 - t0)
+
+
+def query_flood_step_rate(server, client, windows, seconds, in_flight=64):
+    """The step rate of one long run in alternating windows: quiet, then one
+    client keeping `in_flight` Queries outstanding, `windows` times, then
+    quiet again. Each flooded window's rate is set against the mean of the
+    quiet windows on either side (the machine's drifts hit both alike).
+    Returns the median ratio, the median rates and the flood's median
+    replies per second."""
+    client.start_run(steps=10**12)
+    time.sleep(0.5)
+    quiet, flooded, answered, others, clients = [step_rate(client, seconds)], [], [], [], []
+    for _ in range(windows):
+        with InFlightFlood(server.endpoint, in_flight) as f:
+            time.sleep(0.3)  # the flood at full speed
+            n0, t0, cpu0 = f.answered, time.perf_counter(), thread_cpu(server.pid)
+            own0 = sum(os.times()[:2])
+            flooded.append(step_rate(client, seconds))
+            cpu1, elapsed = thread_cpu(server.pid), time.perf_counter() - t0
+            clients.append((sum(os.times()[:2]) - own0) / elapsed)
+            answered.append((f.answered - n0) / elapsed)
+            used = {t: cpu1[t] - cpu0.get(t, 0.0) for t in cpu1}
+            # The server's threads but the simulation's: what answering costs.
+            others.append((sum(used.values()) - max(used.values())) / elapsed)
+        time.sleep(0.3)
+        quiet.append(step_rate(client, seconds))
+    client.stop()
+    ratios = [f / ((a + b) / 2) for f, a, b in zip(flooded, quiet, quiet[1:])]
+    med = statistics.median
+    return {"ratio": med(ratios), "ratios": ratios, "quiet": med(quiet), "flooded": med(flooded),
+            "replies_per_s": med(answered), "answering_cpu": med(others), "client_cpu": med(clients), "windows": windows,
+            "in_flight": in_flight}
+
+
 def connection_churn(server, cycles, clients=100, keys=None, windows=1):
     """`clients` connections at a time, each sending a Query and vanishing
     (half of them before the reply came), `cycles` connections in all.
@@ -195,7 +291,44 @@ def main():
     p.add_argument("--steps", type=int, default=0, help="per run (default: ~3 s of CPU)")
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--cycles", type=int, default=10000)
+    p.add_argument("--query-flood", action="store_true",
+                   help="only the step rate under one client keeping --in-flight Queries "
+                        "outstanding, against the quiet rate")
+    p.add_argument("--in-flight", type=int, default=64)
+    p.add_argument("--windows", type=int, default=7, help="flooded windows (--query-flood)")
+    p.add_argument("--seconds", type=float, default=3.0, help="per window (--query-flood)")
+    p.add_argument("--server-cpu", type=int, default=None,
+                   help="pin the server's threads to this CPU (--query-flood)")
+    p.add_argument("--simulation-cpu", type=int, default=None,
+                   help="pin only the simulation thread to this CPU, the server's other "
+                        "threads to --client-cpu (--query-flood)")
+    p.add_argument("--client-cpu", type=int, default=None,
+                   help="pin this program (the flooding client) to this CPU (--query-flood)")
+    p.add_argument("--binary", default=None, help="the gouge-server to measure")
     a = p.parse_args()
+    if a.query_flood:
+        if a.client_cpu is not None:
+            os.sched_setaffinity(0, {a.client_cpu})
+        with tempfile.TemporaryDirectory() as tmp, \
+                Server(scene=a.scene, data_dir=tmp, binary=a.binary,
+                       args=["--threads", "1"]) as server, server.client(timeout=30) as c:
+            if a.server_cpu is not None:
+                pin_threads(server.pid, a.server_cpu)
+            if a.simulation_cpu is not None:
+                pin_threads(server.pid, a.client_cpu)
+                c.run(steps=2000)  # the thread that steps is the one with the most CPU
+                cpu = thread_cpu(server.pid)
+                os.sched_setaffinity(int(max(cpu, key=cpu.get)), {a.simulation_cpu})
+            s = query_flood_step_rate(server, c, a.windows, a.seconds, a.in_flight)
+        print(f"scene {a.scene}, --threads 1, server on CPU {a.server_cpu}, simulation thread "
+              f"on CPU {a.simulation_cpu}, client on CPU "
+              f"{a.client_cpu}: {s['quiet']:.0f} steps/s quiet, {s['flooded']:.0f} with "
+              f"{a.in_flight} Queries in flight ({s['replies_per_s']:.0f} replies/s, the server's "
+              f"other threads {s['answering_cpu'] * 100:.1f} % of a CPU, the client "
+              f"{s['client_cpu'] * 100:.0f} %); "
+              f"flooded/quiet median of {a.windows} x{s['ratio']:.3f} "
+              f"(each: {' '.join(f'{r:.3f}' for r in s['ratios'])})")
+        return
     with tempfile.TemporaryDirectory() as tmp, \
             Server(scene=a.scene, data_dir=tmp) as server, server.client(timeout=30) as c:
         c.run(steps=1000)

@@ -1,9 +1,10 @@
 """Load and abuse: floods of commands barely slow the simulation, clients
 that come and go leave no memory behind (figures: docs/performance.md)."""
 from gouge import Server
+from gouge.wire import pb
 
-from load_measures import (connection_churn, flood_slowdown, simulation_cpu, smallest_growth,
-                           steps_for_cpu_seconds, stream_change_request)
+from load_measures import (InFlightFlood, connection_churn, flood_slowdown, simulation_cpu,
+                           smallest_growth, steps_for_cpu_seconds, stream_change_request)
 
 def test_query_and_stream_floods_leave_the_run_alone(server, client):
     client.run(steps=500)
@@ -26,6 +27,36 @@ def test_query_and_stream_floods_leave_the_run_alone(server, client):
         simulation_cpu(server, client, 2000, "start.state", flood)
         hashes.append(client.query().state_hash)
     assert hashes[0] == hashes[1]
+
+
+def test_a_client_keeping_64_queries_in_flight_gets_consistent_replies(server, client):
+    # How much such a flood slows the run is a benchmark (docs/performance.md,
+    # "A Query flood"); what a test holds is that every reply is of one step
+    # and current, and that the run ends in the state it ends in unflooded.
+    client.run(steps=500)
+    client.checkpoint("start.state")
+    hashes = []
+    for flooded in (False, True):
+        client.restore("start.state")
+        if flooded:
+            with InFlightFlood(server.endpoint, 64, keep_every=7) as f:
+                finished = client.run(steps=4000)
+                state = client.query()
+        else:
+            finished = client.run(steps=4000)
+            state = client.query()
+        # The Query after the run's end shows the state it ended in.
+        assert state.status.last_finished == finished.run_id and state.step == finished.end_step
+        hashes.append(state.state_hash)
+    assert hashes[0] == hashes[1] != 0
+    assert f.answered > 200 and f.replies, f.answered
+    for reply in f.replies:
+        q = reply.query
+        assert reply.ok and q.observables.step == reply.step and q.observables.time == reply.time
+        if q.status.state == pb.RunStatus.RUNNING:
+            assert q.state_hash == 0 and q.status.steps_done == reply.step - 500
+        else:
+            assert q.state_hash != 0
 
 
 def test_ten_thousand_connections_leave_no_memory_behind(server, client):
