@@ -28,6 +28,9 @@ ConditionSpec = Union[str, tuple, dict]
 # libzmq's code for "the peer speaks another security mechanism" (NULL
 # against CURVE): zmq.h's ZMQ_PROTOCOL_ERROR_ZMTP_MECHANISM_MISMATCH.
 _MECHANISM_MISMATCH = 0x11000002
+# The ZAP status a server gives a connection past its --max-peers (a key it
+# does not list gets 400).
+_PEERS_FULL = 500
 _HANDSHAKE_FAILURES = zmq.EVENT_HANDSHAKE_FAILED_PROTOCOL | zmq.EVENT_HANDSHAKE_FAILED_AUTH
 
 # What ZeroMQ can connect to; a bare host:port is the common slip.
@@ -155,7 +158,12 @@ class Client:
         keys_hint = ("give --keys DIR (a folder with NAME.key_secret and the server's server.key; "
                      "`python -m gouge keygen NAME --server-keys ... --role ...` makes one, "
                      "docs/deploy.md)")
-        if event["event"] == zmq.EVENT_HANDSHAKE_FAILED_AUTH:
+        if event["event"] == zmq.EVENT_HANDSHAKE_FAILED_AUTH and event["value"] == _PEERS_FULL:
+            reason, text = "too_many_peers", (
+                f"the server at {self.endpoint} refused this connection: it already serves as "
+                "many clients as it takes at once (its --max-peers); close one, or try again "
+                "later")
+        elif event["event"] == zmq.EVENT_HANDSHAKE_FAILED_AUTH:
             reason, text = "key_not_listed", (
                 f"the server at {self.endpoint} refused this client's key ({self._keys.public}): "
                 "it is not listed in the server's keys/{observe,steer,admin}/; ask the server's "

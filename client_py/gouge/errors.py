@@ -41,9 +41,10 @@ class ServerExited(GougeError):
 
 class HandshakeRefused(GougeError):
     """A server answers at the endpoint but refused the connection's handshake:
-    it needs keys this client did not give, does not list the key given, or
-    runs without keys while this client brought some. ``reason`` is one of
-    "keys_needed", "key_not_listed", "no_keys_on_server", "key_mismatch"."""
+    it needs keys this client did not give, does not list the key given, runs
+    without keys while this client brought some, or serves as many clients
+    as it takes at once. ``reason`` is one of "keys_needed", "key_not_listed",
+    "no_keys_on_server", "key_mismatch", "too_many_peers"."""
 
     def __init__(self, message: str, reason: str):
         super().__init__(message)

@@ -55,6 +55,8 @@ const char* kUsage =
     "  --allow-remote       allow binding a non-loopback address (needs --keys)\n"
     "  --max-memory SIZE    refuse a layer whose preparation would need more (e.g. 8G; default: the\n"
     "                       machine's MemAvailable)\n"
+    "  --max-peers N        command connections at once (default 256); a client past them\n"
+    "                       is refused at its handshake (docs/deploy.md, \"Greedy peers\")\n"
     "  --threads N          threads of the step (default: the scene's integration.threads, else\n"
     "                       every CPU the process may use (affinity mask, cgroup quota) from 4000\n"
     "                       grains, 1 below); any N gives the same results\n";
@@ -74,6 +76,7 @@ struct Options {
     bool allow_remote = false;
     bool overwrite_run_file = false;
     int threads = 0;  // 0: not given
+    int max_peers = 256;
 };
 
 Options parse(int argc, char** argv) {
@@ -115,6 +118,17 @@ Options parse(int argc, char** argv) {
             o.overwrite_run_file = true;
         else if (a == "--threads")
             o.threads = gouge::parse_threads_option(value(), "gouge-server");
+        else if (a == "--max-peers") {
+            const std::string text = value();
+            char* end = nullptr;
+            const long n = std::strtol(text.c_str(), &end, 10);
+            if (text.empty() || *end != '\0' || n < 1 || n > 100000) {
+                std::cerr << "gouge-server: --max-peers " << text
+                          << ": expected an integer from 1 to 100000\n";
+                std::exit(2);
+            }
+            o.max_peers = static_cast<int>(n);
+        }
         else if (a == "--max-memory") {
             const std::string text = value();
             o.max_memory = gouge::parse_bytes(text);
@@ -287,10 +301,10 @@ int main(int argc, char** argv) {
         gouge::World world = initial_world(options, threads_source);
         zmq::context_t context(1);
         // The ZAP handler binds first, so that no handshake goes unchecked.
-        std::unique_ptr<ZapHandler> zap;
-        if (server_keys) zap = std::make_unique<ZapHandler>(context, options.keys);
+        // Without keys it is there to hold the number of peers.
+        auto zap = std::make_unique<ZapHandler>(context, options.keys);
         const KeyPair* curve = server_keys ? &*server_keys : nullptr;
-        CommandServer commands(context, options.bind, curve);
+        CommandServer commands(context, options.bind, curve, zap.get(), options.max_peers);
         Publisher publisher(context, options.pub_bind, curve);
 
         std::unique_ptr<Recorder> recorder;
@@ -357,7 +371,7 @@ int main(int argc, char** argv) {
         simulation.stop();
         publisher.stop();
         if (recorder) recorder->stop();
-        if (zap) zap->stop();
+        zap->stop();
         std::cout << "gouge-server: stopped at step " << processor.world().step_count()
                   << std::endl;
     } catch (const gouge::PreparationCancelled& e) {

@@ -7,6 +7,7 @@
 #include "service/roles.h"
 #include "service/simulation_thread.h"
 #include "service/validate.h"
+#include "service/zap_handler.h"
 
 namespace gouge::service {
 
@@ -23,7 +24,7 @@ constexpr std::size_t kMaxWaitingQueries = 4096;
 }  // namespace
 
 CommandServer::CommandServer(zmq::context_t& context, const std::string& endpoint,
-                             const KeyPair* curve)
+                             const KeyPair* curve, ZapHandler* admission, int max_peers)
     : router_(context, zmq::socket_type::router),
       replies_(context, zmq::socket_type::pair),
       authenticated_(curve != nullptr) {
@@ -35,6 +36,8 @@ CommandServer::CommandServer(zmq::context_t& context, const std::string& endpoin
     // few dozen in flight; 10,000 let one that never read grow the server by
     // 716 MB in 8,000 Snapshot requests (256 of those: ~23 MB).
     router_.set(zmq::sockopt::sndhwm, kMaxQueuedRepliesPerPeer);
+    if (admission && max_peers > 0)
+        admission->limit_peers(context, router_, max_peers, "gouge-commands");
     endpoint_ = bind_socket(router_, endpoint);
     reply_endpoint_ = "inproc://gouge-replies";
     replies_.bind(reply_endpoint_);

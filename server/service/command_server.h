@@ -19,13 +19,17 @@
 namespace gouge::service {
 
 class SimulationThread;
+class ZapHandler;
 
 class CommandServer {
   public:
     // `curve`: the server's key pair, or null for an unauthenticated socket
     // (every client may do everything: loopback only, see server_main).
+    // `admission`: the context's ZAP handler, which then refuses handshakes
+    // past `max_peers` connections at once (null: no limit).
     CommandServer(zmq::context_t& context, const std::string& endpoint,
-                  const KeyPair* curve = nullptr);
+                  const KeyPair* curve = nullptr, ZapHandler* admission = nullptr,
+                  int max_peers = 0);
     const std::string& endpoint() const { return endpoint_; }
     const std::string& reply_endpoint() const { return reply_endpoint_; }
 

@@ -20,12 +20,28 @@ void ZapHandler::stop() {
     if (thread_.joinable()) thread_.join();
 }
 
+void ZapHandler::limit_peers(zmq::context_t& context, zmq::socket_t& socket, int limit,
+                             const std::string& domain) {
+    socket.set(zmq::sockopt::zap_domain, domain);  // so that ZAP is asked, keys or not
+    auto peers = std::make_unique<PeerCount>(context, socket, limit);
+    std::lock_guard<std::mutex> lock(peers_mutex_);
+    peers_ = std::move(peers);
+    peers_domain_ = domain;
+}
+
 void ZapHandler::loop() {
-    zmq::pollitem_t item{socket_.handle(), 0, ZMQ_POLLIN, 0};
     while (!stop_.load()) {
+        PeerCount* peers = nullptr;
+        {
+            std::lock_guard<std::mutex> lock(peers_mutex_);
+            peers = peers_.get();
+        }
+        zmq::pollitem_t items[] = {{socket_.handle(), 0, ZMQ_POLLIN, 0},
+                                   {peers ? peers->events_handle() : nullptr, 0, ZMQ_POLLIN, 0}};
         try {
-            zmq::poll(&item, 1, std::chrono::milliseconds(100));
-            if (item.revents & ZMQ_POLLIN) answer();
+            zmq::poll(items, peers ? 2 : 1, std::chrono::milliseconds(100));
+            if (peers && (items[1].revents & ZMQ_POLLIN)) peers->update();
+            if (items[0].revents & ZMQ_POLLIN) answer();
         } catch (const zmq::error_t& e) {
             if (e.num() == EINTR) continue;
             if (e.num() == ETERM) break;
@@ -35,9 +51,36 @@ void ZapHandler::loop() {
     socket_.close();
 }
 
-// Request: version, request id, domain, address, identity, mechanism,
-// credentials...; reply: version, request id, status code, status text,
-// user id, metadata.
+// Request frames: version, request id, domain, address, identity, mechanism,
+// credentials...
+std::string ZapHandler::refusal(const std::vector<zmq::message_t>& frames, std::string& status,
+                                std::string& user) {
+    status = "400";
+    if (frames.size() < 6 || frames[0].to_string() != "1.0") {
+        status = "500";
+        return "malformed ZAP request";
+    }
+    if (!keys_dir_.empty()) {
+        if (frames[5].to_string() != "CURVE" || frames.size() != 7 || frames[6].size() != 32)
+            return "CURVE with a client key is required";
+        const auto allowed = read_allowed_keys(keys_dir_, /*skip_bad=*/true);
+        const auto it = allowed.find(frames[6].to_string());
+        if (it == allowed.end()) return "key not allowed";
+        user = user_id(it->second.role, it->second.name);
+    }
+    std::lock_guard<std::mutex> lock(peers_mutex_);
+    if (peers_ && frames[2].to_string() == peers_domain_ && !peers_->admit()) {
+        // The client sees only the code: 500 is the one that tells it
+        // (a key refusal is 400; 300 would not reach it at all).
+        status = "500";
+        user.clear();
+        return "at most " + std::to_string(peers_->limit()) + " peers at once";
+    }
+    status = "200";
+    return "";
+}
+
+// Reply: version, request id, status code, status text, user id, metadata.
 void ZapHandler::answer() {
     std::vector<zmq::message_t> frames;
     for (;;) {
@@ -47,20 +90,9 @@ void ZapHandler::answer() {
         frames.push_back(std::move(part));
         if (!more) break;
     }
-    std::string status = "400", text = "key not allowed", user;
-    if (frames.size() < 6 || frames[0].to_string() != "1.0") {
-        status = "500";
-        text = "malformed ZAP request";
-    } else if (frames[5].to_string() != "CURVE" || frames.size() != 7 || frames[6].size() != 32) {
-        text = "CURVE with a client key is required";
-    } else {
-        const auto allowed = read_allowed_keys(keys_dir_, /*skip_bad=*/true);
-        if (auto it = allowed.find(frames[6].to_string()); it != allowed.end()) {
-            status = "200";
-            text = "OK";
-            user = user_id(it->second.role, it->second.name);
-        }
-    }
+    std::string status, user;
+    std::string text = refusal(frames, status, user);
+    if (text.empty()) text = "OK";
     (status == "200" ? accepted_ : refused_).fetch_add(1);
     const std::string request_id = frames.size() > 1 ? frames[1].to_string() : "";
     socket_.send(zmq::buffer(std::string_view("1.0")), zmq::send_flags::sndmore);
