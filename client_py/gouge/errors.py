@@ -14,7 +14,8 @@ class ServerError(GougeError):
     """The server refused a command; nothing was changed.
 
     Attributes: ``code`` (bad_message, wrong_protocol, unknown_command,
-    invalid_value, io_error, state), ``field`` (e.g. ``set_load.sigma_n``),
+    invalid_value, io_error, state, forbidden; preparing: the server is still
+    making its layer ready; busy: too many Queries waiting), ``field`` (e.g. ``set_load.sigma_n``),
     ``value`` (as received, text), ``allowed`` (what would be accepted) and
     ``step`` (the server's step count when it refused).
     """

@@ -32,12 +32,15 @@
 #include "service/simulation_thread.h"
 #include "service/zap_handler.h"
 #include "core/scene/packing.h"
+#include "preparation_desk.h"
 #include "preparation_guard.h"
 #include "threads_option.h"
 
 namespace {
 std::atomic<bool> g_stop{false};
 void on_signal(int) { g_stop.store(true); }
+// A Shutdown or Stop on the command socket while the layer is prepared.
+std::atomic<bool> g_stop_command{false};
 
 const char* kUsage =
     "usage: gouge-server (--scene NAME|FILE | --restore CHECKPOINT) [options]\n"
@@ -166,7 +169,8 @@ Options parse(int argc, char** argv) {
 }
 
 // `threads_source`: why the step has the thread count it was given (Info).
-gouge::World initial_world(const Options& o, std::string& threads_source) {
+// `desk` is told how the preparation goes, for the clients that ask.
+gouge::World initial_world(const Options& o, std::string& threads_source, gouge::PreparationDesk& desk) {
     auto log = [](const std::string& line) { std::cerr << "gouge-server: " << line << "\n"; };
     if (!o.restore.empty()) {
         gouge::LoadedState loaded = gouge::load_state(o.restore);
@@ -180,8 +184,15 @@ gouge::World initial_world(const Options& o, std::string& threads_source) {
     const gouge::ThreadChoice choice = gouge::choose_threads(o.threads, scene, gouge::cpu_budget());
     scene.integration.threads = choice.threads;  // preparation too
     threads_source = choice.source;
-    return gouge::load_or_prepare(scene, o.cache,
-                                  gouge::preparation_hooks(log, scene.integration.threads, o.max_memory, &g_stop));
+    gouge::PreparationHooks hooks = gouge::preparation_hooks(log, scene.integration.threads, o.max_memory, &g_stop);
+    hooks.before_preparing = [check = hooks.before_preparing, &desk, threads = scene.integration.threads](
+                                 const gouge::Scene& s) {
+        check(s);
+        desk.preparing(gouge::estimate_preparation(s).seconds(threads));
+    };
+    hooks.stop_requested = [] { return g_stop.load() || g_stop_command.load(); };
+    hooks.progress = [&desk](const gouge::PreparationProgress& p) { desk.progress(p); };
+    return gouge::load_or_prepare(scene, o.cache, hooks);
 }
 
 int keygen(const Options& o) {
@@ -297,14 +308,21 @@ int main(int argc, char** argv) {
         const DataDir data_dir = data_directory(options);
         std::optional<KeyPair> server_keys;
         if (!options.keys.empty()) server_keys = server_key_pair(options.keys);
-        std::string threads_source;
-        gouge::World world = initial_world(options, threads_source);
         zmq::context_t context(1);
         // The ZAP handler binds first, so that no handshake goes unchecked.
         // Without keys it is there to hold the number of peers.
         auto zap = std::make_unique<ZapHandler>(context, options.keys);
         const KeyPair* curve = server_keys ? &*server_keys : nullptr;
         CommandServer commands(context, options.bind, curve, zap.get(), options.max_peers);
+        std::string threads_source;
+        gouge::World world = [&] {
+            gouge::PreparationDesk desk(commands, g_stop_command);
+            std::cerr << "gouge-server: command endpoint " << commands.endpoint()
+                      << " answers while the layer is made ready (\"preparing\"); Shutdown or "
+                         "Stop there ends its preparation"
+                      << std::endl;
+            return initial_world(options, threads_source, desk);
+        }();
         Publisher publisher(context, options.pub_bind, curve);
 
         std::unique_ptr<Recorder> recorder;
@@ -376,7 +394,9 @@ int main(int argc, char** argv) {
                   << std::endl;
     } catch (const gouge::PreparationCancelled& e) {
         // Stopped as asked, before serving: a clean exit, as after serving.
-        std::cerr << "gouge-server: stopped by a signal while preparing the layer: " << e.what() << "\n";
+        std::cerr << "gouge-server: stopped by "
+                  << (g_stop_command.load() ? "a Shutdown or Stop command" : "a signal")
+                  << " while preparing the layer: " << e.what() << "\n";
         return 0;
     } catch (const std::exception& e) {
         std::cerr << "gouge-server: " << e.what() << "\n";

@@ -77,6 +77,7 @@ World load_or_prepare(const Scene& scene, const std::string& cache_dir, const Pr
         if (hooks.stop_requested && hooks.stop_requested())
             throw PreparationCancelled("preparation stopped at step " + std::to_string(p.steps) + " (" + p.stage +
                                        "); nothing was saved");
+        if (hooks.progress) hooks.progress(p);
         lines(p);
     });
     const double seconds = lines.elapsed();

@@ -5,6 +5,7 @@
 #include <functional>
 #include <string>
 
+#include "core/scene/packing.h"
 #include "core/world.h"
 
 namespace gouge {
@@ -18,6 +19,9 @@ struct PreparationHooks {
     // Asked after every step of a preparation: true abandons it
     // (PreparationCancelled; nothing is saved).
     std::function<bool()> stop_requested;
+    // Told after every step of a preparation, e.g. for a command socket
+    // that answers while the layer is prepared.
+    std::function<void(const PreparationProgress&)> progress;
 };
 
 // Loads the scene's prepared packing from `cache_dir`, or prepares and stores

@@ -113,7 +113,7 @@ void CommandServer::answer_queries(const QueryView& view) {
     }
 }
 
-void CommandServer::on_request(SimulationThread& simulation) {
+std::optional<CommandServer::Incoming> CommandServer::receive() {
     std::vector<zmq::message_t> parts;
     for (;;) {
         zmq::message_t part;
@@ -122,17 +122,18 @@ void CommandServer::on_request(SimulationThread& simulation) {
         parts.push_back(std::move(part));
         if (!more) break;
     }
-    if (parts.size() < 2) return;  // no identity and payload: nothing to answer
+    if (parts.size() < 2) return std::nullopt;  // no identity and payload: nothing to answer
     // [identity, (empty delimiter from REQ), payload]: the route is all but the last.
-    std::vector<zmq::message_t> route;
+    Incoming in;
+    std::vector<zmq::message_t>& route = in.route;
     route.push_back(std::move(parts[0]));
     std::size_t payload_index = 1;
     if (parts.size() >= 3 && parts[1].size() == 0) {
         route.push_back(std::move(parts[1]));
         payload_index = 2;
     }
-    v1::Reply error;
-    std::optional<v1::Request> request;
+    v1::Reply& error = in.error;
+    std::optional<v1::Request>& request = in.request;
     if (parts.size() != payload_index + 1) {
         error = error_reply(
             0, make_error("bad_message", "<message>", std::to_string(parts.size()) + " frames",
@@ -141,7 +142,6 @@ void CommandServer::on_request(SimulationThread& simulation) {
         const zmq::message_t& payload = parts[payload_index];
         request = parse_request(payload.data(), payload.size(), error);
     }
-    std::string client;
     if (request && authenticated_) {
         // ZAP gave this connection "role/name"; every message carries it.
         const char* id = nullptr;
@@ -160,18 +160,65 @@ void CommandServer::on_request(SimulationThread& simulation) {
             error = error_reply(request->request_id(), *refusal);
             request.reset();
         } else {
-            client = caller->key_name;
+            in.client = caller->key_name;
         }
     }
+    return in;
+}
+
+void CommandServer::on_request(SimulationThread& simulation) {
+    std::optional<Incoming> in = receive();
+    if (!in) return;
+    std::optional<v1::Request>& request = in->request;
+    std::vector<zmq::message_t>& route = in->route;
     if (request && request->command_case() == v1::Request::kQuery) {
         wait_for_view(simulation, std::move(route), *request);
         return;
     }
     if (request) {
-        simulation.submit({std::move(route), std::move(*request), std::move(client)});
+        simulation.submit({std::move(route), std::move(*request), std::move(in->client)});
         return;
     }
-    send(route, error);
+    send(route, in->error);
+}
+
+void CommandServer::serve_preparing(const std::function<std::string()>& state,
+                                    std::atomic<bool>& stop_preparing,
+                                    const std::atomic<bool>& done) {
+    zmq::pollitem_t item{router_.handle(), 0, ZMQ_POLLIN, 0};
+    while (!done.load()) {
+        try {
+            zmq::poll(&item, 1, std::chrono::milliseconds(50));
+        } catch (const zmq::error_t& e) {
+            if (e.num() == EINTR) continue;
+            throw;
+        }
+        if (!(item.revents & ZMQ_POLLIN)) continue;
+        std::optional<Incoming> in = receive();
+        if (!in) continue;
+        if (!in->request) {
+            send(in->route, in->error);
+            continue;
+        }
+        const v1::Request& r = *in->request;
+        if (r.command_case() == v1::Request::kShutdown || r.command_case() == v1::Request::kStop) {
+            // Without a layer there is nothing to serve: either ends the
+            // preparation, and with it the server, as SIGTERM does.
+            v1::Reply reply;
+            reply.set_protocol(v1::PROTOCOL_VERSION);
+            reply.set_request_id(r.request_id());
+            reply.set_ok(true);
+            reply.mutable_status()->set_state(v1::RunStatus::IDLE);
+            stop_preparing.store(true);
+            send(in->route, reply);  // before this thread is told it is done
+            continue;
+        }
+        send(in->route,
+             error_reply(r.request_id(),
+                         make_error("preparing", command_name(r), state(),
+                                    "shutdown or stop (which end the preparation, and the "
+                                    "server); other commands once the layer is ready")));
+    }
 }
 
 }  // namespace gouge::service

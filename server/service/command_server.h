@@ -9,6 +9,8 @@
 #include <deque>
 #include <functional>
 #include <memory>
+#include <optional>
+#include <vector>
 #include <string>
 #include <zmq.hpp>
 
@@ -36,6 +38,12 @@ class CommandServer {
     // Serves until the simulation thread has executed Shutdown or `stop`
     // becomes true (signals).
     void serve(SimulationThread& simulation, const std::atomic<bool>& stop);
+    // Serves while the layer is prepared, until `done`: Shutdown and Stop
+    // are answered and set `stop_preparing` (the preparation asks it after
+    // every step); every other command is refused with code "preparing" and
+    // `state()` (how far the preparation is) as its value.
+    void serve_preparing(const std::function<std::string()>& state,
+                         std::atomic<bool>& stop_preparing, const std::atomic<bool>& done);
 
   private:
     struct WaitingQuery {
@@ -45,6 +53,15 @@ class CommandServer {
         v1::QueryRequest query;
     };
 
+    // A request as received: its route, and the request or the error reply
+    // that refuses it (malformed, or beyond the key's role).
+    struct Incoming {
+        std::vector<zmq::message_t> route;
+        std::optional<v1::Request> request;
+        v1::Reply error;
+        std::string client;  // the key's name ("" without keys)
+    };
+    std::optional<Incoming> receive();  // nothing when there is nothing to answer
     void on_request(SimulationThread& simulation);
     void forward_reply(SimulationThread& simulation);
     // A Query, or the error that refuses it (the client waits too far behind).

@@ -1,12 +1,18 @@
 """A layer too large for the memory available is refused before anything is
 allocated, with the estimate in the message; a long preparation says what it
-will cost, prints its progress and stops promptly on SIGTERM."""
+will cost, prints its progress, tells clients how far it is and stops
+promptly on SIGTERM or a client's Shutdown or Stop."""
 import json
 import signal
 import subprocess
 import time
 
+import pytest
+
+from gouge import Client
+from gouge.errors import ServerError
 from gouge.server import find_server_binary
+from gouge.wire import pb
 
 
 def start(scene, tmp_path, *args):
@@ -49,3 +55,49 @@ def test_sigterm_during_a_long_preparation_exits_promptly(tmp_path):
     assert "stopped by a signal while preparing the layer: preparation stopped at step" in err
     assert "nothing was saved" in err
     assert not list(tmp_path.glob("cache/*.state"))
+
+
+def command_endpoint(server, lines):
+    """The endpoint the server says answers while it prepares (its stderr)."""
+    deadline = time.monotonic() + 60
+    while True:
+        assert time.monotonic() < deadline, lines
+        line = server.stderr.readline()
+        assert line or server.poll() is None, lines
+        lines.append(line)
+        if line.startswith("gouge-server: command endpoint "):
+            return line.split()[3]
+
+
+@pytest.mark.parametrize("command", ["shutdown", "stop"])
+def test_a_client_is_told_of_a_long_preparation_and_may_stop_it(tmp_path, command):
+    # 200k grains: minutes to prepare. The command socket answers at once:
+    # Info is refused as "preparing" with how far it is, and Shutdown (or
+    # Stop) ends the preparation within a step, as SIGTERM does.
+    server = start({"grains": {"interior": 200_000}}, tmp_path)
+    lines = []
+    with Client(command_endpoint(server, lines), timeout=10) as client:
+        deadline = time.monotonic() + 60
+        while True:
+            with pytest.raises(ServerError) as refused:
+                client.info()
+            assert refused.value.code == "preparing", refused.value
+            if refused.value.value.startswith("preparing the layer: "):
+                break
+            assert refused.value.value == "loading the layer", refused.value
+            assert time.monotonic() < deadline
+            time.sleep(0.2)
+        assert "s estimated (" in refused.value.value and "%)" in refused.value.value
+        assert "shutdown or stop" in refused.value.allowed
+        with pytest.raises(ServerError) as refused:
+            client.run(steps=10)
+        assert refused.value.code == "preparing" and refused.value.field == "run"
+        sent = time.monotonic()
+        client.request(**{command: getattr(pb, command.capitalize() + "Request")()})
+        out, err = server.communicate(timeout=30)
+    assert time.monotonic() - sent < 5, "took too long to stop"
+    assert server.returncode == 0, err
+    assert ("stopped by a Shutdown or Stop command while preparing the layer: preparation "
+            "stopped at step") in err, err
+    assert not list(tmp_path.glob("cache/*.state"))
+    assert not (tmp_path / "ports.json").exists()
