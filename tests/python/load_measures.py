@@ -36,15 +36,15 @@ def rss_kib(pid):
     raise RuntimeError("no VmRSS")
 
 
-class Flood:
-    """A thread sending `rate` requests per second (made by `make_request`)
-    on its own connection and reading the replies, until stopped."""
+class _RequestThread:
+    """A thread with its own connection, sending requests made by
+    `make_request` and reading the replies (`_loop`), until the `with` ends."""
 
-    def __init__(self, endpoint, make_request, rate=1000.0, keys=None):
-        self.endpoint, self.make_request, self.rate, self.keys = endpoint, make_request, rate, keys
+    def __init__(self, endpoint, make_request):
+        self.endpoint, self.make_request = endpoint, make_request
         self.sent = self.answered = 0
         self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._loop, daemon=True)
+        self._thread = threading.Thread(target=self._run, daemon=True)
 
     def __enter__(self):
         self._thread.start()
@@ -54,43 +54,12 @@ class Flood:
         self._stop.set()
         self._thread.join()
 
-    def _loop(self):
+    def _run(self):
         socket = zmq.Context.instance().socket(zmq.DEALER)
         socket.setsockopt(zmq.LINGER, 0)
         socket.connect(self.endpoint)
-        start = time.perf_counter()
-        while not self._stop.is_set():
-            due = start + self.sent / self.rate
-            while socket.poll(max(0, int((due - time.perf_counter()) * 1000))):
-                socket.recv_multipart()
-                self.answered += 1
-            if time.perf_counter() >= due:
-                request = self.make_request()
-                request.protocol, request.request_id = PROTOCOL_VERSION, self.sent + 1
-                socket.send_multipart([b"", request.SerializeToString()])
-                self.sent += 1
+        self._loop(socket)
         socket.close()
-
-
-class InFlightFlood:
-    """A thread on one connection keeping `in_flight` Queries outstanding,
-    a new one sent for each reply: as many as the server will answer."""
-
-    def __init__(self, endpoint, in_flight=64, make_request=None, keep_every=1000):
-        self.endpoint, self.in_flight, self.keep_every = endpoint, in_flight, keep_every
-        self.make_request = make_request or query_request
-        self.sent = self.answered = 0
-        self.replies = []  # every keep_every-th, parsed, for checks
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._loop, daemon=True)
-
-    def __enter__(self):
-        self._thread.start()
-        return self
-
-    def __exit__(self, *exc):
-        self._stop.set()
-        self._thread.join()
 
     def _send(self, socket):
         request = self.make_request()
@@ -98,10 +67,36 @@ class InFlightFlood:
         socket.send_multipart([b"", request.SerializeToString()])
         self.sent += 1
 
-    def _loop(self):
-        socket = zmq.Context.instance().socket(zmq.DEALER)
-        socket.setsockopt(zmq.LINGER, 0)
-        socket.connect(self.endpoint)
+
+class Flood(_RequestThread):
+    """Requests at `rate` per second, whenever their replies come."""
+
+    def __init__(self, endpoint, make_request, rate=1000.0):
+        super().__init__(endpoint, make_request)
+        self.rate = rate
+
+    def _loop(self, socket):
+        start = time.perf_counter()
+        while not self._stop.is_set():
+            due = start + self.sent / self.rate
+            while socket.poll(max(0, int((due - time.perf_counter()) * 1000))):
+                socket.recv_multipart()
+                self.answered += 1
+            if time.perf_counter() >= due:
+                self._send(socket)
+
+
+class InFlightFlood(_RequestThread):
+    """`in_flight` Queries outstanding, a new one sent for each reply: as
+    many as the server will answer. Every `keep_every`-th reply is kept,
+    parsed, in `replies` for checks."""
+
+    def __init__(self, endpoint, in_flight=64, make_request=None, keep_every=1000):
+        super().__init__(endpoint, make_request or query_request)
+        self.in_flight, self.keep_every = in_flight, keep_every
+        self.replies = []
+
+    def _loop(self, socket):
         for _ in range(self.in_flight):
             self._send(socket)
         while not self._stop.is_set():
@@ -114,7 +109,25 @@ class InFlightFlood:
                 reply.ParseFromString(payload)
                 self.replies.append(reply)
             self._send(socket)
-        socket.close()
+
+
+class BusyProcess:
+    """A process spinning on `cpu`: not the server's work, but as much CPU as
+    a flooding client's or more, to tell the machine's share of a slowdown."""
+
+    def __init__(self, cpu):
+        self.cpu = cpu
+
+    def __enter__(self):
+        import subprocess
+        import sys
+        self.process = subprocess.Popen(
+            [sys.executable, "-c", f"import os; os.sched_setaffinity(0, {{{self.cpu}}})\nwhile True: pass"])
+        return self
+
+    def __exit__(self, *exc):
+        self.process.kill()
+        self.process.wait()
 
 
 def query_request():
@@ -201,25 +214,26 @@ def step_rate(client, seconds):
     return (s1 - s0) / (t1 - t0)
 
 
-def query_flood_step_rate(server, client, windows, seconds, in_flight=64):
+def query_flood_step_rate(server, client, windows, seconds, in_flight=64, load=None):
     """The step rate of one long run in alternating windows: quiet, then one
     client keeping `in_flight` Queries outstanding, `windows` times, then
     quiet again. Each flooded window's rate is set against the mean of the
     quiet windows on either side (the machine's drifts hit both alike).
     Returns the median ratio, the median rates and the flood's median
-    replies per second."""
+    replies per second. `load`: a factory of another load for the flooded
+    windows (e.g. a BusyProcess), in place of the flood."""
     client.start_run(steps=10**12)
     time.sleep(0.5)
     quiet, flooded, answered, others, clients = [step_rate(client, seconds)], [], [], [], []
     for _ in range(windows):
-        with InFlightFlood(server.endpoint, in_flight) as f:
+        with (load() if load else InFlightFlood(server.endpoint, in_flight)) as f:
             time.sleep(0.3)  # the flood at full speed
-            n0, t0, cpu0 = f.answered, time.perf_counter(), thread_cpu(server.pid)
+            n0, t0, cpu0 = getattr(f, "answered", 0), time.perf_counter(), thread_cpu(server.pid)
             own0 = sum(os.times()[:2])
             flooded.append(step_rate(client, seconds))
             cpu1, elapsed = thread_cpu(server.pid), time.perf_counter() - t0
             clients.append((sum(os.times()[:2]) - own0) / elapsed)
-            answered.append((f.answered - n0) / elapsed)
+            answered.append((getattr(f, "answered", 0) - n0) / elapsed)
             used = {t: cpu1[t] - cpu0.get(t, 0.0) for t in cpu1}
             # The server's threads but the simulation's: what answering costs.
             others.append((sum(used.values()) - max(used.values())) / elapsed)
@@ -305,6 +319,9 @@ def main():
     p.add_argument("--client-cpu", type=int, default=None,
                    help="pin this program (the flooding client) to this CPU (--query-flood)")
     p.add_argument("--binary", default=None, help="the gouge-server to measure")
+    p.add_argument("--busy-control", action="store_true",
+                   help="with --query-flood: a process spinning on --client-cpu in place of "
+                        "the flood")
     a = p.parse_args()
     if a.query_flood:
         if a.client_cpu is not None:
@@ -319,18 +336,20 @@ def main():
                 c.run(steps=2000)  # the thread that steps is the one with the most CPU
                 cpu = thread_cpu(server.pid)
                 os.sched_setaffinity(int(max(cpu, key=cpu.get)), {a.simulation_cpu})
-            s = query_flood_step_rate(server, c, a.windows, a.seconds, a.in_flight)
+            load = (lambda: BusyProcess(a.client_cpu)) if a.busy_control else None
+            s = query_flood_step_rate(server, c, a.windows, a.seconds, a.in_flight, load)
         print(f"scene {a.scene}, --threads 1, server on CPU {a.server_cpu}, simulation thread "
               f"on CPU {a.simulation_cpu}, client on CPU "
               f"{a.client_cpu}: {s['quiet']:.0f} steps/s quiet, {s['flooded']:.0f} with "
               f"{a.in_flight} Queries in flight ({s['replies_per_s']:.0f} replies/s, the server's "
               f"other threads {s['answering_cpu'] * 100:.1f} % of a CPU, the client "
-              f"{s['client_cpu'] * 100:.0f} %); "
+              f"{s['client_cpu'] * 100:.0f} %){' (a busy process in its place)' if a.busy_control else ''}; "
               f"flooded/quiet median of {a.windows} x{s['ratio']:.3f} "
               f"(each: {' '.join(f'{r:.3f}' for r in s['ratios'])})")
         return
     with tempfile.TemporaryDirectory() as tmp, \
-            Server(scene=a.scene, data_dir=tmp) as server, server.client(timeout=30) as c:
+            Server(scene=a.scene, data_dir=tmp, binary=a.binary) as server, \
+            server.client(timeout=30) as c:
         c.run(steps=1000)
         c.checkpoint("start.state")
         steps = a.steps or steps_for_cpu_seconds(server, c, 3.0)

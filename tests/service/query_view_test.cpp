@@ -10,11 +10,13 @@
 
 #include "service/command_server.h"
 #include "service/simulation_thread.h"
+#include "peer_socket.h"
 #include "service_fixture.h"
 
 namespace gouge::service {
 namespace {
 
+using testing::PeerSocket;
 using testing::request;
 using testing::small_world;
 
@@ -42,41 +44,6 @@ class LiveServer {
     SimulationThread simulation_;
     std::atomic<bool> stop_{false};
     std::thread serving_;
-};
-
-class Peer {
-  public:
-    Peer(zmq::context_t& context, const std::string& endpoint)
-        : socket_(context, zmq::socket_type::dealer) {
-        socket_.set(zmq::sockopt::linger, 0);
-        socket_.connect(endpoint);
-    }
-    void send(const v1::Request& r) {
-        socket_.send(zmq::message_t(), zmq::send_flags::sndmore);
-        socket_.send(zmq::buffer(r.SerializeAsString()), zmq::send_flags::none);
-    }
-    // The next reply (fails the test after 10 s without one).
-    v1::Reply receive() {
-        zmq::pollitem_t item{socket_.handle(), 0, ZMQ_POLLIN, 0};
-        v1::Reply reply;
-        if (zmq::poll(&item, 1, std::chrono::seconds(10)) == 0) {
-            ADD_FAILURE() << "no reply within 10 s";
-            return reply;
-        }
-        zmq::message_t part;
-        do {
-            (void)socket_.recv(part, zmq::recv_flags::none);
-        } while (part.more());
-        reply.ParseFromArray(part.data(), static_cast<int>(part.size()));
-        return reply;
-    }
-    v1::Reply call(const v1::Request& r) {
-        send(r);
-        return receive();
-    }
-
-  private:
-    zmq::socket_t socket_;
 };
 
 v1::Request query_request(std::uint64_t id, int bins = 0, bool pressure = false) {
@@ -121,7 +88,7 @@ TEST(QueryViewTest, AFloodIsAnsweredConsistentlyAndLeavesTheStateAlone) {
     std::atomic<bool> flooding{true};
     std::atomic<long> answered{0}, inconsistent{0};
     std::thread flood([&] {
-        Peer peer(server.context(), server.endpoint());
+        PeerSocket peer(server.context(), server.endpoint());
         std::uint64_t id = 0;
         for (int k = 0; k < 64; ++k) peer.send(query_request(++id));
         while (flooding.load()) {
@@ -135,7 +102,7 @@ TEST(QueryViewTest, AFloodIsAnsweredConsistentlyAndLeavesTheStateAlone) {
             peer.send(query_request(++id));
         }
     });
-    Peer client(server.context(), server.endpoint());
+    PeerSocket client(server.context(), server.endpoint());
     const v1::Reply started = client.call(run_request(1, kSteps));
     ASSERT_TRUE(started.ok());
     v1::Reply last;
@@ -157,7 +124,7 @@ TEST(QueryViewTest, AFloodIsAnsweredConsistentlyAndLeavesTheStateAlone) {
 // Sent back to back without waiting: the Query sees the Run before it.
 TEST(QueryViewTest, AQueryReflectsTheCommandsSentBeforeIt) {
     LiveServer server;
-    Peer client(server.context(), server.endpoint());
+    PeerSocket client(server.context(), server.endpoint());
     client.send(run_request(1, 1000000));
     client.send(query_request(2));
     const v1::Reply run = client.receive();
@@ -182,7 +149,7 @@ TEST(QueryViewTest, AQueryReflectsTheCommandsSentBeforeIt) {
 // answered with what it asked for, from the same step as the rest.
 TEST(QueryViewTest, ProfilesAreAnsweredAsAsked) {
     LiveServer server;
-    Peer client(server.context(), server.endpoint());
+    PeerSocket client(server.context(), server.endpoint());
     client.call(run_request(1, 1000000));
     for (int bins : {5, 8, 5, 0}) client.send(query_request(100 + bins, bins));
     for (int k = 0; k < 4; ++k) {
