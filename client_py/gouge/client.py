@@ -383,9 +383,10 @@ class Client:
         state_hash is given while the layer stands still (no run, or paused)
         and is 0 while a run steps: hashing costs more than ten steps. The
         reply is of a step boundary after the request, and shows every
-        command sent before it; while a run steps the server builds at most
-        one reply state every 20 ms for all clients, so Queries sent back to
-        back come about that far apart (frames, from stream(), come faster)."""
+        command sent before it. While a run steps the server paces the
+        states it answers from (300 µs for each Query the last one
+        answered), so a flood of Queries waits for its replies rather than
+        slowing the run; frames, from stream(), are the way to watch closely."""
         r = self.request(query=pb.QueryRequest(profile_bins=profile_bins))
         q = r.query
         profiles = profiles_to_arrays(q.profiles) if profile_bins > 0 else None

@@ -17,9 +17,9 @@ namespace {
 constexpr std::int64_t kHardMessageLimit = 64 * static_cast<std::int64_t>(kMaxRequestBytes);
 constexpr int kMaxQueuedRepliesPerPeer = 256;
 // Queries waiting for the next view, from all peers together. A client waits
-// for each reply or keeps a few dozen in flight, and a view comes at least
-// every few milliseconds of a run, so only a peer that sends without reading
-// meets the limit; what it holds here stays a few hundred KiB.
+// for each reply or keeps a few dozen in flight, and a view comes 300 us per
+// Query it answers (or at the end of a longer step), so only peers that send
+// without reading meet the limit; what they hold here stays under 1 MB.
 constexpr std::size_t kMaxWaitingQueries = 4096;
 }  // namespace
 
@@ -188,7 +188,8 @@ void CommandServer::serve_preparing(const std::function<std::string()>& state,
     zmq::pollitem_t item{router_.handle(), 0, ZMQ_POLLIN, 0};
     while (!done.load()) {
         try {
-            zmq::poll(&item, 1, std::chrono::milliseconds(50));
+            // Short: the server's start waits for this loop to see `done`.
+            zmq::poll(&item, 1, std::chrono::milliseconds(10));
         } catch (const zmq::error_t& e) {
             if (e.num() == EINTR) continue;
             throw;

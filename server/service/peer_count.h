@@ -1,7 +1,7 @@
 #pragma once
-// How many connections a socket has open, from its monitor events (accepted
-// less disconnected), so that the ZAP handler can refuse a handshake that
-// would take the command socket past its limit of peers. Each peer costs a
+// How many peers a socket has, from its monitor events (handshakes that
+// succeeded less their disconnects), so that the ZAP handler can refuse a
+// handshake that would take the command socket past its limit of peers. Each peer costs a
 // ZeroMQ session, its pipes and up to 256 queued replies; without a limit
 // their number was bounded only by the file descriptors the process may open.
 #include <mutex>
@@ -19,10 +19,10 @@ class PeerCount {
     PeerCount(const PeerCount&) = delete;
     PeerCount& operator=(const PeerCount&) = delete;
 
-    // For the handshake of a connection just accepted (and so counted):
-    // true while the connections open, that one among them, are within the
-    // limit. A connection refused is counted until it closes, which the
-    // refusal makes it do at once.
+    // For a connection's handshake: true while the peers are fewer than the
+    // limit. A peer counts once its handshake has succeeded, so handshakes
+    // that are answered at the same moment may each be let in: a burst of
+    // connections can pass the limit by those still shaking hands.
     bool admit();
     int open();
     int limit() const { return limit_; }
@@ -38,6 +38,7 @@ class PeerCount {
     zmq::socket_t events_;
     const int limit_;
     int open_ = 0;
+    int failed_unclosed_ = 0;  // handshakes that failed, their disconnects to come
 };
 
 }  // namespace gouge::service

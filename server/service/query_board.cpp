@@ -58,9 +58,10 @@ std::shared_ptr<const QueryView> QueryBoard::latest() const {
     return latest_;
 }
 
-void QueryPacing::built(Clock::time_point start, Clock::time_point end) {
+void QueryPacing::built(Clock::time_point start, Clock::time_point end, std::uint64_t queries) {
     const auto cost = std::chrono::duration_cast<std::chrono::microseconds>(end - start);
-    next_ = end + std::max<std::chrono::microseconds>(kMinInterval, kCostFactor * cost);
+    next_ = end + std::max<std::chrono::microseconds>(kCostFactor * cost,
+                                                      static_cast<long>(queries) * kReplySpacing);
 }
 
 }  // namespace gouge::service

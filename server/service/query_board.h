@@ -81,20 +81,23 @@ class QueryBoard {
 };
 
 // How often the simulation thread may build a view while a run steps: not
-// again until twenty times the last build's time has passed, and at least
-// kMinInterval after it (so that the I/O thread's answering, which the step
-// does not see but which may share its core, also stays a small share). A
-// Query arriving after a quiet spell is answered at the next step boundary,
-// as before; between runs there is no step to protect and no pacing.
+// again until twenty times the last build's time has passed (the views cost
+// the run at most a twentieth), nor before kReplySpacing for each Query the
+// last one answered (the I/O thread's answering, which the step does not see
+// but which may share its core, stays as small a share: one client keeping
+// 64 in flight gets a view every 19 ms, one asking back to back a reply
+// within a millisecond). A Query arriving after a quiet spell is answered at
+// the next step boundary, as before; between runs there is no step to
+// protect and no pacing.
 class QueryPacing {
   public:
     using Clock = std::chrono::steady_clock;
-    static constexpr std::chrono::microseconds kMinInterval{20000};
+    static constexpr std::chrono::microseconds kReplySpacing{300};
     static constexpr int kCostFactor = 20;
 
     bool due(Clock::time_point now) const { return now >= next_; }
-    // A view was built from `start` to `end`.
-    void built(Clock::time_point start, Clock::time_point end);
+    // A view answering `queries` was built from `start` to `end`.
+    void built(Clock::time_point start, Clock::time_point end, std::uint64_t queries);
 
   private:
     Clock::time_point next_{};

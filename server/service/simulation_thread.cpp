@@ -52,7 +52,8 @@ bool SimulationThread::query_due() const {
 void SimulationThread::publish_query_view(const QueryWants& wants) {
     const auto start = QueryPacing::Clock::now();
     board_.publish(std::make_shared<const QueryView>(processor_.query_view(wants)));
-    pacing_.built(start, QueryPacing::Clock::now());
+    pacing_.built(start, QueryPacing::Clock::now(), wants.through - last_answered_);
+    last_answered_ = wants.through;
     replies_.send(zmq::message_t(), zmq::send_flags::none);  // "a new view"
 }
 

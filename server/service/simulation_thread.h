@@ -58,7 +58,8 @@ class SimulationThread {
     std::atomic<bool> stop_{false};
     std::atomic<bool> finished_{false};
     QueryBoard board_;
-    QueryPacing pacing_;  // the simulation thread's alone
+    QueryPacing pacing_;  // the simulation thread's alone, as is:
+    std::uint64_t last_answered_ = 0;  // the `through` of the last view
     std::thread thread_;
 };
 

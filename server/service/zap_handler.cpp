@@ -39,7 +39,8 @@ void ZapHandler::loop() {
         zmq::pollitem_t items[] = {{socket_.handle(), 0, ZMQ_POLLIN, 0},
                                    {peers ? peers->events_handle() : nullptr, 0, ZMQ_POLLIN, 0}};
         try {
-            zmq::poll(items, peers ? 2 : 1, std::chrono::milliseconds(100));
+            // Short: the server's exit waits for this loop to see stop_.
+            zmq::poll(items, peers ? 2 : 1, std::chrono::milliseconds(20));
             if (peers && (items[1].revents & ZMQ_POLLIN)) peers->update();
             if (items[0].revents & ZMQ_POLLIN) answer();
         } catch (const zmq::error_t& e) {

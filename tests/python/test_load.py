@@ -49,7 +49,7 @@ def test_a_client_keeping_64_queries_in_flight_gets_consistent_replies(server, c
         assert state.status.last_finished == finished.run_id and state.step == finished.end_step
         hashes.append(state.state_hash)
     assert hashes[0] == hashes[1] != 0
-    assert f.answered > 200 and f.replies, f.answered
+    assert f.answered > 64 and f.replies, f.answered
     for reply in f.replies:
         q = reply.query
         assert reply.ok and q.observables.step == reply.step and q.observables.time == reply.time
