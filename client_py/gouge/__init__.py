@@ -10,11 +10,12 @@ Units: nondimensional (length d̄, stress E, time t0); Client.info().units has
 their SI size.
 """
 from gouge.client import Client, Frame, condition
-from gouge.errors import GougeError, HandshakeRefused, ServerError, ServerExited, ServerTimeout
+from gouge.errors import (GougeError, HandshakeRefused, ServerError, ServerExited, ServerPreparing,
+                          ServerTimeout)
 from gouge.server import Server, find_server_binary
 from gouge.types import Event, Info, RunResult, RunStatus, State, Units
 
 __all__ = ["Client", "Server", "Frame", "condition", "GougeError", "HandshakeRefused", "ServerError",
-           "ServerExited", "ServerTimeout", "Event", "Info", "RunResult", "RunStatus", "State", "Units",
-           "find_server_binary"]
+           "ServerExited", "ServerPreparing", "ServerTimeout", "Event", "Info", "RunResult",
+           "RunStatus", "State", "Units", "find_server_binary"]
 __version__ = "0.1.0"

@@ -17,7 +17,8 @@ from typing import Any, Callable, Dict, Iterable, Iterator, Optional, Union
 import numpy as np
 import zmq
 
-from gouge.errors import GougeError, HandshakeRefused, ServerError, ServerExited, ServerTimeout
+from gouge.errors import (GougeError, HandshakeRefused, ServerError, ServerExited, ServerPreparing,
+                          ServerTimeout)
 from gouge.keys import KeySpec, load_client_keys, make_curve_client
 from gouge.types import (Event, Info, RunResult, RunStatus, State, Units, loads_dict,
                          profiles_to_arrays)
@@ -233,10 +234,24 @@ class Client:
     def request(self, timeout: Optional[float] = None, **command) -> "pb.Reply":
         """Sends one command (e.g. ``query=pb.QueryRequest()``) and returns the
         Reply; raises ServerError if the server refused it."""
-        request_id = next(self._ids)
-        message = pb.Request(protocol=PROTOCOL_VERSION, request_id=request_id, **command)
-        self._socket.send_multipart([b"", message.SerializeToString()])
-        reply = self._receive(request_id, timeout)
+        limit = self.timeout if timeout is None else timeout
+        deadline = None if limit is None else _time.monotonic() + limit
+        while True:
+            request_id = next(self._ids)
+            message = pb.Request(protocol=PROTOCOL_VERSION, request_id=request_id, **command)
+            self._socket.send_multipart([b"", message.SerializeToString()])
+            left = None if deadline is None else max(deadline - _time.monotonic(), 0.001)
+            reply = self._receive(request_id, left)
+            if reply.ok or reply.error.code != "preparing":
+                break
+            # The server is bound but still making its layer ready (only
+            # Shutdown and Stop act then): wait for it as for a server that
+            # has not bound yet, within the same timeout.
+            if deadline is not None and _time.monotonic() + 0.2 > deadline:
+                raise ServerPreparing(
+                    f"the server at {self.endpoint} is still making its layer ready after "
+                    f"{limit:g} s: {reply.error.value}", reply.error.value)
+            _time.sleep(0.2)
         if not reply.ok:
             e = reply.error
             raise ServerError(e.code, e.field, e.value, e.allowed, e.message, reply.step)

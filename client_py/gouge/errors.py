@@ -10,6 +10,20 @@ class ServerTimeout(GougeError):
     """The server did not answer in time (dead, stopped or too busy)."""
 
 
+class ServerPreparing(ServerTimeout):
+    """The server was still making its layer ready (loading or preparing it)
+    when the client's timeout ran out; ``state`` is how far it was, as it
+    said ("preparing the layer: growing, step 396, 6 s of about 452 s
+    estimated (1 %)")."""
+
+    def __init__(self, message: str, state: str):
+        super().__init__(message)
+        self.state = state
+
+    def __reduce__(self):
+        return ServerPreparing, (str(self), self.state)
+
+
 class ServerError(GougeError):
     """The server refused a command; nothing was changed.
 

@@ -10,9 +10,9 @@ import time
 import pytest
 
 from gouge import Client
-from gouge.errors import ServerError
+from gouge.errors import ServerPreparing
 from gouge.server import find_server_binary
-from gouge.wire import pb
+from gouge.wire import PROTOCOL_VERSION, pb
 
 
 def start(scene, tmp_path, *args):
@@ -72,26 +72,29 @@ def command_endpoint(server, lines):
 @pytest.mark.parametrize("command", ["shutdown", "stop"])
 def test_a_client_is_told_of_a_long_preparation_and_may_stop_it(tmp_path, command):
     # 200k grains: minutes to prepare. The command socket answers at once:
-    # Info is refused as "preparing" with how far it is, and Shutdown (or
-    # Stop) ends the preparation within a step, as SIGTERM does.
+    # other commands are refused as "preparing" with how far it is, and
+    # Shutdown (or Stop) ends the preparation within a step, as SIGTERM does.
     server = start({"grains": {"interior": 200_000}}, tmp_path)
     lines = []
-    with Client(command_endpoint(server, lines), timeout=10) as client:
+    with Client(command_endpoint(server, lines), timeout=1) as client:
+        # A client waits for the layer as for a server not bound yet, and
+        # says how far it was when its timeout ran out.
         deadline = time.monotonic() + 60
         while True:
-            with pytest.raises(ServerError) as refused:
+            with pytest.raises(ServerPreparing) as waited:
                 client.info()
-            assert refused.value.code == "preparing", refused.value
-            if refused.value.value.startswith("preparing the layer: "):
+            if waited.value.state.startswith("preparing the layer: "):
                 break
-            assert refused.value.value == "loading the layer", refused.value
+            assert waited.value.state == "loading the layer", waited.value
             assert time.monotonic() < deadline
-            time.sleep(0.2)
-        assert "s estimated (" in refused.value.value and "%)" in refused.value.value
-        assert "shutdown or stop" in refused.value.allowed
-        with pytest.raises(ServerError) as refused:
-            client.run(steps=10)
-        assert refused.value.code == "preparing" and refused.value.field == "run"
+        assert "s estimated (" in waited.value.state and "%)" in waited.value.state
+        assert "still making its layer ready after 1 s" in str(waited.value)
+        # What the server itself says (one request, no waiting).
+        raw = client.send_raw(pb.Request(protocol=PROTOCOL_VERSION, request_id=7,
+                                         run=pb.RunRequest(steps=10)).SerializeToString())
+        assert not raw.ok and raw.error.code == "preparing" and raw.error.field == "run"
+        assert raw.error.value.startswith("preparing the layer: ")
+        assert "shutdown or stop" in raw.error.allowed
         sent = time.monotonic()
         client.request(**{command: getattr(pb, command.capitalize() + "Request")()})
         out, err = server.communicate(timeout=30)
