@@ -390,6 +390,8 @@ class Client:
     def pressure_grid(self) -> Optional[Dict[str, Any]]:
         """The pore-pressure grid of a wet scene, or None for a dry one:
         pressure [E] as an (nz, nx) array, row 0 at the bottom wall face,
+        the model's porosity [1] (3D, as its storage sees it) and
+        permeability [d̄²] on the same nodes,
         the node spacings dx, dz [d̄], z0, the z of row 0 [d̄] (grain
         coordinates), and row_z, each row's height above row 0 [d̄] (on a
         cell grid, the default, rows 1 … nz−1 are cell centres)."""
@@ -398,6 +400,8 @@ class Client:
             return None
         g = q.pressure
         return {"pressure": np.asarray(g.pressure, dtype=float).reshape(g.nz, g.nx),
+                "porosity": np.asarray(g.porosity, dtype=float).reshape(g.nz, g.nx),
+                "permeability": np.asarray(g.permeability, dtype=float).reshape(g.nz, g.nx),
                 "dx": g.spacing, "dz": g.spacing_z, "z0": g.z0, "row_z": np.asarray(g.row_z, dtype=float),
                 "step": q.observables.step}
 

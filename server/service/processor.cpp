@@ -292,6 +292,10 @@ void Processor::query(const v1::QueryRequest& r, v1::Reply& reply) const {
             for (int j = 0; j < fluid->grid().nz; ++j) grid->add_row_z(fluid->grid().row_z(j));
             const auto& p = fluid->state().pressure;
             *grid->mutable_pressure() = {p.begin(), p.end()};
+            const auto& phi = fluid->state().porosity;
+            *grid->mutable_porosity() = {phi.begin(), phi.end()};
+            const auto& k = fluid->permeability();
+            *grid->mutable_permeability() = {k.begin(), k.end()};
         }
     // The hash walks every byte of the state (~0.1 ms for 300 grains, more
     // than ten steps): computed for every Query of a running layer it let a

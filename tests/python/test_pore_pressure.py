@@ -1,4 +1,5 @@
 """Pore pressure reaches the client and the run file of a wet scene."""
+import json
 import math
 
 import h5py
@@ -34,6 +35,24 @@ def test_pressure_in_query_profiles_grid_and_run_file(wet_scene_file, cache_dir,
         snap = c.snapshot()
         bottom = snap["z"][snap["kind"] == 1]
         assert grid["z0"] == pytest.approx(bottom.mean() + 0.5, rel=1e-12)
+        # The model's own fields on the same nodes: the server's diffusivity
+        # is k_eff/(eta·beta·phi_mean), k_eff the series mean over rows of
+        # each row's mean k, phi_mean the area-weighted mean porosity (the
+        # wall-face row of a cell grid has no area). Rebuilt from the grid's
+        # fields it must agree to rounding: a mismatch means the fields are
+        # not the ones the solver uses.
+        phi, k = grid["porosity"], grid["permeability"]
+        assert phi.shape == k.shape == grid["pressure"].shape
+        assert np.all((phi > 0) & (phi < 1)) and np.all(k > 0)
+        nz, dz = phi.shape[0], grid["dz"]
+        if grid["row_z"][1] < dz:  # cells: row 0 the wall face, no area
+            heights = np.r_[0.0, np.full(nz - 1, dz)]
+        else:  # wall rows: the two wall rows own half a row each
+            heights = np.r_[0.5 * dz, np.full(nz - 2, dz), 0.5 * dz]
+        k_eff = heights.sum() / np.sum(heights / k.mean(axis=1))
+        phi_mean = np.sum(heights * phi.mean(axis=1)) / heights.sum()
+        fluid = json.loads(c.info().scene_json)["fluid"]
+        assert k_eff / (fluid["eta"] * fluid["beta"] * phi_mean) == pytest.approx(state.diffusivity, rel=1e-9)
     with h5py.File(run_file, "r") as f:
         group = next(iter(f["profiles"].values()))
         assert group["pressure"].shape[1] == 8 and group["pressure"].shape[0] >= 2
