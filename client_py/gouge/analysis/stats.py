@@ -49,6 +49,26 @@ def mean_se(values: Sequence[float]) -> tuple[int, float, float]:
     return s.n, s.mean, s.se
 
 
+@dataclasses.dataclass(frozen=True)
+class Difference:
+    """B − A of two ensembles' means, with its standard error sqrt(se_A² + se_B²)
+    (Welch) and how many standard errors it is (NaN where the se is 0 or NaN)."""
+    a: Spread
+    b: Spread
+    difference: float
+    se: float
+
+    @property
+    def standard_errors(self) -> float:
+        return self.difference / self.se if self.se > 0 else math.nan
+
+
+def difference(a: Sequence[float], b: Sequence[float]) -> Difference:
+    """The Difference of the finite values of ``b`` and of ``a``."""
+    sa, sb = spread(a), spread(b)
+    return Difference(sa, sb, sb.mean - sa.mean, math.hypot(sa.se, sb.se))
+
+
 def proportion_se(successes: int, n: int) -> tuple[float, float]:
     """(p, standard error sqrt(p(1 − p)/n)) of a proportion; NaN for n = 0.
     With p = 0 or 1 the se is 0: read it with n (at most one case in n

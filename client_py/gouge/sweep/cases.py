@@ -11,7 +11,6 @@ from __future__ import annotations
 import copy
 import dataclasses
 import hashlib
-import itertools
 import json
 import subprocess
 from functools import lru_cache
@@ -21,7 +20,7 @@ from typing import Any, Dict, List, Optional
 from gouge.protocols.registry import check_settings
 from gouge.server import find_server_binary
 from gouge.sweep.files import read_json, write_json_atomic
-from gouge.sweep.spec import SpecError, SweepSpec
+from gouge.sweep.spec import SpecError, SweepSpec, axis_combinations
 
 
 @dataclasses.dataclass
@@ -109,10 +108,7 @@ def protocol_of_case(spec: SweepSpec, axes: Dict[str, Any]) -> dict:
 
 def combinations(spec: SweepSpec) -> List[Dict[str, Any]]:
     """Every combination of axis values: the grid's product times the zipped rows."""
-    grid = [dict(zip(spec.grid, values)) for values in itertools.product(*spec.grid.values())]
-    rows = ([dict(zip(spec.zipped, values)) for values in zip(*spec.zipped.values())]
-            if spec.zipped else [{}])
-    return [{**g, **z} for g in grid for z in rows]
+    return axis_combinations(spec.grid, spec.zipped)
 
 
 @lru_cache(maxsize=None)

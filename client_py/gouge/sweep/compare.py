@@ -10,11 +10,10 @@ pool is the whole folder, which is what an ensemble of seeds is).
 """
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence
 
-from gouge.analysis.stats import mean_se
+from gouge.analysis.stats import difference
 from gouge.sweep.tables import case_rows, scalar_names, scalar_values
 
 
@@ -34,13 +33,10 @@ def compare(a: Path, b: Path, quantities: Optional[Sequence[str]] = None) -> Lis
         raise KeyError(f"not a scalar of both sweeps: {', '.join(missing)}")
     out = []
     for q in names:
-        na, ma, sa = mean_se(pa[q])
-        nb, mb, sb = mean_se(pb[q])
-        se = math.hypot(sa, sb)
-        diff = mb - ma
-        out.append({"quantity": q, "n_a": na, "mean_a": ma, "stderr_a": sa, "n_b": nb, "mean_b": mb,
-                    "stderr_b": sb, "difference": diff, "stderr_difference": se,
-                    "standard_errors": diff / se if se > 0 else math.nan})
+        d = difference(pa[q], pb[q])
+        out.append({"quantity": q, "n_a": d.a.n, "mean_a": d.a.mean, "stderr_a": d.a.se, "n_b": d.b.n,
+                    "mean_b": d.b.mean, "stderr_b": d.b.se, "difference": d.difference,
+                    "stderr_difference": d.se, "standard_errors": d.standard_errors})
     return out
 
 

@@ -12,7 +12,8 @@
       "protocol": {"name": "loop", "settings": {"setup": "A", "hold": 1500}},
       "limits": {"wall_time_s": 3600, "memory_mb": 4000},
       "checkpoint_every_s": 60,                # wall time between periodic checkpoints
-      "retries": 2                             # extra attempts after a worker is lost
+      "retries": 2,                            # extra attempts after a worker is lost
+      "stop_when": {"targets": {"mu_static": {"se": 0.005}}}   # optional: gouge.sweep.stop_rule
     }
 
 Every mistake is refused with the key, the value and what is allowed, before
@@ -24,6 +25,7 @@ takes are checked case by case by the server's own scene reader
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import json
 import math
 import os
@@ -31,6 +33,7 @@ from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple, Union
 
 from gouge.sweep import protocol_spec
+from gouge.sweep.stop_rule import StopRule, parse_stop_rule
 
 
 class SpecError(ValueError):
@@ -70,6 +73,8 @@ class SweepSpec:
     checkpoint_every_s: float
     retries: int
     source: dict                      # the spec as read (for the record)
+    stop_rule: Optional[StopRule] = None  # None: every seed runs
+
 
     @property
     def axis_keys(self) -> List[str]:
@@ -83,7 +88,8 @@ _TOP_KEYS = {"name": "a label (text)",
              "protocol": "an object with 'name' and 'settings'",
              "limits": "an object with 'wall_time_s' and/or 'memory_mb'",
              "checkpoint_every_s": "a wall time in seconds, > 0",
-             "retries": "an integer from 0 to 10"}
+             "retries": "an integer from 0 to 10",
+             "stop_when": "an object with 'targets' and/or 'compare' (and 'batch', 'min_seeds')"}
 
 
 def _check_keys(obj: dict, allowed: Dict[str, str], where: str) -> None:
@@ -161,6 +167,21 @@ def _axes(axes: Any) -> Tuple[Dict[str, list], Dict[str, list]]:
     return grid, zipped
 
 
+def axis_combinations(grid: Dict[str, list], zipped: Dict[str, list]) -> List[Dict[str, Any]]:
+    """Every combination of axis values: the grid's product times the zipped rows."""
+    products = [dict(zip(grid, values)) for values in itertools.product(*grid.values())]
+    rows = [dict(zip(zipped, values)) for values in zip(*zipped.values())] if zipped else [{}]
+    return [{**g, **z} for g in products for z in rows]
+
+
+def parse_stop_when(document: dict) -> Optional[StopRule]:
+    """The StopRule of a spec document (None without stop_when), checked
+    against its seeds and axes alone: what a sweep folder's tables need."""
+    grid, zipped = _axes(document.get("axes"))
+    return parse_stop_rule(document.get("stop_when"), _seeds(document.get("seeds")), grid, zipped,
+                           axis_combinations(grid, zipped), SpecError)
+
+
 def _seeds(seeds: Any) -> Optional[List[int]]:
     if seeds is None:
         return None
@@ -215,20 +236,25 @@ def parse_spec(document: Any, base_dir: Union[str, os.PathLike] = ".") -> SweepS
         raise SpecError("name", name, _TOP_KEYS["name"])
     scene, is_file = _scene(document["scene"], Path(base_dir))
     grid, zipped = _axes(document.get("axes"))
+    seeds = _seeds(document.get("seeds"))
     retries = document.get("retries", 2)
     if isinstance(retries, bool) or not isinstance(retries, int) or not 0 <= retries <= 10:
         raise SpecError("retries", retries, _TOP_KEYS["retries"])
     return SweepSpec(
         name=name, scene=scene, scene_is_file=is_file, grid=grid, zipped=zipped,
-        seeds=_seeds(document.get("seeds")),
+        seeds=seeds,
         protocol=protocol_spec.parse_protocol(document["protocol"], SpecError),
         limits=_limits(document.get("limits")),
         checkpoint_every_s=_number(document.get("checkpoint_every_s", 60.0), "checkpoint_every_s", 0.0),
-        retries=retries, source=document)
+        retries=retries, source=document,
+        stop_rule=parse_stop_rule(document.get("stop_when"), seeds, grid, zipped,
+                                  axis_combinations(grid, zipped), SpecError))
 
 
-def load_spec(path: Union[str, os.PathLike]) -> SweepSpec:
-    """Reads and checks a spec file (relative scene paths are taken from its folder)."""
+def load_spec(path: Union[str, os.PathLike], stop_when: Any = None) -> SweepSpec:
+    """Reads and checks a spec file (relative scene paths are taken from its
+    folder); ``stop_when``, when given, replaces the file's (the command
+    line's --stop-when)."""
     path = Path(path)
     try:
         document = json.loads(path.read_text())
@@ -236,4 +262,6 @@ def load_spec(path: Union[str, os.PathLike]) -> SweepSpec:
         raise SpecError("(file)", str(path), f"a readable spec file ({e.strerror})") from None
     except json.JSONDecodeError as e:
         raise SpecError("(file)", str(path), f"valid JSON (line {e.lineno}, column {e.colno}: {e.msg})") from None
+    if stop_when is not None and isinstance(document, dict):
+        document = dict(document, stop_when=stop_when)
     return parse_spec(document, path.parent)
