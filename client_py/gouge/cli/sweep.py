@@ -22,6 +22,9 @@ _ARGUMENTS = [
     arg("--tls-cert", help="this client's certificate (TLS)"),
     arg("--tls-key", help="this client's private key (TLS)"),
     arg("--cache", help="packing cache shared by the cases' servers"),
+    arg("--stop-when", metavar="RULE",
+         help="stop each group's seeds once decided (replaces the spec's stop_when): "
+              "'mu_static:se=0.005,delta_mu:relative_se=0.1,batch=4,min_seeds=4', or stop_when's JSON object"),
     arg("--no-progress", action="store_true", help="no progress bar"),
     arg("--no-figures", action="store_true", help="tables only"),
     arg("--rescore", action="store_true",
@@ -105,6 +108,7 @@ def print_comparison(a: str, b: str, quantities, figure=None, labels=None) -> in
                   "'sweep status DIR' reports on one", _ARGUMENTS, server=False)
 def cmd_sweep(args) -> int:
     from gouge import sweep
+    from gouge.sweep.stop_rule import stop_when_from_text
 
     verbs = {"status": 1, "tables": 1, "compare": 2}
     if args.spec in verbs and len(args.dir) != verbs[args.spec]:
@@ -124,7 +128,10 @@ def cmd_sweep(args) -> int:
     try:
         cluster = sweep.Cluster(scheduler=args.scheduler, scheduler_file=args.scheduler_file,
                                 workers=args.workers, security=_security(args))
-        report = sweep.run(args.spec, args.out, cluster=cluster, progress=not args.no_progress,
+        spec = args.spec
+        if args.stop_when:
+            spec = sweep.load_spec(args.spec, stop_when=stop_when_from_text(args.stop_when))
+        report = sweep.run(spec, args.out, cluster=cluster, progress=not args.no_progress,
                            figures=not args.no_figures, cache=args.cache)
     except (sweep.SpecError, ValueError) as e:
         print(f"gouge sweep: {e}", file=sys.stderr)

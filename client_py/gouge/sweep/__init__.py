@@ -8,7 +8,9 @@ on Dask distributed, resumable, with error bars.
 or ``python -m gouge sweep SPEC --out DIR`` and ``python -m gouge sweep
 status DIR``. The spec format is in gouge.sweep.spec; the folder layout in
 docs/sweeps.md. Running the same sweep again skips finished cases and
-resumes interrupted ones from their last checkpoint.
+resumes interrupted ones from their last checkpoint. With ``stop_when``
+(gouge.sweep.stop_rule), each group runs its seeds in batches until its
+targets are met, its comparison decided or its seed budget spent.
 """
 from __future__ import annotations
 
@@ -18,10 +20,13 @@ import os
 from pathlib import Path
 from typing import Any, Callable, Dict, List, Optional, Union
 
+from gouge.sweep.adaptive import StoppingRun
 from gouge.sweep.cases import Case, plan, status_of, write_case
 from gouge.sweep.execute import Cluster, run_cases
 from gouge.sweep.files import write_json_atomic
 from gouge.sweep.spec import SpecError, SweepSpec, load_spec, parse_spec
+from gouge.sweep.stop_tables import stop_lines
+from gouge.sweep.stopping import Decision
 from gouge.sweep.tables import write_tables
 
 __all__ = ["run", "status", "prepare", "Cluster", "SpecError", "SweepSpec", "SweepReport",
@@ -37,6 +42,7 @@ class SweepReport:
     failed: Dict[str, str]    # id -> error, over all cases of the sweep
     summary: List[dict]
     figures: List[Path]
+    decision: Optional[Decision] = None   # the stop rule's, when the spec has one
 
     @property
     def ok(self) -> bool:
@@ -50,7 +56,7 @@ class SweepReport:
             where = ", ".join(f"{k}={v}" for k, v in s["axes"].items())
             lines.append(f"{(where + ': ') if where else ''}{s['quantity']} = {s['mean']:.5g} "
                          f"± {s['stderr']:.2g} (n = {s['n']}, std {s['std']:.2g})")
-        return "\n".join(lines)
+        return "\n".join(lines + (stop_lines(self.decision) if self.decision else []))
 
 
 def _spec_of(spec: Union[str, os.PathLike, dict, SweepSpec]) -> SweepSpec:
@@ -100,19 +106,30 @@ def run(spec: Union[str, os.PathLike, dict, SweepSpec], out: Union[str, os.PathL
     skipped = [c.id for c in cases if states[c.id] == "done"]
     refused = [c for c in cases if c.refusal]
     todo = [c for c in cases if states[c.id] != "done" and not c.refusal]
+    more = None
+    if spec.stop_rule is not None:
+        # The rule picks what runs: the seeds each group needs for its next look.
+        stopping = StoppingRun(spec.stop_rule, cases, out, [c.id for c in todo if states[c.id] == "failed"])
+        budget, todo, more = len(todo), stopping.next_cases({}), stopping.next_cases
     # An interrupted case with a checkpoint goes on from there, not from the start.
     resumable = sum(1 for c in todo if statuses[c.id].get("checkpoint"))
     printer(f"sweep '{spec.name}': {len(cases)} cases in {out}; {len(skipped)} finished before, "
             f"{len(refused)} refused by the server, {len(todo)} to run"
+            + (f" now (up to {budget} within the seed budget, as the stop rule asks)" if more else "")
             + (f", {resumable} of them resumed from a checkpoint" if resumable else ""))
     finished = run_cases(todo, out, cluster or Cluster(), spec.retries, binary, cache,
-                         show_progress=progress, printer=printer) if todo else {}
+                         show_progress=progress, printer=printer, more=more) if todo else {}
     tables = write_tables(out, figures=figures)
-    failed = {r["case_id"]: r["error"] or r["state"] for r in tables["rows"] if r["state"] != "done"}
+    # A case the stop rule did not need stays pending: not a failure.
+    failed = {r["case_id"]: r["error"] or r["state"] for r in tables["rows"]
+              if r["state"] != "done" and not (more and r["state"] == "pending")}
     report = SweepReport(out, cases, [i for i, r in finished.items() if not r.get("skipped")],
-                         skipped, failed, tables["summary"], tables["figures"])
+                         skipped, failed, tables["summary"], tables["figures"], tables["decision"])
     write_json_atomic(out / "report.json", {"ran": report.ran, "skipped": report.skipped,
                                             "failed": report.failed})
+    if report.decision is not None:
+        for line in stop_lines(report.decision):
+            printer(line)
     return report
 
 

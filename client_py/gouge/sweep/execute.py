@@ -133,9 +133,12 @@ def _count(progress: Progress, folders: List[Path], finished: Dict[str, dict]) -
 
 def run_cases(cases: List[Case], out: Path, cluster: Cluster, retries: int,
               binary: Optional[str], cache: Optional[str], show_progress: bool = True,
-              printer: Callable[[str], None] = print) -> Dict[str, dict]:
+              printer: Callable[[str], None] = print,
+              more: Optional[Callable[[Dict[str, dict]], List[Case]]] = None) -> Dict[str, dict]:
     """Runs ``cases`` (their folders written) to the end; returns the task
-    summaries by case id. Ctrl-C cancels what has not finished."""
+    summaries by case id. ``more(finished)``, called as cases finish, names
+    cases to run next (a stop rule's next seeds). Ctrl-C cancels what has
+    not finished."""
     from gouge.sweep.task import run_case
 
     folders = [c.folder(out) for c in cases]
@@ -148,10 +151,17 @@ def run_cases(cases: List[Case], out: Path, cluster: Cluster, retries: int,
         from tqdm import tqdm
         bar = tqdm(total=len(folders), unit="case", dynamic_ncols=True)
     finished: Dict[str, dict] = {}
+    futures: Dict[object, Path] = {}
+
+    def submit(batch: List[Path]) -> set:
+        """Submits a task per case folder; returns their futures."""
+        new = {client.submit(run_case, str(f), binary, cache, key=f"gouge-case-{f.name}",
+                             pure=False, retries=0): f for f in batch}
+        futures.update(new)
+        return set(new)
+
     try:
-        futures = {client.submit(run_case, str(f), binary, cache, key=f"gouge-case-{f.name}",
-                                 pure=False, retries=0): f for f in folders}
-        pending = set(futures)
+        pending = submit(folders)
         last_line = time.monotonic()
         while pending:
             time.sleep(POLL_S)
@@ -165,6 +175,13 @@ def run_cases(cases: List[Case], out: Path, cluster: Cluster, retries: int,
                     finished[folder.name] = _lost(folder, e)
                 if finished[folder.name]["state"] != "done":
                     printer(f"case {folder.name} failed: {finished[folder.name]['error']}")
+            if done and more is not None:
+                extra = [c.folder(out) for c in more(finished)]
+                pending |= submit(extra)
+                folders += extra
+                progress.total = len(folders)
+                if bar is not None:
+                    bar.total = len(folders)
             _count(progress, folders, finished)
             if bar is None and (done or time.monotonic() - last_line >= 60.0):
                 printer(progress.line())  # for logs: a line per finished case, else a minute

@@ -2,7 +2,9 @@
 state, every scalar of results.json — units in the column names),
 ``summary.csv`` (per combination of axes, over seeds: n, mean, standard
 deviation, standard error of each scalar) and ``figures/`` (each scalar
-against each axis, with standard-error bars)."""
+against each axis, with standard-error bars). A sweep with a stop rule
+counts only the seeds each group was decided on, says why it stopped, and
+writes ``comparison.csv`` (gouge.sweep.stop_tables)."""
 from __future__ import annotations
 
 import csv
@@ -13,6 +15,7 @@ from typing import Any, Dict, List, Sequence
 
 from gouge.analysis.stats import number, spread
 from gouge.protocols import registry
+from gouge.sweep import stop_tables
 from gouge.sweep.cases import status_of
 from gouge.sweep.files import read_json, write_json_atomic
 
@@ -101,13 +104,15 @@ def summarise(rows: Sequence[dict]) -> List[Dict[str, Any]]:
     return out
 
 
-def write_summary_csv(summary: Sequence[dict], axes: Sequence[str], path: Path) -> Path:
+def write_summary_csv(summary: Sequence[dict], axes: Sequence[str], path: Path,
+                      extra: Sequence[str] = ()) -> Path:
+    """``extra``: more columns, each a key of every summary entry."""
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow([*axes, "quantity", "cases", "n", "mean", "std", "stderr"])
+        w.writerow([*axes, "quantity", "cases", "n", "mean", "std", "stderr", *extra])
         for s in summary:
             w.writerow([*(s["axes"].get(a) for a in axes), s["quantity"], s["cases"], s["n"],
-                        _fmt(s["mean"]), _fmt(s["std"]), _fmt(s["stderr"])])
+                        _fmt(s["mean"]), _fmt(s["std"]), _fmt(s["stderr"]), *(_fmt(s[e]) for e in extra)])
     return path
 
 
@@ -136,16 +141,29 @@ def rescore(out: Path) -> int:
 
 
 def write_tables(out: Path, figures: bool = True) -> Dict[str, Any]:
-    """cases.csv, summary.csv and figures/ of a sweep folder; returns the rows
-    and the summary."""
+    """cases.csv, summary.csv and figures/ of a sweep folder (and, with a stop
+    rule, comparison.csv); returns the rows, the summary and the rule's
+    decision (None without one)."""
     out = Path(out)
-    rows = case_rows(out)
-    summary = summarise(rows)
+    rule = stop_tables.stop_rule_of(out)
+    decision, extra = None, ()
+    if rule is None:
+        rows = case_rows(out)
+        summary = summarise(rows)
+    else:
+        from gouge.sweep.adaptive import decision_of_folder
+
+        decision, rows = decision_of_folder(rule, out)
+        summary = stop_tables.add_stop_columns(summarise(stop_tables.counted_rows(rule, decision, rows)),
+                                               decision)
+        extra = stop_tables.SUMMARY_COLUMNS
+        if rule.comparison is not None:
+            stop_tables.write_comparison_csv(decision, out / "comparison.csv")
     write_cases_csv(rows, out / "cases.csv")
-    write_summary_csv(summary, axis_names(rows), out / "summary.csv")
+    write_summary_csv(summary, axis_names(rows), out / "summary.csv", extra)
     paths = []
     if figures and rows:
         from gouge.figures.sweep import write_figures  # the [analysis] extra: matplotlib
 
         paths = write_figures(rows, summary, out / "figures", axis_names(rows), scalar_names(rows))
-    return {"rows": rows, "summary": summary, "figures": paths}
+    return {"rows": rows, "summary": summary, "figures": paths, "decision": decision}
