@@ -18,6 +18,7 @@ from gouge.protocols import registry
 from gouge.sweep import stop_tables
 from gouge.sweep.cases import status_of
 from gouge.sweep.files import read_json, write_json_atomic
+from gouge.sweep.stop_rows import decision_of_rows
 
 
 def case_rows(out: Path) -> List[Dict[str, Any]]:
@@ -147,13 +148,11 @@ def write_tables(out: Path, figures: bool = True) -> Dict[str, Any]:
     out = Path(out)
     rule = stop_tables.stop_rule_of(out)
     decision, extra = None, ()
+    rows = case_rows(out)
     if rule is None:
-        rows = case_rows(out)
         summary = summarise(rows)
     else:
-        from gouge.sweep.adaptive import decision_of_folder
-
-        decision, rows = decision_of_folder(rule, out)
+        decision = decision_of_rows(rule, rows)
         summary = stop_tables.add_stop_columns(summarise(stop_tables.counted_rows(rule, decision, rows)),
                                                decision)
         extra = stop_tables.SUMMARY_COLUMNS
