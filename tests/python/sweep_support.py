@@ -1,5 +1,6 @@
-"""Helpers of the sweep tests: tiny specs, running the CLI as a process,
+"""Helpers of the sweep tests: tiny specs and changed copies, running the CLI as a process,
 waiting for a case folder to reach a state, and whether a pid is alive."""
+import copy
 import json
 import os
 import subprocess
@@ -22,6 +23,20 @@ def steady_spec(hold=300.0, taus=(0.4,), **extra):
                                       "window": hold / 2, "sample_every": 25.0}},
             "checkpoint_every_s": 0.3}
     spec.update(extra)
+    return spec
+
+
+def changed(spec: dict, path, value) -> dict:
+    """A copy of ``spec`` with the key at ``path`` (a tuple of keys) set to
+    ``value``, or removed for ``value`` KeyError (missing sections are made)."""
+    spec = copy.deepcopy(spec)
+    node = spec
+    for key in path[:-1]:
+        node = node.setdefault(key, {})
+    if value is KeyError:
+        del node[path[-1]]
+    else:
+        node[path[-1]] = value
     return spec
 
 

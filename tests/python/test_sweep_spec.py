@@ -7,6 +7,7 @@ import pytest
 from gouge import sweep
 from gouge.sweep import cases as sweep_cases
 from gouge.sweep.spec import SpecError, parse_spec
+from sweep_support import changed
 
 SCENE = {"name": "spec-test", "grains": {"interior": 300, "aspect": 2.0, "seed": 3},
          "integration": {"c_dt": 0.2}}
@@ -15,15 +16,7 @@ GOOD = {"scene": SCENE, "axes": {"grid": {"contact.mu_g": [0.4, 0.5]}}, "seeds":
 
 
 def with_change(path, value):
-    spec = copy.deepcopy(GOOD)
-    node = spec
-    for key in path[:-1]:
-        node = node.setdefault(key, {})
-    if value is KeyError:
-        del node[path[-1]]
-    else:
-        node[path[-1]] = value
-    return spec
+    return changed(GOOD, path, value)
 
 
 @pytest.mark.parametrize("path, value, key, allowed", [

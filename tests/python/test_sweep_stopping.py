@@ -2,7 +2,6 @@
 value and what is allowed; its decision is a function of each group's first
 seeds at the looks, so seeds finished past a look, or in another order,
 change nothing."""
-import copy
 import math
 
 import numpy as np
@@ -10,7 +9,8 @@ import pytest
 
 from gouge.sweep.spec import SpecError, parse_spec, parse_stop_when
 from gouge.sweep.stop_rule import stop_when_from_text
-from gouge.sweep.stopping import (BUDGET_SPENT, COMPARISON_DECIDED, TARGETS_MET, GroupSeeds, decide)
+from gouge.sweep.stopping import BUDGET_SPENT, COMPARISON_DECIDED, TARGETS_MET, GroupSeeds, decide
+from sweep_support import changed
 
 SCENE = {"name": "stop-test", "grains": {"interior": 300, "aspect": 2.0, "seed": 3}}
 GOOD = {"scene": SCENE, "seeds": 10,
@@ -146,18 +146,6 @@ def test_targets_and_a_comparison_must_all_hold():
     assert [g.stopped_because for g in decision.groups] == [BUDGET_SPENT] * 2
 
 
-def change(path, value):
-    spec = copy.deepcopy(GOOD)
-    node = spec
-    for key in path[:-1]:
-        node = node[key]
-    if value is KeyError:
-        del node[path[-1]]
-    else:
-        node[path[-1]] = value
-    return spec
-
-
 @pytest.mark.parametrize("path, value, key, allowed", [
     (("stop_when",), [], "stop_when", "an object"),
     (("stop_when",), {"batch": 2}, "stop_when", "'targets', 'compare' or both"),
@@ -183,7 +171,7 @@ def change(path, value):
 ])
 def test_a_bad_stop_rule_is_refused_with_key_value_and_rule(path, value, key, allowed):
     with pytest.raises(SpecError) as e:
-        parse_spec(change(path, value))
+        parse_spec(changed(GOOD, path, value))
     assert e.value.key == key, str(e.value)
     assert allowed in e.value.allowed, str(e.value)
     assert f"'{key}'" in str(e.value)

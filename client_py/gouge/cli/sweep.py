@@ -73,13 +73,18 @@ def print_status(out: str) -> int:
 
 def write_tables_again(out: str, figures: bool, rescore: bool = False) -> int:
     from gouge.sweep import tables as sweep_tables
+    from gouge.sweep.spec import SpecError
     from gouge.sweep.tables import write_tables
 
     if not _is_sweep_folder(out):
         return 2
     if rescore:
         print(f"scalars computed again for {sweep_tables.rescore(Path(out))} cases")
-    tables = write_tables(Path(out), figures=figures)
+    try:
+        tables = write_tables(Path(out), figures=figures)
+    except SpecError as e:  # a stop rule naming a scalar the cases do not report
+        print(f"gouge sweep tables: {e}", file=sys.stderr)
+        return 2
     print(f"wrote {Path(out) / 'cases.csv'} ({len(tables['rows'])} cases), {Path(out) / 'summary.csv'} "
           f"and {len(tables['figures'])} figures")
     return 0

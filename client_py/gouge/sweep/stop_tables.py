@@ -45,7 +45,7 @@ def add_stop_columns(summary: List[dict], decision: Decision) -> List[dict]:
     for s in summary:
         group = _outcome_of(decision, s["axes"])
         check = next((c for c in group.checks if c.target.quantity == s["quantity"]), None) if group else None
-        s.update(seeds=group.seeds if group else 0,
+        s.update(seeds=group.counted if group else 0,
                  stopped_because=(group.stopped_because if group else None) or UNDECIDED,
                  target_se=check.limit if check else None,
                  target_relative_se=check.target.relative_se if check else None,
