@@ -38,6 +38,7 @@ def test_the_looks_are_at_min_seeds_then_every_batch_and_at_the_budget():
     assert rule_of(batch=3, min_seeds=4, targets={"x": {"se": 1}}).looks() == [4, 7, 10]
     assert rule_of(batch=2, min_seeds=4, targets={"x": {"se": 1}}).looks() == [4, 6, 8, 10]
     assert rule_of(targets={"x": {"se": 1}}).looks() == [4, 8, 10]  # batch 4, min_seeds = batch
+    assert rule_of(batch=1, targets={"x": {"se": 1}}).looks() == list(range(2, 11))  # at least 2 seeds
     assert parse_spec(dict(GOOD, stop_when=None)).stop_rule is None
 
 
@@ -190,6 +191,8 @@ def test_the_command_lines_short_form_reads_as_the_spec_object():
     assert stop_when_from_text("mu_static:se=0.005,delta_mu:relative_se=0.1,batch=4,min_seeds=6") == {
         "targets": {"mu_static": {"se": 0.005}, "delta_mu": {"relative_se": 0.1}}, "batch": 4, "min_seeds": 6}
     assert stop_when_from_text('{"targets": {"x": {"se": 1}}}') == {"targets": {"x": {"se": 1}}}
+    # A variant's scalar of a controller family holds a colon: the kind follows the last one.
+    assert stop_when_from_text("none:arrested:se=0.1") == {"targets": {"none:arrested": {"se": 0.1}}}
     for bad in ("mu_static<0.005", "mu_static:sd=1", "batch=four", "{\"targets\": "):
         with pytest.raises(ValueError, match="--stop-when"):
             stop_when_from_text(bad)

@@ -110,12 +110,12 @@ def run(spec: Union[str, os.PathLike, dict, SweepSpec], out: Union[str, os.PathL
     if spec.stop_rule is not None:
         # The rule picks what runs: the seeds each group needs for its next look.
         stopping = StoppingRun(spec.stop_rule, cases, out, [c.id for c in todo if states[c.id] == "failed"])
-        budget, todo, more = len(todo), stopping.next_cases({}), stopping.next_cases
+        within_budget, todo, more = len(todo), stopping.next_cases({}), stopping.next_cases
     # An interrupted case with a checkpoint goes on from there, not from the start.
     resumable = sum(1 for c in todo if statuses[c.id].get("checkpoint"))
     printer(f"sweep '{spec.name}': {len(cases)} cases in {out}; {len(skipped)} finished before, "
             f"{len(refused)} refused by the server, {len(todo)} to run"
-            + (f" now (up to {budget} within the seed budget, as the stop rule asks)" if more else "")
+            + (f" now (up to {within_budget} within the seed budget, as the stop rule asks)" if more else "")
             + (f", {resumable} of them resumed from a checkpoint" if resumable else ""))
     finished = run_cases(todo, out, cluster or Cluster(), spec.retries, binary, cache,
                          show_progress=progress, printer=printer, more=more) if todo else {}

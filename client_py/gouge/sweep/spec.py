@@ -75,7 +75,6 @@ class SweepSpec:
     source: dict                      # the spec as read (for the record)
     stop_rule: Optional[StopRule] = None  # None: every seed runs
 
-
     @property
     def axis_keys(self) -> List[str]:
         return list(self.grid) + list(self.zipped)
@@ -174,12 +173,18 @@ def axis_combinations(grid: Dict[str, list], zipped: Dict[str, list]) -> List[Di
     return [{**g, **z} for g in products for z in rows]
 
 
+def _stop_rule(document: dict, seeds: Optional[List[int]], grid: Dict[str, list],
+               zipped: Dict[str, list]) -> Optional[StopRule]:
+    if "stop_when" not in document:
+        return None
+    return parse_stop_rule(document["stop_when"], seeds, grid, zipped, axis_combinations(grid, zipped),
+                           SpecError)
+
+
 def parse_stop_when(document: dict) -> Optional[StopRule]:
     """The StopRule of a spec document (None without stop_when), checked
     against its seeds and axes alone: what a sweep folder's tables need."""
-    grid, zipped = _axes(document.get("axes"))
-    return parse_stop_rule(document.get("stop_when"), _seeds(document.get("seeds")), grid, zipped,
-                           axis_combinations(grid, zipped), SpecError)
+    return _stop_rule(document, _seeds(document.get("seeds")), *_axes(document.get("axes")))
 
 
 def _seeds(seeds: Any) -> Optional[List[int]]:
@@ -247,8 +252,7 @@ def parse_spec(document: Any, base_dir: Union[str, os.PathLike] = ".") -> SweepS
         limits=_limits(document.get("limits")),
         checkpoint_every_s=_number(document.get("checkpoint_every_s", 60.0), "checkpoint_every_s", 0.0),
         retries=retries, source=document,
-        stop_rule=parse_stop_rule(document.get("stop_when"), seeds, grid, zipped,
-                                  axis_combinations(grid, zipped), SpecError))
+        stop_rule=_stop_rule(document, seeds, grid, zipped))
 
 
 def load_spec(path: Union[str, os.PathLike], stop_when: Any = None) -> SweepSpec:

@@ -3,7 +3,7 @@
     "seeds": 32,                                  # the seed budget, in the order they run
     "stop_when": {
       "batch": 4,                                 # seeds added to a group at a time (default 4)
-      "min_seeds": 4,                             # the first look (default: batch; at least 2)
+      "min_seeds": 4,                             # the first look (default: batch, at least 2)
       "targets": {"mu_static": {"se": 0.005},     # standard error in the scalar's units
                   "failure_delay_t0": {"relative_se": 0.1}},   # or a fraction of |mean|
       "compare": {"quantity": "mu_static",        # stop when B − A is decided
@@ -217,7 +217,7 @@ def parse_stop_rule(document: Any, seeds: Optional[List[int]], grid: Dict[str, l
     if not seeds:
         raise error("seeds", seeds, "a seed budget (a count or a list) for stop_when to spend")
     batch = _whole(document.get("batch", DEFAULT_BATCH), "stop_when.batch", 1, _KEYS["batch"], error)
-    min_seeds = _whole(document.get("min_seeds", batch), "stop_when.min_seeds", 2, _KEYS["min_seeds"], error)
+    min_seeds = _whole(document.get("min_seeds", max(batch, 2)), "stop_when.min_seeds", 2, _KEYS["min_seeds"], error)
     if min_seeds > len(seeds):
         raise error("stop_when.min_seeds", min_seeds,
                     f"at most the seed budget: 'seeds' gives {len(seeds)} (raise it, or lower min_seeds)")
@@ -238,8 +238,8 @@ def stop_when_from_text(text: str) -> Any:
             raise ValueError(f"--stop-when: not valid JSON ({e.msg} at column {e.colno})") from None
     document: Dict[str, Any] = {}
     for part in (p.strip() for p in text.split(",")):
-        name, sep, rest = part.partition(":")
-        kind, equals, value = (rest if sep else part).partition("=")
+        name, sep, rest = part.rpartition(":")  # a scalar's name may hold a colon itself
+        kind, equals, value = rest.partition("=")
         try:
             number = json.loads(value) if equals else None
         except json.JSONDecodeError:
