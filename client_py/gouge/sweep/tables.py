@@ -4,7 +4,7 @@ state, every scalar of results.json — units in the column names),
 deviation, standard error of each scalar) and ``figures/`` (each scalar
 against each axis, with standard-error bars). A sweep with a stop rule
 counts only the seeds each group was decided on, says why it stopped, and
-writes ``comparison.csv`` (gouge.sweep.stop_tables)."""
+writes ``comparison.csv``."""
 from __future__ import annotations
 
 import csv
@@ -19,6 +19,8 @@ from gouge.sweep import stop_tables
 from gouge.sweep.cases import status_of
 from gouge.sweep.files import read_json, write_json_atomic
 from gouge.sweep.stop_rows import decision_of_rows
+from gouge.sweep.stop_tables import describe_group
+from gouge.sweep.stopping import Decision
 
 
 def case_rows(out: Path) -> List[Dict[str, Any]]:
@@ -117,6 +119,24 @@ def write_summary_csv(summary: Sequence[dict], axes: Sequence[str], path: Path,
     return path
 
 
+def write_comparison_csv(decision: Decision, path: Path) -> Path:
+    """One row per pair a stop rule compares: the two groups, the seeds each
+    counts, the means and standard errors, B − A and its se (the quantity's
+    units), |B − A|/se, the threshold and whether it was decided."""
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["group_a", "group_b", "quantity", "seeds", "n_a", "mean_a", "stderr_a", "n_b", "mean_b",
+                    "stderr_b", "difference_b_minus_a", "stderr_difference", "standard_errors",
+                    "decided_at_standard_errors", "decided", "stopped_because"])
+        for p in decision.pairs:
+            d = p.result
+            w.writerow([describe_group(p.a), describe_group(p.b), p.quantity, p.seeds, d.a.n, _fmt(d.a.mean),
+                        _fmt(d.a.se), d.b.n, _fmt(d.b.mean), _fmt(d.b.se), _fmt(d.difference), _fmt(d.se),
+                        _fmt(abs(d.standard_errors)), _fmt(p.standard_errors), "yes" if p.decided else "no",
+                        p.stopped_because or stop_tables.UNDECIDED])
+    return path
+
+
 def rescore(out: Path) -> int:
     """Computes the scalars of every finished case again from its
     results.json with the current analysis (protocols registered with a
@@ -157,7 +177,7 @@ def write_tables(out: Path, figures: bool = True) -> Dict[str, Any]:
                                                decision)
         extra = stop_tables.SUMMARY_COLUMNS
         if rule.comparison is not None:
-            stop_tables.write_comparison_csv(decision, out / "comparison.csv")
+            write_comparison_csv(decision, out / "comparison.csv")
     write_cases_csv(rows, out / "cases.csv")
     write_summary_csv(summary, axis_names(rows), out / "summary.csv", extra)
     paths = []
