@@ -108,7 +108,7 @@ def _look_at(rule: StopRule, unit: Sequence[GroupSeeds]):
     comparison = rule.comparison if len(unit) == 2 else None
     seen, checks, result = 0, [() for _ in unit], None
     for k in rule.looks():
-        if any(r is None for g in unit for r in g.results[:k]) or any(len(g.results) < k for g in unit):
+        if any(r is None for g in unit for r in g.results[:k]):
             return seen, None, k, checks, result
         seen = k
         checks = [tuple(_check(t, g, k) for t in rule.targets) for g in unit]
