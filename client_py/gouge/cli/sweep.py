@@ -22,6 +22,9 @@ _ARGUMENTS = [
     arg("--tls-cert", help="this client's certificate (TLS)"),
     arg("--tls-key", help="this client's private key (TLS)"),
     arg("--cache", help="packing cache shared by the cases' servers"),
+    arg("--stop-when", metavar="RULE",
+         help="stop each group's seeds once decided (replaces the spec's stop_when): "
+              "'mu_static:se=0.005,delta_mu:relative_se=0.1,batch=4,min_seeds=4', or stop_when's JSON object"),
     arg("--no-progress", action="store_true", help="no progress bar"),
     arg("--no-figures", action="store_true", help="tables only"),
     arg("--rescore", action="store_true",
@@ -70,13 +73,18 @@ def print_status(out: str) -> int:
 
 def write_tables_again(out: str, figures: bool, rescore: bool = False) -> int:
     from gouge.sweep import tables as sweep_tables
+    from gouge.sweep.spec import SpecError
     from gouge.sweep.tables import write_tables
 
     if not _is_sweep_folder(out):
         return 2
     if rescore:
         print(f"scalars computed again for {sweep_tables.rescore(Path(out))} cases")
-    tables = write_tables(Path(out), figures=figures)
+    try:
+        tables = write_tables(Path(out), figures=figures)
+    except SpecError as e:  # a stop rule naming a scalar the cases do not report
+        print(f"gouge sweep tables: {e}", file=sys.stderr)
+        return 2
     print(f"wrote {Path(out) / 'cases.csv'} ({len(tables['rows'])} cases), {Path(out) / 'summary.csv'} "
           f"and {len(tables['figures'])} figures")
     return 0
@@ -105,6 +113,7 @@ def print_comparison(a: str, b: str, quantities, figure=None, labels=None) -> in
                   "'sweep status DIR' reports on one", _ARGUMENTS, server=False)
 def cmd_sweep(args) -> int:
     from gouge import sweep
+    from gouge.sweep.stop_rule import stop_when_from_text
 
     verbs = {"status": 1, "tables": 1, "compare": 2}
     if args.spec in verbs and len(args.dir) != verbs[args.spec]:
@@ -124,7 +133,10 @@ def cmd_sweep(args) -> int:
     try:
         cluster = sweep.Cluster(scheduler=args.scheduler, scheduler_file=args.scheduler_file,
                                 workers=args.workers, security=_security(args))
-        report = sweep.run(args.spec, args.out, cluster=cluster, progress=not args.no_progress,
+        spec = args.spec
+        if args.stop_when:
+            spec = sweep.load_spec(args.spec, stop_when=stop_when_from_text(args.stop_when))
+        report = sweep.run(spec, args.out, cluster=cluster, progress=not args.no_progress,
                            figures=not args.no_figures, cache=args.cache)
     except (sweep.SpecError, ValueError) as e:
         print(f"gouge sweep: {e}", file=sys.stderr)

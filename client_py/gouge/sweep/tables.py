@@ -2,7 +2,9 @@
 state, every scalar of results.json — units in the column names),
 ``summary.csv`` (per combination of axes, over seeds: n, mean, standard
 deviation, standard error of each scalar) and ``figures/`` (each scalar
-against each axis, with standard-error bars)."""
+against each axis, with standard-error bars). A sweep with a stop rule
+counts only the seeds each group was decided on, says why it stopped, and
+writes ``comparison.csv``."""
 from __future__ import annotations
 
 import csv
@@ -13,8 +15,12 @@ from typing import Any, Dict, List, Sequence
 
 from gouge.analysis.stats import number, spread
 from gouge.protocols import registry
+from gouge.sweep import stop_tables
 from gouge.sweep.cases import status_of
 from gouge.sweep.files import read_json, write_json_atomic
+from gouge.sweep.stop_rows import decision_of_rows
+from gouge.sweep.stop_tables import describe_group
+from gouge.sweep.stopping import Decision
 
 
 def case_rows(out: Path) -> List[Dict[str, Any]]:
@@ -101,13 +107,33 @@ def summarise(rows: Sequence[dict]) -> List[Dict[str, Any]]:
     return out
 
 
-def write_summary_csv(summary: Sequence[dict], axes: Sequence[str], path: Path) -> Path:
+def write_summary_csv(summary: Sequence[dict], axes: Sequence[str], path: Path,
+                      extra: Sequence[str] = ()) -> Path:
+    """``extra``: more columns, each a key of every summary entry."""
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow([*axes, "quantity", "cases", "n", "mean", "std", "stderr"])
+        w.writerow([*axes, "quantity", "cases", "n", "mean", "std", "stderr", *extra])
         for s in summary:
             w.writerow([*(s["axes"].get(a) for a in axes), s["quantity"], s["cases"], s["n"],
-                        _fmt(s["mean"]), _fmt(s["std"]), _fmt(s["stderr"])])
+                        _fmt(s["mean"]), _fmt(s["std"]), _fmt(s["stderr"]), *(_fmt(s[e]) for e in extra)])
+    return path
+
+
+def write_comparison_csv(decision: Decision, path: Path) -> Path:
+    """One row per pair a stop rule compares: the two groups, the seeds each
+    counts, the means and standard errors, B − A and its se (the quantity's
+    units), |B − A|/se, the threshold and whether it was decided."""
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["group_a", "group_b", "quantity", "seeds", "n_a", "mean_a", "stderr_a", "n_b", "mean_b",
+                    "stderr_b", "difference_b_minus_a", "stderr_difference", "standard_errors",
+                    "decided_at_standard_errors", "decided", "stopped_because"])
+        for p in decision.pairs:
+            d = p.result
+            w.writerow([describe_group(p.a), describe_group(p.b), p.quantity, p.seeds, d.a.n, _fmt(d.a.mean),
+                        _fmt(d.a.se), d.b.n, _fmt(d.b.mean), _fmt(d.b.se), _fmt(d.difference), _fmt(d.se),
+                        _fmt(abs(d.standard_errors)), _fmt(p.standard_errors), "yes" if p.decided else "no",
+                        p.stopped_because or stop_tables.UNDECIDED])
     return path
 
 
@@ -136,16 +162,27 @@ def rescore(out: Path) -> int:
 
 
 def write_tables(out: Path, figures: bool = True) -> Dict[str, Any]:
-    """cases.csv, summary.csv and figures/ of a sweep folder; returns the rows
-    and the summary."""
+    """cases.csv, summary.csv and figures/ of a sweep folder (and, with a stop
+    rule, comparison.csv); returns the rows, the summary and the rule's
+    decision (None without one)."""
     out = Path(out)
+    rule = stop_tables.stop_rule_of(out)
+    decision, extra = None, ()
     rows = case_rows(out)
-    summary = summarise(rows)
+    if rule is None:
+        summary = summarise(rows)
+    else:
+        decision = decision_of_rows(rule, rows)
+        summary = stop_tables.add_stop_columns(summarise(stop_tables.counted_rows(rule, decision, rows)),
+                                               decision)
+        extra = stop_tables.SUMMARY_COLUMNS
+        if rule.comparison is not None:
+            write_comparison_csv(decision, out / "comparison.csv")
     write_cases_csv(rows, out / "cases.csv")
-    write_summary_csv(summary, axis_names(rows), out / "summary.csv")
+    write_summary_csv(summary, axis_names(rows), out / "summary.csv", extra)
     paths = []
     if figures and rows:
         from gouge.figures.sweep import write_figures  # the [analysis] extra: matplotlib
 
         paths = write_figures(rows, summary, out / "figures", axis_names(rows), scalar_names(rows))
-    return {"rows": rows, "summary": summary, "figures": paths}
+    return {"rows": rows, "summary": summary, "figures": paths, "decision": decision}
