@@ -2,6 +2,7 @@
 with --scene, or an existing one with --connect; gouge.dashboard)."""
 from __future__ import annotations
 
+import argparse
 import asyncio
 import contextlib
 import signal
@@ -9,7 +10,16 @@ import sys
 
 from gouge.cli.registry import (DEFAULT_ENDPOINT, arg, command, refuse_if_nobody_listens,
                                 reply_timeout, timeout_of)
+from gouge.dashboard.origins import parse_origin
 from gouge.errors import GougeError
+
+
+def _origin(text):
+    """argparse's type for --allowed-origin: its error names what is allowed."""
+    try:
+        return parse_origin(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
 
 
 @command("dashboard", "live view and controls in the browser (on 127.0.0.1, URL with a token)",
@@ -19,6 +29,10 @@ from gouge.errors import GougeError
           arg("--run-file", help="with --scene: HDF5 run file to record"),
           arg("--cache", help="with --scene: prepared packings (default as for serve)"),
           arg("--port", type=int, default=8765, help="web port on 127.0.0.1 (0: any free one)"),
+          arg("--allowed-origin", action="append", default=[], type=_origin, metavar="ORIGIN",
+              help="another address the page is opened by, e.g. http://localhost:9000 through "
+                   "an SSH tunnel (repeatable; pages are accepted from http://127.0.0.1:PORT "
+                   "and http://localhost:PORT, and otherwise refused)"),
           arg("--timeout", type=reply_timeout, default=10.0,
               help="reply timeout of commands [s] (0 = none)"),
           arg("--keys", help="client key folder (NAME.key_secret + server.key) for a server "
@@ -103,4 +117,4 @@ async def _main(endpoint, args):
                                                else " and the server it started)"),
               file=sys.stderr, flush=True)
 
-    await serve(bridge, new_token(), port=args.port, ready=ready)
+    await serve(bridge, new_token(), port=args.port, allowed_origins=args.allowed_origin, ready=ready)

@@ -5,7 +5,9 @@ publishes them; pages get one update at most UPDATES_PER_SECOND times a
 second, carrying the frames since the last one (thinned evenly to at most
 FRAMES_PER_UPDATE, the newest always kept, so the plots show the whole run)
 and the events (all of them), so a browser never sees (or slows) the
-server's cadence. Commands from the pages, the layer
+server's cadence. Each page has its own outbox (gouge.dashboard.outbox), so
+a page that reads slowly misses updates of its own and never delays another's.
+Commands from the pages, the layer
 snapshots and the traffic-light controller's load changes all go through one
 Client on one worker thread: ZeroMQ sockets are not thread-safe, and one
 queue keeps the commands in the order people gave them.
@@ -15,13 +17,14 @@ from __future__ import annotations
 import asyncio
 import concurrent.futures
 from dataclasses import asdict
-from typing import Any, Callable, Dict, List, Optional, Set
+from typing import Any, Dict, List, Optional, Set
 
 import numpy as np
 import zmq
 import zmq.asyncio
 
 from gouge.client import Client
+from gouge.dashboard.outbox import PageOutbox
 from gouge.errors import GougeError, ServerError
 from gouge.keys import KeySpec, load_client_keys, make_curve_client
 from gouge.protocols.controllers import TrafficLight
@@ -80,8 +83,8 @@ def error_message(e: Exception) -> Dict[str, str]:
 
 
 class Bridge:
-    """Owns the subscription, the command client and the set of open pages.
-    ``send`` is how a page is written to (set by the web layer)."""
+    """Owns the subscription, the command client and the open pages' outboxes
+    (the web layer adds and removes them)."""
 
     def __init__(self, endpoint: str, timeout: Optional[float] = 10.0, keys: Optional[KeySpec] = None):
         self.endpoint = endpoint
@@ -95,8 +98,7 @@ class Bridge:
         #: The loads the server holds now [E] (tau, sigma_n, p_inj).
         self.loads: Dict[str, float] = dict(self.info.loads)
         self._loads_sent: Dict[str, float] = {}
-        self.pages: Set[Any] = set()
-        self.send: Optional[Callable[[Any, Dict[str, Any]], Any]] = None
+        self.pages: Set[PageOutbox] = set()
         self.frames_in = 0
         self._frames: List[Dict[str, Any]] = []
         self._events: List[Dict[str, Any]] = []
@@ -209,14 +211,12 @@ class Bridge:
                        "loads": self.loads}
             self._frames, self._events = [], []
             self._status_sent, self._loads_sent = self.status, self.loads
-            await self.to_pages(message)
+            self.to_pages(message)
 
-    async def to_pages(self, message: Dict[str, Any]):
-        for page in list(self.pages):
-            try:
-                await self.send(page, message)
-            except (ConnectionError, RuntimeError):
-                self.pages.discard(page)
+    def to_pages(self, message: Dict[str, Any]):
+        """Never waits: each page's outbox writes (or drops) on its own."""
+        for page in self.pages:
+            page.offer(message)
 
     async def _snapshots(self):
         while True:
@@ -227,7 +227,7 @@ class Bridge:
                     if self.info.wet:
                         grid = await self.run_in_worker(self._client.pressure_grid)
                         message["pressure"] = pressure_message(grid)
-                    await self.to_pages(message)
+                    self.to_pages(message)
                 except GougeError:
                     pass
             await asyncio.sleep(SNAPSHOT_SECONDS)
