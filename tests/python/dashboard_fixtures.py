@@ -54,6 +54,7 @@ def chromium(width=1500, height=1000):
     for flag in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--disable-gpu",
                  f"--window-size={width},{height}"):
         options.add_argument(flag)
+    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})  # the console: CSP violations
     return webdriver.Chrome(service=Service(executable_path=CHROMEDRIVER), options=options)
 
 

@@ -117,6 +117,19 @@ def test_page_needs_the_token(url, browser):
     assert "pytest-wet" in text_of(browser, "scene")
 
 
+def test_the_page_runs_under_its_content_security_policy(url, browser):
+    """The page connects and draws with no policy violation in the console,
+    and the policy is in force: an inline script added to it does not run."""
+    wait(browser, lambda d: text_of(d, "connection") == "connected", message="page never connected")
+    violations = [e["message"] for e in browser.get_log("browser") if "Content Security Policy" in e["message"]]
+    assert violations == []
+    browser.execute_script("const s = document.createElement('script');"
+                           "s.textContent = 'window.inlineRan = true;'; document.body.appendChild(s);")
+    assert browser.execute_script("return window.inlineRan === true") is False
+    wait(browser, lambda d: any("Content Security Policy" in e["message"] for e in d.get_log("browser")),
+         timeout=5, message="the inline script ran or was refused without a word")
+
+
 def test_websocket_from_another_origin_is_refused(url):
     ws_url = url.replace("http://", "ws://").replace("/?token", "/ws?token")
     assert asyncio.run(ws_attempt(ws_url, "http://evil.example")) == 403
