@@ -1,6 +1,7 @@
 """A dashboard process and a headless Chromium, for the browser tests and the
 screenshot script. Debian's chromium and chromium-driver; selenium is given
 /usr/bin/chromedriver explicitly (its own driver manager would download one)."""
+import asyncio
 import os
 import re
 import subprocess
@@ -43,6 +44,26 @@ def dashboard_process(endpoint, port=0, options=()):
         except subprocess.TimeoutExpired:
             process.kill()
             process.wait()
+
+
+async def receive_updates(ws_url, origin, seconds):
+    """(hello, the updates received in `seconds` after it) of a page's WebSocket."""
+    import aiohttp
+
+    loop = asyncio.get_running_loop()
+    updates = []
+    async with aiohttp.ClientSession() as session:
+        async with session.ws_connect(ws_url, headers={"Origin": origin}) as ws:
+            hello = await ws.receive_json(timeout=10)
+            end = loop.time() + seconds
+            while (left := end - loop.time()) > 0:
+                try:
+                    m = await ws.receive_json(timeout=left)
+                except asyncio.TimeoutError:
+                    break
+                if m["type"] == "update":
+                    updates.append(m)
+    return hello, updates
 
 
 def chromium(width=1500, height=1000):

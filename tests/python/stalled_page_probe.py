@@ -5,7 +5,7 @@ never reads again (with a small receive buffer, so its TCP window closes
 within a second or two); a healthy page is an aiohttp client counting the
 updates it receives. Used by tests/python/test_dashboard_slow_page.py;
 
-    GOUGE_BUILD_DIR=build build/venv/bin/python tests/python/stalled_page_probe.py [--seconds 10]
+    GOUGE_BUILD_DIR=build build/venv/bin/python tests/python/stalled_page_probe.py [--scene dry-1k] [--seconds 10]
 
 prints the figures of docs/deploy.md: the healthy page's updates a second
 alone and with a stalled page open beside it.
@@ -17,6 +17,9 @@ import os
 import socket
 import time
 from urllib.parse import urlsplit
+
+from dashboard_fixtures import dashboard_process, receive_updates
+from gouge import Server
 
 SMALL_SEGMENT = 536  # bytes
 STALLED_RECEIVE_BUFFER = 4096  # bytes: the kernel doubles it; the window closes after a few updates
@@ -63,22 +66,9 @@ def open_stalled_page(ws_url, origin):
 
 async def count_updates(ws_url, origin, seconds):
     """Updates a healthy page receives in `seconds` after its hello."""
-    import aiohttp
-
-    loop = asyncio.get_running_loop()
-    updates = 0
-    async with aiohttp.ClientSession() as session:
-        async with session.ws_connect(ws_url, headers={"Origin": origin}) as ws:
-            hello = await ws.receive_json(timeout=10)
-            assert hello["type"] == "hello", hello
-            end = loop.time() + seconds
-            while (left := end - loop.time()) > 0:
-                try:
-                    message = await ws.receive_json(timeout=left)
-                except asyncio.TimeoutError:
-                    break
-                updates += message["type"] == "update"
-    return updates
+    hello, updates = await receive_updates(ws_url, origin, seconds)
+    assert hello["type"] == "hello", hello
+    return len(updates)
 
 
 def ws_address(url):
@@ -100,36 +90,23 @@ async def healthy_rates(ws_url, origin, seconds, soak, open_stalled):
 
 
 def main():
-    import json
-    import tempfile
-    from pathlib import Path
-
-    from dashboard_fixtures import dashboard_process
-    from gouge import Server
-
     p = argparse.ArgumentParser()
-    p.add_argument("--scene", default=None, help="scene (default: the 300-grain test layer)")
+    p.add_argument("--scene", default="dry-1k")
     p.add_argument("--seconds", type=float, default=10.0, help="each measurement's length")
     p.add_argument("--soak", type=float, default=5.0, help="the stalled page's time to fill its buffers")
     a = p.parse_args()
-    with tempfile.TemporaryDirectory() as tmp:
-        scene = a.scene
-        if scene is None:
-            scene = Path(tmp) / "scene.json"
-            scene.write_text(json.dumps({"name": "probe", "grains": {"interior": 300, "aspect": 2.0,
-                                                                     "seed": 3}}))
-        with Server(scene=scene) as s, s.client() as c, dashboard_process(s.endpoint) as url:
-            ws_url, origin = ws_address(url)
-            c.start_run(duration=1e6)
-            try:
-                time.sleep(1.0)
-                alone, beside, stalled = asyncio.run(healthy_rates(
-                    ws_url, origin, a.seconds, a.soak, lambda: open_stalled_page(ws_url, origin)))
-                stalled.close()
-            finally:
-                c.stop()
-    print(f"healthy page: {alone:.1f} updates/s alone, {beside:.1f} updates/s with a stalled page "
-          f"open ({a.seconds:g} s each, the stalled page open {a.soak:g} s before)")
+    with Server(scene=a.scene) as s, s.client() as c, dashboard_process(s.endpoint) as url:
+        ws_url, origin = ws_address(url)
+        c.start_run(duration=1e6)
+        try:
+            time.sleep(1.0)
+            alone, beside, stalled = asyncio.run(healthy_rates(
+                ws_url, origin, a.seconds, a.soak, lambda: open_stalled_page(ws_url, origin)))
+            stalled.close()
+        finally:
+            c.stop()
+    print(f"{a.scene}: healthy page {alone:.1f} updates/s alone, {beside:.1f} updates/s with a "
+          f"stalled page open ({a.seconds:g} s each, the stalled page open {a.soak:g} s before)")
 
 
 if __name__ == "__main__":

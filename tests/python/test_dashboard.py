@@ -15,7 +15,8 @@ from pathlib import Path
 
 import pytest
 
-from dashboard_fixtures import ROOT, browser_available, chromium, dashboard_process, url, wet_server  # noqa: F401 (fixtures)
+from dashboard_fixtures import (ROOT, browser_available, chromium, dashboard_process,  # noqa: F401 (fixtures)
+                                receive_updates, url, wet_server)
 from gouge import Client, Server
 from gouge.dashboard.bridge import FRAMES_PER_UPDATE, UPDATES_PER_SECOND, thin
 
@@ -165,31 +166,13 @@ def test_websocket_updates_are_limited_to_ten_a_second(server):
     FRAMES_PER_UPDATE frames in order, far fewer than the server sent."""
     seconds = 3.0
 
-    async def listen(ws_url, origin):
-        import aiohttp
-
-        loop = asyncio.get_running_loop()
-        updates = []
-        async with aiohttp.ClientSession() as session:
-            async with session.ws_connect(ws_url, headers={"Origin": origin}) as ws:
-                hello = await ws.receive_json(timeout=10)
-                end = loop.time() + seconds
-                while (left := end - loop.time()) > 0:
-                    try:
-                        m = await ws.receive_json(timeout=left)
-                    except asyncio.TimeoutError:
-                        break
-                    if m["type"] == "update":
-                        updates.append(m)
-        return hello, updates
-
     with dashboard_process(server.endpoint) as url, server.client() as c:
         every = c.set_stream()["every"]
         c.start_run(duration=1e6)
         try:
             until(lambda: c.query().step > 20 * every, 20, "the run did not start")
             before = c.query().step
-            hello, updates = asyncio.run(listen(ws_url_of(url), origin_of(url)))
+            hello, updates = asyncio.run(receive_updates(ws_url_of(url), origin_of(url), seconds))
             published = (c.query().step - before) // every
         finally:
             c.stop()
