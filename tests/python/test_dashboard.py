@@ -15,8 +15,8 @@ from pathlib import Path
 
 import pytest
 
-from dashboard_fixtures import (ROOT, browser_available, chromium, dashboard_process,  # noqa: F401 (fixtures)
-                                receive_updates, url, wet_server)
+from dashboard_fixtures import ROOT, browser_available, chromium, dashboard_process, url, wet_server  # noqa: F401 (fixtures)
+from dashboard_fixtures import receive_updates
 from gouge import Client, Server
 from gouge.dashboard.bridge import FRAMES_PER_UPDATE, UPDATES_PER_SECOND, thin
 

@@ -44,7 +44,12 @@ def test_a_stalled_page_does_not_starve_another(server):
         alone, beside, stalled = await healthy_rates(ws_url, origin, seconds, soak,
                                                      lambda: open_stalled_page(ws_url, origin))
         try:
-            # The healthy page has closed: the one left is the stalled one.
+            # The healthy page has closed (its handler may take a moment to
+            # see it): the one left is the stalled one.
+            for _ in range(100):
+                if len(bridge.pages) == 1:
+                    break
+                await asyncio.sleep(0.05)
             (page,) = bridge.pages
             return alone, beside, page
         finally:
