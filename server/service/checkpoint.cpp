@@ -10,6 +10,7 @@
 #include "io/atomic_file.h"
 #include "io/state_file.h"
 #include "service/processor.h"
+#include "service/protocol.h"
 
 namespace gouge::service {
 
@@ -43,13 +44,21 @@ void Processor::save_checkpoint(const DataDir::WriteTarget& target, const std::s
 }
 
 namespace {
+// The drag's law and factor, when not the defaults.
+std::string grain_drag_form(const FluidSpec& f) {
+    std::string form;
+    if (f.grain_drag_law != "mean_seepage") form += " (" + f.grain_drag_law + ")";
+    if (f.grain_drag_factor != 1.0) form += " times " + number_text(f.grain_drag_factor);
+    return form;
+}
+
 // The model, and for the coupled one its coupling and grid: a cell grid's
 // rows are not a wall-row grid's, though their count may agree.
 std::string fluid_model_of(const Scene& s) {
     if (!s.fluid) return "none (dry)";
     if (s.fluid->model != "coupled") return s.fluid->model;
     return "coupled (" + s.fluid->coupling + " coupling on " + (s.fluid->grid == "cells" ? "cells" : "wall rows") +
-           (s.fluid->grain_drag ? ", with the grains' drag" : "") + ")";
+           (s.fluid->grain_drag ? ", with the grains' drag" + grain_drag_form(*s.fluid) : "") + ")";
 }
 
 // A server's run file and Info describe one scene: a checkpoint of another

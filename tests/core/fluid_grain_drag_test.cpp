@@ -13,17 +13,19 @@
 namespace gouge {
 namespace {
 
-nlohmann::json drag_scene(bool drag) {
+nlohmann::json drag_scene(bool drag, const nlohmann::json& law = nlohmann::json::object()) {
     nlohmann::json fluid = test::fluid_form("cells");
     fluid["k_c"] = 1e-8;
     fluid["grain_drag"] = drag;
+    fluid.update(law);
     return {{"name", "grain-drag"}, {"grains", {{"interior", 300}, {"seed", 5}}}, {"fluid", fluid}};
 }
 
 // The fluid forces on the grains of `world` moving at the velocities `set`
 // gives them, with or without the drag, as one fluid step computes them.
-std::vector<double> fluid_forces(bool drag, const std::function<void(Grains&)>& set) {
-    World world = prepare_layer(parse_scene(drag_scene(drag).dump()));
+std::vector<double> fluid_forces(bool drag, const std::function<void(Grains&)>& set,
+                                 const nlohmann::json& law = nlohmann::json::object()) {
+    World world = prepare_layer(parse_scene(drag_scene(drag, law).dump()));
     Grains g = world.grains();
     TopWall wall = world.top_wall();
     wall.vz = 0.0;  // the top face moves with the wall: at rest, with the grains' z velocity
@@ -66,6 +68,47 @@ TEST(FluidGrainDrag, OpposesAGrainMovingThroughTheSolid) {
     EXPECT_LT(drag_z, 0.0);
     EXPECT_GT(-drag_z, 1e-7);
     EXPECT_LT(std::abs(with[2 * moving] - without[2 * moving]), 0.1 * std::abs(drag_z)) << "along x: little";
+}
+
+// The drag on one grain moving through grains at rest, under `law`'s keys.
+double drag_on_one_grain(const nlohmann::json& law) {
+    const int moving = 150;
+    auto one = [&](Grains& g) {
+        for (int i = 0; i < g.n_interior; ++i) g.vx[i] = g.vz[i] = 0.0;
+        g.vz[moving] = 1e-3;
+    };
+    return fluid_forces(true, one, law)[2 * moving + 1] - fluid_forces(false, one)[2 * moving + 1];
+}
+
+TEST(FluidGrainDrag, TheLawAndFactorScaleTheCoefficient) {
+    const double mean = drag_on_one_grain(nlohmann::json::object());
+    const double twice = drag_on_one_grain({{"grain_drag_factor", 2.0}});
+    const double thrice = drag_on_one_grain({{"grain_drag_factor", 3.0}});
+    const double single = drag_on_one_grain({{"grain_drag_law", "single_grain"}});
+    // The exact relaxation m/dt·(1 − exp(−s·x)) of a coefficient s·γ, x =
+    // γ·dt/m: against s = 1 the force is 1 + e at s = 2 and 1 + e + e² at
+    // s = 3, e = exp(−x). So the factor is exact when thrice follows from twice.
+    const double e = twice / mean - 1.0;
+    test::report("factor 3 against factor 2's prediction", thrice / mean - (1.0 + e + e * e), 1e-9);
+    EXPECT_NEAR(thrice / mean, 1.0 + e + e * e, 1e-9);
+    // η/k against η·φ²/(k·(1 − φ)): s = (1 − φ)/φ² node by node, 5.3 to 2.0
+    // for the layer's 3D porosities 0.35 … 0.5, interpolated to the grain.
+    const double s = std::log(1.0 - single / mean * (1.0 - e)) / std::log(e);
+    test::report("single_grain against mean_seepage: coefficient ratio", s, 3.0);
+    EXPECT_GT(s, 2.0);
+    EXPECT_LT(s, 5.3);
+}
+
+TEST(FluidGrainDrag, ItsShapeIsRefusedWithoutIt) {
+    for (const auto& [key, value] : {std::pair<std::string, nlohmann::json>{"grain_drag_law", "single_grain"},
+                                     {"grain_drag_factor", 10.0}}) {
+        try {
+            parse_scene(drag_scene(false, {{key, value}}).dump());
+            ADD_FAILURE() << "accepted " << key << " without fluid.grain_drag";
+        } catch (const SceneError& e) {
+            EXPECT_EQ(e.key(), "fluid." + key);
+        }
+    }
 }
 
 TEST(FluidGrainDrag, RefusedWhereItCannotBeExact) {

@@ -57,6 +57,13 @@ FluidSpec read_fluid_spec(SceneReader& reader, const Units& units, bool si) {
     f.grain_drag = reader.flag("grain_drag", f.grain_drag);
     if (f.grain_drag && !f.compact())
         throw SceneError("fluid.grain_drag", "true", "the grains' drag needs fluid.coupling \"compact\"");
+    f.grain_drag_law = reader.text("grain_drag_law", f.grain_drag_law, {"mean_seepage", "single_grain"});
+    f.grain_drag_factor = reader.number("grain_drag_factor", f.grain_drag_factor, 1e-3, 1e6);
+    const char* off = "it shapes the grains' drag, which is off: set fluid.grain_drag true with it";
+    if (!f.grain_drag && reader.has("grain_drag_law"))
+        throw SceneError("fluid.grain_drag_law", "\"" + f.grain_drag_law + "\"", off);
+    if (!f.grain_drag && reader.has("grain_drag_factor"))
+        throw SceneError("fluid.grain_drag_factor", number_text(f.grain_drag_factor), off);
     if (f.coupling == "central" && f.grid != "wall_rows")
         throw SceneError("fluid.grid", "\"" + f.grid + "\"",
                          "the central coupling has nodes on the wall rows only: \"wall_rows\" (or "
@@ -130,6 +137,8 @@ nlohmann::json fluid_spec_to_json(const FluidSpec& f) {
     if (f.coupling != "central") j["coupling"] = f.coupling;
     if (f.grid != "wall_rows") j["grid"] = f.grid;
     if (f.grain_drag) j["grain_drag"] = true;
+    if (f.grain_drag_law != "mean_seepage") j["grain_drag_law"] = f.grain_drag_law;
+    if (f.grain_drag_factor != 1.0) j["grain_drag_factor"] = f.grain_drag_factor;
     return j;
 }
 

@@ -49,6 +49,14 @@ struct FluidSpec {
     // (compact_coupling.h): off in the reference study's model; the compact
     // coupling with n_f = 1 only (the drag reads the velocity of the step).
     bool grain_drag = false;
+    // The drag coefficient per grain volume (docs/fluid.md, "Grains that move
+    // through the fluid"): "mean_seepage", η·φ²/(k·(1 − φ)), the exchange of
+    // a uniform flow through the whole solid; "single_grain", η/k, a disc
+    // moving through a Darcy medium of permeability k that stands still.
+    // grain_drag_factor multiplies either: a sensitivity knob for measuring
+    // how the answer depends on the drag, not a calibrated parameter.
+    std::string grain_drag_law = "mean_seepage";
+    double grain_drag_factor = 1.0;
 };
 
 }  // namespace gouge

@@ -152,9 +152,12 @@ void PoreFluid::update_coefficients(const TopWall&) {
     }
     if (spec_.grain_drag) {
         node_drag_.resize(n);
+        const bool single_grain = spec_.grain_drag_law == "single_grain";
         for (int k = 0; k < n; ++k) {
             const double phi = state_.porosity[k];
-            node_drag_[k] = spec_.eta * phi * phi / (coefficients_.k[k] * (1.0 - phi));
+            const double per_grain_volume = single_grain ? spec_.eta / coefficients_.k[k]
+                                                         : spec_.eta * phi * phi / (coefficients_.k[k] * (1.0 - phi));
+            node_drag_[k] = spec_.grain_drag_factor * per_grain_volume;
         }
     }
 }

@@ -119,7 +119,7 @@ class PoreFluid : public Coupling {
     std::vector<Cell> cells_;
     std::vector<double> node_ex_, node_ez_;  // build_cell_table's node values, kept between steps
     FaceDeposit faces_deposit_;              // the compact coupling's face solids,
-    std::vector<double> node_drag_;          // fluid.grain_drag: η·φ²/(k·(1 − φ)) per node [E·t0/d̄²]
+    std::vector<double> node_drag_;          // fluid.grain_drag: its law's coefficient per node [E·t0/d̄²]
     double step_dt_ = 0.0;                   // the step's dt, for the drag's exact relaxation
     FaceGradients faces_;                    // and its gradients in place of cells_
     // The held forces (fluid.n_f > 1) as the last fluid step computed them,
