@@ -35,7 +35,7 @@ from typing import Any, Callable, Dict, List, Optional
 
 import numpy as np
 
-from gouge.analysis.windows import arrest_time, failure_time
+from gouge.analysis.windows import QuietWindowWatch, SustainedSlidingWatch, arrest_time, failure_time
 from gouge.protocols.registry import ErrorFactory, Protocol, check_settings, register
 from gouge.protocols.sampling import Series
 from gouge.protocols.settle import Rest, wait_for_rest
@@ -185,6 +185,12 @@ class _Experiment:
         self.shut = False
         self.pending: Optional[tuple] = None  # (time it takes effect [t0], loads [E])
         self.actions: List[dict] = []
+        # The arrest and failure watches, by what they watch for: each reads
+        # only the samples that came since it last looked.
+        self.watches: dict = {}
+
+    def _watch(self, kind: type, *rule: float) -> Any:
+        return self.watches.setdefault((kind.__name__, *rule), kind(*rule))
 
     def advance(self, s: InjectionControlSettings) -> None:
         q, pending = self.q, self.pending
@@ -215,8 +221,11 @@ class _Experiment:
             self.t_step = t
         if math.isfinite(self.trigger):
             ref = self.action if math.isfinite(self.action) else self.trigger
-            arrest = _arrest_time(s, self.run, ref)
-            failure = _failure_time(s, self.run, self.trigger)
+            a = self.run.arrays()
+            arrest = self._watch(QuietWindowWatch, ref, s.arrest_velocity, s.arrest_window).update(
+                a["time"], a["velocity"], a["slip"])
+            failure = self._watch(SustainedSlidingWatch, self.trigger, s.failure_velocity, s.failure_window).update(
+                a["time"], a["velocity"])
             return (t >= self.trigger + s.observe_after
                     or (s.controller == "traffic_light" and self.pending is None and math.isfinite(arrest)
                         and t >= arrest + s.arrest_window)
