@@ -10,7 +10,7 @@ import argparse
 import sys
 
 # Importing a command module registers its commands; the order is --help's.
-from gouge.cli import keygen, live, shut_in, dashboard, loop, sweep, studies  # noqa: F401
+from gouge.cli import keygen, live, shut_in, dashboard, loop, sweep, studies, study  # noqa: F401
 from gouge.cli.registry import (COMMANDS, DEFAULT_ENDPOINT, START_HINT, negative_values_joined,
                                 reply_timeout)
 

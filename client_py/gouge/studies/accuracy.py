@@ -235,13 +235,14 @@ def run(out: Path, seeds: int = 8, members: Optional[Sequence[str]] = None,
         battery: Sequence[Member] = BATTERY, knob_table: Sequence[Knob] = KNOBS,
         printer: Callable[[str], None] = print, progress: bool = True,
         speeds: Optional[Path] = None, figures: Optional[Path] = None,
-        finished_only: bool = False) -> List[dict]:
+        finished_only: bool = False, draw_figures: bool = True) -> List[dict]:
     """Runs (or resumes) the battery into ``out`` and writes the tables and
     figures; returns the rows. ``speeds``: a bench/knob_speeds.py file whose
     quiet-machine speed-ups replace the cases' own; ``figures``: where the
     figures go (default DIR/figures); ``finished_only``: run nothing, and
     tabulate the cases finished so far (a battery that runs elsewhere, or for
-    longer than one sitting: each row's n says how many seeds it has)."""
+    longer than one sitting: each row's n says how many seeds it has);
+    ``draw_figures``: False for the tables alone."""
     root = Path(root or Path(__file__).resolve().parents[3])  # the repository (scenes/)
     chosen = [m for m in battery if not members or m.name in members]
     unknown = set(members or []) - {m.name for m in battery}
@@ -271,7 +272,8 @@ def run(out: Path, seeds: int = 8, members: Optional[Sequence[str]] = None,
         w = csv.DictWriter(f, fieldnames=list(table[0]) if table else ["member"])
         w.writeheader()
         w.writerows(table)
-    write_figures(table, Path(figures) if figures else out / "figures")
+    if draw_figures:
+        write_figures(table, Path(figures) if figures else out / "figures")
     return table
 
 

@@ -11,14 +11,14 @@ from typing import Any
 from gouge.records import to_jsonable
 
 
-def write_text_atomic(path: Path, text: str) -> None:
-    """Replaces ``path`` by ``text`` so that a reader sees the old file or the
+def write_bytes_atomic(path: Path, data: bytes) -> None:
+    """Replaces ``path`` by ``data`` so that a reader sees the old file or the
     new one, never a part (and a crash leaves one of the two)."""
     path = Path(path)
     fd, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
     try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
             f.flush()
             os.fsync(f.fileno())
         os.replace(temporary, path)
@@ -26,6 +26,11 @@ def write_text_atomic(path: Path, text: str) -> None:
         if os.path.exists(temporary):
             os.unlink(temporary)
         raise
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    """``text`` (UTF-8) written like write_bytes_atomic."""
+    write_bytes_atomic(path, text.encode("utf-8"))
 
 
 def write_json_atomic(path: Path, value: Any) -> None:
