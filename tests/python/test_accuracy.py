@@ -166,26 +166,32 @@ def test_the_preset_knob_sets_what_the_server_does():
 
 
 def test_the_committed_preset_table_is_what_its_finished_cases_give(tmp_path):
-    # studies/accuracy-presets keeps the cases' results.json, not their run
-    # files: tabulating them again (as studies/README.md's command does with
-    # --finished-only) must give the committed accuracy.csv to the byte.
-    study = Path(__file__).resolve().parents[2] / "studies" / "accuracy-presets"
-    (tmp_path / "loop-wet").symlink_to(study / "loop-wet")  # read only: the tables go to tmp_path
+    # studies/accuracy-presets.jsonl.gz keeps the cases' results.json, not
+    # their run files: tabulating them again (as studies/README.md's command
+    # does) must give the committed table, studies/accuracy-presets.csv, to
+    # the byte.
+    from gouge.sweep.archive import unpack
+
+    studies = Path(__file__).resolve().parents[2] / "studies"
+    unpack(studies / "accuracy-presets.jsonl.gz", tmp_path)
     accuracy.run(tmp_path, members=["loop-wet"], knobs=["accuracy"], finished_only=True,
+                 speeds=studies.parent / "docs" / "figures" / "accuracy" / "speeds.json",
                  figures=tmp_path / "figures", printer=lambda line: None)
-    assert (tmp_path / "accuracy.csv").read_text() == (study / "accuracy.csv").read_text()
+    assert (tmp_path / "accuracy.csv").read_text() == (studies / "accuracy-presets.csv").read_text()
 
 
-def test_the_committed_preset_cases_keep_their_ids():
+def test_the_committed_preset_cases_keep_their_ids(tmp_path):
     # A case's id hashes its resolved scene, its protocol (name and settings
     # as the spec gives them, with this case's protocol axes) and the server
     # build. With the scene and build each case.json recorded, the spec the
     # study ran gives every case the id of its folder again: the protocols'
     # names and settings serialise as they did.
+    from gouge.sweep.archive import unpack
     from gouge.sweep.cases import case_id, protocol_of_case
     from gouge.sweep.spec import parse_spec
 
-    folder = Path(__file__).resolve().parents[2] / "studies" / "accuracy-presets" / "loop-wet"
+    unpack(Path(__file__).resolve().parents[2] / "studies" / "accuracy-presets.jsonl.gz", tmp_path)
+    folder = tmp_path / "loop-wet"
     recorded = json.loads((folder / "sweep.json").read_text())
     spec = parse_spec(recorded["spec"])
     for cid in recorded["cases"]:
