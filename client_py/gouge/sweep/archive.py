@@ -28,7 +28,7 @@ from pathlib import Path, PurePosixPath
 from typing import Dict, Iterator, List
 
 from gouge.sweep.archive_lines import ArchiveError, read_lines, write_lines
-from gouge.sweep.files import write_text_atomic
+from gouge.sweep.files import read_json, write_text_atomic
 
 FORMAT = "gouge-study-archive"
 VERSION = 1
@@ -87,16 +87,16 @@ def _records(sweeps: Dict[str, Path]) -> Iterator[dict]:
         yield {"kind": "sweep", "sweep": name, **_kept_files(folder, SWEEP_FILES)}
         plan = json.loads((folder / "sweep.json").read_text())
         for case_id in plan.get("cases", []):
-            kept = _kept_files(folder / "cases" / case_id, CASE_FILES)
-            case = kept["files"].get("case.json")
+            case_folder = folder / "cases" / case_id
+            case = read_json(case_folder / "case.json")
             if case is None:
                 continue  # planned but never written: nothing to keep
-            status = kept["files"].get("status.json", {})
-            results = kept["files"].get("results.json", {})
+            status = read_json(case_folder / "status.json", {})
+            results = read_json(case_folder / "results.json", {})
             yield {"kind": "case", "sweep": name, "id": case_id, "axes": case.get("axes"),
                    "seed": case.get("seed"), "state": status.get("state", "pending"),
                    "state_hash": results.get("state_hash") or status.get("state_hash"),
-                   "build": (case.get("server") or {}).get("build"), **kept}
+                   "build": (case.get("server") or {}).get("build"), **_kept_files(case_folder, CASE_FILES)}
 
 
 def pack(study: Path, archive: Path) -> dict:
