@@ -161,3 +161,16 @@ def test_the_command_packs_and_unpacks(tmp_path):
     r = subprocess.run([sys.executable, "-m", "gouge", "study", "pack", str(tmp_path / "sweep")],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and "give FOLDER ARCHIVE" in r.stderr
+
+
+def test_the_tables_of_a_sweep_archive_are_the_sweep_tables_of_its_folder(tmp_path):
+    pack(written_sweep(tmp_path / "sweep"), tmp_path / "s.jsonl.gz")
+    r = subprocess.run([sys.executable, "-m", "gouge", "study", "tables", str(tmp_path / "s.jsonl.gz"),
+                        "--out", str(tmp_path / "tables"), "--no-figures"], capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 0, r.stderr
+    cases = (tmp_path / "tables" / "cases.csv").read_text().splitlines()
+    assert cases[0].startswith("case_id,seed,state") and "mu_static" in cases[0]
+    assert cases[1].startswith(f"{IDS[0]},1,done") and "0.32258064516129026" in cases[1]
+    summary = (tmp_path / "tables" / "summary.csv").read_text()
+    assert "mu_static,1,1,0.32258064516129026" in summary
