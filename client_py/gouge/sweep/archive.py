@@ -28,7 +28,7 @@ from pathlib import Path, PurePosixPath
 from typing import Dict, Iterator, List
 
 from gouge.sweep.archive_lines import ArchiveError, read_lines, write_lines
-from gouge.sweep.files import read_json, write_text_atomic
+from gouge.sweep.files import json_text, read_json, write_text_atomic
 
 FORMAT = "gouge-study-archive"
 VERSION = 1
@@ -69,17 +69,13 @@ def _kept_files(folder: Path, names: tuple) -> dict:
 
 
 def _json_if_exact(text: str):
-    """The parsed document when json.dumps gives the text back, else None."""
+    """The parsed document when writing it again (json_text) gives the text
+    back, else None."""
     try:
         value = json.loads(text)
     except json.JSONDecodeError:
         return None
-    return value if _json_text(value) == text else None
-
-
-def _json_text(value) -> str:
-    # The form write_json_atomic writes.
-    return json.dumps(value, indent=2) + "\n"
+    return value if json_text(value) == text else None
 
 
 def _records(sweeps: Dict[str, Path]) -> Iterator[dict]:
@@ -197,7 +193,7 @@ def unpack(archive: Path, study: Path) -> Archive:
 
 def _write_kept(folder: Path, record: dict, archive: Path) -> None:
     folder.mkdir(parents=True, exist_ok=True)
-    texts = {name: _json_text(value) for name, value in record["files"].items()}
+    texts = {name: json_text(value) for name, value in record["files"].items()}
     texts.update(record.get("texts", {}))
     for name, text in texts.items():
         path = folder / name

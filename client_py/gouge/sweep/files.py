@@ -33,9 +33,15 @@ def write_text_atomic(path: Path, text: str) -> None:
     write_bytes_atomic(path, text.encode("utf-8"))
 
 
+def json_text(value: Any) -> str:
+    """The text of a sweep folder's JSON files: indented, NaN and infinities
+    as null."""
+    return json.dumps(to_jsonable(value), indent=2) + "\n"
+
+
 def write_json_atomic(path: Path, value: Any) -> None:
-    """JSON with NaN and infinities as null, written atomically."""
-    write_text_atomic(path, json.dumps(to_jsonable(value), indent=2) + "\n")
+    """json_text(value), written atomically."""
+    write_text_atomic(path, json_text(value))
 
 
 def read_json(path: Path, default: Any = None) -> Any:
