@@ -161,6 +161,9 @@ def test_the_command_packs_and_unpacks(tmp_path):
     r = subprocess.run([sys.executable, "-m", "gouge", "study", "pack", str(tmp_path / "sweep")],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and "give FOLDER ARCHIVE" in r.stderr
+    r = subprocess.run([sys.executable, "-m", "gouge", "study", "tables", str(tmp_path / "s.jsonl.gz")],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "--out DIR" in r.stderr
 
 
 def test_the_tables_of_a_sweep_archive_are_the_sweep_tables_of_its_folder(tmp_path):

@@ -33,8 +33,12 @@ def cmd_study(args) -> int:
         print(f"gouge study {args.action}: give {' '.join(wanted)} (got {len(args.paths)} path(s))",
               file=sys.stderr)
         return 2
-    if (args.action == "tables") != bool(args.out):
-        print(f"gouge study {args.action}: --out DIR goes with 'tables' only", file=sys.stderr)
+    if args.action == "tables" and not args.out:
+        print("gouge study tables: give the folder for the tables with --out DIR", file=sys.stderr)
+        return 2
+    if args.action != "tables" and args.out:
+        print(f"gouge study {args.action}: --out goes with 'tables' only (the folder is a path here)",
+              file=sys.stderr)
         return 2
     try:
         if args.action == "pack":
