@@ -76,6 +76,17 @@ TEST(FluidCompactCoupling, InfoWarnsWhereTheCouplingCarriesThePressure) {
         choice(1e-8, {{"coupling", "compact"}, {"grid", "cells"}, {"spacing", 1.0}, {"grain_drag", true}});
     EXPECT_NE(dragged.note.find("the grains' drag) a P_inj step"), std::string::npos) << dragged.note;
     EXPECT_EQ(dragged.note.find("fluid.grain_drag true"), std::string::npos) << dragged.note;
+    // A drag of another law or factor is named with its own measured miss, or
+    // said not to be measured: never given another form's figure.
+    nlohmann::json single = {{"coupling", "compact"}, {"grid", "cells"}, {"spacing", 1.0}, {"grain_drag", true},
+                             {"grain_drag_law", "single_grain"}};
+    const FluidModelChoice single_grain = choice(1e-8, single);
+    EXPECT_NE(single_grain.note.find("drag (single_grain)) a P_inj step"), std::string::npos) << single_grain.note;
+    EXPECT_NE(single_grain.note.find("0.04–0.17"), std::string::npos) << single_grain.note;
+    single["grain_drag_factor"] = 5.0;
+    const FluidModelChoice unmeasured = choice(1e-8, single);
+    EXPECT_NE(unmeasured.note.find("times 5) was not measured"), std::string::npos) << unmeasured.note;
+    EXPECT_EQ(unmeasured.note.find("0.0"), std::string::npos) << unmeasured.note;
     const FluidModelChoice fast = choice(1e-5, nlohmann::json::object());
     ASSERT_LT(fast.ratio, kCouplingRatioLimit) << fast.note;
     EXPECT_FALSE(fast.coupling_poor) << fast.note;

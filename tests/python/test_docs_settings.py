@@ -26,7 +26,7 @@ def test_sweeps_doc_lists_each_steady_shear_setting_with_its_default():
 def test_every_fluid_form_the_reader_takes_is_documented():
     reader = (ROOT / "server" / "core" / "fluid" / "fluid_spec.cpp").read_text()
     readme, sweeps = (ROOT / "README.md").read_text(), (ROOT / "docs" / "sweeps.md").read_text()
-    for key in ("model", "coupling", "grid"):
+    for key in ("model", "coupling", "grid", "grain_drag_law"):
         allowed = re.search(rf'reader\.text\("{key}", [^{{]*\{{([^}}]*)\}}', reader)
         assert allowed, f"fluid_spec.cpp no longer reads fluid.{key} as expected"
         for value in re.findall(r'"(\w+)"', allowed.group(1)):

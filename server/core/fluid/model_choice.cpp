@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <string>
 
 #include "core/fluid/pore_fluid.h"
 #include "core/fluid/undrained_fluid.h"
@@ -13,6 +14,31 @@ namespace {
 // The compact coupling on cells no wider than a grain: with the grains' drag
 // the form that missed the consolidation test least (docs/accuracy.md).
 bool best_form(const FluidSpec& f) { return f.compact() && f.grid == "cells" && f.spacing <= 1.0; }
+
+// The misses of the consolidation test on 8 packings (docs/accuracy.md) of
+// the drags measured on 1 d̄ cells; nullptr for a drag not measured.
+const char* measured_miss(const FluidSpec& f) {
+    if (!f.grain_drag) return "0.17–0.33";
+    const bool mean = f.grain_drag_law == "mean_seepage";
+    if (mean && f.grain_drag_factor == 1.0) return "0.08–0.23";
+    if (mean && f.grain_drag_factor == 3.0) return "0.035–0.17";
+    if (mean && f.grain_drag_factor == 10.0) return "0.014–0.12";
+    if (!mean && f.grain_drag_factor == 1.0) return "0.04–0.17";
+    return nullptr;
+}
+
+// How the note names the drag in force: law and factor where not the defaults.
+std::string drag_text(const FluidSpec& f) {
+    if (!f.grain_drag) return "";
+    std::string text = ", the grains' drag";
+    if (f.grain_drag_law != "mean_seepage") text += " (" + f.grain_drag_law + ")";
+    if (f.grain_drag_factor != 1.0) {
+        char factor[32];
+        std::snprintf(factor, sizeof factor, " times %g", f.grain_drag_factor);
+        text += factor;
+    }
+    return text;
+}
 }  // namespace
 
 FluidModelChoice assess_fluid_model(const World& world) {
@@ -71,14 +97,19 @@ FluidModelChoice assess_fluid_model(const World& world) {
     // by how much the one in force, and the best one, miss it.
     c.coupling_poor = c.model == "coupled" && c.ratio >= kCouplingRatioLimit;
     if (c.coupling_poor) {
-        if (best_form(f))
+        if (best_form(f) && measured_miss(f))
             std::snprintf(text, sizeof text,
                           "; at this ratio the pressure still reaches the layer faster than flow brings it: on "
                           "this form (compact coupling, cells of %.3g d̄%s) a P_inj step at k_c 3e-8 d̄² missed the "
                           "consolidation curve by %s of the step on 8 packings (docs/accuracy.md)%s",
-                          f.spacing, f.grain_drag ? ", the grains' drag" : "",
-                          f.grain_drag ? "0.08–0.23" : "0.17–0.33",
+                          f.spacing, drag_text(f).c_str(), measured_miss(f),
                           f.grain_drag ? "" : "; fluid.grain_drag true missed it by 0.08–0.23");
+        else if (best_form(f))
+            std::snprintf(text, sizeof text,
+                          "; at this ratio the forms put to the consolidation test let the pressure reach the "
+                          "layer faster than flow brings it; this one (compact coupling, cells of %.3g d̄%s) was "
+                          "not measured (docs/accuracy.md lists the forms that were)",
+                          f.spacing, drag_text(f).c_str());
         else
             std::snprintf(text, sizeof text,
                           "; at this ratio the %s coupling on %s of %.3g d̄ lets a change of P_inj reach the layer "

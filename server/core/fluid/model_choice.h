@@ -33,7 +33,8 @@ constexpr double kUndrainedRatioLimit = 100.0;
 // pressure of a ramped P_inj step missed the consolidation curve by
 // 0.50–1.7 of the step with the central coupling on 2 d̄ wall rows, by
 // 0.37–0.72 with the compact one on 2 d̄ cells, by 0.17–0.33 on 1 d̄ cells
-// and by 0.08–0.23 with the grains' drag (8 packings each); at 0.012 (k_c
+// and by 0.08–0.23 with the grains' drag (8 packings each; 0.014–0.12 with
+// ten times that drag, docs/fluid.md "What the remaining miss is"); at 0.012 (k_c
 // = 1e-6 d̄²) the step rose slower than the rigid series, as consolidation
 // wants. The limit lies between; 0.1 is not measured closer.
 constexpr double kCouplingRatioLimit = 0.1;
