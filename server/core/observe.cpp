@@ -3,8 +3,6 @@
 #include <cmath>
 
 #include "core/grains/contacts.h"
-#include "core/fluid/pore_fluid.h"
-#include "core/fluid/undrained_fluid.h"
 #include "core/parallel/thread_pool.h"
 
 namespace gouge {
@@ -53,19 +51,8 @@ Observables observe(const World& world, ContactCount contacts) {
     o.porosity = 1.0 - area / (world.box_length() * o.thickness);
     o.wall_contact_fx = wall.contact_fx;
     o.wall_contact_fz = wall.contact_fz;
-    if (world.scene().fluid && world.scene().fluid->drained()) {
-        // P = P_inj throughout: the excess pressure at the top face and on
-        // average is P_inj; no flux is modelled and diffusion is instant.
-        o.mean_pressure = o.top_pressure = loads.p_inj;
-    } else if (const auto* lumped = world.undrained_fluid()) {
-        // One pressure for the whole layer, top face included.
-        const LumpedLayer layer = lumped->layer(wall);
-        o.mean_pressure = o.top_pressure = lumped->pressure();
-        o.bottom_flux = lumped->bottom_flux();
-        o.diffusivity = layer.diffusivity;
-        o.diffusion_time = layer.diffusion_time;
-    } else if (const PoreFluid* fluid = world.pore_fluid()) {
-        const FluidObservables f = observe_fluid(*fluid);
+    if (const Coupling* fluid = world.coupling()) {
+        const FluidReadings f = fluid->read(wall, loads);
         o.mean_pressure = f.mean_pressure;
         o.top_pressure = f.top_pressure;
         o.bottom_flux = f.bottom_flux;
@@ -193,20 +180,18 @@ DepthProfiles depth_profiles(const World& world, int bins) {
     }
     // Pore pressure: the fluid grid's row means, linearly interpolated to the
     // bin centres (both measured from the bottom wall face).
-    if (const PoreFluid* fluid = world.pore_fluid()) {
-        const FluidObservables f = observe_fluid(*fluid);
+    const FluidReadings f = world.coupling() ? world.coupling()->read(world.top_wall(), world.loads()) : FluidReadings{};
+    if (!f.row_pressure.empty()) {
         p.pressure.resize(bins);
         for (int b = 0; b < bins; ++b) {
             const double zb = p.z[b];
             std::size_t r = 0;
-            while (r + 2 < f.z.size() && f.z[r + 1] < zb) ++r;
-            const double span = f.z.size() > 1 ? f.z[r + 1] - f.z[r] : 0.0;
-            const double s = span > 0 ? std::clamp((zb - f.z[r]) / span, 0.0, 1.0) : 0.0;
-            p.pressure[b] = f.pressure.size() > 1 ? (1 - s) * f.pressure[r] + s * f.pressure[r + 1]
-                                                  : (f.pressure.empty() ? 0.0 : f.pressure[0]);
+            while (r + 2 < f.row_z.size() && f.row_z[r + 1] < zb) ++r;
+            const double span = f.row_z.size() > 1 ? f.row_z[r + 1] - f.row_z[r] : 0.0;
+            const double s = span > 0 ? std::clamp((zb - f.row_z[r]) / span, 0.0, 1.0) : 0.0;
+            p.pressure[b] = f.row_pressure.size() > 1 ? (1 - s) * f.row_pressure[r] + s * f.row_pressure[r + 1]
+                                                      : f.row_pressure[0];
         }
-    } else if (const auto* lumped = world.undrained_fluid()) {
-        p.pressure.assign(bins, lumped->pressure());
     }
     return p;
 }

@@ -10,26 +10,13 @@
 #include <string>
 
 #include "core/grains/contacts.h"
-#include "core/fluid/drained_fluid.h"
-#include "core/fluid/undrained_fluid.h"
+#include "core/fluid/coupling_factory.h"
 #include "core/fluid/pore_fluid.h"
 #include "core/grains/integrate.h"
 #include "core/rounding.h"
 
 namespace gouge {
 
-namespace {
-// The coupling a wet scene's fluid model asks for (none for a dry scene);
-// the pore fluid continues from `restored` when that holds a state.
-std::unique_ptr<Coupling> make_coupling(const Scene& scene, const Grains& grains, const TopWall& wall,
-                                        double box_length, const FluidState& restored) {
-    if (!scene.fluid) return nullptr;
-    if (scene.fluid->drained()) return std::make_unique<DrainedFluid>();
-    if (scene.fluid->undrained())
-        return std::make_unique<UndrainedFluid>(scene, grains, wall, box_length, restored);
-    return std::make_unique<PoreFluid>(scene, grains, wall, box_length, restored);
-}
-}  // namespace
 
 World::World(const Scene& scene, Grains grains, TopWall wall)
     : scene_(scene),
@@ -106,7 +93,6 @@ PoreFluid* World::mutable_pore_fluid() {
     complete_step();
     return dynamic_cast<PoreFluid*>(coupling_.get());
 }
-const UndrainedFluid* World::undrained_fluid() const { return dynamic_cast<const UndrainedFluid*>(coupling()); }
 
 // body(part, begin, end) on each thread's range of the interior grains,
 // ranges sized by the threads' measured times (BalancedSplit): thread t's

@@ -10,6 +10,7 @@
 
 #include "core/grains/contact_law.h"
 #include "core/grains/contacts.h"
+#include "core/fluid/coupling.h"
 #include "core/fluid/fluid_state.h"
 #include "core/grains/grains.h"
 #include "core/grains/neighbours.h"
@@ -22,43 +23,6 @@
 namespace gouge {
 
 class PoreFluid;
-class UndrainedFluid;
-
-// Extra physics coupled into the step (the pore fluid). A dry world has none.
-
-class Coupling {
-public:
-    virtual ~Coupling() = default;
-    // The threads its loops may use (owned by the World, which outlives it).
-    virtual void use_pool(ThreadPool* pool) = 0;
-    // Puts the forces of the current state on the grains and the top wall at
-    // once (a world built from a packing, before its first step).
-    virtual void push_at_once(Grains& grains, TopWall& wall, const Loads& loads, double box_length) = 0;
-    // Its own update for the step (the pore fluid's new pressure field),
-    // where it reads only the grains' positions and velocities after the
-    // drift and the top wall, never their forces: the step runs it on the
-    // calling thread beside the contact pass, before apply(). It must not
-    // use the pool. apply() does it if prepare() was not called.
-    virtual void prepare(const Grains&, const TopWall&, const Loads&, double /*dt*/, long /*step*/) {}
-    // Its part of the step once the contact pass has run: its own update if
-    // prepare() did not take it, the force on the top wall (wall.fluid_fz), and the
-    // interior grains' forces of the current state made ready for
-    // add_grain_forces. On the calling thread; it may use the pool.
-    virtual void apply(Grains& grains, TopWall& wall, const Loads& loads, double box_length, double dt,
-                       long step) = 0;
-    // Adds the forces apply() made ready to the interior grains [begin,
-    // end), after their contact forces and before anything moves them: once
-    // for each range of a split of the interior grains, ranges possibly on
-    // several threads at once. The step does it in its next first loop
-    // (World::complete_step), so a coupling that does not push on the
-    // grains (the default) costs that loop nothing.
-    virtual void add_grain_forces(Grains&, int /*begin*/, int /*end*/) {}
-    // A uniform pressure p fitted to the layer as it is now (the start of an
-    // experiment). Nothing to do for a model without a state of its own.
-    virtual void reset(const Grains&, const TopWall&, double /*p*/) {}
-    // Its evolving state, saved and hashed with the world's (nullptr: none).
-    virtual const FluidState* saved_state() const { return nullptr; }
-};
 
 // Everything that evolves, exported and restored bit for bit (checkpoints,
 // prepared packings).
@@ -108,8 +72,6 @@ public:
     // The pore fluid of a wet scene; nullptr for a dry one.
     const PoreFluid* pore_fluid() const;
     PoreFluid* mutable_pore_fluid();
-    // The undrained model of a wet scene that runs it; nullptr otherwise.
-    const UndrainedFluid* undrained_fluid() const;
     // The fluid model in force (pore_fluid() or another); nullptr for a dry world.
     const Coupling* coupling() const;
     // The fluid at a uniform pressure p on the layer as it is now.

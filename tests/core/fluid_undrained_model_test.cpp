@@ -31,7 +31,7 @@ const WorldState& prepared() {
     return start;
 }
 
-const UndrainedFluid& lumped(const World& w) { return *w.undrained_fluid(); }
+const UndrainedFluid& lumped(const World& w) { return dynamic_cast<const UndrainedFluid&>(*w.coupling()); }
 
 // A step of P_inj on a layer whose wall is held (h fixed, so t_diff fixed):
 // backward Euler gives P_n = P_inj·(1 − (1 + dt/t_diff)^−n) exactly, which

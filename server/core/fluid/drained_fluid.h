@@ -5,7 +5,7 @@
 // P_inj·l against sigma_n·l, and the contacts carry sigma_n − P_inj. No grid,
 // no state of its own: the cost of a dry step. The coupled model
 // (pore_fluid.h) tends to this one as t_diff/ζ_v → 0 (docs/fluid.md).
-#include "core/world.h"
+#include "core/fluid/coupling.h"
 
 namespace gouge {
 
@@ -17,6 +17,13 @@ public:
     }
     void apply(Grains&, TopWall& wall, const Loads& loads, double box_length, double, long) override {
         push_on_wall(wall, loads, box_length);
+    }
+    // P = P_inj throughout: the excess pressure at the top face and on average
+    // is P_inj; no flux is modelled, diffusion is instant, no depth profile.
+    FluidReadings read(const TopWall&, const Loads& loads) const override {
+        FluidReadings r;
+        r.mean_pressure = r.top_pressure = loads.p_inj;
+        return r;
     }
 
 private:

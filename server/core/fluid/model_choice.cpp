@@ -5,7 +5,6 @@
 #include <string>
 
 #include "core/fluid/pore_fluid.h"
-#include "core/fluid/undrained_fluid.h"
 #include "core/observe.h"
 
 namespace gouge {
@@ -49,13 +48,11 @@ FluidModelChoice assess_fluid_model(const World& world) {
     // The coupled and undrained models measure their own diffusion time; for
     // the drained one the grid it does not keep is built once, for this
     // estimate only.
-    if (const PoreFluid* fluid = world.pore_fluid()) {
-        c.diffusion_time = observe_fluid(*fluid).diffusion_time;
-    } else if (const auto* lumped = world.undrained_fluid()) {
-        c.diffusion_time = lumped->layer(world.top_wall()).diffusion_time;
-    } else {
+    if (scene.fluid->drained()) {
         const PoreFluid probe(scene, world.grains(), world.top_wall(), world.box_length());
         c.diffusion_time = observe_fluid(probe).diffusion_time;
+    } else {
+        c.diffusion_time = world.coupling()->read(world.top_wall(), world.loads()).diffusion_time;
     }
     const Observables o = observe(world, ContactCount::skipped);
     const double rho_s = 6.0 / M_PI;  // m̄ = rho_s·pi·d̄³/6 = 1

@@ -412,4 +412,18 @@ FluidObservables observe_fluid(const PoreFluid& f) {
     return o;
 }
 
+FluidReadings PoreFluid::read(const TopWall&, const Loads&) const {
+    FluidObservables f = observe_fluid(*this);
+    FluidReadings r;
+    r.mean_pressure = f.mean_pressure;
+    r.top_pressure = f.top_pressure;
+    r.bottom_flux = f.bottom_flux;
+    r.diffusivity = f.diffusivity;
+    r.diffusion_time = f.diffusion_time;
+    r.clamped_porosity_nodes = f.clamped_porosity_nodes;
+    r.row_z = std::move(f.z);
+    r.row_pressure = std::move(f.pressure);
+    return r;
+}
+
 }  // namespace gouge

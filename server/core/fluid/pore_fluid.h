@@ -14,7 +14,7 @@
 #include "core/fluid/fluid_state.h"
 #include "core/fluid/permeability.h"
 #include "core/scene/scene.h"
-#include "core/world.h"
+#include "core/fluid/coupling.h"
 
 namespace gouge {
 
@@ -47,6 +47,8 @@ class PoreFluid : public Coupling {
     // Uniform pressure p on a grid rebuilt for the current layer (start of an experiment).
     void reset(const Grains& grains, const TopWall& wall, double p) override;
     const FluidState* saved_state() const override { return &state(); }
+    // observe_fluid's figures (below).
+    FluidReadings read(const TopWall&, const Loads&) const override;
 
     // Sealing the bottom too (no flow through either wall) isolates the layer:
     // undrained and conservation checks. Not a scene option.

@@ -85,4 +85,16 @@ void UndrainedFluid::apply(Grains&, TopWall& wall, const Loads& loads, double, d
     push_on_wall(wall);
 }
 
+FluidReadings UndrainedFluid::read(const TopWall& wall, const Loads&) const {
+    const LumpedLayer l = layer(wall);
+    FluidReadings r;
+    r.mean_pressure = r.top_pressure = pressure();
+    r.bottom_flux = bottom_flux();
+    r.diffusivity = l.diffusivity;
+    r.diffusion_time = l.diffusion_time;
+    r.row_z = {0.0};
+    r.row_pressure = {pressure()};
+    return r;
+}
+
 }  // namespace gouge

@@ -22,7 +22,7 @@
 #include "core/fluid/fluid_state.h"
 #include "core/fluid/permeability.h"
 #include "core/scene/scene.h"
-#include "core/world.h"
+#include "core/fluid/coupling.h"
 
 namespace gouge {
 
@@ -50,6 +50,8 @@ public:
                long step) override;
     void reset(const Grains& grains, const TopWall& wall, double p) override;
     const FluidState* saved_state() const override { return &state_; }
+    // One pressure for the whole layer, top face included.
+    FluidReadings read(const TopWall& wall, const Loads&) const override;
 
     double pressure() const { return state_.pressure[0]; }  // [E]
     // Darcy inflow through the bottom face in the last step, βφh̄(P_inj − P')/t_diff [d̄/t0]:
