@@ -43,7 +43,8 @@ struct FluidModelChoice {
     std::string model;         // the model in force ("" for a dry scene)
     double diffusion_time = 0; // t_diff = 4h²/(pi²·D) of the layer now [t0]
     // zeta_v = 4·rho_s·nu·h²/(pi²·sigma'·lambda), nu = 1 − phi2, lambda assumed:
-    // 8330 t0 on default-wet against 8250 ± 910 measured (docs/fluid.md) [t0]
+    // 8330 t0 on default-wet; setup B's failure transients measured 10500 ± 1400
+    // at k_c 1e-4, the formula with the dry λ 39.1 gives 10200 (docs/fluid.md) [t0]
     double momentum_time = 0;
     double ratio = 0;          // t_diff / zeta_v
     bool poor = false;         // the model in force is a poor choice at this ratio
