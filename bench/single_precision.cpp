@@ -21,7 +21,7 @@
 
 #include "core/grains/contact_law.h"
 #include "core/grains/neighbours.h"
-#include "core/scene/packing.h"
+#include "core/preparation/packing.h"
 
 namespace {
 

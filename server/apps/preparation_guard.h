@@ -10,7 +10,7 @@
 #include <optional>
 #include <string>
 
-#include "core/scene/preparation_estimate.h"
+#include "core/preparation/preparation_estimate.h"
 #include "io/machine.h"
 #include "io/packing_cache.h"
 

@@ -31,7 +31,7 @@
 #include "service/server_outputs.h"
 #include "service/simulation_thread.h"
 #include "service/zap_handler.h"
-#include "core/scene/packing.h"
+#include "core/preparation/packing.h"
 #include "preparation_guard.h"
 #include "threads_option.h"
 

@@ -7,7 +7,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "core/scene/packing.h"
+#include "core/preparation/packing.h"
 #include "io/state_file.h"
 
 namespace gouge {

@@ -9,7 +9,7 @@
 
 #include "core/grains/contacts.h"
 #include "core/scene/accuracy_preset.h"
-#include "core/scene/load_check.h"
+#include "core/load_check.h"
 #include "core/observe.h"
 #include "core/fluid/pore_fluid.h"
 #include "core/fluid/model_choice.h"

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "core/scene/load_check.h"
+#include "core/load_check.h"
 #include "service/protocol.h"
 
 namespace gouge::service {
@@ -37,7 +37,7 @@ std::optional<v1::Error> validate_set_load(const v1::SetLoadRequest& r,
 
     const Loads next{r.has_sigma_n() ? r.sigma_n() : c.target.sigma_n,
                      r.has_tau() ? r.tau() : c.target.tau, r.has_p_inj() ? r.p_inj() : c.target.p_inj};
-    // The scene's own load rules (core/scene/load_check.h), stated in E as the
+    // The scene's own load rules (core/load_check.h), stated in E as the
     // protocol is. A rule broken by a load the request left alone was broken by
     // its new sigma_n, so that is the field named.
     const auto refusal = refuse_loads(*c.scene, next, r.allow_p_inj_at_or_above_sigma_n(), 1.0, "E");

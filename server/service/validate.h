@@ -12,7 +12,7 @@ namespace gouge::service {
 
 struct ValidationContext {
     Loads target;                // loads after any ramp in progress [E]
-    const Scene* scene = nullptr;  // the running scene (its load rules: core/scene/load_check.h)
+    const Scene* scene = nullptr;  // the running scene (its load rules: core/load_check.h)
     double dt = 0;               // [t0]
 };
 

@@ -9,7 +9,7 @@
 #include <string>
 
 #include "core/scene/accuracy_preset.h"
-#include "core/scene/packing.h"
+#include "core/preparation/packing.h"
 #include "core/scene/scene.h"
 
 namespace gouge {

@@ -12,7 +12,7 @@
 #include <cmath>
 
 #include "core/grains/contacts.h"
-#include "core/scene/packing.h"
+#include "core/preparation/packing.h"
 #include "core/parallel/thread_pool.h"
 #include "test_support.h"
 

@@ -9,7 +9,7 @@
 #include <filesystem>
 #include <string>
 
-#include "core/scene/packing.h"
+#include "core/preparation/packing.h"
 #include "io/packing_cache.h"
 #include "io/state_file.h"
 #include "test_support.h"

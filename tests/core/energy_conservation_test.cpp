@@ -7,7 +7,7 @@
 #include <cstdio>
 
 #include "core/observe.h"
-#include "core/scene/packing.h"
+#include "core/preparation/packing.h"
 #include "core/rng.h"
 #include "test_support.h"
 

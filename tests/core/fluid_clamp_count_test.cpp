@@ -8,7 +8,7 @@
 #include "core/fluid/permeability.h"
 #include "core/fluid/pore_fluid.h"
 #include "core/observe.h"
-#include "core/scene/packing.h"
+#include "core/preparation/packing.h"
 
 namespace gouge {
 namespace {

@@ -10,7 +10,7 @@
 
 #include "core/fluid/model_choice.h"
 #include "core/fluid/pore_fluid.h"
-#include "core/scene/packing.h"
+#include "core/preparation/packing.h"
 #include "test_support.h"
 
 namespace gouge {

@@ -8,7 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/observe.h"
-#include "core/scene/packing.h"
+#include "core/preparation/packing.h"
 #include "core/fluid/pore_fluid.h"
 #include "test_support.h"
 

@@ -6,7 +6,7 @@
 #include <cmath>
 
 #include "core/observe.h"
-#include "core/scene/packing.h"
+#include "core/preparation/packing.h"
 #include "test_support.h"
 
 namespace gouge {

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "core/observe.h"
-#include "core/scene/packing.h"
+#include "core/preparation/packing.h"
 #include "core/fluid/pore_fluid.h"
 #include "test_support.h"
 

@@ -1,12 +1,12 @@
 // Runtime refusal of loads and of an unstable explicit fluid state
-// (core/scene/load_check.h), as the service applies them between steps.
+// (core/load_check.h), as the service applies them between steps.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <nlohmann/json.hpp>
 
-#include "core/scene/load_check.h"
-#include "core/scene/packing.h"
+#include "core/load_check.h"
+#include "core/preparation/packing.h"
 #include "core/fluid/pore_fluid.h"
 #include "test_support.h"
 

@@ -13,7 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/fluid/pore_fluid.h"
-#include "core/scene/packing.h"
+#include "core/preparation/packing.h"
 #include "test_support.h"
 
 namespace gouge {

@@ -10,7 +10,7 @@
 #include "core/fluid/pore_fluid.h"
 #include "core/fluid/undrained_fluid.h"
 #include "core/observe.h"
-#include "core/scene/packing.h"
+#include "core/preparation/packing.h"
 #include "test_support.h"
 
 namespace gouge {

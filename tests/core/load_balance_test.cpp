@@ -6,7 +6,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "core/scene/packing.h"
+#include "core/preparation/packing.h"
 #include "test_support.h"
 
 namespace gouge {

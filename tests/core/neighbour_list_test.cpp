@@ -12,7 +12,7 @@
 #include "core/grains/contacts.h"
 #include "core/parallel/thread_pool.h"
 #include "core/observe.h"
-#include "core/scene/packing.h"
+#include "core/preparation/packing.h"
 #include "test_support.h"
 
 namespace gouge {

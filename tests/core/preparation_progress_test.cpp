@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "core/scene/packing.h"
-#include "core/scene/preparation_estimate.h"
+#include "core/preparation/packing.h"
+#include "core/preparation/preparation_estimate.h"
 #include "test_support.h"
 
 namespace gouge {

@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "core/scene/packing.h"
+#include "core/preparation/packing.h"
 #include "core/world.h"
 #include "test_support.h"
 

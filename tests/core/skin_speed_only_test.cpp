@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "core/scene/packing.h"
+#include "core/preparation/packing.h"
 #include "test_support.h"
 
 namespace gouge {

@@ -15,7 +15,7 @@
 #include "core/observe.h"
 #include <nlohmann/json.hpp>
 
-#include "core/scene/packing.h"
+#include "core/preparation/packing.h"
 #include "core/parallel/balanced_split.h"
 #include "core/parallel/thread_pool.h"
 #include "core/fluid/pore_fluid.h"

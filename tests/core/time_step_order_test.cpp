@@ -16,7 +16,7 @@
 #include <cstdio>
 #include <vector>
 
-#include "core/scene/packing.h"
+#include "core/preparation/packing.h"
 #include "test_support.h"
 
 namespace gouge {

@@ -9,7 +9,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
-#include "core/scene/packing.h"
+#include "core/preparation/packing.h"
 #include "core/fluid/pore_fluid.h"
 #include "io/state_file.h"
 #include "io/state_records.h"

@@ -15,7 +15,7 @@
 #include <limits>
 #include <random>
 
-#include "core/scene/packing.h"
+#include "core/preparation/packing.h"
 #include "io/state_file.h"
 #include "io/state_records.h"
 

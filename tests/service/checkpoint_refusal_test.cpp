@@ -6,7 +6,7 @@
 #include <random>
 #include <string>
 
-#include "core/scene/packing.h"
+#include "core/preparation/packing.h"
 #include "io/state_file.h"
 #include "io/state_records.h"
 #include "service_fixture.h"

@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <string>
 
-#include "core/scene/packing.h"
+#include "core/preparation/packing.h"
 #include "core/scene/scene.h"
 #include "gouge.pb.h"
 #include "service/processor.h"

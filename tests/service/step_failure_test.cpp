@@ -6,7 +6,7 @@
 #include <initializer_list>
 #include <vector>
 
-#include "core/scene/packing.h"
+#include "core/preparation/packing.h"
 #include "core/fluid/pore_fluid.h"
 #include "../core/test_support.h"
 #include "service/processor.h"

@@ -1,4 +1,4 @@
-#include "core/scene/preparation_estimate.h"
+#include "core/preparation/preparation_estimate.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "core/scene/packing.h"
+#include "core/preparation/packing.h"
 
 #include <algorithm>
 #include <cmath>

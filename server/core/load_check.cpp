@@ -1,4 +1,4 @@
-#include "core/scene/load_check.h"
+#include "core/load_check.h"
 
 #include <cmath>
 #include <sstream>
