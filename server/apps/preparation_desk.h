@@ -13,7 +13,7 @@
 #include <string>
 #include <thread>
 
-#include "core/scene/packing.h"
+#include "core/preparation/packing.h"
 #include "service/command_server.h"
 
 namespace gouge {

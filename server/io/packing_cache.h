@@ -5,7 +5,7 @@
 #include <functional>
 #include <string>
 
-#include "core/scene/packing.h"
+#include "core/preparation/packing.h"
 #include "core/world.h"
 
 namespace gouge {

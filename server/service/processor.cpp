@@ -9,7 +9,7 @@
 
 #include "core/grains/contacts.h"
 #include "core/scene/accuracy_preset.h"
-#include "core/scene/load_check.h"
+#include "core/load_check.h"
 #include "core/observe.h"
 #include "core/fluid/pore_fluid.h"
 #include "core/fluid/model_choice.h"
@@ -300,6 +300,10 @@ void Processor::pressure_grid(v1::PressureGrid* grid) const {
     for (int j = 0; j < fluid->grid().nz; ++j) grid->add_row_z(fluid->grid().row_z(j));
     const auto& p = fluid->state().pressure;
     *grid->mutable_pressure() = {p.begin(), p.end()};
+    const auto& phi = fluid->state().porosity;
+    *grid->mutable_porosity() = {phi.begin(), phi.end()};
+    const auto& k = fluid->permeability();
+    *grid->mutable_permeability() = {k.begin(), k.end()};
 }
 
 QueryView Processor::query_view(const QueryWants& wants) const {

@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 
 from dashboard_fixtures import ROOT, browser_available, chromium, dashboard_process, url, wet_server  # noqa: F401 (fixtures)
+from dashboard_fixtures import receive_updates
 from gouge import Client, Server
 from gouge.dashboard.bridge import FRAMES_PER_UPDATE, UPDATES_PER_SECOND, thin
 
@@ -117,6 +118,19 @@ def test_page_needs_the_token(url, browser):
     assert "pytest-wet" in text_of(browser, "scene")
 
 
+def test_the_page_runs_under_its_content_security_policy(url, browser):
+    """The page connects and draws with no policy violation in the console,
+    and the policy is in force: an inline script added to it does not run."""
+    wait(browser, lambda d: text_of(d, "connection") == "connected", message="page never connected")
+    violations = [e["message"] for e in browser.get_log("browser") if "Content Security Policy" in e["message"]]
+    assert violations == []
+    browser.execute_script("const s = document.createElement('script');"
+                           "s.textContent = 'window.inlineRan = true;'; document.body.appendChild(s);")
+    assert browser.execute_script("return window.inlineRan === true") is False
+    wait(browser, lambda d: any("Content Security Policy" in e["message"] for e in d.get_log("browser")),
+         timeout=5, message="the inline script ran or was refused without a word")
+
+
 def test_websocket_from_another_origin_is_refused(url):
     ws_url = url.replace("http://", "ws://").replace("/?token", "/ws?token")
     assert asyncio.run(ws_attempt(ws_url, "http://evil.example")) == 403
@@ -152,31 +166,13 @@ def test_websocket_updates_are_limited_to_ten_a_second(server):
     FRAMES_PER_UPDATE frames in order, far fewer than the server sent."""
     seconds = 3.0
 
-    async def listen(ws_url, origin):
-        import aiohttp
-
-        loop = asyncio.get_running_loop()
-        updates = []
-        async with aiohttp.ClientSession() as session:
-            async with session.ws_connect(ws_url, headers={"Origin": origin}) as ws:
-                hello = await ws.receive_json(timeout=10)
-                end = loop.time() + seconds
-                while (left := end - loop.time()) > 0:
-                    try:
-                        m = await ws.receive_json(timeout=left)
-                    except asyncio.TimeoutError:
-                        break
-                    if m["type"] == "update":
-                        updates.append(m)
-        return hello, updates
-
     with dashboard_process(server.endpoint) as url, server.client() as c:
         every = c.set_stream()["every"]
         c.start_run(duration=1e6)
         try:
             until(lambda: c.query().step > 20 * every, 20, "the run did not start")
             before = c.query().step
-            hello, updates = asyncio.run(listen(ws_url_of(url), origin_of(url)))
+            hello, updates = asyncio.run(receive_updates(ws_url_of(url), origin_of(url), seconds))
             published = (c.query().step - before) // every
         finally:
             c.stop()

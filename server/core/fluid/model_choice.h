@@ -33,7 +33,8 @@ constexpr double kUndrainedRatioLimit = 100.0;
 // pressure of a ramped P_inj step missed the consolidation curve by
 // 0.50–1.7 of the step with the central coupling on 2 d̄ wall rows, by
 // 0.37–0.72 with the compact one on 2 d̄ cells, by 0.17–0.33 on 1 d̄ cells
-// and by 0.08–0.23 with the grains' drag (8 packings each); at 0.012 (k_c
+// and by 0.08–0.23 with the grains' drag (8 packings each; 0.014–0.12 with
+// ten times that drag, docs/fluid.md "What the remaining miss is"); at 0.012 (k_c
 // = 1e-6 d̄²) the step rose slower than the rigid series, as consolidation
 // wants. The limit lies between; 0.1 is not measured closer.
 constexpr double kCouplingRatioLimit = 0.1;
@@ -42,7 +43,8 @@ struct FluidModelChoice {
     std::string model;         // the model in force ("" for a dry scene)
     double diffusion_time = 0; // t_diff = 4h²/(pi²·D) of the layer now [t0]
     // zeta_v = 4·rho_s·nu·h²/(pi²·sigma'·lambda), nu = 1 − phi2, lambda assumed:
-    // 8330 t0 on default-wet against 8250 ± 910 measured (docs/fluid.md) [t0]
+    // 8330 t0 on default-wet; setup B's failure transients measured 10500 ± 1400
+    // at k_c 1e-4, the formula with the dry λ 39.1 gives 10200 (docs/fluid.md) [t0]
     double momentum_time = 0;
     double ratio = 0;          // t_diff / zeta_v
     bool poor = false;         // the model in force is a poor choice at this ratio

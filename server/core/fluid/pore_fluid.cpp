@@ -152,9 +152,12 @@ void PoreFluid::update_coefficients(const TopWall&) {
     }
     if (spec_.grain_drag) {
         node_drag_.resize(n);
+        const bool single_grain = spec_.grain_drag_law == "single_grain";
         for (int k = 0; k < n; ++k) {
             const double phi = state_.porosity[k];
-            node_drag_[k] = spec_.eta * phi * phi / (coefficients_.k[k] * (1.0 - phi));
+            const double per_grain_volume = single_grain ? spec_.eta / coefficients_.k[k]
+                                                         : spec_.eta * phi * phi / (coefficients_.k[k] * (1.0 - phi));
+            node_drag_[k] = spec_.grain_drag_factor * per_grain_volume;
         }
     }
 }
@@ -407,6 +410,20 @@ FluidObservables observe_fluid(const PoreFluid& f) {
     o.diffusivity = k_eff / (f.spec().eta * f.spec().beta * phi_mean);
     o.diffusion_time = 4.0 * g.height * g.height / (M_PI * M_PI * o.diffusivity);
     return o;
+}
+
+FluidReadings PoreFluid::read(const TopWall&, const Loads&) const {
+    FluidObservables f = observe_fluid(*this);
+    FluidReadings r;
+    r.mean_pressure = f.mean_pressure;
+    r.top_pressure = f.top_pressure;
+    r.bottom_flux = f.bottom_flux;
+    r.diffusivity = f.diffusivity;
+    r.diffusion_time = f.diffusion_time;
+    r.clamped_porosity_nodes = f.clamped_porosity_nodes;
+    r.row_z = std::move(f.z);
+    r.row_pressure = std::move(f.pressure);
+    return r;
 }
 
 }  // namespace gouge
