@@ -128,7 +128,9 @@ GOUGE_SANITIZER_BUILD=1 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktra
 # of the core tests step on one thread, where TSan has nothing to watch, and
 # the ASan build runs them. Its own build: TSan cannot be combined with ASan.
 # The pool is plain std::thread and atomics, so TSan sees every
-# synchronisation (no uninstrumented OpenMP runtime, no suppressions).
+# synchronisation of the step (no uninstrumented OpenMP runtime). libzmq is
+# not instrumented: reports inside it are suppressed, the server's own
+# threads' data still checked (tests/service/tsan_suppressions.cpp).
 header "configure (tsan)"
 cmake -S . -B build/tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGOUGE_TSAN=ON \
     -DGOUGE_NATIVE=OFF -DGOUGE_PYTHON="$VENV/bin/python" >/dev/null

@@ -80,10 +80,22 @@ def test_an_edited_field_is_not_overwritten_while_the_person_types(browser, url,
     assert field(browser, "p_inj") == pytest.approx(4.0)
 
 
+def current_event_count(browser, control, p_inj):
+    """The page's count of load events once its log holds every event sent so
+    far. The fixture's own set_load may still be on its way to the page when
+    the page connects; events come in order, so once a change of our own
+    (p_inj [E], shown newest first as "p_inj WAS → NOW E") is in the log,
+    everything before it is too."""
+    control.set_load(p_inj=p_inj)
+    marker = f"→ {p_inj:g} E"
+    wait(browser, lambda d: any(marker in e for e in load_events(d)), message="marker event not shown")
+    return len(load_events(browser))
+
+
 def test_unchanged_loads_are_not_sent(browser, url, control):
     open_page(browser, url)
     wait(browser, lambda d: field(d, "tau") == pytest.approx(2.0))
-    before = len(load_events(browser))
+    before = current_event_count(browser, control, 0.25e-4)
     type_into(browser, "tau", "2")  # the value it already has
     browser.find_element("id", "set_load").click()
     wait(browser, lambda d: "nothing to change" in text_of(d, "err_set_load"),
