@@ -37,7 +37,7 @@ RunMeans run_once(const gouge::Scene& scene, const std::string& cache, double p_
     for (long s = 1; s <= steps; ++s) {
         world.step();
         if (s <= steps / 4 || s % 50 != 0) continue;
-        const gouge::FluidObservables f = gouge::observe_fluid(*world.pore_fluid());
+        const gouge::FluidReadings f = gouge::observe_fluid(*world.pore_fluid());
         sum.velocity += gouge::observe(world).velocity;
         sum.mean_pressure += f.mean_pressure;
         sum.top_pressure += f.top_pressure;

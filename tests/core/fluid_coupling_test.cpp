@@ -103,7 +103,7 @@ TEST(FluidCoupling, ContactsCarryEffectiveStress) {
         sum += world.top_wall().contact_fz / world.box_length();
     }
     const double carried = sum / n;
-    const FluidObservables o = observe_fluid(*world.pore_fluid());
+    const FluidReadings o = observe_fluid(*world.pore_fluid());
     const double expected = world.loads().sigma_n - o.top_pressure;
     std::printf(
         "effective stress: contacts %.6g, sigma_n − P %.6g (P top %.6g, mean %.6g), error %.3g\n",
@@ -224,7 +224,7 @@ TEST(FluidCoupling, ExtremesStayFinite) {
         j["fluid"] = {{"k_c", k_c}, {"p_initial", 0.5e-3}};
         World world = prepared(j);
         world.run(sanitizer_build() ? 200 : 1500);
-        const FluidObservables o = observe_fluid(*world.pore_fluid());
+        const FluidReadings o = observe_fluid(*world.pore_fluid());
         EXPECT_TRUE(std::isfinite(o.mean_pressure)) << "k_c " << k_c;
         EXPECT_TRUE(std::isfinite(o.diffusion_time)) << "k_c " << k_c;
         EXPECT_TRUE(std::isfinite(world.top_wall().z)) << "k_c " << k_c;

@@ -47,9 +47,9 @@ std::vector<double> rows_after(const nlohmann::json& fluid, double step, double 
     loads.p_inj = p0 + step;
     world.set_loads(loads);
     world.run(static_cast<long>(after / world.dt()));
-    const FluidObservables o = observe_fluid(*world.pore_fluid());
-    if (z) *z = o.z;
-    return o.pressure;
+    const FluidReadings o = observe_fluid(*world.pore_fluid());
+    if (z) *z = o.row_z;
+    return o.row_pressure;
 }
 
 // The largest change of a row's mean pressure more than `beyond` d̄ above the

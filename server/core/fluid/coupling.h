@@ -22,6 +22,9 @@ struct FluidReadings {
     double bottom_flux = 0;      // Darcy flux into the layer through the bottom [d̄/t0]
     double diffusivity = 0;      // of the current state [d̄²/t0]
     double diffusion_time = 0;   // 4h²/(pi²·D) [t0]
+    // Grid nodes whose 3D or 2D porosity was clamped to a bound of
+    // permeability.h at the last deposit: there the law is evaluated at the
+    // bound, not at the packing's value.
     int clamped_porosity_nodes = 0;
     // The depth profile of the pressure: row heights above the bottom face
     // [d̄] and row means [E]. One row is a uniform pressure; none, a model

@@ -379,14 +379,14 @@ double PoreFluid::explicit_limit() const {
     return FluidSolver::explicit_limit(grid_, coefficients_, bottom_drained_);
 }
 
-FluidObservables observe_fluid(const PoreFluid& f) {
+FluidReadings observe_fluid(const PoreFluid& f) {
     const FluidGrid& g = f.grid();
     const FluidState& s = f.state();
     const auto& k = f.permeability();
-    FluidObservables o;
+    FluidReadings o;
     double area_sum = 0, p_sum = 0, phi_sum = 0, resistance = 0;
-    o.z.resize(g.nz);
-    o.pressure.resize(g.nz);
+    o.row_z.resize(g.nz);
+    o.row_pressure.resize(g.nz);
     for (int j = 0; j < g.nz; ++j) {
         double row_p = 0, row_k = 0;
         for (int i = 0; i < g.nx; ++i) {
@@ -398,12 +398,12 @@ FluidObservables observe_fluid(const PoreFluid& f) {
             phi_sum += g.node_area(j) * s.porosity[n];
             o.clamped_porosity_nodes += porosity_clamped(s.porosity[n], s.porosity_2d[n]);
         }
-        o.z[j] = g.row_z(j);
-        o.pressure[j] = row_p / g.nx;
+        o.row_z[j] = g.row_z(j);
+        o.row_pressure[j] = row_p / g.nx;
         resistance += (g.row_height(j) / g.height) / (row_k / g.nx);
     }
     o.mean_pressure = p_sum / area_sum;
-    o.top_pressure = o.pressure.back();
+    o.top_pressure = o.row_pressure.back();
     o.bottom_flux = f.bottom_drained() ? f.last_budget().bottom_inflow / g.length : 0.0;
     const double k_eff = 1.0 / resistance;
     const double phi_mean = phi_sum / area_sum;
@@ -412,18 +412,6 @@ FluidObservables observe_fluid(const PoreFluid& f) {
     return o;
 }
 
-FluidReadings PoreFluid::read(const TopWall&, const Loads&) const {
-    FluidObservables f = observe_fluid(*this);
-    FluidReadings r;
-    r.mean_pressure = f.mean_pressure;
-    r.top_pressure = f.top_pressure;
-    r.bottom_flux = f.bottom_flux;
-    r.diffusivity = f.diffusivity;
-    r.diffusion_time = f.diffusion_time;
-    r.clamped_porosity_nodes = f.clamped_porosity_nodes;
-    r.row_z = std::move(f.z);
-    r.row_pressure = std::move(f.pressure);
-    return r;
-}
+FluidReadings PoreFluid::read(const TopWall&, const Loads&) const { return observe_fluid(*this); }
 
 }  // namespace gouge

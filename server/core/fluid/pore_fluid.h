@@ -138,21 +138,8 @@ class PoreFluid : public Coupling {
 };
 
 // Fluid observables of SPEC §5, one definition used everywhere.
-struct FluidObservables {
-    double mean_pressure = 0;      // area-weighted over the grid [E]
-    double top_pressure = 0;       // mean over the top-wall face row [E]
-    std::vector<double> z;         // row heights above the bottom face [d̄]
-    std::vector<double> pressure;  // row means of P (depth profile) [E]
-    double bottom_flux = 0;        // Darcy flux into the layer through the bottom face [d̄/t0]
-    double diffusivity = 0;        // D = k_eff/(eta·beta·phi_mean) [d̄²/t0]
-    double diffusion_time = 0;     // 4h²/(pi²·D) [t0]
-    // Nodes whose 3D or 2D porosity was clamped to a bound of permeability.h
-    // at the last deposit: there the law is evaluated at the bound, not at the
-    // packing's value.
-    int clamped_porosity_nodes = 0;
-};
 
 // k_eff is the series (harmonic) mean over rows of each row's mean k.
-FluidObservables observe_fluid(const PoreFluid& fluid);
+FluidReadings observe_fluid(const PoreFluid& fluid);
 
 }  // namespace gouge
