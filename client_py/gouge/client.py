@@ -33,6 +33,12 @@ _MECHANISM_MISMATCH = 0x11000002
 # does not list gets 400).
 _PEERS_FULL = 500
 _HANDSHAKE_FAILURES = zmq.EVENT_HANDSHAKE_FAILED_PROTOCOL | zmq.EVENT_HANDSHAKE_FAILED_AUTH
+# A keyed server that refuses a client without keys may close the connection
+# before its greeting reaches the client (then no failure event names the
+# mismatch, and ZeroMQ retries for ever): a connection closed before any
+# handshake, twice in a row, is that refusal, not a server that went away.
+_HANDSHAKE_EVENTS = _HANDSHAKE_FAILURES | zmq.EVENT_HANDSHAKE_SUCCEEDED | zmq.EVENT_DISCONNECTED
+_CLOSED_BEFORE_HANDSHAKE_LIMIT = 2
 
 # What ZeroMQ can connect to; a bare host:port is the common slip.
 _TRANSPORTS = ("tcp://", "ipc://", "inproc://")
@@ -132,7 +138,9 @@ class Client:
         # A refused handshake is otherwise silent (ZeroMQ just retries), and a
         # server that wants keys would look like no server at all.
         address = f"inproc://gouge-monitor-{id(self):x}-{next(self._ids):x}"
-        self._socket.monitor(address, _HANDSHAKE_FAILURES)
+        self._socket.monitor(address, _HANDSHAKE_EVENTS)
+        self._handshaken = False
+        self._closed_before_handshake = 0
         self._monitor = self._context.socket(zmq.PAIR)
         self._monitor.setsockopt(zmq.LINGER, 0)
         self._monitor.connect(address)
@@ -151,11 +159,24 @@ class Client:
         """Closes the connection (the server keeps running)."""
         self._close_sockets()
 
-    def _refusal(self) -> HandshakeRefused:
-        """The HandshakeRefused the monitor's queued event means."""
+    def _refusal(self) -> Optional[HandshakeRefused]:
+        """The HandshakeRefused the monitor's queued event means, or None for
+        an event that refuses nothing (a handshake done, a connection closed
+        after one, or closed before one where that does not yet say why)."""
         from zmq.utils.monitor import recv_monitor_message
 
         event = recv_monitor_message(self._monitor)
+        if event["event"] == zmq.EVENT_HANDSHAKE_SUCCEEDED:
+            self._handshaken, self._closed_before_handshake = True, 0
+            return None
+        if event["event"] == zmq.EVENT_DISCONNECTED:
+            if self._handshaken:
+                self._handshaken = False  # the next connection must shake hands again
+                return None
+            self._closed_before_handshake += 1
+            # A keyed client hears its failure named by a later handshake's event.
+            if self._keys is not None or self._closed_before_handshake < _CLOSED_BEFORE_HANDSHAKE_LIMIT:
+                return None
         keys_hint = ("give --keys DIR (a folder with NAME.key_secret and the server's server.key; "
                      "`python -m gouge keygen NAME --server-keys ... --role ...` makes one, "
                      "docs/deploy.md)")
@@ -206,6 +227,8 @@ class Client:
             ready = dict(self._poller().poll(int(wait * 1000) + 1)) if remaining > 0 else {}
             if self._monitor in ready:
                 refusal = self._refusal()
+                if refusal is None:
+                    continue
                 self._connect()  # ZeroMQ would retry the handshake for ever
                 raise refusal
             if self._socket not in ready:
