@@ -54,14 +54,16 @@ def test_changing_tau_alone_leaves_p_inj_alone(browser, url, control):
     control.set_load(p_inj=1e-4)
     open_page(browser, url)
     wait(browser, lambda d: field(d, "p_inj") == pytest.approx(1.0))
-    before = len(load_events(browser))
     type_into(browser, "tau", "3")  # MPa
     browser.find_element("id", "set_load").click()
     wait(browser, lambda d: control.query().tau == pytest.approx(3e-4), message="tau not set")
     assert control.query().p_inj == pytest.approx(1e-4), "the page changed P_inj it was not asked to"
-    wait(browser, lambda d: len(load_events(d)) > before, message="no load_changed event on the page")
-    newest = load_events(browser)[0]
-    assert "tau 0.0002 → 0.0003 E" in newest and "p_inj" not in newest
+    # The page's own request, found by its text: the test's set_load above may
+    # reach the page's log after it connected, so "the newest" is not it.
+    wait(browser, lambda d: any("tau 0.0002 → 0.0003 E" in e for e in load_events(d)),
+         message="no load_changed event of the page's request")
+    ours = [e for e in load_events(browser) if "tau 0.0002 → 0.0003 E" in e]
+    assert len(ours) == 1 and "p_inj" not in ours[0], ours
 
 
 def test_fields_and_header_follow_another_clients_change_while_idle(browser, url, control):
