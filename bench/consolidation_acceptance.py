@@ -41,13 +41,28 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "client_py"))
 
 from gouge import Server  # noqa: E402
-from gouge.analysis.diffusion import ramped_series_fraction  # noqa: E402
+from gouge.analysis.diffusion import layered_ramped_fraction, ramped_series_fraction  # noqa: E402
 from gouge.protocols.pressure_step import PressureStepSettings, pressure_step  # noqa: E402
 
 STEP = 0.05     # of sigma_n, both steps
 RAMP = 1500.0   # [t0]
 AFTER = 3000.0  # [t0] after the sigma_n ramp
 K_C = 3e-8      # [d̄²]: t_diff ≈ 3000 t0, about ten elastic periods
+DRAINED_SAMPLE = 100.0  # [t0] between thickness samples of the drained step
+# How close to P_inj the top pressure must be before the step [of sigma_n]:
+# the rise is counted from the top pressure then, so what is left of the
+# preparation's own pressure is added to the step (at 0.002 sigma_n, the
+# earlier rule, up to 0.04 of a 0.05 sigma_n step: an elastic lattice ended
+# 1.027 of the step above it).
+SETTLED_PRESSURE = 1e-4
+# A thickness drop between two samples larger than this is a compaction
+# event [d̄]: a packing answering a step elastically only swells (its largest
+# "drop" is then −1e-7 or less), the events seen drop by 1e-5 and more.
+EVENT_DROP = 1e-6
+# What a grain's drag (fluid.grain_drag) is relative to, in the records from
+# when the grain was left out of the solid around it (compact_coupling.h);
+# records without the key counted the grain in its faces' mean.
+DRAG_REFERENCE = "the other grains"
 
 
 def layer(seed: int, fluid: dict, grains: dict) -> dict:
@@ -67,23 +82,44 @@ def drained_modulus(seed: int, cache: str, grains: dict) -> dict:
         drift = float(c.query().thickness) - h_rest
         h0 = float(c.query().thickness)
         c.set_load(sigma_n=(1.0 - STEP) * sigma_n, ramp=RAMP)
-        c.run(duration=RAMP + AFTER, timeout=None)
-        swelling = float(c.query().thickness) - h0 - drift
+        # Sampled, so that a compaction during the step shows: unloading, a
+        # packing only swells, and a drop between samples is an event (its M
+        # is then not the skeleton's elastic one).
+        thickness = [h0]
+        for _ in range(int((RAMP + AFTER) / DRAINED_SAMPLE)):
+            c.run(duration=DRAINED_SAMPLE, timeout=None)
+            thickness.append(float(c.query().thickness))
+        swelling = thickness[-1] - h0 - drift
+        drops = -np.diff(np.asarray(thickness))
     return {"modulus_E": STEP * sigma_n * h0 / swelling, "swelling_d": swelling, "drift_d": drift,
-            "thickness_d": h0}
+            "thickness_d": h0, "largest_compaction_d": float(drops.max())}
 
 
 def consolidation_step(seed: int, fluid: dict, cache: str, grains: dict) -> dict:
     settings = PressureStepSettings(tau_over_sigma_n=0.0, ramp=RAMP, diffusion_times=8.0,
                                     samples_per_diffusion_time=50, settle_max=40000.0,
-                                    settle_pressure_over_sigma_n=0.002)
+                                    settle_pressure_over_sigma_n=SETTLED_PRESSURE)
     with Server(scene=layer(seed, fluid, grains), cache=cache) as s, s.client(timeout=600) as c:
         out = pressure_step(c, settings)
         out["porosity_3d"] = (1.0 + 2.0 * float(c.query().porosity)) / 3.0
+        out["grid"] = c.pressure_grid()  # the layer's own rows of k and φ, at the watch's end
         scene = json.loads(c.info().scene_json)
+    out["eta"] = scene["fluid"]["eta"]
     out["beta_per_E"] = scene["fluid"]["beta"]
     out["coupling"] = scene["fluid"].get("coupling"), scene["fluid"].get("grid"), scene["fluid"]["spacing"]
     return out
+
+
+def layered_consolidation(step: dict, modulus: float, t: np.ndarray) -> np.ndarray:
+    """The top pressure's fraction of the step from 1D consolidation through
+    the layer's own rows (mean k and β·φ + 1/M per row of the model's grid),
+    where the series takes one diffusivity for the whole layer."""
+    g = step["grid"]
+    rows = g["row_z"] > 0  # a cell grid's row 0 is the reservoir face; wall rows' row 0 is held
+    k = g["permeability"].mean(axis=1)[rows]
+    storage = step["beta_per_E"] * g["porosity"].mean(axis=1)[rows] + 1.0 / modulus
+    height = (g["permeability"].shape[0] - 1) * g["dz"]
+    return layered_ramped_fraction(t, g["row_z"][rows], k, storage, step["eta"], height, RAMP)
 
 
 def run_packing(seed: int, fluid: dict, cache: str, grains: dict) -> dict:
@@ -97,13 +133,19 @@ def run_packing(seed: int, fluid: dict, cache: str, grains: dict) -> dict:
     beta_phi = step["beta_per_E"] * step["porosity_3d"]  # the storage of the fluid [1/E]
     t_c = t_diff * (1.0 + 1.0 / (m["modulus_E"] * beta_phi))
     miss = float(np.max(np.abs(f - ramped_series_fraction(t, t_c, RAMP))))
+    layered = float(np.max(np.abs(f - layered_consolidation(step, m["modulus_E"], t))))
     drops = -np.diff(thickness) if thickness.size > 1 else np.array([0.0])
-    return {"seed": seed, "fluid": fluid, **({"grains": grains} if grains else {}), "coupling_grid_spacing": step["coupling"],
+    return {"seed": seed, "fluid": fluid, **({"grains": grains} if grains else {}),
+            **({"drag_relative_to": DRAG_REFERENCE} if fluid.get("grain_drag") else {}),
+            "settled_pressure_over_sigma_n": SETTLED_PRESSURE, "settle_top_pressure_excess_E": sc["settle_top_pressure_excess_E"],
+            "coupling_grid_spacing": step["coupling"],
             "modulus_drained_E": m["modulus_E"], "modulus_swelling_E": sc["constrained_modulus_E"],
             "drained_swelling_d": m["swelling_d"], "drained_drift_d": m["drift_d"],
+            "drained_largest_compaction_between_samples_d": m["largest_compaction_d"],
             "diffusion_time_t0": t_diff, "consolidation_time_t0": t_c,
             "half_rise_t0": sc["half_rise_t0"], "settled": sc["settled"],
             "max_miss_of_step": miss, "max_miss_swelling_modulus_of_step": sc["consolidation_max_deviation"],
+            "max_miss_layered_of_step": layered,
             "largest_compaction_between_samples_d": float(drops.max()),
             "final_swelling_d": float(thickness[-1]) if thickness.size else math.nan}
 
@@ -115,23 +157,43 @@ def parse_seeds(text: str) -> list[int]:
     return [int(s) for s in text.split(",")]
 
 
+def events(r: dict) -> list[str]:
+    """What a packing did besides answering the step elastically: a
+    compaction during the drained step (its M is then not elastic) or
+    during the coupled watch. Records from before the drained step was
+    sampled name only the watch's."""
+    out = []
+    drained = r.get("drained_largest_compaction_between_samples_d")
+    if drained is not None and drained > EVENT_DROP:
+        out.append(f"compacts {drained:.1e} d̄ in the drained step")
+    if r["largest_compaction_between_samples_d"] > EVENT_DROP:
+        out.append(f"compacts {r['largest_compaction_between_samples_d']:.1e} d̄ in the watch")
+    return out
+
+
 def table(path: Path) -> str:
     """The acceptance table of every form in the file, as markdown: the miss
-    of each packing (seed order), how many are below 0.05, and the moduli."""
+    of each packing (seed order), how many are below 0.05, the moduli, and
+    the packings with an event (events())."""
     forms: dict = {}
     for line in path.read_text().splitlines():
         r = json.loads(line)
         key = json.dumps(r["fluid"], sort_keys=True) + ("" if "grains" not in r else " on " + json.dumps(r["grains"]))
+        if r["fluid"].get("grain_drag"):
+            key += ", drag relative to " + r.get("drag_relative_to", "its faces' mean (the grain in it)")
+        key += f", settled to {r.get('settled_pressure_over_sigma_n', 0.002):g} σ_n"
         forms.setdefault(key, []).append(r)
-    rows = ["| fluid keys | packings | miss of the step, packings 1, 2, … | below 0.05 | M drained [E] | M from the swelling [E] |",
-            "|---|---|---|---|---|---|"]
+    rows = ["| fluid keys | packings | miss of the step, packings 1, 2, … | below 0.05 | M drained [E] | "
+            "M from the swelling [E] | events |",
+            "|---|---|---|---|---|---|---|"]
     for keys, rs in forms.items():
         rs.sort(key=lambda r: r["seed"])
         misses = ", ".join(f"{r['max_miss_of_step']:.3f}" for r in rs)
         below = sum(r["max_miss_of_step"] < 0.05 for r in rs)
         m_d = ", ".join(f"{r['modulus_drained_E']:.2f}" for r in rs)
         m_s = ", ".join("–" if r["modulus_swelling_E"] is None else f"{r['modulus_swelling_E']:.2f}" for r in rs)
-        rows.append(f"| `{keys}` | {len(rs)} | {misses} | {below} of {len(rs)} | {m_d} | {m_s} |")
+        noted = "; ".join(f"{r['seed']}: " + ", ".join(events(r)) for r in rs if events(r)) or "none"
+        rows.append(f"| `{keys}` | {len(rs)} | {misses} | {below} of {len(rs)} | {m_d} | {m_s} | {noted} |")
     return "\n".join(rows)
 
 
@@ -153,7 +215,9 @@ def main() -> None:
     if args.out.exists():
         for line in args.out.read_text().splitlines():
             r = json.loads(line)
-            if r["fluid"] == fluid and r.get("grains", {}) == grains:
+            same_drag = not fluid.get("grain_drag") or r.get("drag_relative_to") == DRAG_REFERENCE
+            same_rule = r.get("settled_pressure_over_sigma_n") == SETTLED_PRESSURE
+            if r["fluid"] == fluid and r.get("grains", {}) == grains and same_drag and same_rule:
                 done.add(r["seed"])
     remaining = [s for s in parse_seeds(args.seeds) if s not in done]
     print(f"{len(done)} packings in {args.out} already, {len(remaining)} to run", flush=True)

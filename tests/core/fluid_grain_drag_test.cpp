@@ -6,6 +6,7 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
+#include "core/fluid/compact_coupling.h"
 #include "core/fluid/pore_fluid.h"
 #include "core/preparation/packing.h"
 #include "test_support.h"
@@ -61,13 +62,70 @@ TEST(FluidGrainDrag, OpposesAGrainMovingThroughTheSolid) {
     };
     const std::vector<double> with = fluid_forces(true, one), without = fluid_forces(false, one);
     const double drag_z = with[2 * moving + 1] - without[2 * moving + 1];
-    // γ = V·η·φ²/(k(1 − φ)) with k = k_c·φ³/(1 − φ)² (φ ≈ 0.4 here, k ≈ 3e-9):
-    // a few 1e-5 E·d̄² at 1e-3 d̄/t0; the grain's share of its faces' velocity
-    // lowers its relative velocity a little.
+    // γ = V·η·φ²/(k(1 − φ)) with k = k_c·φ³/(1 − φ)² (φ ≈ 0.4 here, k ≈ 3e-9)
+    // on the whole relative velocity, since the solid around the grain
+    // leaves the grain out: about 1e-3 E·d̄² at 1e-3 d̄/t0.
     test::report("drag on the moving grain [E·d̄²]", drag_z, 0.0);
     EXPECT_LT(drag_z, 0.0);
-    EXPECT_GT(-drag_z, 1e-7);
+    EXPECT_GT(-drag_z, 1e-4);
     EXPECT_LT(std::abs(with[2 * moving] - without[2 * moving]), 0.1 * std::abs(drag_z)) << "along x: little";
+}
+
+// The solid around a grain, straight from a deposit on a 1 d̄ cell grid, with
+// the grains at the velocities `set` gives them.
+struct Deposited {
+    Grains grains;
+    FluidGrid grid;
+    GrainStencils stencils;
+    FaceDeposit faces;
+};
+
+Deposited deposited(const std::function<void(Grains&)>& set) {
+    World world = prepare_layer(parse_scene(drag_scene(true).dump()));
+    Deposited d{world.grains(), {}, {}, {}};
+    TopWall wall = world.top_wall();
+    wall.vz = 0.0;
+    set(d.grains);
+    const double z0 = bottom_face_z(d.grains);
+    d.grid = FluidGrid::build(world.scene().box_length(), z0, top_face_z(wall) - z0, 1.0, GridLayout::cells);
+    locate_grains(d.grid, d.grains, d.stencils);
+    std::vector<double> q;
+    compact_deposit(d.grid, d.grains, wall, d.stencils, d.faces, q);
+    return d;
+}
+
+TEST(FluidGrainDrag, TheSolidAroundAGrainLeavesTheGrainOut) {
+    // One grain moving through grains at rest: the solid around it is at rest,
+    // whatever its own share of its faces. Its own terms cancel to rounding of
+    // its momentum (not to the bit: the compiler may fuse a product and a
+    // sum into one rounding on one side and not on the other), 1e-15 of 2e-3.
+    double largest_at_rest = 0.0, largest_shifted = 0.0;
+    int checked = 0;
+    for (int moving = 20; moving < 300; moving += 20) {
+        Deposited alone = deposited([&](Grains& g) {
+            for (int i = 0; i < g.n_interior; ++i) g.vx[i] = g.vz[i] = 0.0;
+            g.vx[moving] = 1e-3, g.vz[moving] = 2e-3;
+        });
+        const SolidVelocity u = solid_around(alone.grid, alone.faces, alone.stencils, alone.grains, moving);
+        largest_at_rest = std::max({largest_at_rest, std::abs(u.x), std::abs(u.z)});
+        // Away from the walls (whose faces move with them): every other grain
+        // at w and this one at w + (1e-3, 1e-3): the solid around it is at w.
+        const double across = alone.stencils.across[moving];
+        if (across < 2.0 || across > alone.grid.nz - 4.0) continue;
+        Deposited shifted = deposited([&](Grains& g) {
+            for (int i = 0; i < g.n_interior; ++i) g.vx[i] = 3e-3, g.vz[i] = -1e-3;
+            g.vx[moving] += 1e-3, g.vz[moving] += 1e-3;
+        });
+        const SolidVelocity w = solid_around(shifted.grid, shifted.faces, shifted.stencils, shifted.grains, moving);
+        largest_shifted = std::max({largest_shifted, std::abs(w.x - 3e-3), std::abs(w.z + 1e-3)});
+        ++checked;
+    }
+    test::report("solid around a grain moving through grains at rest [d̄/t0]", largest_at_rest, 2e-18);
+    test::report("solid around a grain moving through a moving solid, off its velocity [d̄/t0]",
+                 largest_shifted, 1e-16);
+    EXPECT_LE(largest_at_rest, 2e-18);
+    EXPECT_GT(checked, 5);
+    EXPECT_LE(largest_shifted, 1e-16);
 }
 
 // The drag on one grain moving through grains at rest, under `law`'s keys.

@@ -118,3 +118,47 @@ def consolidation_deviation(t: Sequence[float], top_excess: Sequence[float], ste
         return math.nan
     f = np.asarray(top_excess, float) / step
     return float(np.max(np.abs(f - ramped_series_fraction(np.asarray(t, float), t_c, ramp))))
+
+
+def layered_ramped_fraction(t: Sequence[float], row_z: Sequence[float], permeability: Sequence[float],
+                            storage: Sequence[float], eta: float, height: float, ramp: float = 0.0,
+                            cells: int = 240, steps: int = 4000) -> np.ndarray:
+    """P_top/ΔP of 1D consolidation through a layered medium: c(z)·∂P/∂t =
+    ∂/∂z(k(z)/η·∂P/∂z) on 0 < z < height, P(0) rising linearly by ΔP over
+    ``ramp`` [t0], no flux at the top, P_top the top cell's. k [d̄²] and the
+    storage c [1/E] (β·φ + 1/M) are given per row at heights row_z [d̄]
+    above the reservoir face, each holding over the cells nearest it; η
+    [E·t0]. Where the series solution takes one diffusivity for the layer,
+    this takes the layer's own profile (walls, layering), so the two differ
+    by what the layering does. Finite volumes, Crank–Nicolson over `steps`
+    equal steps to the last time (the matrix is constant, so one inverse)."""
+    t = np.asarray(t, dtype=float)
+    t_end = float(t.max()) if t.size else 0.0
+    if t_end <= 0:
+        return np.zeros_like(t)
+    dz = height / cells
+    centres = (np.arange(cells) + 0.5) * dz
+    nearest = np.abs(centres[:, None] - np.asarray(row_z, dtype=float)[None, :]).argmin(axis=1)
+    k = np.asarray(permeability, dtype=float)[nearest]
+    c = np.asarray(storage, dtype=float)[nearest] * dz
+    # Face transmissibilities [d̄/(E·t0)]: harmonic between cells, half a cell
+    # from the reservoir face; none through the top.
+    inner = 2.0 / (dz / k[:-1] + dz / k[1:]) / eta
+    bottom = k[0] / (0.5 * dz) / eta
+    flow = np.diag(np.concatenate([[bottom], np.zeros(cells - 1)]))
+    flow[np.arange(cells - 1), np.arange(cells - 1)] += inner
+    flow[np.arange(1, cells), np.arange(1, cells)] += inner
+    flow[np.arange(cells - 1), np.arange(1, cells)] -= inner
+    flow[np.arange(1, cells), np.arange(cells - 1)] -= inner
+    dt = t_end / steps
+    implicit = np.linalg.inv(np.diag(c / dt) + 0.5 * flow)
+    advance = implicit @ (np.diag(c / dt) - 0.5 * flow)
+    inflow = implicit[:, 0] * bottom
+    times = np.arange(steps + 1) * dt
+    p_inj = np.clip(times / ramp, 0.0, 1.0) if ramp > 0 else np.where(times > 0, 1.0, 0.0)
+    p = np.zeros(cells)
+    top = np.zeros(steps + 1)
+    for n in range(1, steps + 1):
+        p = advance @ p + inflow * 0.5 * (p_inj[n - 1] + p_inj[n])
+        top[n] = p[-1]
+    return np.interp(t, times, top)

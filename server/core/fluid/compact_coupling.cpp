@@ -101,16 +101,18 @@ void compact_deposit(const FluidGrid& grid, const Grains& grains, const TopWall&
         }
     }
     // U_f = Σ w V u / S_f: a rigid motion is the same velocity on every face,
-    // so it compresses nothing. The wall faces move with the walls.
+    // so it compresses nothing. The wall faces move with the walls. The raw
+    // sums, before the bound, are what a grain's drag is relative to.
     const double dx = grid.dx(), v_top = wall.held ? 0.0 : wall.vz;
     const int bottom = bottom_wall_face(grid);
-    faces.z_velocity.resize(zs.size());
-    faces.x_velocity.resize(xs.size());
+    faces.z_momentum = uz;
+    faces.z_volume = zs;
+    faces.x_momentum = ux;
+    faces.x_volume = xs;
+    faces.top_velocity = v_top;
     for (int f = 0; f <= nz; ++f)
         for (int i = 0; i < nx; ++i) {
             const int k = f * nx + i;
-            // The grains' own mean velocity (for their drag), before the clamp.
-            faces.z_velocity[k] = f <= bottom ? 0.0 : f == nz ? v_top : zs[k] > 0 ? uz[k] / zs[k] : 0.0;
             zs[k] = std::max(zs[k], min_solid(dx * grid.dz()));
             uz[k] = f <= bottom ? 0.0 : f == nz ? v_top : uz[k] / zs[k];
         }
@@ -119,7 +121,6 @@ void compact_deposit(const FluidGrid& grid, const Grains& grains, const TopWall&
     for (int j = 0; j < nz; ++j)
         for (int i = 0; i < nx; ++i) {
             const int k = grid.index(i, j);
-            faces.x_velocity[k] = nx > 1 && j >= first_row && xs[k] > 0 ? ux[k] / xs[k] : 0.0;
             xs[k] = std::max(xs[k], min_solid(dx * (j < first_row ? grid.dz() : grid.row_height(j))));
             ux[k] = nx > 1 && j >= first_row ? ux[k] / xs[k] : 0.0;
         }
@@ -201,12 +202,57 @@ template void compact_grain_forces<true>(const FluidGrid&, const FaceGradients&,
 template void compact_grain_forces<false>(const FluidGrid&, const FaceGradients&, const GrainStencils&, int, int,
                                           double*, double*);
 
+SolidVelocity solid_around(const FluidGrid& grid, const FaceDeposit& f, const GrainStencils& s,
+                           const Grains& grains, int p) {
+    const int nx = grid.nx, nz = grid.nz, bottom = bottom_wall_face(grid);
+    const Place c = place_of(s, p, nx);
+    const double v = s.volume[p];
+    // Σ_f w (M_f − w V u) and Σ_f w (S_f − w V) over one direction's four
+    // faces; a wall face is solid at its wall's velocity, the grain not in it.
+    double momentum = 0.0, volume = 0.0;
+    auto add = [&](const std::vector<double>& m, const std::vector<double>& sv, int k, double w, double u,
+                   bool wall_face, double wall_velocity) {
+        if (wall_face) {
+            momentum += w * wall_velocity * sv[k];
+            volume += w * sv[k];
+        } else {
+            momentum += w * (m[k] - w * v * u);
+            volume += w * (sv[k] - w * v);
+        }
+    };
+    const Span z = z_faces(grid, s.across[p]);
+    const double vz = grains.vz[p];
+    for (int layer = 0; layer < 2; ++layer) {
+        const int face = z.lower + layer;
+        const double wz = layer ? z.upper_weight : 1 - z.upper_weight;
+        const bool wall_face = face <= bottom || face == nz;
+        const double wall_velocity = face == nz ? f.top_velocity : 0.0;
+        add(f.z_momentum, f.z_volume, face * nx + c.i, wz * (1 - c.fx), vz, wall_face, wall_velocity);
+        add(f.z_momentum, f.z_volume, face * nx + c.right, wz * c.fx, vz, wall_face, wall_velocity);
+    }
+    SolidVelocity out{0.0, volume > 0 ? momentum / volume : 0.0};
+    if (nx > 1) {
+        momentum = volume = 0.0;
+        const Span x = x_faces(c.i + c.fx, nx);
+        const int x1 = x.lower + 1 == nx ? 0 : x.lower + 1;
+        const double vx = grains.vx[p];
+        for (int layer = 0; layer < 2; ++layer) {
+            const int row = c.j + layer;
+            const double wz = layer ? c.fz : 1 - c.fz;
+            add(f.x_momentum, f.x_volume, grid.index(x.lower, row), wz * (1 - x.upper_weight), vx, false, 0.0);
+            add(f.x_momentum, f.x_volume, grid.index(x1, row), wz * x.upper_weight, vx, false, 0.0);
+        }
+        out.x = volume > 0 ? momentum / volume : 0.0;
+    }
+    return out;
+}
+
 void compact_grain_drag(const FluidGrid& grid, const FaceDeposit& f, const GrainStencils& s,
                         const std::vector<double>& drag, const Grains& grains, double dt, int begin, int end,
                         double* fx, double* fz) {
     const int nx = grid.nx;
     for (int p = begin; p < end; ++p) {
-        const AtGrain solid = at_grain(grid, s, p, f.z_velocity, f.x_velocity);
+        const SolidVelocity solid = solid_around(grid, f, s, grains, p);
         const int k00 = s.k00[p], k10 = s.k10[p];
         const double cx = s.fx[p], cz = s.fz[p];
         const double per_volume = (1 - cz) * ((1 - cx) * drag[k00] + cx * drag[k10]) +

@@ -42,10 +42,12 @@ struct FaceGradients {
 // The solid volume S_f behind each face [d̄³], indexed as FaceGradients.
 struct FaceDeposit {
     std::vector<double> z_solid, x_solid;
-    // The grains' mean velocity at each face [d̄/t0], Σ w V u / Σ w V without
-    // the bound on the solid (what a grain's drag is relative to); the wall
-    // faces' is the wall's.
-    std::vector<double> z_velocity, x_velocity;
+    // What a grain's drag is relative to: per face the grains' Σ w V u
+    // [d̄⁴/t0] and Σ w V [d̄³] without the bound on the solid (z faces: u_z,
+    // x faces: u_x); the wall faces move with the walls (0 at the bottom,
+    // top_velocity at the top).
+    std::vector<double> z_momentum, z_volume, x_momentum, x_volume;
+    double top_velocity = 0.0;
 };
 
 // The grains on the faces, and the divergence q of each node's control area
@@ -64,11 +66,24 @@ template <bool Hold>
 void compact_grain_forces(const FluidGrid& grid, const FaceGradients& g, const GrainStencils& stencils, int begin,
                           int end, double* fx, double* fz);
 
+// The velocity of the solid around grain p [d̄/t0]: the other grains' mean
+// velocity on p's faces, each face weighted by p's share of it,
+// U = Σ_f w_pf (M_f − w_pf V_p u_p) / Σ_f w_pf (S_f − w_pf V_p) (M, S the
+// faces' Σ w V u and Σ w V). The grain itself is left out: on a 1 d̄ grid a
+// face holds about one grain, and a mean that counted it would follow it and
+// take most of its drag away (docs/fluid.md, "The solid around a grain").
+// Wall faces count as solid moving with their wall. Zero where no other
+// grain shares a face.
+struct SolidVelocity {
+    double x, z;
+};
+SolidVelocity solid_around(const FluidGrid& grid, const FaceDeposit& faces, const GrainStencils& stencils,
+                           const Grains& grains, int p);
+
 // Darcy's drag on each grain's motion relative to the solid around it
 // (`fluid.grain_drag`, docs/fluid.md "Where the reservoir meets the
 // layer"): the mean seepage force above moves the solid as a whole; a grain
-// moving through it at u_i − U(x_i) (U the faces' solid velocity at its
-// centre, with the force's weights) meets the fluid's resistance
+// moving through it at u_i − U_i (solid_around) meets the fluid's resistance
 // γ_i = V_i·η·φ²/(k·(1 − φ)) (`drag` per node, bilinear at the grain).
 // Added to fx/fz as the force that relaxes the relative velocity exactly
 // over one step, m_i/dt·(1 − exp(−γ_i·dt/m_i)), which is γ_i at small
