@@ -56,13 +56,18 @@ DRAINED_SAMPLE = 100.0  # [t0] between thickness samples of the drained step
 # 1.027 of the step above it).
 SETTLED_PRESSURE = 1e-4
 # A thickness drop between two samples larger than this is a compaction
-# event [d̄]: a packing answering a step elastically only swells (its largest
-# "drop" is then −1e-7 or less), the events seen drop by 1e-5 and more.
+# event [d̄] in the coupled watch: a packing answering a step elastically
+# only swells there (its largest "drop" is then −1e-7 or less), the events
+# seen drop by 1e-5 and more. In the drained step nothing damps the top
+# wall, which rings by a tenth of the swelling between samples; an event
+# there is a drop of more than half the swelling (the one seen: 0.9 of it).
 EVENT_DROP = 1e-6
+DRAINED_EVENT_SHARE = 0.5
 # What a grain's drag (fluid.grain_drag) is relative to, in the records from
 # when the grain was left out of the solid around it (compact_coupling.h);
-# records without the key counted the grain in its faces' mean.
-DRAG_REFERENCE = "the other grains"
+# records without the key counted the grain in its faces' mean, those
+# reading "the other grains" had no reaction on them.
+DRAG_REFERENCE = "the other grains, pushed back"
 
 
 def layer(seed: int, fluid: dict, grains: dict) -> dict:
@@ -103,11 +108,23 @@ def consolidation_step(seed: int, fluid: dict, cache: str, grains: dict) -> dict
         out = pressure_step(c, settings)
         out["porosity_3d"] = (1.0 + 2.0 * float(c.query().porosity)) / 3.0
         out["grid"] = c.pressure_grid()  # the layer's own rows of k and φ, at the watch's end
+        out["rattler_solid_share"] = rattler_share(c.snapshot())
         scene = json.loads(c.info().scene_json)
     out["eta"] = scene["fluid"]["eta"]
     out["beta_per_E"] = scene["fluid"]["beta"]
     out["coupling"] = scene["fluid"].get("coupling"), scene["fluid"].get("grid"), scene["fluid"]["spacing"]
     return out
+
+
+def rattler_share(snap: dict) -> float:
+    """The share of the interior grains' solid volume in grains with fewer
+    than two contacts: what carries no load and drifts with the seepage."""
+    contacts = np.zeros(len(snap["id"]), dtype=int)
+    np.add.at(contacts, snap["contact_i"], 1)
+    np.add.at(contacts, snap["contact_j"], 1)
+    interior = snap["kind"] == 0
+    volume = snap["radius"] ** 3
+    return float(volume[interior & (contacts < 2)].sum() / volume[interior].sum())
 
 
 def layered_consolidation(step: dict, modulus: float, t: np.ndarray) -> np.ndarray:
@@ -134,6 +151,12 @@ def run_packing(seed: int, fluid: dict, cache: str, grains: dict) -> dict:
     t_c = t_diff * (1.0 + 1.0 / (m["modulus_E"] * beta_phi))
     miss = float(np.max(np.abs(f - ramped_series_fraction(t, t_c, RAMP))))
     layered = float(np.max(np.abs(f - layered_consolidation(step, m["modulus_E"], t))))
+    # Rattlers drifting through the skeleton carry solid with the seepage:
+    # with the single-grain drag their flux is r times the fluid's, so the
+    # layer consolidates as with (1 + r) times the diffusivity
+    # (docs/fluid.md, "What the rest of the miss is").
+    r_share = step["rattler_solid_share"]
+    drifting = float(np.max(np.abs(f - ramped_series_fraction(t, t_c / (1.0 + r_share), RAMP))))
     drops = -np.diff(thickness) if thickness.size > 1 else np.array([0.0])
     return {"seed": seed, "fluid": fluid, **({"grains": grains} if grains else {}),
             **({"drag_relative_to": DRAG_REFERENCE} if fluid.get("grain_drag") else {}),
@@ -146,6 +169,7 @@ def run_packing(seed: int, fluid: dict, cache: str, grains: dict) -> dict:
             "half_rise_t0": sc["half_rise_t0"], "settled": sc["settled"],
             "max_miss_of_step": miss, "max_miss_swelling_modulus_of_step": sc["consolidation_max_deviation"],
             "max_miss_layered_of_step": layered,
+            "rattler_solid_share": r_share, "max_miss_with_rattler_drift_of_step": drifting,
             "largest_compaction_between_samples_d": float(drops.max()),
             "final_swelling_d": float(thickness[-1]) if thickness.size else math.nan}
 
@@ -164,36 +188,57 @@ def events(r: dict) -> list[str]:
     sampled name only the watch's."""
     out = []
     drained = r.get("drained_largest_compaction_between_samples_d")
-    if drained is not None and drained > EVENT_DROP:
+    if drained is not None and drained > DRAINED_EVENT_SHARE * r["drained_swelling_d"]:
         out.append(f"compacts {drained:.1e} d̄ in the drained step")
     if r["largest_compaction_between_samples_d"] > EVENT_DROP:
         out.append(f"compacts {r['largest_compaction_between_samples_d']:.1e} d̄ in the watch")
     return out
 
 
+def form_key(r: dict) -> str:
+    """The form a record was run with: its fluid keys, its grains keys, what
+    its drag was relative to and the settling rule before its step."""
+    key = json.dumps(r["fluid"], sort_keys=True) + ("" if "grains" not in r else " on " + json.dumps(r["grains"]))
+    if r["fluid"].get("grain_drag"):
+        key += ", drag relative to " + r.get("drag_relative_to", "its faces' mean (the grain in it)")
+    return key + f", settled to {r.get('settled_pressure_over_sigma_n', 0.002):g} σ_n"
+
+
 def table(path: Path) -> str:
     """The acceptance table of every form in the file, as markdown: the miss
-    of each packing (seed order), how many are below 0.05, the moduli, and
-    the packings with an event (events())."""
+    of each packing (seed order) and how many are below 0.05, against the
+    consolidation series and, where the rattlers were counted, against the
+    series with their drift (1 + r); and the packings with an event
+    (events()). Then each packing's moduli and rattlers, from the latest form
+    that has them."""
     forms: dict = {}
     for line in path.read_text().splitlines():
         r = json.loads(line)
-        key = json.dumps(r["fluid"], sort_keys=True) + ("" if "grains" not in r else " on " + json.dumps(r["grains"]))
-        if r["fluid"].get("grain_drag"):
-            key += ", drag relative to " + r.get("drag_relative_to", "its faces' mean (the grain in it)")
-        key += f", settled to {r.get('settled_pressure_over_sigma_n', 0.002):g} σ_n"
-        forms.setdefault(key, []).append(r)
-    rows = ["| fluid keys | packings | miss of the step, packings 1, 2, … | below 0.05 | M drained [E] | "
-            "M from the swelling [E] | events |",
+        forms.setdefault(form_key(r), []).append(r)
+    rows = ["| form | packings | miss of the step, packings 1, 2, … | below 0.05 | "
+            "with the rattlers' drift | below 0.05 | events |",
             "|---|---|---|---|---|---|---|"]
+    packings: dict = {}
     for keys, rs in forms.items():
         rs.sort(key=lambda r: r["seed"])
         misses = ", ".join(f"{r['max_miss_of_step']:.3f}" for r in rs)
         below = sum(r["max_miss_of_step"] < 0.05 for r in rs)
-        m_d = ", ".join(f"{r['modulus_drained_E']:.2f}" for r in rs)
-        m_s = ", ".join("–" if r["modulus_swelling_E"] is None else f"{r['modulus_swelling_E']:.2f}" for r in rs)
+        drift = [r.get("max_miss_with_rattler_drift_of_step") for r in rs]
+        drifting = ", ".join(f"{d:.3f}" for d in drift) if None not in drift else "–"
+        below_drifting = f"{sum(d < 0.05 for d in drift)} of {len(rs)}" if None not in drift else "–"
         noted = "; ".join(f"{r['seed']}: " + ", ".join(events(r)) for r in rs if events(r)) or "none"
-        rows.append(f"| `{keys}` | {len(rs)} | {misses} | {below} of {len(rs)} | {m_d} | {m_s} | {noted} |")
+        rows.append(f"| `{keys}` | {len(rs)} | {misses} | {below} of {len(rs)} | {drifting} | {below_drifting} | "
+                    f"{noted} |")
+        if "grains" not in rs[0]:
+            for r in rs:
+                packings[r["seed"]] = r
+    rows += ["", "| packing | M drained [E] | M from the swelling [E] | rattlers' share of the solid |",
+             "|---|---|---|---|"]
+    for seed in sorted(packings):
+        r = packings[seed]
+        m_s = "–" if r["modulus_swelling_E"] is None else f"{r['modulus_swelling_E']:.3f}"
+        share = f"{r['rattler_solid_share']:.3f}" if "rattler_solid_share" in r else "–"
+        rows.append(f"| {seed} | {r['modulus_drained_E']:.3f} | {m_s} | {share} |")
     return "\n".join(rows)
 
 

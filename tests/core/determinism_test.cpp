@@ -71,6 +71,9 @@ Scene tail_layer(const std::string& name) {
     nlohmann::json j = {{"grains", {{"interior", 300}, {"seed", 7}}}, {"fluid", {{"k_c", 1e-6}}}};
     if (name == "wet_held" || name == "wet_held_compact") j["fluid"]["n_f"] = 4;
     if (name == "wet_held_compact") j["fluid"]["coupling"] = "compact";
+    if (name == "wet_subcycled_drag") {
+        j["fluid"] = {{"k_c", 1e-6}, {"n_f", 4}, {"coupling", "compact"}, {"grid", "cells"}, {"grain_drag", true}};
+    }
     return parse_scene(j.dump());
 }
 
@@ -136,7 +139,7 @@ TEST_P(StepTail, ReaderBetweenStepsSeesTheWholeStep) {
     }
 }
 
-INSTANTIATE_TEST_SUITE_P(Layers, StepTail, ::testing::Values("dry", "wet_fresh", "wet_held", "wet_held_compact"),
+INSTANTIATE_TEST_SUITE_P(Layers, StepTail, ::testing::Values("dry", "wet_fresh", "wet_held", "wet_held_compact", "wet_subcycled_drag"),
                          [](const auto& info) { return std::string(info.param); });
 
 TEST(Determinism, SaveLoadRoundTripContinuesIdentically) {

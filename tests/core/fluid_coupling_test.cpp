@@ -201,6 +201,8 @@ class FluidRestore : public ::testing::TestWithParam<const char*> {};
 TEST_P(FluidRestore, IsExact) {
     nlohmann::json j = small_scene(0.4);
     j["fluid"] = {{"k_c", 1e-8}, {"n_f", 3}, {"coupling", GetParam()}};
+    if (std::string(GetParam()) == "compact_drag")  // the drag sub-cycled: from the grains alone
+        j["fluid"] = {{"k_c", 1e-8}, {"n_f", 3}, {"coupling", "compact"}, {"grid", "cells"}, {"grain_drag", true}};
     j["load"]["p_inj"] = 0.3e-3;
     const Scene scene = parse_scene(j.dump());
     World a = prepare_layer(scene);
@@ -213,7 +215,7 @@ TEST_P(FluidRestore, IsExact) {
     EXPECT_EQ(a.export_state().fluid.pressure, b.export_state().fluid.pressure);
 }
 
-INSTANTIATE_TEST_SUITE_P(BothForms, FluidRestore, ::testing::Values("central", "compact"));
+INSTANTIATE_TEST_SUITE_P(BothForms, FluidRestore, ::testing::Values("central", "compact", "compact_drag"));
 
 TEST(FluidCoupling, ExtremesStayFinite) {
     // P_inj approaching sigma_n, and k_c over six decades.

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 #include <nlohmann/json.hpp>
 
 #include "core/fluid/compact_coupling.h"
@@ -128,33 +129,72 @@ TEST(FluidGrainDrag, TheSolidAroundAGrainLeavesTheGrainOut) {
     EXPECT_LE(largest_shifted, 1e-16);
 }
 
-// The drag on one grain moving through grains at rest, under `law`'s keys.
-double drag_on_one_grain(const nlohmann::json& law) {
-    const int moving = 150;
-    auto one = [&](Grains& g) {
-        for (int i = 0; i < g.n_interior; ++i) g.vx[i] = g.vz[i] = 0.0;
-        g.vz[moving] = 1e-3;
-    };
-    return fluid_forces(true, one, law)[2 * moving + 1] - fluid_forces(false, one)[2 * moving + 1];
+// The reaction: what a grain's drag takes from it the grains around it get,
+// so that on random velocities (walls at rest) the drag's total force is
+// what the walls take and its power is exactly −Σ rate·|u − U|² ≤ 0.
+TEST(FluidGrainDrag, PushesTheGrainsAroundAndOnlyDissipates) {
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<double> speed(-1e-3, 1e-3);
+    Deposited d = deposited([&](Grains& g) {
+        for (int i = 0; i < g.n_interior; ++i) g.vx[i] = speed(rng), g.vz[i] = speed(rng);
+    });
+    const int n = d.grains.n_interior;
+    std::vector<double> drag(d.grid.size(), 2e7), fx, fz;  // [E·t0/d̄²], about the layer's at k_c 1e-8
+    const double dt = 0.02;
+    const double on_top_wall = compact_drag_with_reaction(d.grid, d.faces, d.stencils, drag, d.grains, dt, fx, fz);
+    std::vector<double> rate(n), ux(n), uz(n);
+    compact_drag_terms(d.grid, d.faces, d.stencils, drag, d.grains, dt, 0, n, rate.data(), ux.data(), uz.data());
+    double power = 0.0, dissipation = 0.0, scale = 0.0, sum_x = 0.0, lost_x = 0.0, sum_z = on_top_wall;
+    for (int p = 0; p < n; ++p) {
+        power += fx[p] * d.grains.vx[p] + fz[p] * d.grains.vz[p];
+        const double rx = d.grains.vx[p] - ux[p], rz = d.grains.vz[p] - uz[p];
+        dissipation += rate[p] * (rx * rx + rz * rz);
+        scale += rate[p] * (d.grains.vx[p] * d.grains.vx[p] + d.grains.vz[p] * d.grains.vz[p]);
+        sum_x += fx[p];
+        sum_z += fz[p];
+        lost_x += std::abs(rate[p] * rx);
+    }
+    test::report("drag power + dissipation, of the terms' scale", (power + dissipation) / scale, 1e-12);
+    EXPECT_LT(power, 0.0);
+    EXPECT_NEAR(power, -dissipation, 1e-12 * scale);
+    // Along x no face is a wall's: every share stays among the grains.
+    test::report("drag's total x force, of what the grains lose", sum_x / lost_x, 1e-12);
+    EXPECT_LT(std::abs(sum_x), 1e-12 * lost_x);
+    // Along z the walls take theirs: the top wall's is returned, the fixed
+    // bottom wall's is what is left, and it is as small as the grains at the
+    // bottom make it (not zero): here it is named, not checked to vanish.
+    std::printf("[ measured ] drag's z force on grains and top wall, of what the grains lose: %.2e\n", sum_z / lost_x);
+}
+
+// The drag's coefficient per node under `law`'s keys, and the nodes' porosity.
+std::pair<std::vector<double>, std::vector<double>> coefficients(const nlohmann::json& law) {
+    World world = prepare_layer(parse_scene(drag_scene(true, law).dump()));
+    const PoreFluid& fluid = *world.pore_fluid();
+    return {fluid.grain_drag_coefficients(), fluid.state().porosity};
 }
 
 TEST(FluidGrainDrag, TheLawAndFactorScaleTheCoefficient) {
-    const double mean = drag_on_one_grain(nlohmann::json::object());
-    const double twice = drag_on_one_grain({{"grain_drag_factor", 2.0}});
-    const double thrice = drag_on_one_grain({{"grain_drag_factor", 3.0}});
-    const double single = drag_on_one_grain({{"grain_drag_law", "single_grain"}});
-    // The exact relaxation m/dt·(1 − exp(−s·x)) of a coefficient s·γ, x =
-    // γ·dt/m: against s = 1 the force is 1 + e at s = 2 and 1 + e + e² at
-    // s = 3, e = exp(−x). So the factor is exact when thrice follows from twice.
-    const double e = twice / mean - 1.0;
-    test::report("factor 3 against factor 2's prediction", thrice / mean - (1.0 + e + e * e), 1e-9);
-    EXPECT_NEAR(thrice / mean, 1.0 + e + e * e, 1e-9);
-    // η/k against η·φ²/(k·(1 − φ)): s = (1 − φ)/φ² node by node, 5.3 to 2.0
-    // for the layer's 3D porosities 0.35 … 0.5, interpolated to the grain.
-    const double s = std::log(1.0 - single / mean * (1.0 - e)) / std::log(e);
-    test::report("single_grain against mean_seepage: coefficient ratio", s, 3.0);
-    EXPECT_GT(s, 2.0);
-    EXPECT_LT(s, 5.3);
+    const auto [mean, phi] = coefficients(nlohmann::json::object());
+    const auto twice = coefficients({{"grain_drag_factor", 2.0}}).first;
+    const auto single = coefficients({{"grain_drag_law", "single_grain"}}).first;
+    ASSERT_EQ(mean.size(), phi.size());
+    ASSERT_FALSE(mean.empty());
+    // η·φ²/(k·(1 − φ)) against η/k: node by node (1 − φ)/φ², 2.0 to 5.3 for
+    // the layer's 3D porosities 0.35 … 0.5; the factor multiplies.
+    double worst_factor = 0.0, worst_law = 0.0, lowest = 1e300, highest = 0.0;
+    for (std::size_t k = 0; k < mean.size(); ++k) {
+        worst_factor = std::max(worst_factor, std::abs(twice[k] / mean[k] - 2.0));
+        const double ratio = single[k] / mean[k];
+        worst_law = std::max(worst_law, std::abs(ratio / ((1 - phi[k]) / (phi[k] * phi[k])) - 1.0));
+        lowest = std::min(lowest, ratio);
+        highest = std::max(highest, ratio);
+    }
+    test::report("factor 2 against twice the coefficient", worst_factor, 1e-15);
+    test::report("single_grain against mean_seepage·(1 − φ)/φ², relative", worst_law, 1e-14);
+    EXPECT_LE(worst_factor, 1e-15);
+    EXPECT_LE(worst_law, 1e-14);
+    EXPECT_GT(lowest, 1.0);
+    std::printf("[ measured ] single_grain/mean_seepage per node: %.2f to %.2f\n", lowest, highest);
 }
 
 TEST(FluidGrainDrag, ItsShapeIsRefusedWithoutIt) {
@@ -169,19 +209,49 @@ TEST(FluidGrainDrag, ItsShapeIsRefusedWithoutIt) {
     }
 }
 
-TEST(FluidGrainDrag, RefusedWhereItCannotBeExact) {
+TEST(FluidGrainDrag, NeedsTheCompactCoupling) {
     nlohmann::json central = drag_scene(true);
     central["fluid"] = {{"grain_drag", true}};
-    nlohmann::json subcycled = drag_scene(true);
-    subcycled["fluid"]["n_f"] = 2;
-    for (const auto& j : {central, subcycled}) {
-        try {
-            parse_scene(j.dump());
-            ADD_FAILURE() << "accepted " << j.dump();
-        } catch (const SceneError& e) {
-            EXPECT_EQ(e.key(), "fluid.grain_drag");
-        }
+    try {
+        parse_scene(central.dump());
+        ADD_FAILURE() << "accepted " << central.dump();
+    } catch (const SceneError& e) {
+        EXPECT_EQ(e.key(), "fluid.grain_drag");
     }
+}
+
+// Sub-cycled, the pressure forces are held between fluid steps but the drag
+// is not: each step deposits the faces' solid again and drags the present
+// velocities. At the fluid step's velocities a step between gives the fluid
+// step's force; a grain moving three times as fast feels three times the drag.
+TEST(FluidGrainDrag, SubCycledItDragsThePresentVelocity) {
+    nlohmann::json j = drag_scene(true);
+    j["fluid"]["n_f"] = 2;
+    World world = prepare_layer(parse_scene(j.dump()));
+    Grains g = world.grains();
+    TopWall wall = world.top_wall();
+    wall.vz = 0.0;
+    const int moving = 150;
+    for (int i = 0; i < g.n_interior; ++i) g.vx[i] = g.vz[i] = 0.0;
+    g.vz[moving] = 1e-3;
+    PoreFluid fluid(world.scene(), g, wall, world.scene().box_length(), world.pore_fluid()->state());
+    auto force_z = [&](long step) {
+        for (int i = 0; i < g.size(); ++i) g.fx[i] = g.fz[i] = 0.0;
+        fluid.apply(g, wall, world.loads(), world.scene().box_length(), world.dt(), step);
+        fluid.add_grain_forces(g, 0, g.n_interior);
+        return g.fz[moving];
+    };
+    const double at_fluid_step = force_z(0);
+    const double held_same = force_z(1);
+    EXPECT_EQ(held_same, at_fluid_step) << "between fluid steps, at the same velocities: the same force";
+    g.vz[moving] = 3e-3;  // faster through the same solid: three times the drag
+    const double held_faster = force_z(1);
+    g.vz[moving] = 0.0;   // at rest with the solid around it: the pressure force alone
+    const double held_at_rest = force_z(1);
+    const double drag_slow = at_fluid_step - held_at_rest, drag_fast = held_faster - held_at_rest;
+    test::report("sub-cycled drag at 3e-3 against 1e-3 d̄/t0", drag_fast / drag_slow, 1e-12);
+    EXPECT_LT(drag_slow, 0.0);
+    EXPECT_NEAR(drag_fast / drag_slow, 3.0, 1e-9);
 }
 
 }  // namespace

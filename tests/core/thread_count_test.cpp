@@ -72,6 +72,15 @@ TEST(ThreadCount, Dry16kSameBits) {
                                           "dry-16k");
 }
 
+// The drag sub-cycled: a deposit and a serial reaction pass at every step.
+TEST(ThreadCount, WetSubCycledDragSameBits) {
+    nlohmann::json j = nlohmann::json::parse(*builtin_scene_json("wet-1k"));
+    j["fluid"].update({{"coupling", "compact"}, {"grid", "cells"}, {"spacing", 1.0}, {"grain_drag", true}, {"n_f", 4}});
+    const Scene scene = parse_scene(j.dump());
+    expect_same_hash_for_any_thread_count(scene, lay_out_layer(scene).export_state(), steps_for(1000),
+                                          "wet-1k sub-cycled drag");
+}
+
 // Wet, the fluid stepped every 4 DEM steps (conjugate gradients, held forces).
 TEST(ThreadCount, Wet4kSameBits) {
     const Scene scene = parse_scene(*builtin_scene_json("wet-4k"));

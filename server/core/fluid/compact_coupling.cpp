@@ -1,6 +1,7 @@
 #include "core/fluid/compact_coupling.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "core/fluid/permeability.h"
@@ -202,65 +203,137 @@ template void compact_grain_forces<true>(const FluidGrid&, const FaceGradients&,
 template void compact_grain_forces<false>(const FluidGrid&, const FaceGradients&, const GrainStencils&, int, int,
                                           double*, double*);
 
+namespace {
+// One of a grain's four faces in one direction: its index, the grain's
+// weight on it (without the volume), and whether it is a wall's.
+struct FaceShare {
+    int k;
+    double w;
+    bool wall;
+};
+
+// Grain p's z faces (z = true) or x faces, as the deposit weighs them.
+std::array<FaceShare, 4> face_shares(const FluidGrid& grid, const GrainStencils& s, int p, bool z) {
+    const int nx = grid.nx;
+    const Place c = place_of(s, p, nx);
+    if (z) {
+        const Span span = z_faces(grid, s.across[p]);
+        const int bottom = bottom_wall_face(grid), lower = span.lower, upper = span.lower + 1;
+        const bool wall_lower = lower <= bottom || lower == grid.nz, wall_upper = upper <= bottom || upper == grid.nz;
+        const double wl = 1 - span.upper_weight, wu = span.upper_weight;
+        return {{{lower * nx + c.i, wl * (1 - c.fx), wall_lower},
+                 {lower * nx + c.right, wl * c.fx, wall_lower},
+                 {upper * nx + c.i, wu * (1 - c.fx), wall_upper},
+                 {upper * nx + c.right, wu * c.fx, wall_upper}}};
+    }
+    const Span span = x_faces(c.i + c.fx, nx);
+    const int x1 = span.lower + 1 == nx ? 0 : span.lower + 1;
+    const double wl = 1 - c.fz, wu = c.fz;
+    return {{{grid.index(span.lower, c.j), wl * (1 - span.upper_weight), false},
+             {grid.index(x1, c.j), wl * span.upper_weight, false},
+             {grid.index(span.lower, c.j + 1), wu * (1 - span.upper_weight), false},
+             {grid.index(x1, c.j + 1), wu * span.upper_weight, false}}};
+}
+
+// The solid around grain p in one direction: Σ_f w (M_f − w V u) over Σ_f w
+// (S_f − w V), a wall face counting as solid at its wall's velocity (the
+// top one's is `top`: a wall face at the bottom is at rest), with the
+// denominator (what the reaction of p's drag is shared by) and the top
+// wall's part of it.
+struct Around {
+    double velocity, volume, top_wall_volume;
+};
+
+Around around(const FluidGrid& grid, const GrainStencils& s, int p, bool z, const std::vector<double>& m,
+              const std::vector<double>& sv, double u, double top) {
+    const double v = s.volume[p];
+    double momentum = 0.0, volume = 0.0, top_wall = 0.0;
+    for (const FaceShare& f : face_shares(grid, s, p, z)) {
+        if (f.wall) {
+            const bool at_top = f.k >= grid.nz * grid.nx;
+            momentum += f.w * (at_top ? top : 0.0) * sv[f.k];
+            volume += f.w * sv[f.k];
+            if (at_top) top_wall += f.w * sv[f.k];
+        } else {
+            momentum += f.w * (m[f.k] - f.w * v * u);
+            volume += f.w * (sv[f.k] - f.w * v);
+        }
+    }
+    return {volume > 0 ? momentum / volume : 0.0, volume, top_wall};
+}
+}  // namespace
+
 SolidVelocity solid_around(const FluidGrid& grid, const FaceDeposit& f, const GrainStencils& s,
                            const Grains& grains, int p) {
-    const int nx = grid.nx, nz = grid.nz, bottom = bottom_wall_face(grid);
-    const Place c = place_of(s, p, nx);
-    const double v = s.volume[p];
-    // Σ_f w (M_f − w V u) and Σ_f w (S_f − w V) over one direction's four
-    // faces; a wall face is solid at its wall's velocity, the grain not in it.
-    double momentum = 0.0, volume = 0.0;
-    auto add = [&](const std::vector<double>& m, const std::vector<double>& sv, int k, double w, double u,
-                   bool wall_face, double wall_velocity) {
-        if (wall_face) {
-            momentum += w * wall_velocity * sv[k];
-            volume += w * sv[k];
-        } else {
-            momentum += w * (m[k] - w * v * u);
-            volume += w * (sv[k] - w * v);
-        }
-    };
-    const Span z = z_faces(grid, s.across[p]);
-    const double vz = grains.vz[p];
-    for (int layer = 0; layer < 2; ++layer) {
-        const int face = z.lower + layer;
-        const double wz = layer ? z.upper_weight : 1 - z.upper_weight;
-        const bool wall_face = face <= bottom || face == nz;
-        const double wall_velocity = face == nz ? f.top_velocity : 0.0;
-        add(f.z_momentum, f.z_volume, face * nx + c.i, wz * (1 - c.fx), vz, wall_face, wall_velocity);
-        add(f.z_momentum, f.z_volume, face * nx + c.right, wz * c.fx, vz, wall_face, wall_velocity);
-    }
-    SolidVelocity out{0.0, volume > 0 ? momentum / volume : 0.0};
-    if (nx > 1) {
-        momentum = volume = 0.0;
-        const Span x = x_faces(c.i + c.fx, nx);
-        const int x1 = x.lower + 1 == nx ? 0 : x.lower + 1;
-        const double vx = grains.vx[p];
-        for (int layer = 0; layer < 2; ++layer) {
-            const int row = c.j + layer;
-            const double wz = layer ? c.fz : 1 - c.fz;
-            add(f.x_momentum, f.x_volume, grid.index(x.lower, row), wz * (1 - x.upper_weight), vx, false, 0.0);
-            add(f.x_momentum, f.x_volume, grid.index(x1, row), wz * x.upper_weight, vx, false, 0.0);
-        }
-        out.x = volume > 0 ? momentum / volume : 0.0;
-    }
+    SolidVelocity out{0.0, around(grid, s, p, true, f.z_momentum, f.z_volume, grains.vz[p], f.top_velocity).velocity};
+    if (grid.nx > 1) out.x = around(grid, s, p, false, f.x_momentum, f.x_volume, grains.vx[p], 0.0).velocity;
     return out;
 }
 
-void compact_grain_drag(const FluidGrid& grid, const FaceDeposit& f, const GrainStencils& s,
+namespace {
+// The drag's rate for grain p: the exact relaxation of its γ over one step.
+double drag_rate(const FluidGrid& grid, const GrainStencils& s, const std::vector<double>& drag,
+                 const Grains& grains, double dt, int p) {
+    const int nx = grid.nx, k00 = s.k00[p], k10 = s.k10[p];
+    const double cx = s.fx[p], cz = s.fz[p];
+    const double per_volume = (1 - cz) * ((1 - cx) * drag[k00] + cx * drag[k10]) +
+                              cz * ((1 - cx) * drag[k00 + nx] + cx * drag[k10 + nx]);
+    const double m = grains.mass[p];
+    return m / dt * -std::expm1(-per_volume * s.volume[p] * dt / m);
+}
+}  // namespace
+
+double compact_drag_with_reaction(const FluidGrid& grid, const FaceDeposit& f, const GrainStencils& s,
+                                  const std::vector<double>& drag, const Grains& grains, double dt,
+                                  std::vector<double>& fx, std::vector<double>& fz) {
+    const int n = grains.n_interior;
+    double top_wall = 0.0;
+    fx.assign(n, 0.0);
+    fz.assign(n, 0.0);
+    // Per face, Σ_p w_pf·R_p/D_p: what the grains on it owe the others there.
+    std::vector<double> owed_z(f.z_volume.size(), 0.0), owed_x(f.x_volume.size(), 0.0);
+    std::vector<double> per_share_z(n, 0.0), per_share_x(n, 0.0);  // R_p/D_p
+    for (int p = 0; p < n; ++p) {
+        const double rate = drag_rate(grid, s, drag, grains, dt, p);
+        const Around z = around(grid, s, p, true, f.z_momentum, f.z_volume, grains.vz[p], f.top_velocity);
+        const double rz = rate * (grains.vz[p] - z.velocity);
+        fz[p] -= rz;
+        if (z.volume > 0) {
+            per_share_z[p] = rz / z.volume;
+            top_wall += z.top_wall_volume * per_share_z[p];
+            for (const FaceShare& face : face_shares(grid, s, p, true))
+                if (!face.wall) owed_z[face.k] += face.w * per_share_z[p];
+        }
+        if (grid.nx > 1) {
+            const Around x = around(grid, s, p, false, f.x_momentum, f.x_volume, grains.vx[p], 0.0);
+            const double rx = rate * (grains.vx[p] - x.velocity);
+            fx[p] -= rx;
+            if (x.volume > 0) {
+                per_share_x[p] = rx / x.volume;
+                for (const FaceShare& face : face_shares(grid, s, p, false)) owed_x[face.k] += face.w * per_share_x[p];
+            }
+        }
+    }
+    // Grain j's share: V_j Σ_f w_jf (owed_f − its own w_jf·R_j/D_j).
+    for (int p = 0; p < n; ++p) {
+        const double v = s.volume[p];
+        for (const FaceShare& face : face_shares(grid, s, p, true))
+            if (!face.wall) fz[p] += v * face.w * (owed_z[face.k] - face.w * per_share_z[p]);
+        if (grid.nx > 1)
+            for (const FaceShare& face : face_shares(grid, s, p, false))
+                fx[p] += v * face.w * (owed_x[face.k] - face.w * per_share_x[p]);
+    }
+    return top_wall;
+}
+
+void compact_drag_terms(const FluidGrid& grid, const FaceDeposit& f, const GrainStencils& s,
                         const std::vector<double>& drag, const Grains& grains, double dt, int begin, int end,
-                        double* fx, double* fz) {
-    const int nx = grid.nx;
+                        double* rate, double* solid_vx, double* solid_vz) {
     for (int p = begin; p < end; ++p) {
         const SolidVelocity solid = solid_around(grid, f, s, grains, p);
-        const int k00 = s.k00[p], k10 = s.k10[p];
-        const double cx = s.fx[p], cz = s.fz[p];
-        const double per_volume = (1 - cz) * ((1 - cx) * drag[k00] + cx * drag[k10]) +
-                                  cz * ((1 - cx) * drag[k00 + nx] + cx * drag[k10 + nx]);
-        const double m = grains.mass[p];
-        const double rate = m / dt * -std::expm1(-per_volume * s.volume[p] * dt / m);
-        fx[p] -= rate * (grains.vx[p] - solid.x);
-        fz[p] -= rate * (grains.vz[p] - solid.z);
+        rate[p] = drag_rate(grid, s, drag, grains, dt, p);
+        solid_vx[p] = solid.x;
+        solid_vz[p] = solid.z;
     }
 }
 

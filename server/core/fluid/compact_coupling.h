@@ -81,16 +81,33 @@ SolidVelocity solid_around(const FluidGrid& grid, const FaceDeposit& faces, cons
                            const Grains& grains, int p);
 
 // Darcy's drag on each grain's motion relative to the solid around it
-// (`fluid.grain_drag`, docs/fluid.md "Where the reservoir meets the
-// layer"): the mean seepage force above moves the solid as a whole; a grain
-// moving through it at u_i − U_i (solid_around) meets the fluid's resistance
-// γ_i = V_i·η·φ²/(k·(1 − φ)) (`drag` per node, bilinear at the grain).
-// Added to fx/fz as the force that relaxes the relative velocity exactly
-// over one step, m_i/dt·(1 − exp(−γ_i·dt/m_i)), which is γ_i at small
-// γ_i·dt/m_i and stable at any: a low permeability makes γ large.
-void compact_grain_drag(const FluidGrid& grid, const FaceDeposit& faces, const GrainStencils& stencils,
+// (`fluid.grain_drag`, docs/fluid.md "The drag a grain meets among its
+// neighbours"): the mean seepage force above moves the solid as a whole; a
+// grain moving through it at u_i − U_i (solid_around) meets the fluid's
+// resistance γ_i·V_i (`drag` per node [E·t0/d̄²], bilinear at the grain),
+// as the force that relaxes the relative velocity exactly over one step,
+// rate_i = m_i/dt·(1 − exp(−γ_i·V_i·dt/m_i)): γ_i at small γ_i·dt/m_i and
+// stable at any, since a low permeability makes γ large.
+//
+// compact_drag_with_reaction: that drag on every interior grain with its
+// reaction on the solid around it: grain p loses R_p = rate_p·(u_p − U_p)
+// and each grain j on p's faces gains its share of R_p, the weight U_p gave
+// its velocity (a wall face's share goes to its wall). So the drag moves
+// momentum between grains and makes none, as the fluid squeezed past a
+// grain pushes the grains around it, and it only dissipates: its power is
+// −Σ_p rate_p·|u_p − U_p|². Into fx/fz (indexed by grain, overwritten);
+// returns the top wall's z share [E·d̄²] (the fixed bottom wall's is not
+// kept). Serial, in grain order, so the sums do not depend on the thread
+// count.
+double compact_drag_with_reaction(const FluidGrid& grid, const FaceDeposit& faces, const GrainStencils& stencils,
+                                  const std::vector<double>& drag, const Grains& grains, double dt,
+                                  std::vector<double>& fx, std::vector<double>& fz);
+
+// The drag's two parts for grains [begin, end), indexed by grain: rate_p
+// [m̄/t0] and U_p [d̄/t0] (what the tests check the drag's power against).
+void compact_drag_terms(const FluidGrid& grid, const FaceDeposit& faces, const GrainStencils& stencils,
                         const std::vector<double>& drag, const Grains& grains, double dt, int begin, int end,
-                        double* fx, double* fz);
+                        double* rate, double* solid_vx, double* solid_vz);
 
 // The top wall's share: Σ_i P(i, top row)·dx [E·d̄].
 double compact_wall_force(const FluidGrid& grid, const std::vector<double>& pressure);

@@ -88,10 +88,6 @@ void finish_fluid_spec(Scene& s) {
                              "at or above sigma_n = " + number_text(s.load.sigma_n * p_unit) +
                                  unit + "; set fluid.allow_opening = true to allow it");
     }
-    if (f.grain_drag && f.n_f != 1)
-        throw SceneError("fluid.grain_drag", "true",
-                         "the grains' drag reads each step's velocity, so it needs fluid.n_f 1 (n_f is " +
-                             std::to_string(f.n_f) + ", from the scene or its accuracy preset)");
     if (f.solver == "explicit" && f.model == "coupled") {
         // Worst case over the porosity clamp range and the smallest node spacing
         // the grid can have (round() to the node count shrinks it by up to 1/3).

@@ -45,9 +45,10 @@ struct FluidSpec {
     // coupling only: docs/fluid.md, "Where the reservoir meets the layer").
     std::string grid = "wall_rows";
     GridLayout layout() const { return grid == "cells" ? GridLayout::cells : GridLayout::wall_rows; }
-    // Darcy's drag on each grain's motion relative to the solid around it
-    // (compact_coupling.h): off in the reference study's model; the compact
-    // coupling with n_f = 1 only (the drag reads the velocity of the step).
+    // Darcy's drag on each grain's motion relative to the solid around it,
+    // with its reaction on that solid (compact_coupling.h): off in the
+    // reference study's model; the compact coupling only. It reads each
+    // step's velocities, so it is taken at every step whatever n_f.
     bool grain_drag = false;
     // The drag coefficient per grain volume (docs/fluid.md, "Grains that move
     // through the fluid"): "mean_seepage", η·φ²/(k·(1 − φ)), the exchange of

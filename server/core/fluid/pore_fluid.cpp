@@ -259,8 +259,8 @@ void PoreFluid::prepare(const Grains& grains, const TopWall& wall, const Loads& 
 }
 
 void PoreFluid::apply(Grains& grains, TopWall& wall, const Loads& loads, double, double dt, long step) {
-    step_dt_ = dt;
-    if (step % spec_.n_f == 0) {
+    const bool fluid_step = step % spec_.n_f == 0;
+    if (fluid_step) {
         if (prepared_step_ != step) advance(grains, wall, loads.p_inj, spec_.n_f * dt);
         prepared_step_ = -1;  // used: a later call for this step number advances afresh
         ready_fresh(grains, wall);
@@ -269,6 +269,24 @@ void PoreFluid::apply(Grains& grains, TopWall& wall, const Loads& loads, double,
     } else {
         ready_held(grains);
     }
+    ready_drag(grains, wall, dt, fluid_step);
+}
+
+// The grains' drag reads this step's velocities, so it is taken at every
+// step, sub-cycled or not: between fluid steps the faces' solid is deposited
+// again (the held pressure forces no longer need the fluid step's).
+void PoreFluid::ready_drag(const Grains& grains, TopWall& wall, double dt, bool fluid_step) {
+    drag_ready_ = spec_.grain_drag && dt > 0;
+    if (!drag_ready_) return;
+    if (!fluid_step) {
+        locate_grains(grid_, grains, stencils_, pool_);
+        compact_deposit(grid_, grains, wall, stencils_, faces_deposit_, drag_q_);
+    }
+    const double on_top_wall =
+        compact_drag_with_reaction(grid_, faces_deposit_, stencils_, node_drag_, grains, dt, drag_fx_, drag_fz_);
+    // The pressure's part is the held pressure's (state, so a restored run
+    // takes the same), the drag's the grains' at the top wall this step.
+    wall.fluid_fz = compact_wall_force(grid_, state_.pressure) + on_top_wall;
 }
 
 // The pressure forces on grains [begin, end) at their located stencils, in
@@ -285,6 +303,7 @@ void PoreFluid::grain_forces(int b, int e, double* out_x, double* out_z) const {
 
 void PoreFluid::add_forces(Grains& g, TopWall& wall) {
     ready_fresh(g, wall);
+    drag_ready_ = false;  // pushed at once, between steps: no step to relax a velocity over
     add_grain_forces(g, 0, g.n_interior);
 }
 
@@ -349,18 +368,16 @@ void PoreFluid::add_grain_forces(Grains& g, int b, int e) {
     switch (ready_) {
     case Ready::fresh:
         grain_forces<false>(b, e, g.fx.data(), g.fz.data());
-        if (spec_.grain_drag && step_dt_ > 0)
-            compact_grain_drag(grid_, faces_deposit_, stencils_, node_drag_, g, step_dt_, b, e, g.fx.data(),
-                               g.fz.data());
-        return;
+        break;
     case Ready::held_in_order:
         add_in_order(e - b, held_fx_.data() + b, held_fz_.data() + b, g.fx.data() + b, g.fz.data() + b);
-        return;
+        break;
     case Ready::held_by_id:
         add_by_id(e - b, g.id.data() + b, state_.grain_fx.data(), state_.grain_fz.data(), g.fx.data() + b,
                   g.fz.data() + b);
-        return;
+        break;
     }
+    if (drag_ready_) add_in_order(e - b, drag_fx_.data() + b, drag_fz_.data() + b, g.fx.data() + b, g.fz.data() + b);
 }
 
 // Ids run over 0 .. size−1 (Grains::add); wall grains' entries stay 0.

@@ -63,6 +63,8 @@ class PoreFluid : public Coupling {
     const FluidGrid& grid() const { return grid_; }
     const FluidSpec& spec() const { return spec_; }
     const std::vector<double>& permeability() const { return coefficients_.k; }
+    // fluid.grain_drag: its law's coefficient per node [E·t0/d̄²] (empty without it).
+    const std::vector<double>& grain_drag_coefficients() const { return node_drag_; }
     const FluidBudget& last_budget() const { return solver_.budget(); }
     // The last fluid step's grain deposit (porosity, solid velocity, its divergence q).
     const GridDeposit& deposit() const { return deposit_; }
@@ -98,6 +100,7 @@ class PoreFluid : public Coupling {
     void grain_forces(int begin, int end, double* out_x, double* out_z) const;
     void ready_fresh(const Grains& grains, TopWall& wall);
     void ready_held(const Grains& grains);
+    void ready_drag(const Grains& grains, TopWall& wall, double dt, bool fluid_step);
     // Puts held_fx_ into state_ by grain id, if not done yet: only when read
     // (a saved state) or needed (a re-sort), since ids of a range of grains
     // are spread over the whole table and two threads filing them would
@@ -122,13 +125,17 @@ class PoreFluid : public Coupling {
     std::vector<double> node_ex_, node_ez_;  // build_cell_table's node values, kept between steps
     FaceDeposit faces_deposit_;              // the compact coupling's face solids,
     std::vector<double> node_drag_;          // fluid.grain_drag: its law's coefficient per node [E·t0/d̄²]
-    double step_dt_ = 0.0;                   // the step's dt, for the drag's exact relaxation
     FaceGradients faces_;                    // and its gradients in place of cells_
     // The held forces (fluid.n_f > 1) as the last fluid step computed them,
     // in the grains' order then, and that order (their ids and the grains'
     // count of re-sorts): state_ keeps them by id once filed. Empty after a
     // reset or a restore.
     std::vector<double> held_fx_, held_fz_;
+    // fluid.grain_drag: this step's drag with its reaction, by grain
+    // (compact_drag_with_reaction), and the divergence a deposit between
+    // fluid steps leaves (not the solver's).
+    std::vector<double> drag_fx_, drag_fz_, drag_q_;
+    bool drag_ready_ = false;
     std::vector<std::int32_t> held_id_;
     std::uint64_t held_resorts_ = 0;
     int held_table_size_ = 0;           // the grains' count, walls' included (the table's length)
