@@ -66,8 +66,9 @@ DRAINED_EVENT_SHARE = 0.5
 # What a grain's drag (fluid.grain_drag) is relative to, in the records from
 # when the grain was left out of the solid around it (compact_coupling.h);
 # records without the key counted the grain in its faces' mean, those
-# reading "the other grains" had no reaction on them.
-DRAG_REFERENCE = "the other grains, pushed back"
+# reading "the other grains" had no reaction on them, and "..., pushed
+# back" relaxed at the grain's own mass rather than the two bodies' reduced one.
+DRAG_REFERENCE = "the other grains, pushed back at the two-body rate"
 
 
 def layer(seed: int, fluid: dict, grains: dict) -> dict:

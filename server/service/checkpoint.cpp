@@ -47,7 +47,7 @@ namespace {
 // The drag's law and factor, when not the defaults.
 std::string grain_drag_form(const FluidSpec& f) {
     std::string form;
-    if (f.grain_drag_law != "mean_seepage") form += " (" + f.grain_drag_law + ")";
+    form += " (" + f.grain_drag_law + ")";
     if (f.grain_drag_factor != 1.0) form += " times " + number_text(f.grain_drag_factor);
     return form;
 }

@@ -54,9 +54,10 @@ TEST(FluidCompactCoupling, SeesThePressureModeTheCentralFormCannot) {
     EXPECT_GT(compact, 3e-6);
 }
 
-// Info's note warns where the coupled model lets the pressure run ahead of
-// flow (t_diff/zeta_v ≥ 0.1), with the measured miss of the form in force
-// and the form that missed least; where diffusion is fast it does not.
+// Info's note, where diffusion is slow against the grains (t_diff/zeta_v ≥
+// 0.1), gives the form's measured consolidation miss and warns unless the
+// form passed; the default passed, a form not measured is said to be so;
+// where diffusion is fast nothing is added.
 TEST(FluidCompactCoupling, InfoWarnsWhereTheCouplingCarriesThePressure) {
     auto choice = [](double k_c, nlohmann::json fluid) {
         fluid["k_c"] = k_c;
@@ -64,32 +65,26 @@ TEST(FluidCompactCoupling, InfoWarnsWhereTheCouplingCarriesThePressure) {
             {"name", "coupling-note"}, {"grains", {{"interior", 300}, {"seed", 5}}}, {"fluid", fluid}};
         return assess_fluid_model(prepare_layer(parse_scene(j.dump())));
     };
-    const FluidModelChoice central = choice(1e-8, nlohmann::json::object());
-    ASSERT_GE(central.ratio, kCouplingRatioLimit) << central.note;
+    const FluidModelChoice standard = choice(1e-8, nlohmann::json::object());
+    ASSERT_GE(standard.ratio, kCouplingRatioLimit) << standard.note;
+    EXPECT_FALSE(standard.coupling_poor) << standard.note;
+    EXPECT_NE(standard.note.find("passed it"), std::string::npos) << standard.note;
+    const FluidModelChoice central = choice(1e-8, {{"coupling", "central"}});
     EXPECT_TRUE(central.coupling_poor);
-    EXPECT_NE(central.note.find("fluid.grain_drag true missed it least"), std::string::npos) << central.note;
-    const FluidModelChoice best = choice(1e-8, {{"coupling", "compact"}, {"grid", "cells"}, {"spacing", 1.0}});
-    EXPECT_TRUE(best.coupling_poor) << best.note;
-    EXPECT_NE(best.note.find("0.17–0.33"), std::string::npos) << best.note;
-    EXPECT_NE(best.note.find("fluid.grain_drag true missed it by 0.08–0.23"), std::string::npos) << best.note;
-    const FluidModelChoice dragged =
-        choice(1e-8, {{"coupling", "compact"}, {"grid", "cells"}, {"spacing", 1.0}, {"grain_drag", true}});
-    EXPECT_NE(dragged.note.find("the grains' drag) a P_inj step"), std::string::npos) << dragged.note;
-    EXPECT_EQ(dragged.note.find("fluid.grain_drag true"), std::string::npos) << dragged.note;
-    // A drag of another law or factor is named with its own measured miss, or
-    // said not to be measured: never given another form's figure.
-    nlohmann::json single = {{"coupling", "compact"}, {"grid", "cells"}, {"spacing", 1.0}, {"grain_drag", true},
-                             {"grain_drag_law", "single_grain"}};
-    const FluidModelChoice single_grain = choice(1e-8, single);
-    EXPECT_NE(single_grain.note.find("drag (single_grain)) a P_inj step"), std::string::npos) << single_grain.note;
-    EXPECT_NE(single_grain.note.find("0.04–0.17"), std::string::npos) << single_grain.note;
-    single["grain_drag_factor"] = 5.0;
-    const FluidModelChoice unmeasured = choice(1e-8, single);
-    EXPECT_NE(unmeasured.note.find("times 5) was not measured"), std::string::npos) << unmeasured.note;
-    EXPECT_EQ(unmeasured.note.find("0.0"), std::string::npos) << unmeasured.note;
-    const FluidModelChoice fast = choice(1e-5, nlohmann::json::object());
+    EXPECT_NE(central.note.find("missed the consolidation curve by 0.50–1.7"), std::string::npos) << central.note;
+    EXPECT_NE(central.note.find("the default form"), std::string::npos) << central.note;
+    const FluidModelChoice undragged = choice(1e-8, test::fluid_form("cells"));
+    EXPECT_TRUE(undragged.coupling_poor) << undragged.note;
+    EXPECT_NE(undragged.note.find("by 0.17–0.33"), std::string::npos) << undragged.note;
+    // A drag of another factor is said not to be measured: never given
+    // another form's figure.
+    const FluidModelChoice unmeasured = choice(1e-8, {{"grain_drag_factor", 5.0}});
+    EXPECT_TRUE(unmeasured.coupling_poor) << unmeasured.note;
+    EXPECT_NE(unmeasured.note.find("times 5)) was not put to it"), std::string::npos) << unmeasured.note;
+    const FluidModelChoice fast = choice(1e-5, {{"coupling", "central"}});
     ASSERT_LT(fast.ratio, kCouplingRatioLimit) << fast.note;
     EXPECT_FALSE(fast.coupling_poor) << fast.note;
+    EXPECT_EQ(fast.note.find("consolidation"), std::string::npos) << fast.note;
 }
 
 // The central form needs wall rows: asked for on cells, the scene is refused

@@ -161,7 +161,9 @@ TEST(FluidCoupling, CompactCouplingConservesFluidMass) { check_sealed_layer_cons
 // were re-sorted and moved since; the next fluid step computes them afresh.
 TEST(FluidCoupling, SubcycledForcesAreHeldByGrainId) {
     nlohmann::json j = small_scene(0.3);
-    j["fluid"] = {{"k_c", 1e-8}, {"n_f", 4}, {"p_initial", 0.0}};
+    // The held pressure forces alone: the grains' drag reads each step's
+    // velocities and is not held (FluidGrainDrag.SubCycledItDragsThePresentVelocity).
+    j["fluid"] = {{"k_c", 1e-8}, {"n_f", 4}, {"p_initial", 0.0}, {"grain_drag", false}};
     j["load"]["p_inj"] = 0.5e-3;
     World world = prepared(j);
     world.run(40);  // the injection front builds a gradient
@@ -200,9 +202,10 @@ class FluidRestore : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(FluidRestore, IsExact) {
     nlohmann::json j = small_scene(0.4);
-    j["fluid"] = {{"k_c", 1e-8}, {"n_f", 3}, {"coupling", GetParam()}};
-    if (std::string(GetParam()) == "compact_drag")  // the drag sub-cycled: from the grains alone
-        j["fluid"] = {{"k_c", 1e-8}, {"n_f", 3}, {"coupling", "compact"}, {"grid", "cells"}, {"grain_drag", true}};
+    // central and compact_rows: the two couplings on wall rows; default: the
+    // compact coupling on cells with the drag, sub-cycled (from the grains alone).
+    j["fluid"] = test::fluid_form(GetParam());
+    j["fluid"].update({{"k_c", 1e-8}, {"n_f", 3}});
     j["load"]["p_inj"] = 0.3e-3;
     const Scene scene = parse_scene(j.dump());
     World a = prepare_layer(scene);
@@ -215,7 +218,7 @@ TEST_P(FluidRestore, IsExact) {
     EXPECT_EQ(a.export_state().fluid.pressure, b.export_state().fluid.pressure);
 }
 
-INSTANTIATE_TEST_SUITE_P(BothForms, FluidRestore, ::testing::Values("central", "compact", "compact_drag"));
+INSTANTIATE_TEST_SUITE_P(BothForms, FluidRestore, ::testing::Values("central", "compact_rows", "default"));
 
 TEST(FluidCoupling, ExtremesStayFinite) {
     // P_inj approaching sigma_n, and k_c over six decades.
@@ -251,7 +254,7 @@ TEST(FluidCoupling, PressureAboveSigmaNIsRefusedUnlessAllowed) {
 
 TEST(FluidCoupling, ExplicitSceneAboveItsLimitIsRefused) {
     nlohmann::json j = small_scene(0.2);
-    j["fluid"] = {{"solver", "explicit"}, {"k_c", 1e-3}};
+    j["fluid"] = {{"solver", "explicit"}, {"k_c", 1e-3}, {"coupling", "central"}};
     try {
         parse_scene(j.dump());
         FAIL() << "unstable explicit scene accepted";
@@ -266,7 +269,7 @@ TEST(FluidCoupling, ExplicitSceneAboveItsLimitIsRefused) {
     // steps of the search).
     const double rows = test::largest_accepted_k_c(j);
     j["fluid"]["coupling"] = "compact";
-    j["fluid"]["grid"] = "cells";
+    j["fluid"]["grid"] = "cells";  // (the drag does not enter the limit)
     const double cells = test::largest_accepted_k_c(j);
     EXPECT_GE(cells / rows, (2.0 / 3.0) / 1.25);
     EXPECT_LE(cells / rows, (2.0 / 3.0) * 1.25);

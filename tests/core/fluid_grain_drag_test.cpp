@@ -131,7 +131,7 @@ TEST(FluidGrainDrag, TheSolidAroundAGrainLeavesTheGrainOut) {
 
 // The reaction: what a grain's drag takes from it the grains around it get,
 // so that on random velocities (walls at rest) the drag's total force is
-// what the walls take and its power is exactly −Σ rate·|u − U|² ≤ 0.
+// what the walls take and its power is exactly −Σ rate·|u − U|² ≤ 0 (per axis).
 TEST(FluidGrainDrag, PushesTheGrainsAroundAndOnlyDissipates) {
     std::mt19937_64 rng(11);
     std::uniform_real_distribution<double> speed(-1e-3, 1e-3);
@@ -142,17 +142,17 @@ TEST(FluidGrainDrag, PushesTheGrainsAroundAndOnlyDissipates) {
     std::vector<double> drag(d.grid.size(), 2e7), fx, fz;  // [E·t0/d̄²], about the layer's at k_c 1e-8
     const double dt = 0.02;
     const double on_top_wall = compact_drag_with_reaction(d.grid, d.faces, d.stencils, drag, d.grains, dt, fx, fz);
-    std::vector<double> rate(n), ux(n), uz(n);
-    compact_drag_terms(d.grid, d.faces, d.stencils, drag, d.grains, dt, 0, n, rate.data(), ux.data(), uz.data());
+    DragTerms t{std::vector<double>(n), std::vector<double>(n), std::vector<double>(n), std::vector<double>(n)};
+    compact_drag_terms(d.grid, d.faces, d.stencils, drag, d.grains, dt, 0, n, t);
     double power = 0.0, dissipation = 0.0, scale = 0.0, sum_x = 0.0, lost_x = 0.0, sum_z = on_top_wall;
     for (int p = 0; p < n; ++p) {
         power += fx[p] * d.grains.vx[p] + fz[p] * d.grains.vz[p];
-        const double rx = d.grains.vx[p] - ux[p], rz = d.grains.vz[p] - uz[p];
-        dissipation += rate[p] * (rx * rx + rz * rz);
-        scale += rate[p] * (d.grains.vx[p] * d.grains.vx[p] + d.grains.vz[p] * d.grains.vz[p]);
+        const double rx = d.grains.vx[p] - t.solid_vx[p], rz = d.grains.vz[p] - t.solid_vz[p];
+        dissipation += t.rate_x[p] * rx * rx + t.rate_z[p] * rz * rz;
+        scale += t.rate_x[p] * d.grains.vx[p] * d.grains.vx[p] + t.rate_z[p] * d.grains.vz[p] * d.grains.vz[p];
         sum_x += fx[p];
         sum_z += fz[p];
-        lost_x += std::abs(rate[p] * rx);
+        lost_x += std::abs(t.rate_x[p] * rx);
     }
     test::report("drag power + dissipation, of the terms' scale", (power + dissipation) / scale, 1e-12);
     EXPECT_LT(power, 0.0);
@@ -174,9 +174,9 @@ std::pair<std::vector<double>, std::vector<double>> coefficients(const nlohmann:
 }
 
 TEST(FluidGrainDrag, TheLawAndFactorScaleTheCoefficient) {
-    const auto [mean, phi] = coefficients(nlohmann::json::object());
-    const auto twice = coefficients({{"grain_drag_factor", 2.0}}).first;
-    const auto single = coefficients({{"grain_drag_law", "single_grain"}}).first;
+    const auto [mean, phi] = coefficients({{"grain_drag_law", "mean_seepage"}});
+    const auto twice = coefficients({{"grain_drag_law", "mean_seepage"}, {"grain_drag_factor", 2.0}}).first;
+    const auto single = coefficients(nlohmann::json::object()).first;  // the default law
     ASSERT_EQ(mean.size(), phi.size());
     ASSERT_FALSE(mean.empty());
     // η·φ²/(k·(1 − φ)) against η/k: node by node (1 − φ)/φ², 2.0 to 5.3 for
@@ -211,7 +211,7 @@ TEST(FluidGrainDrag, ItsShapeIsRefusedWithoutIt) {
 
 TEST(FluidGrainDrag, NeedsTheCompactCoupling) {
     nlohmann::json central = drag_scene(true);
-    central["fluid"] = {{"grain_drag", true}};
+    central["fluid"] = {{"coupling", "central"}, {"grain_drag", true}};
     try {
         parse_scene(central.dump());
         ADD_FAILURE() << "accepted " << central.dump();

@@ -19,21 +19,21 @@
 namespace gouge {
 namespace {
 
-// A 300-grain layer prepared at rest (tau = 0) with no flow to speak of.
-nlohmann::json sealed_layer_at_rest(const nlohmann::json& fluid) {
+// A 300-grain layer prepared at rest (tau = 0) with no flow to speak of;
+// `grains` adds grains keys (the lattice layout).
+nlohmann::json sealed_layer_at_rest(const nlohmann::json& fluid, const nlohmann::json& grains) {
     nlohmann::json f = fluid;
     f["k_c"] = 1e-20;
-    return {{"name", "no-flow-step"},
-            {"grains", {{"interior", 300}, {"aspect", 1.0}, {"seed", 1}}},
-            {"fluid", f},
-            {"load", {{"tau_over_sigma_n", 0.0}}}};
+    nlohmann::json g = {{"interior", 300}, {"aspect", 1.0}, {"seed", 1}};
+    g.update(grains);
+    return {{"name", "no-flow-step"}, {"grains", g}, {"fluid", f}, {"load", {{"tau_over_sigma_n", 0.0}}}};
 }
 
 // The row means of the pressure after `ramp` + `after` t0 in which P_inj
 // rises by `step` over the ramp (quasi-static, no elastic impulse).
-std::vector<double> rows_after(const nlohmann::json& fluid, double step, double ramp, double after,
-                               std::vector<double>* z = nullptr) {
-    World world = prepare_layer(parse_scene(sealed_layer_at_rest(fluid).dump()));
+std::vector<double> rows_after(const nlohmann::json& fluid, const nlohmann::json& grains, double step, double ramp,
+                               double after, std::vector<double>* z = nullptr) {
+    World world = prepare_layer(parse_scene(sealed_layer_at_rest(fluid, grains).dump()));
     world.run(static_cast<long>(200.0 / world.dt()));
     Loads loads = world.loads();
     const double p0 = loads.p_inj;
@@ -56,11 +56,12 @@ std::vector<double> rows_after(const nlohmann::json& fluid, double step, double 
 // injection face that a step of 0.05 σ_n makes, in fractions of the step:
 // against the same layer with no step (the same steps, bit for bit), so that
 // what the packing does on its own at rest is not counted.
-double largest_row_change_beyond(const nlohmann::json& fluid, double beyond, double ramp, double after) {
+double largest_row_change_beyond(const nlohmann::json& fluid, double beyond, double ramp, double after,
+                                 const nlohmann::json& grains = nlohmann::json::object()) {
     const double step = 0.05 * Loads{}.sigma_n;
     std::vector<double> z;
-    const std::vector<double> stepped = rows_after(fluid, step, ramp, after, &z);
-    const std::vector<double> unstepped = rows_after(fluid, 0.0, ramp, after);
+    const std::vector<double> stepped = rows_after(fluid, grains, step, ramp, after, &z);
+    const std::vector<double> unstepped = rows_after(fluid, grains, 0.0, ramp, after);
     double largest = 0.0;
     for (std::size_t j = 0; j < z.size(); ++j)
         if (z[j] > beyond) largest = std::max(largest, std::abs(stepped[j] - unstepped[j]) / step);
@@ -75,10 +76,25 @@ TEST(FluidReservoirFace, NoFlowStepStaysAtTheFaceOnCells) {
     const double cells = largest_row_change_beyond(test::fluid_form("cells"), 2.0, ramp, 500.0);
     test::report("no-flow step, compact on 1 d̄ cells (beyond 2 d̄)", cells, 0.02);
     EXPECT_LT(cells, 0.02);
-    // The coarser cell grid passes this test too: no pressure enters without flow.
-    const double coarse = largest_row_change_beyond({{"coupling", "compact"}, {"grid", "cells"}, {"spacing", 2.0}}, 2.0, ramp, 500.0);
-    test::report("no-flow step, compact on 2 d̄ cells (beyond 2 d̄)", coarse, 0.02);
+    // The default form (compact on 2 d̄ cells, with the grains' drag) passes
+    // it too: no pressure enters without flow.
+    const double coarse = largest_row_change_beyond(test::fluid_form("default"), 2.0, ramp, 500.0);
+    test::report("no-flow step, the default form (beyond 2 d̄)", coarse, 0.02);
     EXPECT_LT(coarse, 0.02);
+}
+
+// And on an elastic crystal (equal discs in hexagonal rows, no rattlers):
+// the default form at 2 d̄ and at 1 d̄.
+TEST(FluidReservoirFace, NoFlowStepStaysAtTheFaceOnALattice) {
+    const double ramp = test::sanitizer_build() ? 300.0 : 1000.0;
+    const nlohmann::json lattice = {{"layout", "lattice"}};
+    nlohmann::json fine = test::fluid_form("default");
+    fine["spacing"] = 1.0;
+    for (const auto& fluid : {test::fluid_form("default"), fine}) {
+        const double change = largest_row_change_beyond(fluid, 2.0, ramp, 500.0, lattice);
+        test::report(("no-flow step on a lattice, " + fluid.dump() + " (beyond 2 d̄)").c_str(), change, 0.02);
+        EXPECT_LT(change, 0.02);
+    }
 }
 
 // What the cell grid removed, kept as a measurement of the old layout: on

@@ -36,14 +36,16 @@ inline Scene small_scene(const std::string& contact_json = "{}", int interior = 
                        std::to_string(seed) + R"(}, "contact": )" + contact_json + "}");
 }
 
-// The fluid forms a test can name, as fluid-section keys: "central" (the
-// default: the central coupling on 2 d̄ wall rows, the form of every result
-// documented so far), "compact_rows" (the compact coupling on the same rows)
-// and "cells" (the compact coupling on 1 d̄ cells, the reservoir on the wall
-// face).
+// The fluid forms a test can name, as fluid-section keys: "default" (the
+// compact coupling on cells with the grains' drag), "central" (the central
+// coupling on 2 d̄ wall rows, the form of the results documented before it),
+// "compact_rows" (the compact coupling on the same rows, no drag) and
+// "cells" (the compact coupling on 1 d̄ cells, the reservoir on the wall
+// face, no drag).
 inline nlohmann::json fluid_form(const std::string& name) {
-    if (name == "compact_rows") return {{"coupling", "compact"}};
-    if (name == "cells") return {{"coupling", "compact"}, {"grid", "cells"}, {"spacing", 1.0}};
+    if (name == "central") return {{"coupling", "central"}};
+    if (name == "compact_rows") return {{"coupling", "compact"}, {"grid", "wall_rows"}, {"grain_drag", false}};
+    if (name == "cells") return {{"coupling", "compact"}, {"grid", "cells"}, {"spacing", 1.0}, {"grain_drag", false}};
     return nlohmann::json::object();
 }
 

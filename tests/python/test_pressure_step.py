@@ -1,5 +1,6 @@
 """The P_inj step protocol: its analysis against the series solution it is
 measured by, and one live step on the wet test layer."""
+import json
 import math
 
 import numpy as np
@@ -101,29 +102,53 @@ def test_a_drained_layer_follows_the_step_at_once(wet_scene_file, cache_dir):
     assert sc["overshoot"] == pytest.approx(0.0, abs=1e-12)  # P_top is P_inj exactly
 
 
-def test_a_layer_at_rest_follows_consolidation_with_the_compact_coupling(cache_dir):
+CONSOLIDATION_SETTINGS = PressureStepSettings(tau_over_sigma_n=0.0, ramp=1500.0, diffusion_times=8.0,
+                                              samples_per_diffusion_time=50, settle_max=40000.0,
+                                              settle_pressure_over_sigma_n=1e-4)
+
+
+def test_a_layer_at_rest_follows_consolidation_on_the_default_form(cache_dir):
     # The consolidation test (docs/accuracy.md, "The consolidation test, at
     # rest"): a 600-grain layer prepared at tau = 0 (at rest: no drift of the
-    # top pressure), k_c = 3e-8 d̄² so that t_diff ≈ 2600 t0 is about nine
+    # top pressure), k_c = 3e-8 d̄² so that t_diff ≈ 3200 t0 is about ten
     # elastic periods, P_inj + 0.05 σ_n ramped over 1500 t0 (no elastic
-    # impulse), watched 8 t_diff so that the final swelling, and with it the
-    # modulus M, is reached. The top pressure must stay within 5 % of the step
-    # of the ramped consolidation series, c_v = (k/η)/(φβ + 1/M), over the
-    # whole watch. Measured on four packings: 0.027 (seed 1), 0.024 (3),
-    # 0.068 (4, whose curve lags late, as a creeping skeleton would) and
-    # 0.127 (2: a compaction burst at ~3500 t0); seed 3 is checked here.
-    # With the default coupling (central, 2 d̄) it misses by 0.61–0.73.
+    # impulse), settled until the top pressure is within 1e-4 σ_n of P_inj
+    # (what is left of the preparation's pressure is counted in the rise),
+    # watched 8 t_diff so that the final swelling, and with it M, is reached.
+    # The top pressure must stay within 5 % of the step of the ramped
+    # consolidation series, c_v = (k/η)/(φβ + 1/M), over the whole watch, on
+    # the default form (compact coupling, 2 d̄ cells, the grains' drag).
+    # Measured on 8 packings (M from a drained step there): within 0.05 on 7;
+    # seed 3 is checked here. The central coupling on 2 d̄ wall rows missed by
+    # 0.50–1.7, the compact one without the drag by 0.37–0.72.
     scene = {"name": "consolidation", "grains": {"interior": 600, "aspect": 1.0, "seed": 3},
-             "fluid": {"k_c": 3e-8, "coupling": "compact", "spacing": 1.0}, "load": {"tau_over_sigma_n": 0.0}}
-    settings = PressureStepSettings(tau_over_sigma_n=0.0, ramp=1500.0, diffusion_times=8.0,
-                                    samples_per_diffusion_time=50, settle_max=40000.0,
-                                    settle_pressure_over_sigma_n=0.002)
+             "fluid": {"k_c": 3e-8}, "load": {"tau_over_sigma_n": 0.0}}
     with Server(scene=scene, cache=cache_dir) as s, s.client(timeout=120) as c:
-        out = pressure_step(c, settings)
+        out = pressure_step(c, CONSOLIDATION_SETTINGS)
+        fluid = json.loads(c.info().scene_json)["fluid"]
     sc = out["scalars"]
     print({k: round(v, 4) if isinstance(v, float) else v for k, v in sc.items()})
+    assert (fluid["coupling"], fluid["grid"], fluid["spacing"], fluid["grain_drag"]) == ("compact", "cells", 2.0, True)
     assert sc["settled"]
     # The rigid-skeleton series is far off (0.2 of the step): what is
     # compared is the consolidation one, which needs the skeleton's storage.
     assert sc["max_deviation"] > 0.1
     assert sc["consolidation_max_deviation"] < 0.05
+
+
+@pytest.mark.parametrize("spacing", [1.0, 2.0])
+def test_an_elastic_lattice_follows_consolidation_within_two_percent(cache_dir, spacing):
+    # Equal discs in hexagonal rows: no rattlers, no rearrangement, so what is
+    # left is the coupling's numerics. Measured: 0.003 of the step at 1 d̄
+    # (docs/accuracy.md), with M from the layer's own swelling here (the
+    # drained step gives 1.55 E against 1.45 E from the swelling; the test of
+    # docs/accuracy.md takes the drained one). Tolerance: the 2 % the
+    # acceptance asks on the lattice.
+    scene = {"name": "consolidation-lattice", "grains": {"interior": 600, "aspect": 1.0, "seed": 1,
+                                                          "layout": "lattice"},
+             "fluid": {"k_c": 3e-8, "spacing": spacing}, "load": {"tau_over_sigma_n": 0.0}}
+    with Server(scene=scene, cache=cache_dir) as s, s.client(timeout=120) as c:
+        out = pressure_step(c, CONSOLIDATION_SETTINGS)
+    sc = out["scalars"]
+    assert sc["settled"]
+    assert sc["consolidation_max_deviation"] < 0.02

@@ -271,15 +271,25 @@ SolidVelocity solid_around(const FluidGrid& grid, const FaceDeposit& f, const Gr
 }
 
 namespace {
-// The drag's rate for grain p: the exact relaxation of its γ over one step.
-double drag_rate(const FluidGrid& grid, const GrainStencils& s, const std::vector<double>& drag,
-                 const Grains& grains, double dt, int p) {
+// γ_p·V_p, the drag coefficient of grain p [E·t0·d̄]: the nodes' per grain
+// volume, bilinear at its centre, times its volume.
+double drag_coefficient(const FluidGrid& grid, const GrainStencils& s, const std::vector<double>& drag, int p) {
     const int nx = grid.nx, k00 = s.k00[p], k10 = s.k10[p];
     const double cx = s.fx[p], cz = s.fz[p];
     const double per_volume = (1 - cz) * ((1 - cx) * drag[k00] + cx * drag[k10]) +
                               cz * ((1 - cx) * drag[k00 + nx] + cx * drag[k10 + nx]);
-    const double m = grains.mass[p];
-    return m / dt * -std::expm1(-per_volume * s.volume[p] * dt / m);
+    return per_volume * s.volume[p];
+}
+
+// The rate that relaxes grain p's velocity relative to the solid around it
+// exactly over one step, as for two bodies, the grain (m_p) and that solid
+// (its mass ρ·D, D the volume its reaction is shared by): with their reduced
+// mass μ = m_p·D/(V_p + D), μ/dt·(1 − exp(−γV·dt/μ)). That is γV where
+// γV·dt ≪ μ, and at a low permeability, where γ is huge, at most μ/dt, so
+// that grain and solid meet in one step and neither overshoots.
+double drag_rate(double coefficient, double mass, double volume, double around, double dt) {
+    const double mu = around > 0 ? mass * around / (volume + around) : mass;
+    return mu / dt * -std::expm1(-coefficient * dt / mu);
 }
 }  // namespace
 
@@ -294,9 +304,9 @@ double compact_drag_with_reaction(const FluidGrid& grid, const FaceDeposit& f, c
     std::vector<double> owed_z(f.z_volume.size(), 0.0), owed_x(f.x_volume.size(), 0.0);
     std::vector<double> per_share_z(n, 0.0), per_share_x(n, 0.0);  // R_p/D_p
     for (int p = 0; p < n; ++p) {
-        const double rate = drag_rate(grid, s, drag, grains, dt, p);
+        const double gamma = drag_coefficient(grid, s, drag, p), m = grains.mass[p], v = s.volume[p];
         const Around z = around(grid, s, p, true, f.z_momentum, f.z_volume, grains.vz[p], f.top_velocity);
-        const double rz = rate * (grains.vz[p] - z.velocity);
+        const double rz = drag_rate(gamma, m, v, z.volume, dt) * (grains.vz[p] - z.velocity);
         fz[p] -= rz;
         if (z.volume > 0) {
             per_share_z[p] = rz / z.volume;
@@ -306,7 +316,7 @@ double compact_drag_with_reaction(const FluidGrid& grid, const FaceDeposit& f, c
         }
         if (grid.nx > 1) {
             const Around x = around(grid, s, p, false, f.x_momentum, f.x_volume, grains.vx[p], 0.0);
-            const double rx = rate * (grains.vx[p] - x.velocity);
+            const double rx = drag_rate(gamma, m, v, x.volume, dt) * (grains.vx[p] - x.velocity);
             fx[p] -= rx;
             if (x.volume > 0) {
                 per_share_x[p] = rx / x.volume;
@@ -328,12 +338,16 @@ double compact_drag_with_reaction(const FluidGrid& grid, const FaceDeposit& f, c
 
 void compact_drag_terms(const FluidGrid& grid, const FaceDeposit& f, const GrainStencils& s,
                         const std::vector<double>& drag, const Grains& grains, double dt, int begin, int end,
-                        double* rate, double* solid_vx, double* solid_vz) {
+                        DragTerms& out) {
     for (int p = begin; p < end; ++p) {
-        const SolidVelocity solid = solid_around(grid, f, s, grains, p);
-        rate[p] = drag_rate(grid, s, drag, grains, dt, p);
-        solid_vx[p] = solid.x;
-        solid_vz[p] = solid.z;
+        const double gamma = drag_coefficient(grid, s, drag, p), m = grains.mass[p], v = s.volume[p];
+        const Around z = around(grid, s, p, true, f.z_momentum, f.z_volume, grains.vz[p], f.top_velocity);
+        out.rate_z[p] = drag_rate(gamma, m, v, z.volume, dt);
+        out.solid_vz[p] = z.velocity;
+        const Around x = grid.nx > 1 ? around(grid, s, p, false, f.x_momentum, f.x_volume, grains.vx[p], 0.0)
+                                     : Around{0.0, 0.0, 0.0};
+        out.rate_x[p] = drag_rate(gamma, m, v, x.volume, dt);
+        out.solid_vx[p] = x.velocity;
     }
 }
 

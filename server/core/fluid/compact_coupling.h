@@ -85,9 +85,10 @@ SolidVelocity solid_around(const FluidGrid& grid, const FaceDeposit& faces, cons
 // neighbours"): the mean seepage force above moves the solid as a whole; a
 // grain moving through it at u_i − U_i (solid_around) meets the fluid's
 // resistance γ_i·V_i (`drag` per node [E·t0/d̄²], bilinear at the grain),
-// as the force that relaxes the relative velocity exactly over one step,
-// rate_i = m_i/dt·(1 − exp(−γ_i·V_i·dt/m_i)): γ_i at small γ_i·dt/m_i and
-// stable at any, since a low permeability makes γ large.
+// as the force that relaxes the relative velocity of the grain and that
+// solid exactly over one step, as for two bodies of reduced mass μ_i:
+// rate_i = μ_i/dt·(1 − exp(−γ_i·V_i·dt/μ_i)), γ_i·V_i at small γ_i·dt/μ_i
+// and stable at any, since a low permeability makes γ large.
 //
 // compact_drag_with_reaction: that drag on every interior grain with its
 // reaction on the solid around it: grain p loses R_p = rate_p·(u_p − U_p)
@@ -103,11 +104,16 @@ double compact_drag_with_reaction(const FluidGrid& grid, const FaceDeposit& face
                                   const std::vector<double>& drag, const Grains& grains, double dt,
                                   std::vector<double>& fx, std::vector<double>& fz);
 
-// The drag's two parts for grains [begin, end), indexed by grain: rate_p
-// [m̄/t0] and U_p [d̄/t0] (what the tests check the drag's power against).
+// The drag's parts for grains [begin, end), indexed by grain (columns sized
+// by the caller): the rate along each axis [m̄/t0] (μ differs with the
+// solid each axis's faces hold) and U_p [d̄/t0]; what the tests check the
+// drag's power against.
+struct DragTerms {
+    std::vector<double> rate_x, rate_z, solid_vx, solid_vz;
+};
 void compact_drag_terms(const FluidGrid& grid, const FaceDeposit& faces, const GrainStencils& stencils,
                         const std::vector<double>& drag, const Grains& grains, double dt, int begin, int end,
-                        double* rate, double* solid_vx, double* solid_vz);
+                        DragTerms& out);
 
 // The top wall's share: Σ_i P(i, top row)·dx [E·d̄].
 double compact_wall_force(const FluidGrid& grid, const std::vector<double>& pressure);

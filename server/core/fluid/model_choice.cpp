@@ -10,33 +10,51 @@
 namespace gouge {
 
 namespace {
-// The compact coupling on cells no wider than a grain: with the grains' drag
-// the form that missed the consolidation test least (docs/accuracy.md).
-bool best_form(const FluidSpec& f) { return f.compact() && f.grid == "cells" && f.spacing <= 1.0; }
+// What the consolidation test measured for a form (docs/accuracy.md, "The
+// consolidation test, at rest": a ramped P_inj step on 8 packings of a
+// 600-grain layer at rest, k_c = 3e-8 d̄², M from a drained step of σ_n):
+// the largest misses of the step, and whether 7 of 8 were within 0.05.
+// Empty for a form not measured.
+struct Measured {
+    const char* miss = nullptr;
+    bool passes = false;
+};
 
-// The misses of the consolidation test on 8 packings (docs/accuracy.md) of
-// the drags measured on 1 d̄ cells; nullptr for a drag not measured.
-const char* measured_miss(const FluidSpec& f) {
-    if (!f.grain_drag) return "0.17–0.33";
-    const bool mean = f.grain_drag_law == "mean_seepage";
-    if (mean && f.grain_drag_factor == 1.0) return "0.08–0.23";
-    if (mean && f.grain_drag_factor == 3.0) return "0.035–0.17";
-    if (mean && f.grain_drag_factor == 10.0) return "0.014–0.12";
-    if (!mean && f.grain_drag_factor == 1.0) return "0.04–0.17";
-    return nullptr;
+// The grains' drag (single_grain) on cells of 2 d̄ (the default) and 1 d̄.
+constexpr const char* kDefaultFormMiss =
+    "0.020–0.048 of the step on 7 of 8 packings (the eighth compacts during its drained step)";
+constexpr const char* kFineFormMiss = "FINE_MISS";
+constexpr bool kFineFormPasses = false;
+
+Measured measured(const FluidSpec& f) {
+    if (!f.compact()) return f.grid == "wall_rows" && f.spacing == 2.0 ? Measured{"0.50–1.7"} : Measured{};
+    if (f.grid != "cells") return {};
+    if (!f.grain_drag) {
+        if (f.spacing == 1.0) return {"0.17–0.33"};
+        if (f.spacing == 2.0) return {"0.37–0.72"};
+        return {};
+    }
+    if (f.grain_drag_factor != 1.0) return {};
+    if (f.grain_drag_law != "single_grain") return {};
+    if (f.spacing == 2.0) return {kDefaultFormMiss, true};
+    if (f.spacing == 1.0) return {kFineFormMiss, kFineFormPasses};
+    return {};
 }
 
-// How the note names the drag in force: law and factor where not the defaults.
-std::string drag_text(const FluidSpec& f) {
-    if (!f.grain_drag) return "";
-    std::string text = ", the grains' drag";
-    if (f.grain_drag_law != "mean_seepage") text += " (" + f.grain_drag_law + ")";
+// How the note names the form in force.
+std::string form_text(const FluidSpec& f) {
+    char text[160];
+    std::snprintf(text, sizeof text, "%s coupling on %s of %g d̄", f.coupling.c_str(),
+                  f.grid == "cells" ? "cells" : "wall rows", f.spacing);
+    std::string out = text;
+    if (!f.grain_drag) return out + ", no drag";
+    out += ", the grains' drag (" + f.grain_drag_law;
     if (f.grain_drag_factor != 1.0) {
         char factor[32];
         std::snprintf(factor, sizeof factor, " times %g", f.grain_drag_factor);
-        text += factor;
+        out += factor;
     }
-    return text;
+    return out + ")";
 }
 }  // namespace
 
@@ -83,38 +101,37 @@ FluidModelChoice assess_fluid_model(const World& world) {
                   "step's cost) gives the coupled dilation above a ratio of 100";
     else
         verdict = "the pressure lags the grains here: \"coupled\" is the model";
-    char text[480];
+    char text[720];
     std::snprintf(text, sizeof text,
                   "fluid.model %s: t_diff = %.3g t0 against zeta_v ~ %.3g t0 (lambda %.0f t0 assumed), "
                   "ratio %.2g; %s",
                   c.model.c_str(), c.diffusion_time, c.momentum_time, kAssumedLambda, c.ratio, verdict);
     c.note = text;
     const FluidSpec& f = *scene.fluid;
-    // No form passes the consolidation test at this ratio yet; the note says
-    // by how much the one in force, and the best one, miss it.
-    c.coupling_poor = c.model == "coupled" && c.ratio >= kCouplingRatioLimit;
-    if (c.coupling_poor) {
-        if (best_form(f) && measured_miss(f))
+    // Where diffusion is slow against the grains the consolidation test
+    // decides: the note gives the form's measured figure, and warns unless
+    // the form passed.
+    if (c.model == "coupled" && c.ratio >= kCouplingRatioLimit) {
+        const Measured m = measured(f);
+        c.coupling_poor = !m.passes;
+        if (m.passes)
             std::snprintf(text, sizeof text,
-                          "; at this ratio the pressure still reaches the layer faster than flow brings it: on "
-                          "this form (compact coupling, cells of %.3g d̄%s) a P_inj step at k_c 3e-8 d̄² missed the "
-                          "consolidation curve by %s of the step on 8 packings (docs/accuracy.md)%s",
-                          f.spacing, drag_text(f).c_str(), measured_miss(f),
-                          f.grain_drag ? "" : "; fluid.grain_drag true missed it by 0.08–0.23");
-        else if (best_form(f))
+                          "; at this ratio the consolidation test decides, and this form (%s) passed it: a P_inj "
+                          "step at k_c 3e-8 d̄² followed the consolidation curve within %s (docs/accuracy.md)",
+                          form_text(f).c_str(), m.miss);
+        else if (m.miss)
             std::snprintf(text, sizeof text,
-                          "; at this ratio the forms put to the consolidation test let the pressure reach the "
-                          "layer faster than flow brings it; this one (compact coupling, cells of %.3g d̄%s) was "
-                          "not measured (docs/accuracy.md lists the forms that were)",
-                          f.spacing, drag_text(f).c_str());
+                          "; at this ratio this form (%s) lets the pressure reach the layer faster than flow "
+                          "brings it: a P_inj step at k_c 3e-8 d̄² missed the consolidation curve by %s; the "
+                          "default form (compact coupling on 2 d̄ cells with the grains' drag) followed it within "
+                          "%s (docs/accuracy.md)",
+                          form_text(f).c_str(), m.miss, kDefaultFormMiss);
         else
             std::snprintf(text, sizeof text,
-                          "; at this ratio the %s coupling on %s of %.3g d̄ lets a change of P_inj reach the layer "
-                          "faster than flow brings it (a P_inj step at k_c 3e-8 d̄² missed the consolidation "
-                          "curve by 0.37–1.7 of the step on 2 d̄ grids); fluid.coupling \"compact\" with "
-                          "fluid.grid \"cells\", fluid.spacing 1 and fluid.grain_drag true missed it least, "
-                          "by 0.08–0.23 (docs/accuracy.md)",
-                          f.coupling.c_str(), f.grid == "cells" ? "cells" : "wall rows", f.spacing);
+                          "; at this ratio the consolidation test decides, and this form (%s) was not put to it; "
+                          "the default form (compact coupling on 2 d̄ cells with the grains' drag) passed it "
+                          "(docs/accuracy.md)",
+                          form_text(f).c_str());
         c.note += text;
     }
     return c;

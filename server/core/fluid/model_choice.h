@@ -27,16 +27,17 @@ constexpr double kDrainedRatioLimit = 1e-3;
 // than the coupled one and arrests where it creeps; at 96 its dilation and
 // porosity agree within their errors.
 constexpr double kUndrainedRatioLimit = 100.0;
-// Above this t_diff/zeta_v the coupled model lets the pressure reach the
-// layer faster than flow brings it (docs/fluid.md, "Where the reservoir
-// meets the layer"): at 0.4 (k_c = 3e-8 d̄², a layer at rest) the top
-// pressure of a ramped P_inj step missed the consolidation curve by
-// 0.50–1.7 of the step with the central coupling on 2 d̄ wall rows, by
-// 0.37–0.72 with the compact one on 2 d̄ cells, by 0.17–0.33 on 1 d̄ cells
-// and by 0.08–0.23 with the grains' drag (8 packings each; 0.014–0.12 with
-// ten times that drag, docs/fluid.md "What the remaining miss is"); at 0.012 (k_c
-// = 1e-6 d̄²) the step rose slower than the rigid series, as consolidation
-// wants. The limit lies between; 0.1 is not measured closer.
+// Above this t_diff/zeta_v a coupled form that fails the consolidation test
+// lets the pressure reach the layer faster than flow brings it, and Info
+// says so (docs/accuracy.md, "The consolidation test, at rest"): at 0.4
+// (k_c = 3e-8 d̄², a layer at rest) the top pressure of a ramped P_inj step
+// missed the consolidation curve by 0.50–1.7 of the step with the central
+// coupling on 2 d̄ wall rows, by 0.37–0.72 with the compact one on 2 d̄ cells
+// without the grains' drag and by 0.17–0.33 on 1 d̄ cells (8 packings each);
+// at 0.012 (k_c = 1e-6 d̄²) the step rose slower than the rigid series, as
+// consolidation wants. The limit lies between; 0.1 is not measured closer.
+// The default form (the compact coupling on 2 d̄ cells with the grains'
+// drag) passes the test and gets no warning.
 constexpr double kCouplingRatioLimit = 0.1;
 
 struct FluidModelChoice {
