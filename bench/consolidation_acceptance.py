@@ -69,6 +69,10 @@ DRAINED_EVENT_SHARE = 0.5
 # reading "the other grains" had no reaction on them, and "..., pushed
 # back" relaxed at the grain's own mass rather than the two bodies' reduced one.
 DRAG_REFERENCE = "the other grains, pushed back at the two-body rate"
+# The form that passes (docs/accuracy.md): its packings' moduli and rattlers
+# are the table's.
+PASSING = {"coupling": "compact", "grid": "cells", "grain_drag": True, "grain_drag_law": "single_grain",
+           "spacing": 2.0}
 
 
 def layer(seed: int, fluid: dict, grains: dict) -> dict:
@@ -210,8 +214,8 @@ def table(path: Path) -> str:
     of each packing (seed order) and how many are below 0.05, against the
     consolidation series and, where the rattlers were counted, against the
     series with their drift (1 + r); and the packings with an event
-    (events()). Then each packing's moduli and rattlers, from the latest form
-    that has them."""
+    (events()). Then each packing's moduli and rattlers, from the form that
+    passes (PASSING)."""
     forms: dict = {}
     for line in path.read_text().splitlines():
         r = json.loads(line)
@@ -230,7 +234,7 @@ def table(path: Path) -> str:
         noted = "; ".join(f"{r['seed']}: " + ", ".join(events(r)) for r in rs if events(r)) or "none"
         rows.append(f"| `{keys}` | {len(rs)} | {misses} | {below} of {len(rs)} | {drifting} | {below_drifting} | "
                     f"{noted} |")
-        if "grains" not in rs[0]:
+        if "grains" not in rs[0] and rs[0]["fluid"] == PASSING and rs[0].get("drag_relative_to") == DRAG_REFERENCE:
             for r in rs:
                 packings[r["seed"]] = r
     rows += ["", "| packing | M drained [E] | M from the swelling [E] | rattlers' share of the solid |",

@@ -56,8 +56,8 @@ TEST(FluidCompactCoupling, SeesThePressureModeTheCentralFormCannot) {
 
 // Info's note, where diffusion is slow against the grains (t_diff/zeta_v ≥
 // 0.1), gives the form's measured consolidation miss and warns unless the
-// form passed; the default passed, a form not measured is said to be so;
-// where diffusion is fast nothing is added.
+// form passed, naming the one that did; a form not measured is said to be
+// so; where diffusion is fast nothing is added.
 TEST(FluidCompactCoupling, InfoWarnsWhereTheCouplingCarriesThePressure) {
     auto choice = [](double k_c, nlohmann::json fluid) {
         fluid["k_c"] = k_c;
@@ -65,23 +65,25 @@ TEST(FluidCompactCoupling, InfoWarnsWhereTheCouplingCarriesThePressure) {
             {"name", "coupling-note"}, {"grains", {{"interior", 300}, {"seed", 5}}}, {"fluid", fluid}};
         return assess_fluid_model(prepare_layer(parse_scene(j.dump())));
     };
-    const FluidModelChoice standard = choice(1e-8, nlohmann::json::object());
-    ASSERT_GE(standard.ratio, kCouplingRatioLimit) << standard.note;
-    EXPECT_FALSE(standard.coupling_poor) << standard.note;
-    EXPECT_NE(standard.note.find("passed it"), std::string::npos) << standard.note;
-    const FluidModelChoice central = choice(1e-8, {{"coupling", "central"}});
+    const FluidModelChoice validated = choice(1e-8, test::fluid_form("validated"));
+    ASSERT_GE(validated.ratio, kCouplingRatioLimit) << validated.note;
+    EXPECT_FALSE(validated.coupling_poor) << validated.note;
+    EXPECT_NE(validated.note.find("passed it"), std::string::npos) << validated.note;
+    const FluidModelChoice central = choice(1e-8, nlohmann::json::object());  // the default
     EXPECT_TRUE(central.coupling_poor);
     EXPECT_NE(central.note.find("missed the consolidation curve by 0.50–1.7"), std::string::npos) << central.note;
-    EXPECT_NE(central.note.find("the default form"), std::string::npos) << central.note;
+    EXPECT_NE(central.note.find("grain_drag_law \"single_grain\" followed it"), std::string::npos) << central.note;
     const FluidModelChoice undragged = choice(1e-8, test::fluid_form("cells"));
     EXPECT_TRUE(undragged.coupling_poor) << undragged.note;
     EXPECT_NE(undragged.note.find("by 0.17–0.33"), std::string::npos) << undragged.note;
     // A drag of another factor is said not to be measured: never given
     // another form's figure.
-    const FluidModelChoice unmeasured = choice(1e-8, {{"grain_drag_factor", 5.0}});
+    nlohmann::json five = test::fluid_form("validated");
+    five["grain_drag_factor"] = 5.0;
+    const FluidModelChoice unmeasured = choice(1e-8, five);
     EXPECT_TRUE(unmeasured.coupling_poor) << unmeasured.note;
     EXPECT_NE(unmeasured.note.find("times 5)) was not put to it"), std::string::npos) << unmeasured.note;
-    const FluidModelChoice fast = choice(1e-5, {{"coupling", "central"}});
+    const FluidModelChoice fast = choice(1e-5, nlohmann::json::object());
     ASSERT_LT(fast.ratio, kCouplingRatioLimit) << fast.note;
     EXPECT_FALSE(fast.coupling_poor) << fast.note;
     EXPECT_EQ(fast.note.find("consolidation"), std::string::npos) << fast.note;
@@ -100,6 +102,32 @@ TEST(FluidCompactCoupling, CentralCouplingOnCellsIsRefusedByName) {
         EXPECT_EQ(e.key(), "fluid.grid");
         EXPECT_NE(std::string(e.what()).find("wall_rows"), std::string::npos) << e.what();
     }
+}
+
+}  // namespace
+}  // namespace gouge
+
+namespace gouge {
+namespace {
+
+// A recorded scene keeps its form: written, a scene names the form's keys
+// that are not the defaults, and read back as recorded it is the same form.
+TEST(FluidForm, ARecordedSceneKeepsItsForm) {
+    const Scene central = parse_scene(R"({"fluid": {}})");
+    EXPECT_EQ(central.fluid->coupling, "central");
+    EXPECT_EQ(central.fluid->grid, "wall_rows");
+    EXPECT_FALSE(central.fluid->grain_drag);
+    nlohmann::json j = {{"fluid", test::fluid_form("validated")}};
+    const Scene validated = parse_scene(j.dump());
+    const Scene back = parse_recorded_scene(scene_to_json(validated));
+    EXPECT_EQ(back.fluid->coupling, "compact");
+    EXPECT_EQ(back.fluid->grid, "cells");
+    EXPECT_EQ(back.fluid->spacing, 2.0);
+    EXPECT_TRUE(back.fluid->grain_drag);
+    EXPECT_EQ(back.fluid->grain_drag_law, "single_grain");
+    const Scene central_back = parse_recorded_scene(scene_to_json(central));
+    EXPECT_EQ(central_back.fluid->coupling, "central");
+    EXPECT_FALSE(central_back.fluid->grain_drag);
 }
 
 }  // namespace

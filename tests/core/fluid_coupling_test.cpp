@@ -163,7 +163,7 @@ TEST(FluidCoupling, SubcycledForcesAreHeldByGrainId) {
     nlohmann::json j = small_scene(0.3);
     // The held pressure forces alone: the grains' drag reads each step's
     // velocities and is not held (FluidGrainDrag.SubCycledItDragsThePresentVelocity).
-    j["fluid"] = {{"k_c", 1e-8}, {"n_f", 4}, {"p_initial", 0.0}, {"grain_drag", false}};
+    j["fluid"] = {{"k_c", 1e-8}, {"n_f", 4}, {"p_initial", 0.0}};
     j["load"]["p_inj"] = 0.5e-3;
     World world = prepared(j);
     world.run(40);  // the injection front builds a gradient
@@ -202,7 +202,7 @@ class FluidRestore : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(FluidRestore, IsExact) {
     nlohmann::json j = small_scene(0.4);
-    // central and compact_rows: the two couplings on wall rows; default: the
+    // central and compact_rows: the two couplings on wall rows; validated: the
     // compact coupling on cells with the drag, sub-cycled (from the grains alone).
     j["fluid"] = test::fluid_form(GetParam());
     j["fluid"].update({{"k_c", 1e-8}, {"n_f", 3}});
@@ -218,7 +218,7 @@ TEST_P(FluidRestore, IsExact) {
     EXPECT_EQ(a.export_state().fluid.pressure, b.export_state().fluid.pressure);
 }
 
-INSTANTIATE_TEST_SUITE_P(BothForms, FluidRestore, ::testing::Values("central", "compact_rows", "default"));
+INSTANTIATE_TEST_SUITE_P(BothForms, FluidRestore, ::testing::Values("central", "compact_rows", "validated"));
 
 TEST(FluidCoupling, ExtremesStayFinite) {
     // P_inj approaching sigma_n, and k_c over six decades.

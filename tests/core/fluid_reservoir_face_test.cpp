@@ -76,21 +76,21 @@ TEST(FluidReservoirFace, NoFlowStepStaysAtTheFaceOnCells) {
     const double cells = largest_row_change_beyond(test::fluid_form("cells"), 2.0, ramp, 500.0);
     test::report("no-flow step, compact on 1 d̄ cells (beyond 2 d̄)", cells, 0.02);
     EXPECT_LT(cells, 0.02);
-    // The default form (compact on 2 d̄ cells, with the grains' drag) passes
-    // it too: no pressure enters without flow.
-    const double coarse = largest_row_change_beyond(test::fluid_form("default"), 2.0, ramp, 500.0);
-    test::report("no-flow step, the default form (beyond 2 d̄)", coarse, 0.02);
+    // The validated form (compact on 2 d̄ cells, with the grains' drag)
+    // passes it too: no pressure enters without flow.
+    const double coarse = largest_row_change_beyond(test::fluid_form("validated"), 2.0, ramp, 500.0);
+    test::report("no-flow step, the validated form (beyond 2 d̄)", coarse, 0.02);
     EXPECT_LT(coarse, 0.02);
 }
 
 // And on an elastic crystal (equal discs in hexagonal rows, no rattlers):
-// the default form at 2 d̄ and at 1 d̄.
+// the validated form at 2 d̄ and at 1 d̄.
 TEST(FluidReservoirFace, NoFlowStepStaysAtTheFaceOnALattice) {
     const double ramp = test::sanitizer_build() ? 300.0 : 1000.0;
     const nlohmann::json lattice = {{"layout", "lattice"}};
-    nlohmann::json fine = test::fluid_form("default");
+    nlohmann::json fine = test::fluid_form("validated");
     fine["spacing"] = 1.0;
-    for (const auto& fluid : {test::fluid_form("default"), fine}) {
+    for (const auto& fluid : {test::fluid_form("validated"), fine}) {
         const double change = largest_row_change_beyond(fluid, 2.0, ramp, 500.0, lattice);
         test::report(("no-flow step on a lattice, " + fluid.dump() + " (beyond 2 d̄)").c_str(), change, 0.02);
         EXPECT_LT(change, 0.02);

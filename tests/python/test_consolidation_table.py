@@ -1,6 +1,7 @@
-"""The consolidation acceptance table of docs/accuracy.md is rebuilt from its
-committed data, studies/consolidation/acceptance.jsonl, by the command the
-doc names: every row it prints is in the doc, and the doc has no other."""
+"""The consolidation acceptance tables of docs/accuracy.md are rebuilt from
+their committed data, studies/consolidation/acceptance.jsonl, by the command
+the doc names: every form row it prints is in the doc, and the doc has no
+other; the packings' table follows."""
 import importlib.util
 from pathlib import Path
 
@@ -17,8 +18,13 @@ def load_acceptance():
 
 def test_the_consolidation_table_is_rebuilt_from_its_committed_data():
     table = load_acceptance().table(ROOT / "studies" / "consolidation" / "acceptance.jsonl")
-    rows = [line for line in table.splitlines()[2:]]
-    doc = (ROOT / "docs" / "accuracy.md").read_text().splitlines()
-    documented = [line.strip() for line in doc if line.strip().startswith("| `{")]
-    assert rows, "no rows in the committed data"
+    lines = table.splitlines()
+    rows = [line for line in lines if line.startswith("| `{")]
+    packings = [line for line in lines if line[:2] == "| " and line[2:3].isdigit()]
+    doc = [line.strip() for line in (ROOT / "docs" / "accuracy.md").read_text().splitlines()]
+    documented = [line for line in doc if line.startswith("| `{")]
+    assert rows and packings, "no rows in the committed data"
     assert documented == rows
+    # The packings' moduli and rattlers, as the same command prints them.
+    start = doc.index("| packing | M drained [E] | M from the swelling [E] | rattlers' share of the solid |")
+    assert doc[start + 2:start + 2 + len(packings)] == packings

@@ -102,12 +102,15 @@ def test_a_drained_layer_follows_the_step_at_once(wet_scene_file, cache_dir):
     assert sc["overshoot"] == pytest.approx(0.0, abs=1e-12)  # P_top is P_inj exactly
 
 
+#: The form that passes the consolidation test (docs/accuracy.md).
+VALIDATED = {"coupling": "compact", "grid": "cells", "spacing": 2.0, "grain_drag": True,
+             "grain_drag_law": "single_grain"}
 CONSOLIDATION_SETTINGS = PressureStepSettings(tau_over_sigma_n=0.0, ramp=1500.0, diffusion_times=8.0,
                                               samples_per_diffusion_time=50, settle_max=40000.0,
                                               settle_pressure_over_sigma_n=1e-4)
 
 
-def test_a_layer_at_rest_follows_consolidation_on_the_default_form(cache_dir):
+def test_a_layer_at_rest_follows_consolidation_on_the_validated_form(cache_dir):
     # The consolidation test (docs/accuracy.md, "The consolidation test, at
     # rest"): a 600-grain layer prepared at tau = 0 (at rest: no drift of the
     # top pressure), k_c = 3e-8 d̄² so that t_diff ≈ 3200 t0 is about ten
@@ -117,12 +120,13 @@ def test_a_layer_at_rest_follows_consolidation_on_the_default_form(cache_dir):
     # watched 8 t_diff so that the final swelling, and with it M, is reached.
     # The top pressure must stay within 5 % of the step of the ramped
     # consolidation series, c_v = (k/η)/(φβ + 1/M), over the whole watch, on
-    # the default form (compact coupling, 2 d̄ cells, the grains' drag).
+    # the validated form (compact coupling, 2 d̄ cells, the grains'
+    # single-grain drag).
     # Measured on 8 packings (M from a drained step there): within 0.05 on 7;
     # seed 3 is checked here. The central coupling on 2 d̄ wall rows missed by
     # 0.50–1.7, the compact one without the drag by 0.37–0.72.
     scene = {"name": "consolidation", "grains": {"interior": 600, "aspect": 1.0, "seed": 3},
-             "fluid": {"k_c": 3e-8}, "load": {"tau_over_sigma_n": 0.0}}
+             "fluid": dict(VALIDATED, k_c=3e-8), "load": {"tau_over_sigma_n": 0.0}}
     with Server(scene=scene, cache=cache_dir) as s, s.client(timeout=120) as c:
         out = pressure_step(c, CONSOLIDATION_SETTINGS)
         fluid = json.loads(c.info().scene_json)["fluid"]
@@ -146,7 +150,7 @@ def test_an_elastic_lattice_follows_consolidation_within_two_percent(cache_dir, 
     # acceptance asks on the lattice.
     scene = {"name": "consolidation-lattice", "grains": {"interior": 600, "aspect": 1.0, "seed": 1,
                                                           "layout": "lattice"},
-             "fluid": {"k_c": 3e-8, "spacing": spacing}, "load": {"tau_over_sigma_n": 0.0}}
+             "fluid": dict(VALIDATED, k_c=3e-8, spacing=spacing), "load": {"tau_over_sigma_n": 0.0}}
     with Server(scene=scene, cache=cache_dir) as s, s.client(timeout=120) as c:
         out = pressure_step(c, CONSOLIDATION_SETTINGS)
     sc = out["scalars"]

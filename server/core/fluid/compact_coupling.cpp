@@ -244,11 +244,11 @@ struct Around {
     double velocity, volume, top_wall_volume;
 };
 
-Around around(const FluidGrid& grid, const GrainStencils& s, int p, bool z, const std::vector<double>& m,
-              const std::vector<double>& sv, double u, double top) {
+Around around(const FluidGrid& grid, const GrainStencils& s, int p, const std::array<FaceShare, 4>& shares,
+              const std::vector<double>& m, const std::vector<double>& sv, double u, double top) {
     const double v = s.volume[p];
     double momentum = 0.0, volume = 0.0, top_wall = 0.0;
-    for (const FaceShare& f : face_shares(grid, s, p, z)) {
+    for (const FaceShare& f : shares) {
         if (f.wall) {
             const bool at_top = f.k >= grid.nz * grid.nx;
             momentum += f.w * (at_top ? top : 0.0) * sv[f.k];
@@ -265,8 +265,12 @@ Around around(const FluidGrid& grid, const GrainStencils& s, int p, bool z, cons
 
 SolidVelocity solid_around(const FluidGrid& grid, const FaceDeposit& f, const GrainStencils& s,
                            const Grains& grains, int p) {
-    SolidVelocity out{0.0, around(grid, s, p, true, f.z_momentum, f.z_volume, grains.vz[p], f.top_velocity).velocity};
-    if (grid.nx > 1) out.x = around(grid, s, p, false, f.x_momentum, f.x_volume, grains.vx[p], 0.0).velocity;
+    SolidVelocity out{0.0, around(grid, s, p, face_shares(grid, s, p, true), f.z_momentum, f.z_volume, grains.vz[p],
+                                  f.top_velocity)
+                               .velocity};
+    if (grid.nx > 1)
+        out.x = around(grid, s, p, face_shares(grid, s, p, false), f.x_momentum, f.x_volume, grains.vx[p], 0.0)
+                    .velocity;
     return out;
 }
 
@@ -297,41 +301,50 @@ double compact_drag_with_reaction(const FluidGrid& grid, const FaceDeposit& f, c
                                   const std::vector<double>& drag, const Grains& grains, double dt,
                                   std::vector<double>& fx, std::vector<double>& fz) {
     const int n = grains.n_interior;
+    const bool along_x = grid.nx > 1;
     double top_wall = 0.0;
     fx.assign(n, 0.0);
     fz.assign(n, 0.0);
-    // Per face, Σ_p w_pf·R_p/D_p: what the grains on it owe the others there.
-    std::vector<double> owed_z(f.z_volume.size(), 0.0), owed_x(f.x_volume.size(), 0.0);
-    std::vector<double> per_share_z(n, 0.0), per_share_x(n, 0.0);  // R_p/D_p
+    // Per face, Σ_p w_pf·R_p/D_p: what the grains on it owe the others there;
+    // per grain R_p/D_p and its faces, kept from the first pass for the second.
+    static thread_local std::vector<double> owed_z, owed_x, per_share_z, per_share_x;
+    static thread_local std::vector<std::array<FaceShare, 4>> shares_z, shares_x;
+    owed_z.assign(f.z_volume.size(), 0.0);
+    owed_x.assign(f.x_volume.size(), 0.0);
+    per_share_z.assign(n, 0.0);
+    per_share_x.assign(n, 0.0);
+    shares_z.resize(n);
+    shares_x.resize(n);
     for (int p = 0; p < n; ++p) {
         const double gamma = drag_coefficient(grid, s, drag, p), m = grains.mass[p], v = s.volume[p];
-        const Around z = around(grid, s, p, true, f.z_momentum, f.z_volume, grains.vz[p], f.top_velocity);
+        shares_z[p] = face_shares(grid, s, p, true);
+        const Around z = around(grid, s, p, shares_z[p], f.z_momentum, f.z_volume, grains.vz[p], f.top_velocity);
         const double rz = drag_rate(gamma, m, v, z.volume, dt) * (grains.vz[p] - z.velocity);
         fz[p] -= rz;
         if (z.volume > 0) {
             per_share_z[p] = rz / z.volume;
             top_wall += z.top_wall_volume * per_share_z[p];
-            for (const FaceShare& face : face_shares(grid, s, p, true))
+            for (const FaceShare& face : shares_z[p])
                 if (!face.wall) owed_z[face.k] += face.w * per_share_z[p];
         }
-        if (grid.nx > 1) {
-            const Around x = around(grid, s, p, false, f.x_momentum, f.x_volume, grains.vx[p], 0.0);
+        if (along_x) {
+            shares_x[p] = face_shares(grid, s, p, false);
+            const Around x = around(grid, s, p, shares_x[p], f.x_momentum, f.x_volume, grains.vx[p], 0.0);
             const double rx = drag_rate(gamma, m, v, x.volume, dt) * (grains.vx[p] - x.velocity);
             fx[p] -= rx;
             if (x.volume > 0) {
                 per_share_x[p] = rx / x.volume;
-                for (const FaceShare& face : face_shares(grid, s, p, false)) owed_x[face.k] += face.w * per_share_x[p];
+                for (const FaceShare& face : shares_x[p]) owed_x[face.k] += face.w * per_share_x[p];
             }
         }
     }
     // Grain j's share: V_j Σ_f w_jf (owed_f − its own w_jf·R_j/D_j).
     for (int p = 0; p < n; ++p) {
         const double v = s.volume[p];
-        for (const FaceShare& face : face_shares(grid, s, p, true))
+        for (const FaceShare& face : shares_z[p])
             if (!face.wall) fz[p] += v * face.w * (owed_z[face.k] - face.w * per_share_z[p]);
-        if (grid.nx > 1)
-            for (const FaceShare& face : face_shares(grid, s, p, false))
-                fx[p] += v * face.w * (owed_x[face.k] - face.w * per_share_x[p]);
+        if (along_x)
+            for (const FaceShare& face : shares_x[p]) fx[p] += v * face.w * (owed_x[face.k] - face.w * per_share_x[p]);
     }
     return top_wall;
 }
@@ -341,10 +354,12 @@ void compact_drag_terms(const FluidGrid& grid, const FaceDeposit& f, const Grain
                         DragTerms& out) {
     for (int p = begin; p < end; ++p) {
         const double gamma = drag_coefficient(grid, s, drag, p), m = grains.mass[p], v = s.volume[p];
-        const Around z = around(grid, s, p, true, f.z_momentum, f.z_volume, grains.vz[p], f.top_velocity);
+        const Around z =
+            around(grid, s, p, face_shares(grid, s, p, true), f.z_momentum, f.z_volume, grains.vz[p], f.top_velocity);
         out.rate_z[p] = drag_rate(gamma, m, v, z.volume, dt);
         out.solid_vz[p] = z.velocity;
-        const Around x = grid.nx > 1 ? around(grid, s, p, false, f.x_momentum, f.x_volume, grains.vx[p], 0.0)
+        const Around x = grid.nx > 1 ? around(grid, s, p, face_shares(grid, s, p, false), f.x_momentum, f.x_volume,
+                                              grains.vx[p], 0.0)
                                      : Around{0.0, 0.0, 0.0};
         out.rate_x[p] = drag_rate(gamma, m, v, x.volume, dt);
         out.solid_vx[p] = x.velocity;

@@ -25,7 +25,7 @@ std::string number_text(double x) {
 }
 }  // namespace
 
-FluidSpec read_fluid_spec(SceneReader& reader, const Units& units, bool si, bool recorded) {
+FluidSpec read_fluid_spec(SceneReader& reader, const Units& units, bool si) {
     FluidSpec f;
     // SI inputs: beta [1/Pa], eta [Pa·s], k_c [m²], pressures [Pa].
     const double beta_scale = si ? 1.0 / units.stress_pa() : 1.0;  // nondimensional → written
@@ -52,20 +52,12 @@ FluidSpec read_fluid_spec(SceneReader& reader, const Units& units, bool si, bool
     f.allow_opening = reader.flag("allow_opening", f.allow_opening);
     f.model = reader.text("model", f.model, {"coupled", "drained", "undrained"});
     f.tolerance = reader.number("tolerance", f.tolerance, 1e-12, 0.1);
-    // The form's keys default together: the compact coupling on cells with
-    // the grains' drag, and with the central coupling its wall rows and no
-    // drag. A recorded scene (a state file, a checkpoint) from before that
-    // default named only what differed from the old one, the central
-    // coupling on wall rows without drag and the mean-seepage law; every
-    // scene recorded since names all four (fluid_spec_to_json).
-    f.coupling = reader.text("coupling", recorded ? "central" : f.coupling, {"central", "compact"});
-    const bool form_default = f.compact() && !recorded;
-    f.grid = reader.text("grid", form_default ? "cells" : "wall_rows", {"cells", "wall_rows"});
-    f.grain_drag = reader.flag("grain_drag", form_default);
+    f.coupling = reader.text("coupling", f.coupling, {"central", "compact"});
+    f.grid = reader.text("grid", f.grid, {"cells", "wall_rows"});
+    f.grain_drag = reader.flag("grain_drag", f.grain_drag);
     if (f.grain_drag && !f.compact())
         throw SceneError("fluid.grain_drag", "true", "the grains' drag needs fluid.coupling \"compact\"");
-    f.grain_drag_law = reader.text("grain_drag_law", recorded ? "mean_seepage" : f.grain_drag_law,
-                                   {"mean_seepage", "single_grain"});
+    f.grain_drag_law = reader.text("grain_drag_law", f.grain_drag_law, {"mean_seepage", "single_grain"});
     f.grain_drag_factor = reader.number("grain_drag_factor", f.grain_drag_factor, 1e-3, 1e6);
     const char* off = "it shapes the grains' drag, which is off: set fluid.grain_drag true with it";
     if (!f.grain_drag && reader.has("grain_drag_law"))
@@ -138,12 +130,10 @@ nlohmann::json fluid_spec_to_json(const FluidSpec& f) {
     // choice existed keeps its text (and what is hashed from it).
     if (f.model != "coupled") j["model"] = f.model;
     if (f.tolerance != 1e-5) j["tolerance"] = f.tolerance;
-    // The form always: its defaults changed once, and a recorded scene must
-    // say which form it ran (read_fluid_spec).
-    j["coupling"] = f.coupling;
-    j["grid"] = f.grid;
-    j["grain_drag"] = f.grain_drag;
-    if (f.grain_drag) j["grain_drag_law"] = f.grain_drag_law;
+    if (f.coupling != "central") j["coupling"] = f.coupling;
+    if (f.grid != "wall_rows") j["grid"] = f.grid;
+    if (f.grain_drag) j["grain_drag"] = true;
+    if (f.grain_drag_law != "mean_seepage") j["grain_drag_law"] = f.grain_drag_law;
     if (f.grain_drag_factor != 1.0) j["grain_drag_factor"] = f.grain_drag_factor;
     return j;
 }

@@ -32,19 +32,19 @@ struct FluidSpec {
     // Matrix-free implicit solves stop when their error bound is this fraction
     // of the step's pressure increment (docs/fluid.md, "Tolerance").
     double tolerance = 1e-5;
-    // How grains and fluid exchange forces and volume: "compact" (on the
-    // faces between nodes, no odd-even mode: compact_coupling.h,
-    // docs/fluid.md; the default) or "central" (node velocities, central
-    // differences: the form of the results documented before it).
-    std::string coupling = "compact";
+    // How grains and fluid exchange forces and volume: "central" (node
+    // velocities, central differences; the results documented so far) or
+    // "compact" (on the faces between nodes, no odd-even mode:
+    // compact_coupling.h, docs/fluid.md; on cells with the grains' drag, the
+    // form that passes the consolidation test).
+    std::string coupling = "central";
     bool compact() const { return coupling == "compact"; }
-    // Where the nodes lie (fluid_grid.h): "cells" (cell centres, the
-    // reservoir meeting the layer at the wall face, a deposit as wide as a
-    // grain's neighbourhood; the compact coupling only, and its default:
-    // docs/fluid.md, "Where the reservoir meets the layer") or "wall_rows"
-    // (rows on the wall faces, the bottom one held at P_inj; the central
-    // coupling's only).
-    std::string grid = "cells";
+    // Where the nodes lie (fluid_grid.h): "wall_rows" (rows on the wall
+    // faces, the bottom one held at P_inj: every result documented so far)
+    // or "cells" (cell centres, the reservoir meeting the layer at the wall
+    // face, a deposit as wide as a grain's neighbourhood; the compact
+    // coupling only: docs/fluid.md, "Where the reservoir meets the layer").
+    std::string grid = "wall_rows";
     GridLayout layout() const { return grid == "cells" ? GridLayout::cells : GridLayout::wall_rows; }
     // Darcy's drag on each grain's motion relative to the solid around it,
     // with its reaction on that solid (compact_coupling.h): off in the
@@ -54,11 +54,12 @@ struct FluidSpec {
     // The drag coefficient per grain volume (docs/fluid.md, "Grains that move
     // through the fluid"): "mean_seepage", η·φ²/(k·(1 − φ)), the exchange of
     // a uniform flow through the whole solid; "single_grain", η/k, a disc
-    // moving through a Darcy medium of permeability k that stands still (the
-    // default: a grain among others that stand still is such a disc).
+    // moving through a Darcy medium of permeability k that stands still (a
+    // grain among others that stand still is such a disc: the law of the
+    // form that passes the consolidation test, docs/fluid.md).
     // grain_drag_factor multiplies either: a sensitivity knob for measuring
     // how the answer depends on the drag, not a calibrated parameter.
-    std::string grain_drag_law = "single_grain";
+    std::string grain_drag_law = "mean_seepage";
     double grain_drag_factor = 1.0;
 };
 

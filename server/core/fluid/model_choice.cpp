@@ -20,10 +20,14 @@ struct Measured {
     bool passes = false;
 };
 
-// The grains' drag (single_grain) on cells of 2 d̄ (the default) and 1 d̄.
-constexpr const char* kDefaultFormMiss =
+// The grains' drag (single_grain) on cells of 2 d̄ (the form that passes)
+// and 1 d̄.
+constexpr const char* kPassingForm =
+    "fluid.coupling \"compact\", grid \"cells\", spacing 2, grain_drag true, grain_drag_law \"single_grain\"";
+constexpr const char* kPassingFormMiss =
     "0.020–0.048 of the step on 7 of 8 packings (the eighth compacts during its drained step)";
-constexpr const char* kFineFormMiss = "FINE_MISS";
+constexpr const char* kFineFormMiss =
+    "0.022–0.055 of the step, within 0.05 on 5 of 8 packings (two of the others with compaction events)";
 constexpr bool kFineFormPasses = false;
 
 Measured measured(const FluidSpec& f) {
@@ -36,7 +40,7 @@ Measured measured(const FluidSpec& f) {
     }
     if (f.grain_drag_factor != 1.0) return {};
     if (f.grain_drag_law != "single_grain") return {};
-    if (f.spacing == 2.0) return {kDefaultFormMiss, true};
+    if (f.spacing == 2.0) return {kPassingFormMiss, true};
     if (f.spacing == 1.0) return {kFineFormMiss, kFineFormPasses};
     return {};
 }
@@ -122,16 +126,14 @@ FluidModelChoice assess_fluid_model(const World& world) {
         else if (m.miss)
             std::snprintf(text, sizeof text,
                           "; at this ratio this form (%s) lets the pressure reach the layer faster than flow "
-                          "brings it: a P_inj step at k_c 3e-8 d̄² missed the consolidation curve by %s; the "
-                          "default form (compact coupling on 2 d̄ cells with the grains' drag) followed it within "
-                          "%s (docs/accuracy.md)",
-                          form_text(f).c_str(), m.miss, kDefaultFormMiss);
+                          "brings it: a P_inj step at k_c 3e-8 d̄² missed the consolidation curve by %s; %s "
+                          "followed it within %s (docs/accuracy.md)",
+                          form_text(f).c_str(), m.miss, kPassingForm, kPassingFormMiss);
         else
             std::snprintf(text, sizeof text,
                           "; at this ratio the consolidation test decides, and this form (%s) was not put to it; "
-                          "the default form (compact coupling on 2 d̄ cells with the grains' drag) passed it "
-                          "(docs/accuracy.md)",
-                          form_text(f).c_str());
+                          "%s passed it (docs/accuracy.md)",
+                          form_text(f).c_str(), kPassingForm);
         c.note += text;
     }
     return c;

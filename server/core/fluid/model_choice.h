@@ -36,8 +36,9 @@ constexpr double kUndrainedRatioLimit = 100.0;
 // without the grains' drag and by 0.17–0.33 on 1 d̄ cells (8 packings each);
 // at 0.012 (k_c = 1e-6 d̄²) the step rose slower than the rigid series, as
 // consolidation wants. The limit lies between; 0.1 is not measured closer.
-// The default form (the compact coupling on 2 d̄ cells with the grains'
-// drag) passes the test and gets no warning.
+// The compact coupling on 2 d̄ cells with the grains' single-grain drag
+// passes the test and gets no warning; the note names it to every form
+// that fails.
 constexpr double kCouplingRatioLimit = 0.1;
 
 struct FluidModelChoice {

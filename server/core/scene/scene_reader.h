@@ -44,7 +44,7 @@ private:
 };
 
 // Fills a FluidSpec from the "fluid" section (scene units already resolved).
-FluidSpec read_fluid_spec(SceneReader& reader, const Units& units, bool si, bool recorded = false);
+FluidSpec read_fluid_spec(SceneReader& reader, const Units& units, bool si);
 nlohmann::json fluid_spec_to_json(const FluidSpec& spec);
 // Completes and checks a wet scene once all of it is read: p_initial defaults
 // to load.p_inj; P_inj and p_initial against sigma_n; the explicit scheme's
