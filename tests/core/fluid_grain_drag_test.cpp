@@ -95,6 +95,19 @@ Deposited deposited(const std::function<void(Grains&)>& set) {
     return d;
 }
 
+// The solid around grain p of a deposit, as the drag's terms give it.
+struct SolidVelocity {
+    double x, z;
+};
+
+SolidVelocity solid_around(const Deposited& d, int p) {
+    const std::size_t n = d.grains.n_interior;
+    DragTerms t{std::vector<double>(n), std::vector<double>(n), std::vector<double>(n), std::vector<double>(n)};
+    const std::vector<double> drag(d.grid.size(), 1.0);
+    compact_drag_terms(d.grid, d.faces, d.stencils, drag, d.grains, 0.02, p, p + 1, t);
+    return {t.solid_vx[p], t.solid_vz[p]};
+}
+
 TEST(FluidGrainDrag, TheSolidAroundAGrainLeavesTheGrainOut) {
     // One grain moving through grains at rest: the solid around it is at rest,
     // whatever its own share of its faces. Its own terms cancel to rounding of
@@ -107,7 +120,7 @@ TEST(FluidGrainDrag, TheSolidAroundAGrainLeavesTheGrainOut) {
             for (int i = 0; i < g.n_interior; ++i) g.vx[i] = g.vz[i] = 0.0;
             g.vx[moving] = 1e-3, g.vz[moving] = 2e-3;
         });
-        const SolidVelocity u = solid_around(alone.grid, alone.faces, alone.stencils, alone.grains, moving);
+        const SolidVelocity u = solid_around(alone, moving);
         largest_at_rest = std::max({largest_at_rest, std::abs(u.x), std::abs(u.z)});
         // Away from the walls (whose faces move with them): every other grain
         // at w and this one at w + (1e-3, 1e-3): the solid around it is at w.
@@ -117,7 +130,7 @@ TEST(FluidGrainDrag, TheSolidAroundAGrainLeavesTheGrainOut) {
             for (int i = 0; i < g.n_interior; ++i) g.vx[i] = 3e-3, g.vz[i] = -1e-3;
             g.vx[moving] += 1e-3, g.vz[moving] += 1e-3;
         });
-        const SolidVelocity w = solid_around(shifted.grid, shifted.faces, shifted.stencils, shifted.grains, moving);
+        const SolidVelocity w = solid_around(shifted, moving);
         largest_shifted = std::max({largest_shifted, std::abs(w.x - 3e-3), std::abs(w.z + 1e-3)});
         ++checked;
     }

@@ -261,20 +261,7 @@ Around around(const FluidGrid& grid, const GrainStencils& s, int p, const std::a
     }
     return {volume > 0 ? momentum / volume : 0.0, volume, top_wall};
 }
-}  // namespace
 
-SolidVelocity solid_around(const FluidGrid& grid, const FaceDeposit& f, const GrainStencils& s,
-                           const Grains& grains, int p) {
-    SolidVelocity out{0.0, around(grid, s, p, face_shares(grid, s, p, true), f.z_momentum, f.z_volume, grains.vz[p],
-                                  f.top_velocity)
-                               .velocity};
-    if (grid.nx > 1)
-        out.x = around(grid, s, p, face_shares(grid, s, p, false), f.x_momentum, f.x_volume, grains.vx[p], 0.0)
-                    .velocity;
-    return out;
-}
-
-namespace {
 // γ_p·V_p, the drag coefficient of grain p [E·t0·d̄]: the nodes' per grain
 // volume, bilinear at its centre, times its volume.
 double drag_coefficient(const FluidGrid& grid, const GrainStencils& s, const std::vector<double>& drag, int p) {
@@ -295,57 +282,83 @@ double drag_rate(double coefficient, double mass, double volume, double around, 
     const double mu = around > 0 ? mass * around / (volume + around) : mass;
     return mu / dt * -std::expm1(-coefficient * dt / mu);
 }
+
+// One axis of the drag: z (its faces include the walls') or x, the faces'
+// sums along it and the grains' velocities along it.
+struct DragAxis {
+    bool z;
+    const std::vector<double>& momentum;
+    const std::vector<double>& volume;
+    const std::vector<double>& velocity;
+    double top;  // the top wall's velocity along the axis
+
+    static DragAxis of_z(const FaceDeposit& f, const Grains& g) {
+        return {true, f.z_momentum, f.z_volume, g.vz, f.top_velocity};
+    }
+    static DragAxis of_x(const FaceDeposit& f, const Grains& g) { return {false, f.x_momentum, f.x_volume, g.vx, 0.0}; }
+};
+
+// Grain p along one axis: its faces, the solid around it and the drag's rate.
+struct AxisDrag {
+    std::array<FaceShare, 4> shares;
+    Around solid;
+    double rate;
+};
+
+AxisDrag axis_drag(const FluidGrid& grid, const GrainStencils& s, const Grains& grains, const DragAxis& a,
+                   double coefficient, double dt, int p) {
+    AxisDrag d;
+    d.shares = face_shares(grid, s, p, a.z);
+    d.solid = around(grid, s, p, d.shares, a.momentum, a.volume, a.velocity[p], a.top);
+    d.rate = drag_rate(coefficient, grains.mass[p], s.volume[p], d.solid.volume, dt);
+    return d;
+}
+
+// The drag with its reaction along one axis, added to force (indexed by
+// grain); returns the top wall's share. Two passes: each grain's drag and
+// what it owes each of its faces, Σ_p w_pf·R_p/D_p, then each grain's share
+// of what its faces are owed, V_j Σ_f w_jf (owed_f − its own w_jf·R_j/D_j).
+double drag_along(const FluidGrid& grid, const GrainStencils& s, const Grains& grains, const DragAxis& a,
+                  const std::vector<double>& coefficients, double dt, std::vector<double>& force) {
+    const int n = grains.n_interior;
+    static thread_local std::vector<double> owed, per_share;
+    static thread_local std::vector<std::array<FaceShare, 4>> shares;
+    owed.assign(a.volume.size(), 0.0);
+    per_share.assign(n, 0.0);
+    shares.resize(n);
+    double top_wall = 0.0;
+    for (int p = 0; p < n; ++p) {
+        const AxisDrag d = axis_drag(grid, s, grains, a, coefficients[p], dt, p);
+        shares[p] = d.shares;
+        const double r = d.rate * (a.velocity[p] - d.solid.velocity);
+        force[p] -= r;
+        if (d.solid.volume > 0) {
+            per_share[p] = r / d.solid.volume;
+            top_wall += d.solid.top_wall_volume * per_share[p];
+            for (const FaceShare& face : shares[p])
+                if (!face.wall) owed[face.k] += face.w * per_share[p];
+        }
+    }
+    for (int p = 0; p < n; ++p) {
+        const double v = s.volume[p];
+        for (const FaceShare& face : shares[p])
+            if (!face.wall) force[p] += v * face.w * (owed[face.k] - face.w * per_share[p]);
+    }
+    return top_wall;
+}
 }  // namespace
 
 double compact_drag_with_reaction(const FluidGrid& grid, const FaceDeposit& f, const GrainStencils& s,
                                   const std::vector<double>& drag, const Grains& grains, double dt,
                                   std::vector<double>& fx, std::vector<double>& fz) {
     const int n = grains.n_interior;
-    const bool along_x = grid.nx > 1;
-    double top_wall = 0.0;
+    static thread_local std::vector<double> coefficients;
+    coefficients.resize(n);
+    for (int p = 0; p < n; ++p) coefficients[p] = drag_coefficient(grid, s, drag, p);
     fx.assign(n, 0.0);
     fz.assign(n, 0.0);
-    // Per face, Σ_p w_pf·R_p/D_p: what the grains on it owe the others there;
-    // per grain R_p/D_p and its faces, kept from the first pass for the second.
-    static thread_local std::vector<double> owed_z, owed_x, per_share_z, per_share_x;
-    static thread_local std::vector<std::array<FaceShare, 4>> shares_z, shares_x;
-    owed_z.assign(f.z_volume.size(), 0.0);
-    owed_x.assign(f.x_volume.size(), 0.0);
-    per_share_z.assign(n, 0.0);
-    per_share_x.assign(n, 0.0);
-    shares_z.resize(n);
-    shares_x.resize(n);
-    for (int p = 0; p < n; ++p) {
-        const double gamma = drag_coefficient(grid, s, drag, p), m = grains.mass[p], v = s.volume[p];
-        shares_z[p] = face_shares(grid, s, p, true);
-        const Around z = around(grid, s, p, shares_z[p], f.z_momentum, f.z_volume, grains.vz[p], f.top_velocity);
-        const double rz = drag_rate(gamma, m, v, z.volume, dt) * (grains.vz[p] - z.velocity);
-        fz[p] -= rz;
-        if (z.volume > 0) {
-            per_share_z[p] = rz / z.volume;
-            top_wall += z.top_wall_volume * per_share_z[p];
-            for (const FaceShare& face : shares_z[p])
-                if (!face.wall) owed_z[face.k] += face.w * per_share_z[p];
-        }
-        if (along_x) {
-            shares_x[p] = face_shares(grid, s, p, false);
-            const Around x = around(grid, s, p, shares_x[p], f.x_momentum, f.x_volume, grains.vx[p], 0.0);
-            const double rx = drag_rate(gamma, m, v, x.volume, dt) * (grains.vx[p] - x.velocity);
-            fx[p] -= rx;
-            if (x.volume > 0) {
-                per_share_x[p] = rx / x.volume;
-                for (const FaceShare& face : shares_x[p]) owed_x[face.k] += face.w * per_share_x[p];
-            }
-        }
-    }
-    // Grain j's share: V_j Σ_f w_jf (owed_f − its own w_jf·R_j/D_j).
-    for (int p = 0; p < n; ++p) {
-        const double v = s.volume[p];
-        for (const FaceShare& face : shares_z[p])
-            if (!face.wall) fz[p] += v * face.w * (owed_z[face.k] - face.w * per_share_z[p]);
-        if (along_x)
-            for (const FaceShare& face : shares_x[p]) fx[p] += v * face.w * (owed_x[face.k] - face.w * per_share_x[p]);
-    }
+    const double top_wall = drag_along(grid, s, grains, DragAxis::of_z(f, grains), coefficients, dt, fz);
+    if (grid.nx > 1) drag_along(grid, s, grains, DragAxis::of_x(f, grains), coefficients, dt, fx);
     return top_wall;
 }
 
@@ -353,16 +366,17 @@ void compact_drag_terms(const FluidGrid& grid, const FaceDeposit& f, const Grain
                         const std::vector<double>& drag, const Grains& grains, double dt, int begin, int end,
                         DragTerms& out) {
     for (int p = begin; p < end; ++p) {
-        const double gamma = drag_coefficient(grid, s, drag, p), m = grains.mass[p], v = s.volume[p];
-        const Around z =
-            around(grid, s, p, face_shares(grid, s, p, true), f.z_momentum, f.z_volume, grains.vz[p], f.top_velocity);
-        out.rate_z[p] = drag_rate(gamma, m, v, z.volume, dt);
-        out.solid_vz[p] = z.velocity;
-        const Around x = grid.nx > 1 ? around(grid, s, p, face_shares(grid, s, p, false), f.x_momentum, f.x_volume,
-                                              grains.vx[p], 0.0)
-                                     : Around{0.0, 0.0, 0.0};
-        out.rate_x[p] = drag_rate(gamma, m, v, x.volume, dt);
-        out.solid_vx[p] = x.velocity;
+        const double coefficient = drag_coefficient(grid, s, drag, p);
+        const AxisDrag z = axis_drag(grid, s, grains, DragAxis::of_z(f, grains), coefficient, dt, p);
+        out.rate_z[p] = z.rate;
+        out.solid_vz[p] = z.solid.velocity;
+        if (grid.nx > 1) {  // one column has no x faces: no drag along x
+            const AxisDrag x = axis_drag(grid, s, grains, DragAxis::of_x(f, grains), coefficient, dt, p);
+            out.rate_x[p] = x.rate;
+            out.solid_vx[p] = x.solid.velocity;
+        } else {
+            out.rate_x[p] = out.solid_vx[p] = 0.0;
+        }
     }
 }
 

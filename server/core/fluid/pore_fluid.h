@@ -124,8 +124,8 @@ class PoreFluid : public Coupling {
     std::vector<Cell> cells_;
     std::vector<double> node_ex_, node_ez_;  // build_cell_table's node values, kept between steps
     FaceDeposit faces_deposit_;              // the compact coupling's face solids,
-    std::vector<double> node_drag_;          // fluid.grain_drag: its law's coefficient per node [E·t0/d̄²]
     FaceGradients faces_;                    // and its gradients in place of cells_
+    std::vector<double> node_drag_;          // fluid.grain_drag: its law's coefficient per node [E·t0/d̄²]
     // The held forces (fluid.n_f > 1) as the last fluid step computed them,
     // in the grains' order then, and that order (their ids and the grains'
     // count of re-sorts): state_ keeps them by id once filed. Empty after a
