@@ -163,9 +163,7 @@ def run_packing(seed: int, fluid: dict, cache: str, grains: dict) -> dict:
     r_share = step["rattler_solid_share"]
     drifting = float(np.max(np.abs(f - ramped_series_fraction(t, t_c / (1.0 + r_share), RAMP))))
     drops = -np.diff(thickness) if thickness.size > 1 else np.array([0.0])
-    return {"seed": seed, "fluid": fluid, **({"grains": grains} if grains else {}),
-            **({"drag_relative_to": DRAG_REFERENCE} if fluid.get("grain_drag") else {}),
-            "settled_pressure_over_sigma_n": SETTLED_PRESSURE, "settle_top_pressure_excess_E": sc["settle_top_pressure_excess_E"],
+    return {"seed": seed, **form_of(fluid, grains), "settle_top_pressure_excess_E": sc["settle_top_pressure_excess_E"],
             "coupling_grid_spacing": step["coupling"],
             "modulus_drained_E": m["modulus_E"], "modulus_swelling_E": sc["constrained_modulus_E"],
             "drained_swelling_d": m["swelling_d"], "drained_drift_d": m["drift_d"],
@@ -198,6 +196,13 @@ def events(r: dict) -> list[str]:
     if r["largest_compaction_between_samples_d"] > EVENT_DROP:
         out.append(f"compacts {r['largest_compaction_between_samples_d']:.1e} d̄ in the watch")
     return out
+
+
+def form_of(fluid: dict, grains: dict) -> dict:
+    """What a record of this run says of its form (form_key reads it)."""
+    return {"fluid": fluid, **({"grains": grains} if grains else {}),
+            **({"drag_relative_to": DRAG_REFERENCE} if fluid.get("grain_drag") else {}),
+            "settled_pressure_over_sigma_n": SETTLED_PRESSURE}
 
 
 def form_key(r: dict) -> str:
@@ -263,11 +268,10 @@ def main() -> None:
     fluid, grains = json.loads(args.fluid), json.loads(args.grains)
     done = set()
     if args.out.exists():
+        this_form = form_key(form_of(fluid, grains))
         for line in args.out.read_text().splitlines():
             r = json.loads(line)
-            same_drag = not fluid.get("grain_drag") or r.get("drag_relative_to") == DRAG_REFERENCE
-            same_rule = r.get("settled_pressure_over_sigma_n") == SETTLED_PRESSURE
-            if r["fluid"] == fluid and r.get("grains", {}) == grains and same_drag and same_rule:
+            if form_key(r) == this_form:
                 done.add(r["seed"])
     remaining = [s for s in parse_seeds(args.seeds) if s not in done]
     print(f"{len(done)} packings in {args.out} already, {len(remaining)} to run", flush=True)

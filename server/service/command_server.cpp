@@ -205,10 +205,7 @@ void CommandServer::serve_preparing(const std::function<std::string()>& state,
         if (r.command_case() == v1::Request::kShutdown || r.command_case() == v1::Request::kStop) {
             // Without a layer there is nothing to serve: either ends the
             // preparation, and with it the server, as SIGTERM does.
-            v1::Reply reply;
-            reply.set_protocol(v1::PROTOCOL_VERSION);
-            reply.set_request_id(r.request_id());
-            reply.set_ok(true);
+            v1::Reply reply = ok_reply(r.request_id());
             reply.mutable_status()->set_state(v1::RunStatus::IDLE);
             stop_preparing.store(true);
             send(in->route, reply);  // before this thread is told it is done

@@ -36,10 +36,7 @@ Processor::Processor(World world, Outputs& outputs, ServiceInfo info)
       watch_(world_->dt(), thresholds_) {}
 
 v1::Reply Processor::ok_reply(const v1::Request& request) const {
-    v1::Reply reply;
-    reply.set_protocol(v1::PROTOCOL_VERSION);
-    reply.set_request_id(request.request_id());
-    reply.set_ok(true);
+    v1::Reply reply = service::ok_reply(request.request_id());
     reply.set_step(world_->step_count());
     reply.set_time(world_->time());
     return reply;

@@ -34,6 +34,14 @@ v1::Reply error_reply(std::uint64_t request_id, const v1::Error& error) {
     return r;
 }
 
+v1::Reply ok_reply(std::uint64_t request_id) {
+    v1::Reply r;
+    r.set_protocol(v1::PROTOCOL_VERSION);
+    r.set_request_id(request_id);
+    r.set_ok(true);
+    return r;
+}
+
 std::optional<v1::Request> parse_request(const void* data, std::size_t size, v1::Reply& error) {
     if (size > kMaxRequestBytes) {
         error =

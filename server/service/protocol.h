@@ -21,6 +21,8 @@ v1::Error make_error(const std::string& code, const std::string& field, const st
                      const std::string& allowed);
 
 v1::Reply error_reply(std::uint64_t request_id, const v1::Error& error);
+// A reply that succeeded, with nothing in it yet.
+v1::Reply ok_reply(std::uint64_t request_id);
 
 // Parses and checks a request envelope (size, protobuf, protocol version, a
 // command present). On failure `error` is set and the result is empty.

@@ -2,13 +2,12 @@
 
 #include <algorithm>
 
+#include "service/protocol.h"
+
 namespace gouge::service {
 
 v1::Reply QueryView::reply_to(std::uint64_t request_id, const v1::QueryRequest& query) const {
-    v1::Reply reply;
-    reply.set_protocol(v1::PROTOCOL_VERSION);
-    reply.set_request_id(request_id);
-    reply.set_ok(true);
+    v1::Reply reply = ok_reply(request_id);
     reply.set_step(step);
     reply.set_time(time);
     v1::QueryReply* q = reply.mutable_query();

@@ -28,7 +28,6 @@ constexpr const char* kPassingFormMiss =
     "0.020–0.048 of the step on 7 of 8 packings (the eighth compacts during its drained step)";
 constexpr const char* kFineFormMiss =
     "0.022–0.055 of the step, within 0.05 on 5 of 8 packings (two of the others with compaction events)";
-constexpr bool kFineFormPasses = false;
 
 Measured measured(const FluidSpec& f) {
     if (!f.compact()) return f.grid == "wall_rows" && f.spacing == 2.0 ? Measured{"0.50–1.7"} : Measured{};
@@ -38,10 +37,9 @@ Measured measured(const FluidSpec& f) {
         if (f.spacing == 2.0) return {"0.37–0.72"};
         return {};
     }
-    if (f.grain_drag_factor != 1.0) return {};
-    if (f.grain_drag_law != "single_grain") return {};
+    if (f.grain_drag_factor != 1.0 || f.grain_drag_law != "single_grain") return {};
     if (f.spacing == 2.0) return {kPassingFormMiss, true};
-    if (f.spacing == 1.0) return {kFineFormMiss, kFineFormPasses};
+    if (f.spacing == 1.0) return {kFineFormMiss};
     return {};
 }
 
