@@ -39,6 +39,41 @@ _HANDSHAKE_FAILURES = zmq.EVENT_HANDSHAKE_FAILED_PROTOCOL | zmq.EVENT_HANDSHAKE_
 # handshake, twice in a row, is that refusal, not a server that went away.
 _HANDSHAKE_EVENTS = _HANDSHAKE_FAILURES | zmq.EVENT_HANDSHAKE_SUCCEEDED | zmq.EVENT_DISCONNECTED
 _CLOSED_BEFORE_HANDSHAKE_LIMIT = 2
+# How long a keyed client's probe without keys waits for its handshake (a
+# served one takes milliseconds).
+_PROBE_SECONDS = 2.0
+
+
+def _plain_handshake_succeeds(context: zmq.Context, endpoint: str, seconds: float) -> bool:
+    """True if a connection without keys to ``endpoint`` completes its
+    handshake within ``seconds``; it sends nothing and is closed at once."""
+    from zmq.utils.monitor import recv_monitor_message
+
+    probe = context.socket(zmq.DEALER)
+    probe.setsockopt(zmq.LINGER, 0)
+    address = f"inproc://gouge-probe-{id(probe):x}-{os.urandom(4).hex()}"
+    probe.monitor(address, _HANDSHAKE_EVENTS)
+    events = context.socket(zmq.PAIR)
+    events.setsockopt(zmq.LINGER, 0)
+    events.connect(address)
+    try:
+        probe.connect(endpoint)
+        deadline = _time.monotonic() + seconds
+        closed = 0
+        while (left := deadline - _time.monotonic()) > 0:
+            if not events.poll(int(left * 1000) + 1):
+                break
+            event = recv_monitor_message(events)["event"]
+            if event == zmq.EVENT_HANDSHAKE_SUCCEEDED:
+                return True
+            closed += event == zmq.EVENT_DISCONNECTED
+            if event & _HANDSHAKE_FAILURES or closed == _CLOSED_BEFORE_HANDSHAKE_LIMIT:
+                return False
+        return False
+    finally:
+        probe.disable_monitor()
+        probe.close(linger=0)
+        events.close(linger=0)
 
 # What ZeroMQ can connect to; a bare host:port is the common slip.
 _TRANSPORTS = ("tcp://", "ipc://", "inproc://")
@@ -174,34 +209,54 @@ class Client:
                 self._handshaken = False  # the next connection must shake hands again
                 return None
             self._closed_before_handshake += 1
-            # A keyed client hears its failure named by a later handshake's event.
-            if self._keys is not None or self._closed_before_handshake < _CLOSED_BEFORE_HANDSHAKE_LIMIT:
+            if self._closed_before_handshake < _CLOSED_BEFORE_HANDSHAKE_LIMIT:
                 return None
+            if self._keys is not None:
+                return self._refused_as(self._keyed_closing_reason())
+        if event["event"] == zmq.EVENT_HANDSHAKE_FAILED_AUTH:
+            return self._refused_as("too_many_peers" if event["value"] == _PEERS_FULL
+                                    else "key_not_listed")
+        if self._keys is None:
+            return self._refused_as("keys_needed")
+        return self._refused_as("no_keys_on_server" if event["value"] == _MECHANISM_MISMATCH
+                                else "key_mismatch")
+
+    def _keyed_closing_reason(self) -> str:
+        """Why a server keeps closing this keyed client's connections before
+        any handshake. Its mismatch event races its close (libzmq sends it
+        only if the greeting got out first; one keyed client in forty of a
+        server without keys heard nothing within five seconds), so ask the
+        server directly: if it serves a client without keys it runs without
+        them; if not, it wants keys and this client's server.key is not its
+        public key."""
+        if _plain_handshake_succeeds(self._context, self.endpoint, _PROBE_SECONDS):
+            return "no_keys_on_server"
+        return "key_mismatch"
+
+    def _refused_as(self, reason: str) -> HandshakeRefused:
         keys_hint = ("give --keys DIR (a folder with NAME.key_secret and the server's server.key; "
                      "`python -m gouge keygen NAME --server-keys ... --role ...` makes one, "
                      "docs/deploy.md)")
-        if event["event"] == zmq.EVENT_HANDSHAKE_FAILED_AUTH and event["value"] == _PEERS_FULL:
-            reason, text = "too_many_peers", (
+        text = {
+            "too_many_peers": (
                 f"the server at {self.endpoint} refused this connection: it already serves as "
                 "many clients as it takes at once (its --max-peers); close one, or try again "
-                "later")
-        elif event["event"] == zmq.EVENT_HANDSHAKE_FAILED_AUTH:
-            reason, text = "key_not_listed", (
-                f"the server at {self.endpoint} refused this client's key ({self._keys.public}): "
-                "it is not listed in the server's keys/{observe,steer,admin}/; ask the server's "
-                "admin to add it (`python -m gouge keygen ... --server-keys KEYS --role ROLE`)")
-        elif self._keys is None:
-            reason, text = "keys_needed", (
+                "later"),
+            "key_not_listed": (
+                f"the server at {self.endpoint} refused this client's key "
+                f"({self._keys.public if self._keys else None}): it is not listed in the "
+                "server's keys/{observe,steer,admin}/; ask the server's admin to add it "
+                "(`python -m gouge keygen ... --server-keys KEYS --role ROLE`)"),
+            "keys_needed": (
                 f"a server is there at {self.endpoint} but refused the handshake: it needs "
-                f"keys; {keys_hint}")
-        elif event["value"] == _MECHANISM_MISMATCH:
-            reason, text = "no_keys_on_server", (
+                f"keys; {keys_hint}"),
+            "no_keys_on_server": (
                 f"the server at {self.endpoint} runs without keys but this client gave some: "
-                "drop --keys (or keys=)")
-        else:
-            reason, text = "key_mismatch", (
+                "drop --keys (or keys=)"),
+            "key_mismatch": (
                 f"the server at {self.endpoint} refused the encrypted handshake: the server.key "
-                "beside this client's key is not that server's public key")
+                "beside this client's key is not that server's public key"),
+        }[reason]
         return HandshakeRefused(text, reason)
 
     def __enter__(self):

@@ -1,11 +1,20 @@
 #pragma once
-// How many peers a socket has, from its monitor events (handshakes that
-// succeeded less their disconnects), so that the ZAP handler can refuse a
-// handshake that would take the command socket past its limit of peers. Each peer costs a
-// ZeroMQ session, its pipes and up to 256 queued replies; without a limit
-// their number was bounded only by the file descriptors the process may open.
+// How many connections a socket has, from its monitor events (each
+// accepted connection until its disconnect, both named by its file
+// descriptor), so that the ZAP handler can refuse a handshake that would
+// take the command socket past its limit of peers. Each peer costs a ZeroMQ
+// session, its pipes and up to 256 queued replies; without a limit their
+// number was bounded only by the file descriptors the process may open.
+//
+// Counted by descriptor, not by handshake outcomes: a connection can report
+// two failures (its ZAP refusal, then "no detail" when its peer hangs up
+// mid-handshake) and one disconnect, so handshakes less disconnects leaked
+// a place for good each time, and a client retrying a refused handshake
+// kept the server full after its peers had left.
+#include <cstdint>
 #include <mutex>
 #include <string>
+#include <unordered_set>
 #include <zmq.hpp>
 
 namespace gouge::service {
@@ -19,10 +28,10 @@ class PeerCount {
     PeerCount(const PeerCount&) = delete;
     PeerCount& operator=(const PeerCount&) = delete;
 
-    // For a connection's handshake: true while the peers are fewer than the
-    // limit. A peer counts once its handshake has succeeded, so handshakes
-    // that are answered at the same moment may each be let in: a burst of
-    // connections can pass the limit by those still shaking hands.
+    // For a connection's handshake: true while the open connections, this
+    // one among them, are within the limit. A connection counts from its
+    // accept, so one still shaking hands holds its place (a burst cannot pass
+    // the limit) and one refused holds it until its peer has closed it.
     bool admit();
     int open();
     int limit() const { return limit_; }
@@ -37,8 +46,7 @@ class PeerCount {
     std::mutex mutex_;
     zmq::socket_t events_;
     const int limit_;
-    int open_ = 0;
-    int failed_unclosed_ = 0;  // handshakes that failed, their disconnects to come
+    std::unordered_set<std::int32_t> open_;  // descriptors accepted, not yet disconnected
 };
 
 }  // namespace gouge::service

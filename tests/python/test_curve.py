@@ -166,6 +166,27 @@ def test_keys_given_to_a_server_without_keys_are_named_as_the_problem(server, ke
     assert refused.value.reason == "no_keys_on_server" and "drop --keys" in str(refused.value)
 
 
+def test_a_wrong_server_key_is_named_as_the_problem(curve_server, tmp_path):
+    # Carol's own pair, beside another server's public key: the server cannot
+    # read her hello and closes before any handshake, which says nothing by
+    # itself; the client must still name the cause, and soon.
+    server, keys = curve_server
+    elsewhere = tmp_path / "elsewhere"
+    gouge_keys.keygen("server", elsewhere)
+    confused = tmp_path / "carol-confused"
+    confused.mkdir()
+    for name in ("carol.key", "carol.key_secret"):
+        (confused / name).write_bytes((keys["carol"] / name).read_bytes())
+    (confused / "carol.key_secret").chmod(0o600)
+    (confused / "server.key").write_bytes((elsewhere / "server.key").read_bytes())
+    started = time.monotonic()
+    with server.client(keys=confused, timeout=10.0) as c:
+        with pytest.raises(HandshakeRefused) as refused:
+            c.query()
+    assert refused.value.reason == "key_mismatch" and "server.key" in str(refused.value)
+    assert time.monotonic() - started < 5.0, "named only near the timeout"
+
+
 def test_the_command_line_says_keys_are_needed_not_that_no_server_runs(curve_server):
     server, keys = curve_server
     out = subprocess.run([sys.executable, "-m", "gouge", "query", "--endpoint", server.endpoint],

@@ -52,35 +52,68 @@ struct Client {
     zmq::socket_t socket, monitor;
 };
 
-TEST(PeerLimitTest, APeerPastTheLimitIsRefusedAndAFreedPlaceIsTaken) {
-    zmq::context_t context(1);
-    ZapHandler zap(context, "");
-    zmq::socket_t server(context, zmq::socket_type::router);
-    server.set(zmq::sockopt::linger, 0);
-    zap.limit_peers(context, server, 2, "gouge-commands");
-    const std::string endpoint = bind_socket(server, "tcp://127.0.0.1:0");
-    {
-        auto first = std::make_unique<Client>(context, endpoint, 1);
-        Client second(context, endpoint, 2);
-        EXPECT_TRUE(first->served(server));
-        EXPECT_TRUE(second.served(server));
-        {
-            Client third(context, endpoint, 3);
-            EXPECT_EQ(third.refused_with(std::chrono::seconds(5)), 500);
-        }
-        EXPECT_TRUE(second.served(server));
-        first.reset();
-        // The place is free once the server has seen the close.
-        bool taken = false;
-        for (int attempt = 4; attempt < 54 && !taken; ++attempt) {
-            Client again(context, endpoint, attempt);
-            if (again.refused_with(std::chrono::milliseconds(100)) == 0) taken = again.served(server);
-        }
-        EXPECT_TRUE(taken);
+// A ROUTER limited to two peers by a ZAP handler.
+struct LimitedServer {
+    LimitedServer() : zap(context, ""), socket(context, zmq::socket_type::router) {
+        socket.set(zmq::sockopt::linger, 0);
+        zap.limit_peers(context, socket, 2, "gouge-commands");
+        endpoint = bind_socket(socket, "tcp://127.0.0.1:0");
     }
-    EXPECT_GE(zap.refused(), 1u);
-    server.close();
-    zap.stop();
+    ~LimitedServer() {
+        socket.close();
+        zap.stop();
+    }
+    // A new client served within about five seconds of retries.
+    bool place_taken(int first_number) {
+        for (int attempt = first_number; attempt < first_number + 50; ++attempt) {
+            Client again(context, endpoint, attempt);
+            if (again.refused_with(std::chrono::milliseconds(100)) == 0) return again.served(socket);
+        }
+        return false;
+    }
+    zmq::context_t context{1};
+    ZapHandler zap;
+    zmq::socket_t socket;
+    std::string endpoint;
+};
+
+TEST(PeerLimitTest, APeerPastTheLimitIsRefusedAndAFreedPlaceIsTaken) {
+    LimitedServer server;
+    auto first = std::make_unique<Client>(server.context, server.endpoint, 1);
+    Client second(server.context, server.endpoint, 2);
+    EXPECT_TRUE(first->served(server.socket));
+    EXPECT_TRUE(second.served(server.socket));
+    {
+        Client third(server.context, server.endpoint, 3);
+        EXPECT_EQ(third.refused_with(std::chrono::seconds(5)), 500);
+    }
+    EXPECT_TRUE(second.served(server.socket));
+    first.reset();
+    EXPECT_TRUE(server.place_taken(4));  // once the server has seen the close
+    EXPECT_GE(server.zap.refused(), 1u);
+}
+
+// A client refused past the limit that keeps trying, hanging up at every
+// moment of its handshake, must not keep the place of a peer that has left.
+// (The counting by handshakes less disconnects this replaced passed this
+// test but lost places against the Python client's retries:
+// tests/python/test_peer_limit.py.)
+TEST(PeerLimitTest, RefusedRetriesDoNotKeepAPlaceThatWasFreed) {
+    LimitedServer server;
+    auto first = std::make_unique<Client>(server.context, server.endpoint, 1);
+    Client second(server.context, server.endpoint, 2);
+    ASSERT_TRUE(first->served(server.socket));
+    ASSERT_TRUE(second.served(server.socket));
+    for (int attempt = 0; attempt < 40; ++attempt) {
+        // Told, then at once again, hanging up before the answer (what a
+        // client that reconnects on refusal and then gives up does).
+        Client greedy(server.context, server.endpoint, 100 + 2 * attempt);
+        EXPECT_EQ(greedy.refused_with(std::chrono::seconds(5)), 500);
+        Client hasty(server.context, server.endpoint, 101 + 2 * attempt);
+        std::this_thread::sleep_for(std::chrono::microseconds(50 * (attempt % 20)));
+    }
+    first.reset();
+    EXPECT_TRUE(server.place_taken(200)) << "a freed place was never taken again";
 }
 
 }  // namespace
