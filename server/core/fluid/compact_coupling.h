@@ -66,49 +66,6 @@ template <bool Hold>
 void compact_grain_forces(const FluidGrid& grid, const FaceGradients& g, const GrainStencils& stencils, int begin,
                           int end, double* fx, double* fz);
 
-// Darcy's drag on each grain's motion relative to the solid around it
-// (`fluid.grain_drag`, docs/fluid.md "The drag a grain meets among its
-// neighbours"): the mean seepage force above moves the solid as a whole; a
-// grain moving through it at u_i − U_i meets the fluid's resistance γ_i·V_i
-// (`drag` per node [E·t0/d̄²], bilinear at the grain),
-// as the force that relaxes the relative velocity of the grain and that
-// solid exactly over one step, as for two bodies of reduced mass μ_i:
-// rate_i = μ_i/dt·(1 − exp(−γ_i·V_i·dt/μ_i)), γ_i·V_i at small γ_i·dt/μ_i
-// and stable at any, since a low permeability makes γ large. U_i is the
-// velocity of the solid around grain i: the other grains' mean velocity on
-// its faces, each face weighted by its share of it,
-// U = Σ_f w_if (M_f − w_if V_i u_i) / Σ_f w_if (S_f − w_if V_i) (M, S the
-// faces' Σ w V u and Σ w V). The grain itself is left out: on a 1 d̄ grid a
-// face holds about one grain, and a mean that counted it would follow it and
-// take most of its drag away (docs/fluid.md, "The drag a grain meets among
-// its neighbours"). Wall faces count as solid moving with their wall; U is
-// zero where no other grain shares a face.
-//
-// compact_drag_with_reaction: that drag on every interior grain with its
-// reaction on the solid around it: grain p loses R_p = rate_p·(u_p − U_p)
-// and each grain j on p's faces gains its share of R_p, the weight U_p gave
-// its velocity (a wall face's share goes to its wall). So the drag moves
-// momentum between grains and makes none, as the fluid squeezed past a
-// grain pushes the grains around it, and it only dissipates: its power is
-// −Σ_p rate_p·|u_p − U_p|². Into fx/fz (indexed by grain, overwritten);
-// returns the top wall's z share [E·d̄²] (the fixed bottom wall's is not
-// kept). Serial, in grain order, so the sums do not depend on the thread
-// count.
-double compact_drag_with_reaction(const FluidGrid& grid, const FaceDeposit& faces, const GrainStencils& stencils,
-                                  const std::vector<double>& drag, const Grains& grains, double dt,
-                                  std::vector<double>& fx, std::vector<double>& fz);
-
-// The drag's parts for grains [begin, end), indexed by grain (columns sized
-// by the caller): the rate along each axis [m̄/t0] (μ differs with the
-// solid each axis's faces hold) and U_p [d̄/t0]: what the tests check the
-// solid around a grain and the drag's power against.
-struct DragTerms {
-    std::vector<double> rate_x, rate_z, solid_vx, solid_vz;
-};
-void compact_drag_terms(const FluidGrid& grid, const FaceDeposit& faces, const GrainStencils& stencils,
-                        const std::vector<double>& drag, const Grains& grains, double dt, int begin, int end,
-                        DragTerms& out);
-
 // The top wall's share: Σ_i P(i, top row)·dx [E·d̄].
 double compact_wall_force(const FluidGrid& grid, const std::vector<double>& pressure);
 

@@ -1,0 +1,78 @@
+#pragma once
+// Darcy's drag on each grain's motion relative to the solid around it
+// (`fluid.grain_drag`, docs/fluid.md "The drag a grain meets among its
+// neighbours"): the compact coupling's seepage force moves the solid as a
+// whole; a grain moving through it at u_p − U_p meets the fluid's resistance
+// γ_p·V_p (`drag` per node [E·t0/d̄²], bilinear at the grain).
+//
+// U_p is the velocity of the solid around grain p: the other grains' mean
+// velocity on its faces, each face weighted by its share of it,
+// U = Σ_f w_pf (M_f − w_pf V_p u_p) / Σ_f w_pf (S_f − w_pf V_p) (M, S the
+// faces' Σ w V u and Σ w V of the deposit). The grain itself is left out: on
+// a 1 d̄ grid a face holds about one grain, and a mean that counted it would
+// follow it and take most of its drag away. Wall faces count as solid moving
+// with their wall; U is zero where no other grain shares a face.
+//
+// The drag relaxes the relative velocity of the grain and that solid, two
+// bodies of reduced mass μ_p = m_p·D_p/(V_p + D_p) (D_p the denominator
+// above, the solid its reaction is shared by), as backward Euler does over
+// the interval dt it is held for: rate_p = γV·μ/(μ + γV·dt). That is γV
+// where γV·dt ≪ μ, and at a low permeability, where γ is huge, μ/dt: grain
+// and solid meet within the interval and neither overshoots, at any k_c.
+// (The exact exponential relaxation, μ/dt·(1 − exp(−γV·dt/μ)), has the same
+// two limits and cost an exponential per grain and axis: docs/fluid.md.)
+//
+// The reaction: grain p loses R_p = rate_p·(u_p − U_p) and each grain j on
+// p's faces gains its share of R_p, the weight U_p gave its velocity (a wall
+// face's share goes to its wall). So the drag moves momentum between grains
+// and makes none, as the fluid squeezed past a grain pushes the grains around
+// it, and it only dissipates: its power is −Σ_p rate_p·|u_p − U_p|².
+#include <array>
+#include <vector>
+
+#include "core/fluid/compact_coupling.h"
+
+namespace gouge {
+
+// The drag's parts, indexed by grain: the rate along each axis [m̄/t0] (μ
+// differs with the solid each axis's faces hold) and U_p [d̄/t0]: what the
+// tests check the solid around a grain and the drag's power against.
+struct DragTerms {
+    std::vector<double> rate_x, rate_z, solid_vx, solid_vz;
+};
+
+class GrainDrag {
+  public:
+    // The drag with its reaction on every interior grain, relaxing over dt,
+    // into fx/fz (indexed by grain, overwritten); returns the top wall's z
+    // share [E·d̄²] (the fixed bottom wall's is not kept). Serial, in grain
+    // order, so the sums do not depend on the thread count.
+    double apply(const FluidGrid& grid, const FaceDeposit& faces, const GrainStencils& stencils,
+                 const std::vector<double>& drag, const Grains& grains, double dt, std::vector<double>& fx,
+                 std::vector<double>& fz);
+    // The last apply()'s parts.
+    DragTerms terms() const;
+
+  private:
+    // One axis (z: its faces include the walls'; x: none do), in columns so
+    // that the passes over the grains are loops without branches: each
+    // grain's four faces and weights, what each face offers the solid around
+    // a grain, and per grain what the passes hand on.
+    struct Axis {
+        std::array<std::vector<int>, 4> face;
+        std::array<std::vector<double>, 4> weight;
+        std::vector<double> face_momentum, face_volume, face_own, owed;
+        std::vector<double> own_square, rate, solid_v, share;
+    };
+    void place_z(const FluidGrid& grid, const GrainStencils& s, int n);
+    void place_x(const FluidGrid& grid, const GrainStencils& s, int n);
+    // Along one axis: the drag into force (added), its reaction owed to each face.
+    void drag_along(Axis& a, const GrainStencils& s, const Grains& grains, const double* velocity, double dt,
+                    std::vector<double>& force);
+
+    Axis z_, x_;
+    std::vector<double> coefficient_;  // γ_p·V_p [E·t0·d̄]
+    bool has_x_ = false;
+};
+
+}  // namespace gouge
