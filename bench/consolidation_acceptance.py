@@ -68,9 +68,11 @@ DRAINED_EVENT_SHARE = 0.5
 # records without the key counted the grain in its faces' mean, those
 # reading "the other grains" had no reaction on them, and "..., pushed
 # back" relaxed at the grain's own mass rather than the two bodies' reduced one;
-# "..., at the two-body rate" relaxed the pair exactly (an exponential), the
-# present drag as backward Euler does, held over the fluid step.
-DRAG_REFERENCE = "the other grains, pushed back at the two-body rate, relaxed as backward Euler"
+# "..., at the two-body rate" relaxed the pair exactly (a call of expm1) at
+# every step, "..., relaxed as backward Euler" as backward Euler does, held
+# over the fluid step; the present drag relaxes with the exponential's
+# 12-term sum and is held over the fluid step.
+DRAG_REFERENCE = "the other grains, pushed back at the two-body rate, its exponential a 12-term sum, held over the fluid step"
 # The form that passes (docs/accuracy.md): its packings' moduli and rattlers
 # are the table's.
 PASSING = {"coupling": "compact", "grid": "cells", "grain_drag": True, "grain_drag_law": "single_grain",

@@ -21,11 +21,16 @@ double min_solid(double area) { return (1.0 - kPhiMax) * area; }
 void compact_deposit(const FluidGrid& grid, const Grains& grains, const TopWall& wall, const GrainStencils& s,
                      FaceDeposit& faces, std::vector<double>& q) {
     const int nx = grid.nx, nz = grid.nz;
-    std::vector<double>& zs = faces.z_solid;
-    std::vector<double>& xs = faces.x_solid;
+    // The raw sums first (what the drag reads), then the bounded solids and
+    // the face velocities from them.
+    std::vector<double>& zs = faces.z_volume;
+    std::vector<double>& xs = faces.x_volume;
+    std::vector<double>& uz = faces.z_momentum;
+    std::vector<double>& ux = faces.x_momentum;
     zs.assign(static_cast<std::size_t>(nx) * (nz + 1), 0.0);
     xs.assign(grid.size(), 0.0);
-    std::vector<double> uz(zs.size(), 0.0), ux(xs.size(), 0.0);
+    uz.assign(zs.size(), 0.0);
+    ux.assign(xs.size(), 0.0);
     // Σ_i w_if V_i and Σ_i w_if V_i u_i per face; serial, in grain order, so
     // the sums do not depend on the thread count.
     for (int p = 0; p < grains.n_interior; ++p) {
@@ -56,31 +61,35 @@ void compact_deposit(const FluidGrid& grid, const Grains& grains, const TopWall&
     // sums, before the bound, are what a grain's drag is relative to.
     const double dx = grid.dx(), v_top = wall.held ? 0.0 : wall.vz;
     const int bottom = bottom_wall_face(grid);
-    faces.z_momentum = uz;
-    faces.z_volume = zs;
-    faces.x_momentum = ux;
-    faces.x_volume = xs;
     faces.top_velocity = v_top;
+    faces.z_solid.resize(zs.size());
+    faces.z_velocity.resize(zs.size());
     for (int f = 0; f <= nz; ++f)
         for (int i = 0; i < nx; ++i) {
             const int k = f * nx + i;
-            zs[k] = std::max(zs[k], min_solid(dx * grid.dz()));
-            uz[k] = f <= bottom ? 0.0 : f == nz ? v_top : uz[k] / zs[k];
+            const double solid = std::max(zs[k], min_solid(dx * grid.dz()));
+            faces.z_solid[k] = solid;
+            faces.z_velocity[k] = f <= bottom ? 0.0 : f == nz ? v_top : uz[k] / solid;
         }
     // A cell grid's row 0 is the reservoir's, with no area and no grains.
     const int first_row = grid.cells() ? 1 : 0;
+    faces.x_solid.resize(xs.size());
+    faces.x_velocity.resize(xs.size());
     for (int j = 0; j < nz; ++j)
         for (int i = 0; i < nx; ++i) {
             const int k = grid.index(i, j);
-            xs[k] = std::max(xs[k], min_solid(dx * (j < first_row ? grid.dz() : grid.row_height(j))));
-            ux[k] = nx > 1 && j >= first_row ? ux[k] / xs[k] : 0.0;
+            const double solid = std::max(xs[k], min_solid(dx * (j < first_row ? grid.dz() : grid.row_height(j))));
+            faces.x_solid[k] = solid;
+            faces.x_velocity[k] = nx > 1 && j >= first_row ? ux[k] / solid : 0.0;
         }
     q.assign(grid.size(), 0.0);
     for (int j = first_row; j < nz; ++j)
         for (int i = 0; i < nx; ++i) {
             const int left = i == 0 ? nx - 1 : i - 1;
-            double qk = dx * (uz[(j + 1) * nx + i] - uz[j * nx + i]);
-            if (nx > 1) qk += grid.row_height(j) * (ux[grid.index(i, j)] - ux[grid.index(left, j)]);
+            const std::vector<double>& vz = faces.z_velocity;
+            const std::vector<double>& vx = faces.x_velocity;
+            double qk = dx * (vz[(j + 1) * nx + i] - vz[j * nx + i]);
+            if (nx > 1) qk += grid.row_height(j) * (vx[grid.index(i, j)] - vx[grid.index(left, j)]);
             q[grid.index(i, j)] = qk;
         }
 }

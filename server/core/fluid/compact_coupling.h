@@ -48,6 +48,8 @@ struct FaceDeposit {
     // top_velocity at the top).
     std::vector<double> z_momentum, z_volume, x_momentum, x_volume;
     double top_velocity = 0.0;
+    // The faces' solid velocities U_f (walls' at theirs), what q is taken from.
+    std::vector<double> z_velocity, x_velocity;
 };
 
 // The grains on the faces, and the divergence q of each node's control area

@@ -17,6 +17,21 @@ double drag_coefficient(const FluidGrid& grid, const GrainStencils& s, const std
     return per_volume * s.volume[p];
 }
 
+// (1 − e^(−x))/x, what share of γV the exact relaxation over x = γV·dt/μ
+// keeps, with e^x as its Taylor sum to x¹²/12!: (T − 1)/(x·T), in one
+// division and no call, so that the loop vectorises. T is below e^x, so the
+// share is below the exact one (never an overshoot) by at most 2.5e-5 of it
+// (at x ≈ 7; 4e-11 at x = 1, rounding below 0.1); past x = 50 it is 1/x, as
+// exact as e^(−50) allows.
+inline double relaxed_share(double x) {
+    constexpr double kFactorial[] = {1.0,       1.0,        2.0,         6.0,          24.0,          120.0, 720.0,
+                                     5040.0,    40320.0,    362880.0,    3628800.0,    39916800.0,    479001600.0};
+    double sum = 1.0 / kFactorial[12];  // (T − 1)/x, by Horner
+    for (int k = 11; k >= 1; --k) sum = sum * x + 1.0 / kFactorial[k];
+    const double t = sum * x + 1.0;
+    return x > 50.0 ? 1.0 / x : sum / t;
+}
+
 // A solid around a grain smaller than this share of the grain is the rounding
 // of the grain's own share of its faces, not other grains: none.
 constexpr double kNoSolidAround = 1e-9;
@@ -61,10 +76,10 @@ void GrainDrag::place_x(const FluidGrid& grid, const GrainStencils& s, int n) {
 // weight, R_p/D_p; that owed scattered onto the faces, Σ_p w_pf·R_p/D_p; and
 // each grain's share of what its own faces are owed, V_j Σ_f w_jf (owed_f −
 // w_jf·R_j/D_j), its own part taken out.
-void GrainDrag::drag_along(Axis& a, const GrainStencils& s, const Grains& grains, const double* __restrict velocity,
-                           double dt, std::vector<double>& force) {
+void GrainDrag::drag_along(Axis& a, const FaceSums& sums, const GrainStencils& s, const Grains& grains,
+                           const double* __restrict velocity, double dt, std::vector<double>& force) {
     const int n = grains.n_interior;
-    a.own_square.resize(n);
+    a.own_square.resize(n), a.momentum.resize(n), a.around.resize(n);
     a.rate.resize(n), a.solid_v.resize(n), a.share.resize(n);
     const int* __restrict k0 = a.face[0].data();
     const int* __restrict k1 = a.face[1].data();
@@ -74,9 +89,9 @@ void GrainDrag::drag_along(Axis& a, const GrainStencils& s, const Grains& grains
     const double* __restrict w1 = a.weight[1].data();
     const double* __restrict w2 = a.weight[2].data();
     const double* __restrict w3 = a.weight[3].data();
-    const double* __restrict fm = a.face_momentum.data();
-    const double* __restrict fv = a.face_volume.data();
-    const double* __restrict own = a.face_own.data();
+    const double* __restrict fm = sums.momentum;
+    const double* __restrict fv = sums.volume;
+    const double* __restrict own = sums.own;
     const double* __restrict volume = s.volume.data();
     const double* __restrict mass = grains.mass.data();
     const double* __restrict coefficient = coefficient_.data();
@@ -85,27 +100,35 @@ void GrainDrag::drag_along(Axis& a, const GrainStencils& s, const Grains& grains
     double* __restrict solid_v = a.solid_v.data();
     double* __restrict share = a.share.data();
     double* __restrict f = force.data();
+    // Gathers (scalar: gathers do not pay here), then the arithmetic on
+    // columns alone, which vectorises.
+    double* __restrict momentum = a.momentum.data();
+    double* __restrict around = a.around.data();
     for (int p = 0; p < n; ++p) {
         const double m = w0[p] * fm[k0[p]] + w1[p] * fm[k1[p]] + w2[p] * fm[k2[p]] + w3[p] * fm[k3[p]];
         const double v = w0[p] * fv[k0[p]] + w1[p] * fv[k1[p]] + w2[p] * fv[k2[p]] + w3[p] * fv[k3[p]];
         const double w_sq = own[k0[p]] * w0[p] * w0[p] + own[k1[p]] * w1[p] * w1[p] + own[k2[p]] * w2[p] * w2[p] +
                             own[k3[p]] * w3[p] * w3[p];
-        const double momentum = m - volume[p] * velocity[p] * w_sq, around = v - volume[p] * w_sq;
-        // rate = γV·μ/(μ + γV·dt) with μ = m·D/(V + D), or m with no solid around.
-        const bool any = around > kNoSolidAround * volume[p];
-        const double d = any ? around : 1.0;
-        const double mu_top = any ? mass[p] * d : mass[p], mu_bottom = any ? volume[p] + d : 1.0;
-        const double r_p = coefficient[p] * mu_top / (mu_top + coefficient[p] * dt * mu_bottom);
-        const double per_volume = any ? 1.0 / d : 0.0;
-        const double solid = momentum * per_volume;
-        const double r = r_p * (velocity[p] - solid);
         own_square[p] = w_sq;
+        momentum[p] = m - volume[p] * velocity[p] * w_sq;
+        around[p] = v - volume[p] * w_sq;
+    }
+    for (int p = 0; p < n; ++p) {
+        // μ = m·D/(V + D), or m with no solid around; x = γV·dt/μ.
+        const bool any = around[p] > kNoSolidAround * volume[p];
+        const double d = any ? around[p] : 1.0;
+        const double mu_top = any ? mass[p] * d : mass[p], mu_bottom = any ? volume[p] + d : 1.0;
+        const double x = coefficient[p] * dt * mu_bottom / mu_top;
+        const double r_p = coefficient[p] * relaxed_share(x);
+        const double per_volume = any ? 1.0 / d : 0.0;
+        const double solid = momentum[p] * per_volume;
+        const double r = r_p * (velocity[p] - solid);
         rate[p] = r_p;
         solid_v[p] = solid;
         share[p] = r * per_volume;
         f[p] -= r;
     }
-    a.owed.assign(a.face_volume.size(), 0.0);
+    a.owed.assign(sums.count, 0.0);
     double* __restrict owed = a.owed.data();
     for (int p = 0; p < n; ++p) {
         owed[k0[p]] += w0[p] * share[p];
@@ -133,29 +156,29 @@ double GrainDrag::apply(const FluidGrid& grid, const FaceDeposit& faces, const G
     // at the bottom), and no grain's own share is taken out of it.
     place_z(grid, s, n);
     const int bottom = bottom_wall_face(grid), z_count = nx * (nz + 1);
-    z_.face_momentum.resize(z_count), z_.face_volume.resize(z_count), z_.face_own.resize(z_count);
+    z_wall_momentum_.resize(z_count), z_own_.resize(z_count);
     for (int k = 0; k < z_count; ++k) {
         const int row = k / nx;
         const bool wall = row <= bottom || row == nz;
         const double wall_velocity = row == nz ? faces.top_velocity : 0.0;
-        z_.face_volume[k] = faces.z_volume[k];
-        z_.face_momentum[k] = wall ? wall_velocity * faces.z_volume[k] : faces.z_momentum[k];
-        z_.face_own[k] = wall ? 0.0 : 1.0;
+        z_wall_momentum_[k] = wall ? wall_velocity * faces.z_volume[k] : faces.z_momentum[k];
+        z_own_[k] = wall ? 0.0 : 1.0;
     }
-    drag_along(z_, s, grains, grains.vz.data(), dt, fz);
+    drag_along(z_, {z_wall_momentum_.data(), faces.z_volume.data(), z_own_.data(), z_count}, s, grains,
+               grains.vz.data(), dt, fz);
     // The top wall's share: Σ over its faces of S_f·owed_f, what the grains
     // whose solid around included it owe it.
     double on_top_wall = 0.0;
-    for (int i = 0; i < nx; ++i) on_top_wall += z_.face_volume[nz * nx + i] * z_.owed[nz * nx + i];
+    for (int i = 0; i < nx; ++i) on_top_wall += faces.z_volume[nz * nx + i] * z_.owed[nz * nx + i];
 
     // x: one column has no x faces, and no drag along x.
     has_x_ = nx > 1;
     if (has_x_) {
         place_x(grid, s, n);
-        x_.face_momentum = faces.x_momentum;
-        x_.face_volume = faces.x_volume;
-        x_.face_own.assign(faces.x_volume.size(), 1.0);
-        drag_along(x_, s, grains, grains.vx.data(), dt, fx);
+        const int x_count = static_cast<int>(faces.x_volume.size());
+        x_own_.assign(x_count, 1.0);
+        drag_along(x_, {faces.x_momentum.data(), faces.x_volume.data(), x_own_.data(), x_count}, s, grains,
+                   grains.vx.data(), dt, fx);
     }
     return on_top_wall;
 }

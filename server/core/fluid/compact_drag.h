@@ -15,12 +15,15 @@
 //
 // The drag relaxes the relative velocity of the grain and that solid, two
 // bodies of reduced mass μ_p = m_p·D_p/(V_p + D_p) (D_p the denominator
-// above, the solid its reaction is shared by), as backward Euler does over
-// the interval dt it is held for: rate_p = γV·μ/(μ + γV·dt). That is γV
-// where γV·dt ≪ μ, and at a low permeability, where γ is huge, μ/dt: grain
-// and solid meet within the interval and neither overshoots, at any k_c.
-// (The exact exponential relaxation, μ/dt·(1 − exp(−γV·dt/μ)), has the same
-// two limits and cost an exponential per grain and axis: docs/fluid.md.)
+// above, the solid its reaction is shared by), exactly over the interval dt
+// it is held for: rate_p = μ/dt·(1 − exp(−γV·dt/μ)). That is γV where γV·dt
+// ≪ μ, and at a low permeability, where γ is huge, μ/dt: grain and solid
+// meet within the interval and neither overshoots, at any k_c. The
+// exponential is a 12-term sum, to 2.5e-5 of it and never above
+// (relaxed_share): a call per grain and axis was a sixth of the wet step;
+// backward Euler, γV·μ/(μ + γV·dt), has the same limits but is 20 % weak
+// near γV·dt = μ, and raised the consolidation test's misses by 0.003
+// (docs/accuracy.md).
 //
 // The reaction: grain p loses R_p = rate_p·(u_p − U_p) and each grain j on
 // p's faces gains its share of R_p, the weight U_p gave its velocity (a wall
@@ -61,16 +64,26 @@ class GrainDrag {
     struct Axis {
         std::array<std::vector<int>, 4> face;
         std::array<std::vector<double>, 4> weight;
-        std::vector<double> face_momentum, face_volume, face_own, owed;
-        std::vector<double> own_square, rate, solid_v, share;
+        std::vector<double> owed;  // per face
+        std::vector<double> own_square, momentum, around, rate, solid_v, share;
+    };
+    // Per face along an axis: the momentum and volume it offers the solid
+    // around a grain, and 1 where a grain's own share is taken out of it (0
+    // on a wall's face).
+    struct FaceSums {
+        const double* momentum;
+        const double* volume;
+        const double* own;
+        int count;
     };
     void place_z(const FluidGrid& grid, const GrainStencils& s, int n);
     void place_x(const FluidGrid& grid, const GrainStencils& s, int n);
     // Along one axis: the drag into force (added), its reaction owed to each face.
-    void drag_along(Axis& a, const GrainStencils& s, const Grains& grains, const double* velocity, double dt,
-                    std::vector<double>& force);
+    void drag_along(Axis& a, const FaceSums& sums, const GrainStencils& s, const Grains& grains,
+                    const double* velocity, double dt, std::vector<double>& force);
 
     Axis z_, x_;
+    std::vector<double> z_wall_momentum_, z_own_, x_own_;
     std::vector<double> coefficient_;  // γ_p·V_p [E·t0·d̄]
     bool has_x_ = false;
 };
