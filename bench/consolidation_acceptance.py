@@ -69,10 +69,11 @@ DRAINED_EVENT_SHARE = 0.5
 # reading "the other grains" had no reaction on them, and "..., pushed
 # back" relaxed at the grain's own mass rather than the two bodies' reduced one;
 # "..., at the two-body rate" relaxed the pair exactly (a call of expm1) at
-# every step, "..., relaxed as backward Euler" as backward Euler does, held
-# over the fluid step; the present drag relaxes with the exponential's
-# 12-term sum and is held over the fluid step.
-DRAG_REFERENCE = "the other grains, pushed back at the two-body rate, its exponential a 12-term sum, held over the fluid step"
+# every step, "..., relaxed as backward Euler" as backward Euler does, and
+# the present drag with the exponential's 12-term sum; "..., held over the
+# fluid step" (n_f > 1) was taken with the fluid step's forces and held with
+# them instead of at every step.
+DRAG_REFERENCE = "the other grains, pushed back at the two-body rate, its exponential a 12-term sum"
 # The form that passes (docs/accuracy.md): its packings' moduli and rattlers
 # are the table's.
 PASSING = {"coupling": "compact", "grid": "cells", "grain_drag": True, "grain_drag_law": "single_grain",
