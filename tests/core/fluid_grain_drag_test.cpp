@@ -234,45 +234,38 @@ TEST(FluidGrainDrag, NeedsTheCompactCoupling) {
     }
 }
 
-// Sub-cycled, the drag is taken with the fluid step's forces and held with
-// them to the next, relaxing over the fluid step's n_f·dt: between fluid
-// steps a grain feels the same force whatever it does, and the drag held is
-// the one over the longer interval (backward Euler: γV·μ/(μ + γV·n_f·dt),
-// weaker per unit time than one step's where γV·dt is not ≪ μ).
-TEST(FluidGrainDrag, SubCycledItIsHeldWithTheFluidStep) {
+// Sub-cycled, the pressure forces are held between fluid steps but the drag
+// is not: each step deposits the faces' solid again and drags the present
+// velocities. At the fluid step's velocities a step between gives the fluid
+// step's force; a grain moving three times as fast feels three times the drag.
+TEST(FluidGrainDrag, SubCycledItDragsThePresentVelocity) {
+    nlohmann::json j = drag_scene(true);
+    j["fluid"]["n_f"] = 2;
+    World world = prepare_layer(parse_scene(j.dump()));
+    Grains g = world.grains();
+    TopWall wall = world.top_wall();
+    wall.vz = 0.0;
     const int moving = 150;
-    // The z force on the moving grain at the fluid step, and a step later
-    // with the grain three times as fast.
-    auto force_on_moving = [&](bool drag, int n_f) {
-        nlohmann::json j = drag_scene(drag);
-        j["fluid"]["n_f"] = n_f;
-        World world = prepare_layer(parse_scene(j.dump()));
-        Grains g = world.grains();
-        TopWall wall = world.top_wall();
-        wall.vz = 0.0;
-        for (int i = 0; i < g.n_interior; ++i) g.vx[i] = g.vz[i] = 0.0;
-        g.vz[moving] = 1e-3;
-        PoreFluid fluid(world.scene(), g, wall, world.scene().box_length(), world.pore_fluid()->state());
-        auto force_z = [&](long step) {
-            for (int i = 0; i < g.size(); ++i) g.fx[i] = g.fz[i] = 0.0;
-            fluid.apply(g, wall, world.loads(), world.scene().box_length(), world.dt(), step);
-            fluid.add_grain_forces(g, 0, g.n_interior);
-            return g.fz[moving];
-        };
-        const double at_fluid_step = force_z(0);
-        g.vz[moving] = 3e-3;
-        return std::pair{at_fluid_step, force_z(1)};
+    for (int i = 0; i < g.n_interior; ++i) g.vx[i] = g.vz[i] = 0.0;
+    g.vz[moving] = 1e-3;
+    PoreFluid fluid(world.scene(), g, wall, world.scene().box_length(), world.pore_fluid()->state());
+    auto force_z = [&](long step) {
+        for (int i = 0; i < g.size(); ++i) g.fx[i] = g.fz[i] = 0.0;
+        fluid.apply(g, wall, world.loads(), world.scene().box_length(), world.dt(), step);
+        fluid.add_grain_forces(g, 0, g.n_interior);
+        return g.fz[moving];
     };
-    const auto [held, between] = force_on_moving(true, 2);
-    EXPECT_EQ(between, held) << "between fluid steps, whatever the grain does: the fluid step's force";
-    const double drag_held = held - force_on_moving(false, 2).first;
-    const double drag_each_step = force_on_moving(true, 1).first - force_on_moving(false, 1).first;
-    // (μ + γV·dt)/(μ + 2γV·dt): from 1 where γV·dt ≪ μ to ½ where γ is huge.
-    const double ratio = drag_held / drag_each_step;
-    test::report("held drag (n_f 2) against each step's (n_f 1)", ratio, 0.0);
-    EXPECT_LT(drag_held, 0.0);
-    EXPECT_GE(ratio, 0.5);
-    EXPECT_LE(ratio, 1.0);
+    const double at_fluid_step = force_z(0);
+    const double held_same = force_z(1);
+    EXPECT_EQ(held_same, at_fluid_step) << "between fluid steps, at the same velocities: the same force";
+    g.vz[moving] = 3e-3;  // faster through the same solid: three times the drag
+    const double held_faster = force_z(1);
+    g.vz[moving] = 0.0;   // at rest with the solid around it: the pressure force alone
+    const double held_at_rest = force_z(1);
+    const double drag_slow = at_fluid_step - held_at_rest, drag_fast = held_faster - held_at_rest;
+    test::report("sub-cycled drag at 3e-3 against 1e-3 d̄/t0", drag_fast / drag_slow, 1e-12);
+    EXPECT_LT(drag_slow, 0.0);
+    EXPECT_NEAR(drag_fast / drag_slow, 3.0, 1e-9);
 }
 
 }  // namespace

@@ -48,8 +48,8 @@ struct FluidSpec {
     GridLayout layout() const { return grid == "cells" ? GridLayout::cells : GridLayout::wall_rows; }
     // Darcy's drag on each grain's motion relative to the solid around it,
     // with its reaction on that solid (compact_drag.h): off in the
-    // reference study's model; the compact coupling only. Taken with each
-    // fluid step's forces and held with them (n_f > 1: relaxing over n_f·dt).
+    // reference study's model; the compact coupling only. It reads each
+    // step's velocities, so it is taken at every step whatever n_f.
     bool grain_drag = false;
     // The drag coefficient per grain volume (docs/fluid.md, "Grains that move
     // through the fluid"): "mean_seepage", η·φ²/(k·(1 − φ)), the exchange of

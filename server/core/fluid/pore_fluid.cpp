@@ -260,7 +260,6 @@ void PoreFluid::prepare(const Grains& grains, const TopWall& wall, const Loads& 
 
 void PoreFluid::apply(Grains& grains, TopWall& wall, const Loads& loads, double, double dt, long step) {
     const bool fluid_step = step % spec_.n_f == 0;
-    bool fresh = true;
     if (fluid_step) {
         if (prepared_step_ != step) advance(grains, wall, loads.p_inj, spec_.n_f * dt);
         prepared_step_ = -1;  // used: a later call for this step number advances afresh
@@ -269,32 +268,27 @@ void PoreFluid::apply(Grains& grains, TopWall& wall, const Loads& loads, double,
         ready_fresh(grains, wall);  // a fresh or restarted fluid: push at once
     } else {
         ready_held(grains);
-        fresh = false;
     }
-    drag_ready_ = false;
-    if (!fresh || !spec_.grain_drag || dt <= 0) return;
-    // A push between fluid steps drags on the faces of this instant (the
-    // stencils ready_fresh located).
-    if (!fluid_step) compact_deposit(grid_, grains, wall, stencils_, faces_deposit_, drag_q_);
-    ready_drag(grains, wall, dt);
+    ready_drag(grains, wall, dt, fluid_step);
 }
 
-// The grains' drag, with the forces of a fluid step: relaxing over one step
-// where every step is a fluid step, else over the fluid step's n_f and held
-// with the pressure forces to the next (in held_fx_, so that a saved state
-// keeps it). The faces' solid is the fluid step's deposit (advance()), at
-// the velocities of this step.
-void PoreFluid::ready_drag(const Grains& grains, TopWall& wall, double dt) {
-    const bool held = ready_ == Ready::held_in_order;
-    std::vector<double>& fx = held ? drag_held_fx_ : drag_fx_;
-    std::vector<double>& fz = held ? drag_held_fz_ : drag_fz_;
-    wall.fluid_fz += grain_drag_.apply(grid_, faces_deposit_, stencils_, node_drag_, grains,
-                                       held ? spec_.n_f * dt : dt, fx, fz);
-    if (!held) {
-        drag_ready_ = true;
-        return;
+// The grains' drag reads this step's velocities, so it is taken at every
+// step, sub-cycled or not: between fluid steps the faces' solid is deposited
+// again (the held pressure forces no longer need the fluid step's). Held
+// with the pressure forces over the fluid step instead, it missed the
+// consolidation test by 0.01 more (docs/fluid.md).
+void PoreFluid::ready_drag(const Grains& grains, TopWall& wall, double dt, bool fluid_step) {
+    drag_ready_ = spec_.grain_drag && dt > 0;
+    if (!drag_ready_) return;
+    if (!fluid_step) {
+        locate_grains(grid_, grains, stencils_, pool_);
+        compact_deposit(grid_, grains, wall, stencils_, faces_deposit_, drag_q_);
     }
-    for (std::size_t p = 0; p < fx.size(); ++p) held_fx_[p] += fx[p], held_fz_[p] += fz[p];
+    const double on_top_wall =
+        grain_drag_.apply(grid_, faces_deposit_, stencils_, node_drag_, grains, dt, drag_fx_, drag_fz_);
+    // The pressure's part is the held pressure's (state, so a restored run
+    // takes the same), the drag's the grains' at the top wall this step.
+    wall.fluid_fz = compact_wall_force(grid_, state_.pressure) + on_top_wall;
 }
 
 // The pressure forces on grains [begin, end) at their located stencils, in

@@ -101,7 +101,7 @@ class PoreFluid : public Coupling {
     void grain_forces(int begin, int end, double* out_x, double* out_z) const;
     void ready_fresh(const Grains& grains, TopWall& wall);
     void ready_held(const Grains& grains);
-    void ready_drag(const Grains& grains, TopWall& wall, double dt);
+    void ready_drag(const Grains& grains, TopWall& wall, double dt, bool fluid_step);
     // Puts held_fx_ into state_ by grain id, if not done yet: only when read
     // (a saved state) or needed (a re-sort), since ids of a range of grains
     // are spread over the whole table and two threads filing them would
@@ -132,12 +132,10 @@ class PoreFluid : public Coupling {
     // count of re-sorts): state_ keeps them by id once filed. Empty after a
     // reset or a restore.
     std::vector<double> held_fx_, held_fz_;
-    // fluid.grain_drag: the drag with its reaction, by grain: this step's
-    // (n_f = 1, added beside the fresh forces), or the fluid step's, added
-    // into the held forces; and the divergence a deposit for a push between
-    // fluid steps leaves (not the solver's).
+    // fluid.grain_drag: this step's drag with its reaction, by grain, and
+    // the divergence a deposit between fluid steps leaves (not the solver's).
     GrainDrag grain_drag_;
-    std::vector<double> drag_fx_, drag_fz_, drag_held_fx_, drag_held_fz_, drag_q_;
+    std::vector<double> drag_fx_, drag_fz_, drag_q_;
     bool drag_ready_ = false;
     std::vector<std::int32_t> held_id_;
     std::uint64_t held_resorts_ = 0;
