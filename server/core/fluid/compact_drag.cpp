@@ -29,12 +29,39 @@ inline double relaxed_share(double x) {
     double sum = 1.0 / kFactorial[12];  // (T − 1)/x, by Horner
     for (int k = 11; k >= 1; --k) sum = sum * x + 1.0 / kFactorial[k];
     const double t = sum * x + 1.0;
-    return x > 50.0 ? 1.0 / x : sum / t;
+    // One division of selected operands: a division under a condition keeps
+    // GCC from vectorising the loop (it might trap).
+    return (x > 50.0 ? 1.0 : sum) / (x > 50.0 ? x : t);
 }
 
 // A solid around a grain smaller than this share of the grain is the rounding
 // of the grain's own share of its faces, not other grains: none.
 constexpr double kNoSolidAround = 1e-9;
+
+// The drag's arithmetic on columns: each grain's rate, the solid's velocity
+// around it, its drag (taken from f) and what it owes per unit of its faces'
+// weight. A function of its own so that GCC sees the columns' restrict (it
+// does not on local pointers) and vectorises it.
+void relax(int n, const double* __restrict around, const double* __restrict momentum,
+           const double* __restrict volume, const double* __restrict mass, const double* __restrict coefficient,
+           const double* __restrict velocity, double dt, double* __restrict rate, double* __restrict solid_v,
+           double* __restrict share, double* __restrict f) {
+    for (int p = 0; p < n; ++p) {
+        // μ = m·D/(V + D), or m with no solid around; x = γV·dt/μ.
+        const bool any = around[p] > kNoSolidAround * volume[p];
+        const double d = any ? around[p] : 1.0;
+        const double mu_top = any ? mass[p] * d : mass[p], mu_bottom = any ? volume[p] + d : 1.0;
+        const double x = coefficient[p] * dt * mu_bottom / mu_top;
+        const double r_p = coefficient[p] * relaxed_share(x);
+        const double per_volume = (any ? 1.0 : 0.0) / d;
+        const double solid = momentum[p] * per_volume;
+        const double r = r_p * (velocity[p] - solid);
+        rate[p] = r_p;
+        solid_v[p] = solid;
+        share[p] = r * per_volume;
+        f[p] -= r;
+    }
+}
 }  // namespace
 
 // The z faces: f·nx + i for f = 0 … nz (compact_coupling.h), rows f ≤ the
@@ -113,21 +140,7 @@ void GrainDrag::drag_along(Axis& a, const FaceSums& sums, const GrainStencils& s
         momentum[p] = m - volume[p] * velocity[p] * w_sq;
         around[p] = v - volume[p] * w_sq;
     }
-    for (int p = 0; p < n; ++p) {
-        // μ = m·D/(V + D), or m with no solid around; x = γV·dt/μ.
-        const bool any = around[p] > kNoSolidAround * volume[p];
-        const double d = any ? around[p] : 1.0;
-        const double mu_top = any ? mass[p] * d : mass[p], mu_bottom = any ? volume[p] + d : 1.0;
-        const double x = coefficient[p] * dt * mu_bottom / mu_top;
-        const double r_p = coefficient[p] * relaxed_share(x);
-        const double per_volume = any ? 1.0 / d : 0.0;
-        const double solid = momentum[p] * per_volume;
-        const double r = r_p * (velocity[p] - solid);
-        rate[p] = r_p;
-        solid_v[p] = solid;
-        share[p] = r * per_volume;
-        f[p] -= r;
-    }
+    relax(n, around, momentum, volume, mass, coefficient, velocity, dt, rate, solid_v, share, f);
     a.owed.assign(sums.count, 0.0);
     double* __restrict owed = a.owed.data();
     for (int p = 0; p < n; ++p) {
