@@ -18,11 +18,9 @@ using namespace compact_faces;
 double min_solid(double area) { return (1.0 - kPhiMax) * area; }
 }  // namespace
 
-void compact_deposit(const FluidGrid& grid, const Grains& grains, const TopWall& wall, const GrainStencils& s,
-                     FaceDeposit& faces, std::vector<double>& q) {
+void compact_face_sums(const FluidGrid& grid, const Grains& grains, const TopWall& wall, const GrainStencils& s,
+                       FaceDeposit& faces) {
     const int nx = grid.nx, nz = grid.nz;
-    // The raw sums first (what the drag reads), then the bounded solids and
-    // the face velocities from them.
     std::vector<double>& zs = faces.z_volume;
     std::vector<double>& xs = faces.x_volume;
     std::vector<double>& uz = faces.z_momentum;
@@ -56,12 +54,24 @@ void compact_deposit(const FluidGrid& grid, const Grains& grains, const TopWall&
                 ux[r1 + x1] += a11 * vx;
         }
     }
+    faces.top_velocity = wall.held ? 0.0 : wall.vz;
+}
+
+void compact_deposit(const FluidGrid& grid, const Grains& grains, const TopWall& wall, const GrainStencils& s,
+                     FaceDeposit& faces, std::vector<double>& q) {
+    const int nx = grid.nx, nz = grid.nz;
+    // The raw sums first (what the drag reads), then the bounded solids and
+    // the face velocities from them.
+    compact_face_sums(grid, grains, wall, s, faces);
+    const std::vector<double>& zs = faces.z_volume;
+    const std::vector<double>& xs = faces.x_volume;
+    const std::vector<double>& uz = faces.z_momentum;
+    const std::vector<double>& ux = faces.x_momentum;
     // U_f = Σ w V u / S_f: a rigid motion is the same velocity on every face,
     // so it compresses nothing. The wall faces move with the walls. The raw
     // sums, before the bound, are what a grain's drag is relative to.
-    const double dx = grid.dx(), v_top = wall.held ? 0.0 : wall.vz;
+    const double dx = grid.dx(), v_top = faces.top_velocity;
     const int bottom = bottom_wall_face(grid);
-    faces.top_velocity = v_top;
     faces.z_solid.resize(zs.size());
     faces.z_velocity.resize(zs.size());
     for (int f = 0; f <= nz; ++f)

@@ -52,6 +52,11 @@ struct FaceDeposit {
     std::vector<double> z_velocity, x_velocity;
 };
 
+// The faces' raw sums alone (z_momentum, z_volume, x_momentum, x_volume,
+// top_velocity): what the drag reads between fluid steps.
+void compact_face_sums(const FluidGrid& grid, const Grains& grains, const TopWall& wall,
+                       const GrainStencils& stencils, FaceDeposit& faces);
+
 // The grains on the faces, and the divergence q of each node's control area
 // [d̄²/t0] from their face velocities (in place of deposit_grains' central q).
 void compact_deposit(const FluidGrid& grid, const Grains& grains, const TopWall& wall,

@@ -64,37 +64,32 @@ void relax(int n, const double* __restrict around, const double* __restrict mome
 }
 }  // namespace
 
-// The z faces: f·nx + i for f = 0 … nz (compact_coupling.h), rows f ≤ the
-// bottom wall's face and f = nz the walls'.
-void GrainDrag::place_z(const FluidGrid& grid, const GrainStencils& s, int n) {
+// Each grain's four faces and weights along z (faces f·nx + i for f = 0 …
+// nz, compact_coupling.h) and, with more than one column, along x (j·nx +
+// i, the face right of node (i, j); periodic).
+void GrainDrag::place(const FluidGrid& grid, const GrainStencils& s, int n) {
     const int nx = grid.nx;
     for (int c = 0; c < 4; ++c) z_.face[c].resize(n), z_.weight[c].resize(n);
+    if (has_x_)
+        for (int c = 0; c < 4; ++c) x_.face[c].resize(n), x_.weight[c].resize(n);
     for (int p = 0; p < n; ++p) {
         const Place c = place_of(s, p, nx);
-        const Span span = z_faces(grid, s.across[p]);
-        const int lower = span.lower * nx, upper = lower + nx;
-        const double wu = span.upper_weight, wl = 1 - wu;
+        const Span z = z_faces(grid, s.across[p]);
+        const int lower = z.lower * nx, upper = lower + nx;
+        const double wu = z.upper_weight, wl = 1 - wu;
         z_.face[0][p] = lower + c.i, z_.weight[0][p] = wl * (1 - c.fx);
         z_.face[1][p] = lower + c.right, z_.weight[1][p] = wl * c.fx;
         z_.face[2][p] = upper + c.i, z_.weight[2][p] = wu * (1 - c.fx);
         z_.face[3][p] = upper + c.right, z_.weight[3][p] = wu * c.fx;
-    }
-}
-
-// The x faces: j·nx + i, the face right of node (i, j); periodic.
-void GrainDrag::place_x(const FluidGrid& grid, const GrainStencils& s, int n) {
-    const int nx = grid.nx;
-    for (int c = 0; c < 4; ++c) x_.face[c].resize(n), x_.weight[c].resize(n);
-    for (int p = 0; p < n; ++p) {
-        const Place c = place_of(s, p, nx);
-        const Span span = x_faces(c.i + c.fx, nx);
-        const int right = span.lower + 1 == nx ? 0 : span.lower + 1;
+        if (!has_x_) continue;
+        const Span x = x_faces(c.i + c.fx, nx);
+        const int right = x.lower + 1 == nx ? 0 : x.lower + 1;
         const int row = c.j * nx, above = row + nx;
-        const double wr = span.upper_weight, wl = 1 - wr;
-        x_.face[0][p] = row + span.lower, x_.weight[0][p] = (1 - c.fz) * wl;
-        x_.face[1][p] = row + right, x_.weight[1][p] = (1 - c.fz) * wr;
-        x_.face[2][p] = above + span.lower, x_.weight[2][p] = c.fz * wl;
-        x_.face[3][p] = above + right, x_.weight[3][p] = c.fz * wr;
+        const double xr = x.upper_weight, xl = 1 - xr;
+        x_.face[0][p] = row + x.lower, x_.weight[0][p] = (1 - c.fz) * xl;
+        x_.face[1][p] = row + right, x_.weight[1][p] = (1 - c.fz) * xr;
+        x_.face[2][p] = above + x.lower, x_.weight[2][p] = c.fz * xl;
+        x_.face[3][p] = above + right, x_.weight[3][p] = c.fz * xr;
     }
 }
 
@@ -103,8 +98,8 @@ void GrainDrag::place_x(const FluidGrid& grid, const GrainStencils& s, int n) {
 // weight, R_p/D_p; that owed scattered onto the faces, Σ_p w_pf·R_p/D_p; and
 // each grain's share of what its own faces are owed, V_j Σ_f w_jf (owed_f −
 // w_jf·R_j/D_j), its own part taken out.
-void GrainDrag::drag_along(Axis& a, const FaceSums& sums, const GrainStencils& s, const Grains& grains,
-                           const double* __restrict velocity, double dt, std::vector<double>& force) {
+void GrainDrag::drag_along(Axis& a, const GrainStencils& s, const Grains& grains, const double* __restrict velocity,
+                           double dt, std::vector<double>& force) {
     const int n = grains.n_interior;
     a.own_square.resize(n), a.momentum.resize(n), a.around.resize(n);
     a.rate.resize(n), a.solid_v.resize(n), a.share.resize(n);
@@ -116,9 +111,7 @@ void GrainDrag::drag_along(Axis& a, const FaceSums& sums, const GrainStencils& s
     const double* __restrict w1 = a.weight[1].data();
     const double* __restrict w2 = a.weight[2].data();
     const double* __restrict w3 = a.weight[3].data();
-    const double* __restrict fm = sums.momentum;
-    const double* __restrict fv = sums.volume;
-    const double* __restrict own = sums.own;
+    Face* __restrict fc = a.faces.data();
     const double* __restrict volume = s.volume.data();
     const double* __restrict mass = grains.mass.data();
     const double* __restrict coefficient = coefficient_.data();
@@ -132,26 +125,26 @@ void GrainDrag::drag_along(Axis& a, const FaceSums& sums, const GrainStencils& s
     double* __restrict momentum = a.momentum.data();
     double* __restrict around = a.around.data();
     for (int p = 0; p < n; ++p) {
-        const double m = w0[p] * fm[k0[p]] + w1[p] * fm[k1[p]] + w2[p] * fm[k2[p]] + w3[p] * fm[k3[p]];
-        const double v = w0[p] * fv[k0[p]] + w1[p] * fv[k1[p]] + w2[p] * fv[k2[p]] + w3[p] * fv[k3[p]];
-        const double w_sq = own[k0[p]] * w0[p] * w0[p] + own[k1[p]] * w1[p] * w1[p] + own[k2[p]] * w2[p] * w2[p] +
-                            own[k3[p]] * w3[p] * w3[p];
+        const Face &f0 = fc[k0[p]], &f1 = fc[k1[p]], &f2 = fc[k2[p]], &f3 = fc[k3[p]];
+        const double m = w0[p] * f0.momentum + w1[p] * f1.momentum + w2[p] * f2.momentum + w3[p] * f3.momentum;
+        const double v = w0[p] * f0.volume + w1[p] * f1.volume + w2[p] * f2.volume + w3[p] * f3.volume;
+        const double w_sq =
+            f0.own * w0[p] * w0[p] + f1.own * w1[p] * w1[p] + f2.own * w2[p] * w2[p] + f3.own * w3[p] * w3[p];
         own_square[p] = w_sq;
         momentum[p] = m - volume[p] * velocity[p] * w_sq;
         around[p] = v - volume[p] * w_sq;
     }
     relax(n, around, momentum, volume, mass, coefficient, velocity, dt, rate, solid_v, share, f);
-    a.owed.assign(sums.count, 0.0);
-    double* __restrict owed = a.owed.data();
     for (int p = 0; p < n; ++p) {
-        owed[k0[p]] += w0[p] * share[p];
-        owed[k1[p]] += w1[p] * share[p];
-        owed[k2[p]] += w2[p] * share[p];
-        owed[k3[p]] += w3[p] * share[p];
+        fc[k0[p]].owed += w0[p] * share[p];
+        fc[k1[p]].owed += w1[p] * share[p];
+        fc[k2[p]].owed += w2[p] * share[p];
+        fc[k3[p]].owed += w3[p] * share[p];
     }
     for (int p = 0; p < n; ++p) {
-        const double gained = own[k0[p]] * w0[p] * owed[k0[p]] + own[k1[p]] * w1[p] * owed[k1[p]] +
-                              own[k2[p]] * w2[p] * owed[k2[p]] + own[k3[p]] * w3[p] * owed[k3[p]];
+        const Face &f0 = fc[k0[p]], &f1 = fc[k1[p]], &f2 = fc[k2[p]], &f3 = fc[k3[p]];
+        const double gained = f0.own * w0[p] * f0.owed + f1.own * w1[p] * f1.owed + f2.own * w2[p] * f2.owed +
+                              f3.own * w3[p] * f3.owed;
         f[p] += volume[p] * (gained - share[p] * own_square[p]);
     }
 }
@@ -167,31 +160,28 @@ double GrainDrag::apply(const FluidGrid& grid, const FaceDeposit& faces, const G
 
     // z: a wall face is solid at its wall's velocity (the top one's, or rest
     // at the bottom), and no grain's own share is taken out of it.
-    place_z(grid, s, n);
+    has_x_ = nx > 1;  // one column has no x faces, and no drag along x
+    place(grid, s, n);
     const int bottom = bottom_wall_face(grid), z_count = nx * (nz + 1);
-    z_wall_momentum_.resize(z_count), z_own_.resize(z_count);
+    z_.faces.resize(z_count);
     for (int k = 0; k < z_count; ++k) {
         const int row = k / nx;
         const bool wall = row <= bottom || row == nz;
         const double wall_velocity = row == nz ? faces.top_velocity : 0.0;
-        z_wall_momentum_[k] = wall ? wall_velocity * faces.z_volume[k] : faces.z_momentum[k];
-        z_own_[k] = wall ? 0.0 : 1.0;
+        z_.faces[k] = {wall ? wall_velocity * faces.z_volume[k] : faces.z_momentum[k], faces.z_volume[k],
+                       wall ? 0.0 : 1.0, 0.0};
     }
-    drag_along(z_, {z_wall_momentum_.data(), faces.z_volume.data(), z_own_.data(), z_count}, s, grains,
-               grains.vz.data(), dt, fz);
+    drag_along(z_, s, grains, grains.vz.data(), dt, fz);
     // The top wall's share: Σ over its faces of S_f·owed_f, what the grains
     // whose solid around included it owe it.
     double on_top_wall = 0.0;
-    for (int i = 0; i < nx; ++i) on_top_wall += faces.z_volume[nz * nx + i] * z_.owed[nz * nx + i];
+    for (int i = 0; i < nx; ++i) on_top_wall += z_.faces[nz * nx + i].volume * z_.faces[nz * nx + i].owed;
 
-    // x: one column has no x faces, and no drag along x.
-    has_x_ = nx > 1;
     if (has_x_) {
-        place_x(grid, s, n);
-        const int x_count = static_cast<int>(faces.x_volume.size());
-        x_own_.assign(x_count, 1.0);
-        drag_along(x_, {faces.x_momentum.data(), faces.x_volume.data(), x_own_.data(), x_count}, s, grains,
-                   grains.vx.data(), dt, fx);
+        x_.faces.resize(faces.x_volume.size());
+        for (std::size_t k = 0; k < x_.faces.size(); ++k)
+            x_.faces[k] = {faces.x_momentum[k], faces.x_volume[k], 1.0, 0.0};
+        drag_along(x_, s, grains, grains.vx.data(), dt, fx);
     }
     return on_top_wall;
 }

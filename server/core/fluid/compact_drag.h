@@ -61,29 +61,25 @@ class GrainDrag {
     // that the passes over the grains are loops without branches: each
     // grain's four faces and weights, what each face offers the solid around
     // a grain, and per grain what the passes hand on.
+    // Per face along an axis, in one cache line's half for the gathers: the
+    // momentum and volume it offers the solid around a grain, 1 where a
+    // grain's own share is taken out of it (0 on a wall's face), and the
+    // reaction owed to it.
+    struct Face {
+        double momentum, volume, own, owed;
+    };
     struct Axis {
         std::array<std::vector<int>, 4> face;
         std::array<std::vector<double>, 4> weight;
-        std::vector<double> owed;  // per face
+        std::vector<Face> faces;
         std::vector<double> own_square, momentum, around, rate, solid_v, share;
     };
-    // Per face along an axis: the momentum and volume it offers the solid
-    // around a grain, and 1 where a grain's own share is taken out of it (0
-    // on a wall's face).
-    struct FaceSums {
-        const double* momentum;
-        const double* volume;
-        const double* own;
-        int count;
-    };
-    void place_z(const FluidGrid& grid, const GrainStencils& s, int n);
-    void place_x(const FluidGrid& grid, const GrainStencils& s, int n);
+    void place(const FluidGrid& grid, const GrainStencils& s, int n);
     // Along one axis: the drag into force (added), its reaction owed to each face.
-    void drag_along(Axis& a, const FaceSums& sums, const GrainStencils& s, const Grains& grains,
-                    const double* velocity, double dt, std::vector<double>& force);
+    void drag_along(Axis& a, const GrainStencils& s, const Grains& grains, const double* velocity, double dt,
+                    std::vector<double>& force);
 
     Axis z_, x_;
-    std::vector<double> z_wall_momentum_, z_own_, x_own_;
     std::vector<double> coefficient_;  // γ_p·V_p [E·t0·d̄]
     bool has_x_ = false;
 };

@@ -282,7 +282,7 @@ void PoreFluid::ready_drag(const Grains& grains, TopWall& wall, double dt, bool 
     if (!drag_ready_) return;
     if (!fluid_step) {
         locate_grains(grid_, grains, stencils_, pool_);
-        compact_deposit(grid_, grains, wall, stencils_, faces_deposit_, drag_q_);
+        compact_face_sums(grid_, grains, wall, stencils_, faces_deposit_);
     }
     const double on_top_wall =
         grain_drag_.apply(grid_, faces_deposit_, stencils_, node_drag_, grains, dt, drag_fx_, drag_fz_);

@@ -132,10 +132,9 @@ class PoreFluid : public Coupling {
     // count of re-sorts): state_ keeps them by id once filed. Empty after a
     // reset or a restore.
     std::vector<double> held_fx_, held_fz_;
-    // fluid.grain_drag: this step's drag with its reaction, by grain, and
-    // the divergence a deposit between fluid steps leaves (not the solver's).
+    // fluid.grain_drag: this step's drag with its reaction, by grain.
     GrainDrag grain_drag_;
-    std::vector<double> drag_fx_, drag_fz_, drag_q_;
+    std::vector<double> drag_fx_, drag_fz_;
     bool drag_ready_ = false;
     std::vector<std::int32_t> held_id_;
     std::uint64_t held_resorts_ = 0;
