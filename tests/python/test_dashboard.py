@@ -48,8 +48,16 @@ def text_of(browser, element_id):
 
 
 def type_into(browser, element_id, value):
+    """Types `value` over the field as a person does. Its first keystrokes
+    mark it edited (a load field then no longer follows the server): a
+    WebDriver clear() fires no input event, and a load update that arrived
+    between it and the typing put the server's value back in front of the
+    typed one ("2" + "3" sent 23 MPa)."""
+    from selenium.webdriver.common.keys import Keys
+
     box = browser.find_element("id", element_id)
-    box.clear()
+    box.send_keys(Keys.END, "0", Keys.BACKSPACE)
+    box.send_keys(Keys.CONTROL, "a")
     box.send_keys(value)
 
 
