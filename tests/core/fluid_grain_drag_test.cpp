@@ -180,6 +180,30 @@ TEST(FluidGrainDrag, PushesTheGrainsAroundAndOnlyDissipates) {
     std::printf("[ measured ] drag's z force on grains and top wall, of what the grains lose: %.2e\n", sum_z / lost_x);
 }
 
+// The relaxation's share against the exact (1 − e^(−x))/x, from where the
+// drag is γV (x → 0) to where it is μ/dt (x ≫ 1): never above it (no
+// overshoot), within 2.5e-5 of it (the Taylor sum's remainder, largest near
+// x = 7), and to rounding where x < 0.1 or x > 50.
+TEST(FluidGrainDrag, TheRelaxationIsTheExponentialsToItsSumsRemainder) {
+    double worst = 0.0, worst_small = 0.0, worst_large = 0.0;
+    int above = 0;
+    for (double x = 1e-12; x < 1e12; x *= 1.01) {
+        const double exact = -std::expm1(-x) / x, share = relaxed_share(x);
+        const double off = std::abs(share / exact - 1.0);
+        worst = std::max(worst, off);
+        if (x < 0.1) worst_small = std::max(worst_small, off);
+        if (x > 50.0) worst_large = std::max(worst_large, off);
+        above += share > exact * (1 + 4e-16);
+    }
+    test::report("relaxation against the exact share, largest relative miss", worst, 2.6e-5);
+    test::report("where x < 0.1", worst_small, 1e-15);
+    test::report("where x > 50", worst_large, 1e-15);
+    EXPECT_LE(worst, 2.6e-5);
+    EXPECT_LE(worst_small, 1e-15);
+    EXPECT_LE(worst_large, 1e-15);
+    EXPECT_EQ(above, 0) << "above the exact share: the pair would overshoot";
+}
+
 // The drag's coefficient per node under `law`'s keys, and the nodes' porosity.
 std::pair<std::vector<double>, std::vector<double>> coefficients(const nlohmann::json& law) {
     World world = prepare_layer(parse_scene(drag_scene(true, law).dump()));

@@ -17,23 +17,6 @@ double drag_coefficient(const FluidGrid& grid, const GrainStencils& s, const std
     return per_volume * s.volume[p];
 }
 
-// (1 − e^(−x))/x, what share of γV the exact relaxation over x = γV·dt/μ
-// keeps, with e^x as its Taylor sum to x¹²/12!: (T − 1)/(x·T), in one
-// division and no call, so that the loop vectorises. T is below e^x, so the
-// share is below the exact one (never an overshoot) by at most 2.5e-5 of it
-// (at x ≈ 7; 4e-11 at x = 1, rounding below 0.1); past x = 50 it is 1/x, as
-// exact as e^(−50) allows.
-inline double relaxed_share(double x) {
-    constexpr double kFactorial[] = {1.0,       1.0,        2.0,         6.0,          24.0,          120.0, 720.0,
-                                     5040.0,    40320.0,    362880.0,    3628800.0,    39916800.0,    479001600.0};
-    double sum = 1.0 / kFactorial[12];  // (T − 1)/x, by Horner
-    for (int k = 11; k >= 1; --k) sum = sum * x + 1.0 / kFactorial[k];
-    const double t = sum * x + 1.0;
-    // One division of selected operands: a division under a condition keeps
-    // GCC from vectorising the loop (it might trap).
-    return (x > 50.0 ? 1.0 : sum) / (x > 50.0 ? x : t);
-}
-
 // A solid around a grain smaller than this share of the grain is the rounding
 // of the grain's own share of its faces, not other grains: none.
 constexpr double kNoSolidAround = 1e-9;
