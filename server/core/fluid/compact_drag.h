@@ -15,8 +15,8 @@
 //
 // The drag relaxes the relative velocity of the grain and that solid, two
 // bodies of reduced mass μ_p = m_p·D_p/(V_p + D_p) (D_p the denominator
-// above, the solid its reaction is shared by), exactly over the interval dt
-// it is held for: rate_p = μ/dt·(1 − exp(−γV·dt/μ)). That is γV where γV·dt
+// above, the solid its reaction is shared by), exactly over the step dt:
+// rate_p = μ/dt·(1 − exp(−γV·dt/μ)). That is γV where γV·dt
 // ≪ μ, and at a low permeability, where γ is huge, μ/dt: grain and solid
 // meet within the interval and neither overshoots, at any k_c. The
 // exponential is a 12-term sum, to 2.5e-5 of it and never above
