@@ -13,42 +13,18 @@
 #include <utility>
 
 #include "io/dataset_units.h"
+#include "io/hdf5_handle.h"
 #include "io/xdmf.h"
 
 namespace gouge {
 
 namespace {
+using hdf5::check;
+using hdf5::fail;
+using hdf5::Handle;
+using hdf5::string_type;
+
 constexpr hsize_t kChunk = 1024;  // rows per chunk: small enough for prompt flushes
-
-[[noreturn]] void fail(const std::string& what) { throw std::runtime_error("run file: " + what); }
-
-hid_t check(hid_t id, const std::string& what) {
-    if (id < 0) fail(what);
-    return id;
-}
-
-// Owns an HDF5 identifier; the closer depends on its kind.
-class Handle {
-  public:
-    Handle(hid_t id, herr_t (*closer)(hid_t)) : id_(id), closer_(closer) {}
-    ~Handle() {
-        if (id_ >= 0) closer_(id_);
-    }
-    Handle(const Handle&) = delete;
-    Handle& operator=(const Handle&) = delete;
-    operator hid_t() const { return id_; }
-
-  private:
-    hid_t id_;
-    herr_t (*closer_)(hid_t);
-};
-
-hid_t string_type() {
-    hid_t t = H5Tcopy(H5T_C_S1);
-    H5Tset_size(t, H5T_VARIABLE);
-    H5Tset_cset(t, H5T_CSET_UTF8);
-    return t;
-}
 
 void write_attribute(hid_t obj, const char* name, double value) {
     Handle space(H5Screate(H5S_SCALAR), H5Sclose);
@@ -79,6 +55,12 @@ void write_attribute(hid_t obj, const char* name, const std::string& value) {
 hid_t make_group(hid_t parent, const std::string& name) {
     return check(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
                  "cannot create group " + name);
+}
+
+void rewrite_attribute(hid_t obj, const char* name, long value) {
+    Handle attr(check(H5Aopen(obj, name, H5P_DEFAULT), std::string("attribute ") + name),
+                H5Aclose);
+    if (H5Awrite(attr, H5T_NATIVE_LONG, &value) < 0) fail(std::string("cannot write ") + name);
 }
 
 // A dataset of rows that grows along its first dimension; `width` 0 means 1D.
@@ -118,6 +100,7 @@ class Extendable {
         size_ += rows;
     }
     hsize_t width() const { return width_; }
+    hsize_t size() const { return size_; }
 
   private:
     hid_t id_ = -1;
@@ -201,7 +184,31 @@ struct RunFile::Impl {
     std::unique_ptr<Extendable> hash_step, hash_time, hash_value;
     std::unique_ptr<Extendable> event_step, event_time, event_kind, event_detail, event_value;
 
+    // A group of columns appended together, with the row count its
+    // hdf5::kCommittedRows attribute says is complete on disk.
+    struct Counted {
+        hid_t group;
+        const Extendable* column;  // any of the group's columns: all grow alike
+        long committed = 0;
+    };
+    Counted journal_count{};
+    std::vector<Counted> counted;  // every other group
+
+    static Counted count(hid_t group, const Extendable* column) {
+        write_attribute(group, hdf5::kCommittedRows, 0L);
+        return {group, column, 0};
+    }
+    // Raises the group's count to its columns' length; true if it moved.
+    static bool commit(Counted& c) {
+        const long rows = static_cast<long>(c.column->size());
+        if (rows == c.committed) return false;
+        rewrite_attribute(c.group, hdf5::kCommittedRows, rows);
+        c.committed = rows;
+        return true;
+    }
+
     void close() {
+        counted.clear();
         series.clear();
         series_step.reset();
         profiles.clear();
@@ -289,10 +296,19 @@ RunFile::RunFile(const std::string& path, const RunFileHeader& header, Existing 
     m.event_value = std::make_unique<Extendable>(e, "value", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE);
     m.units = header.units;
     for (hid_t g : {hid_t(*m.series_group), j, e, h}) label_datasets(g, m.units);
+    m.journal_count = Impl::count(j, m.journal_step.get());
+    m.counted = {Impl::count(*m.series_group, m.series_step.get()),
+                 Impl::count(h, m.hash_step.get()), Impl::count(e, m.event_step.get())};
     flush();
 }
 
-RunFile::~RunFile() { close(); }
+RunFile::~RunFile() {
+    try {
+        close();
+    } catch (const std::exception&) {
+        impl_->close();  // the last counts stand; nothing else to do here
+    }
+}
 
 void RunFile::append_series(const std::vector<Observables>& rows) {
     if (rows.empty() || impl_->file < 0) return;
@@ -329,6 +345,7 @@ void RunFile::append_profiles(long step, double time, const DepthProfiles& p) {
             n.pressure = std::make_unique<Extendable>(*n.group, "pressure", H5T_IEEE_F64LE,
                                                       H5T_NATIVE_DOUBLE, w);
         label_datasets(*n.group, m.units);
+        m.counted.push_back(Impl::count(*n.group, n.step.get()));
         it = m.profiles.emplace(bins, std::move(n)).first;
     }
     Impl::Profiles& g = it->second;
@@ -455,16 +472,30 @@ int descriptor_of(hid_t file) {
 }
 }  // namespace
 
+// In phases, so that a SIGKILL at any moment leaves counts that name only
+// finished rows: the rows first, then the journal's count, then the others'.
+// The journal's count is on disk before any series row it explains is
+// counted, so a replay never meets a kept row after a command it lacks.
 void RunFile::flush() {
-    if (impl_->file < 0) return;
-    if (H5Fflush(impl_->file, H5F_SCOPE_GLOBAL) < 0) fail("cannot flush " + path_);
+    Impl& m = *impl_;
+    if (m.file < 0) return;
+    const auto flush_file = [&] {
+        if (H5Fflush(m.file, H5F_SCOPE_GLOBAL) < 0) fail("cannot flush " + path_);
+    };
+    flush_file();
+    if (Impl::commit(m.journal_count)) flush_file();
+    bool moved = false;
+    for (Impl::Counted& c : m.counted) moved |= Impl::commit(c);
+    if (moved) flush_file();
     struct stat st {};
     const int fd = descriptor_of(impl_->file);
     if (fd >= 0 && ::fstat(fd, &st) == 0) flushed_bytes_ = static_cast<std::uint64_t>(st.st_size);
 }
 
 void RunFile::close() {
-    if (impl_) impl_->close();
+    if (!impl_ || impl_->file < 0) return;
+    flush();  // a reader trusts only the rows counted at a flush
+    impl_->close();
 }
 
 RunFile::Reserve RunFile::reserve(std::uint64_t bytes) {
@@ -493,117 +524,10 @@ void RunFile::abandon() {
     }
 }
 
-namespace {
-std::vector<long> read_longs(hid_t group, const char* name, hsize_t& n) {
-    Handle set(check(H5Dopen2(group, name, H5P_DEFAULT), std::string("no dataset ") + name),
-               H5Dclose);
-    Handle space(H5Dget_space(set), H5Sclose);
-    H5Sget_simple_extent_dims(space, &n, nullptr);
-    std::vector<long> v(n);
-    if (n) H5Dread(set, H5T_NATIVE_LONG, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
-    return v;
-}
-
-template <class T>
-std::vector<T> read_column(hid_t group, const char* name, hid_t type, hsize_t n) {
-    Handle set(check(H5Dopen2(group, name, H5P_DEFAULT), std::string("no dataset ") + name),
-               H5Dclose);
-    std::vector<T> v(n);
-    if (n) H5Dread(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
-    return v;
-}
-
-std::vector<std::string> read_strings(hid_t group, const char* name, hsize_t n) {
-    Handle set(check(H5Dopen2(group, name, H5P_DEFAULT), std::string("no dataset ") + name),
-               H5Dclose);
-    Handle type(string_type(), H5Tclose);
-    std::vector<char*> raw(n, nullptr);
-    std::vector<std::string> out;
-    if (n) {
-        H5Dread(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, raw.data());
-        for (char* s : raw) out.emplace_back(s ? s : "");
-        Handle space(H5Dget_space(set), H5Sclose);
-        H5Dvlen_reclaim(type, space, H5P_DEFAULT, raw.data());
-    }
-    return out;
-}
-}  // namespace
-
-std::vector<JournalRow> read_journal(const std::string& path) {
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-    Handle file(check(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "cannot open " + path),
-                H5Fclose);
-    Handle group(check(H5Gopen2(file, "journal", H5P_DEFAULT), path + " has no journal"), H5Gclose);
-    hsize_t n = 0;
-    const std::vector<long> steps = read_longs(group, "step", n);
-    const auto times = read_column<double>(group, "time", H5T_NATIVE_DOUBLE, n);
-    const auto ids = read_column<std::uint64_t>(group, "request_id", H5T_NATIVE_UINT64, n);
-    const auto commands = read_strings(group, "command", n);
-    const auto requests = read_strings(group, "request", n);
-    // Files written before the client column have none: their commands came
-    // from unauthenticated clients.
-    std::vector<std::string> clients(n);
-    if (H5Lexists(group, "client", H5P_DEFAULT) > 0) clients = read_strings(group, "client", n);
-    // Files from before these columns: no place among the series rows, no hash.
-    std::vector<long> series_rows(n, -1);
-    std::vector<std::uint64_t> hashes(n, 0);
-    if (H5Lexists(group, "series_rows", H5P_DEFAULT) > 0)
-        series_rows = read_column<long>(group, "series_rows", H5T_NATIVE_LONG, n);
-    if (H5Lexists(group, "state_hash", H5P_DEFAULT) > 0)
-        hashes = read_column<std::uint64_t>(group, "state_hash", H5T_NATIVE_UINT64, n);
-    std::vector<JournalRow> rows(n);
-    for (hsize_t k = 0; k < n; ++k)
-        rows[k] = {steps[k],    times[k],       ids[k],   commands[k],
-                   requests[k], clients[k], series_rows[k], hashes[k]};
-    return rows;
-}
-
-std::vector<HashRow> read_hashes(const std::string& path) {
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-    Handle file(check(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "cannot open " + path),
-                H5Fclose);
-    if (H5Lexists(file, "hashes", H5P_DEFAULT) <= 0) return {};
-    Handle group(check(H5Gopen2(file, "hashes", H5P_DEFAULT), path + " has no hashes"), H5Gclose);
-    hsize_t n = 0;
-    const std::vector<long> steps = read_longs(group, "step", n);
-    const auto times = read_column<double>(group, "time", H5T_NATIVE_DOUBLE, n);
-    const auto hashes = read_column<std::uint64_t>(group, "state_hash", H5T_NATIVE_UINT64, n);
-    std::vector<HashRow> rows(n);
-    for (hsize_t k = 0; k < n; ++k) rows[k] = {steps[k], times[k], hashes[k]};
-    return rows;
-}
-
 std::vector<std::pair<std::string, double Observables::*>> series_columns() {
     std::vector<std::pair<std::string, double Observables::*>> out;
     for (const SeriesColumn& c : kSeries) out.emplace_back(c.name, c.member);
     return out;
-}
-
-std::vector<Observables> read_series(const std::string& path) {
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-    Handle file(check(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "cannot open " + path),
-                H5Fclose);
-    Handle group(check(H5Gopen2(file, "series", H5P_DEFAULT), path + " has no series"), H5Gclose);
-    hsize_t n = 0;
-    const std::vector<long> steps = read_longs(group, "step", n);
-    std::vector<std::vector<double>> columns;
-    for (const SeriesColumn& c : kSeries) {
-        hsize_t length = 0;
-        {
-            Handle set(check(H5Dopen2(group, c.name, H5P_DEFAULT), std::string("no dataset ") + c.name),
-                       H5Dclose);
-            Handle space(H5Dget_space(set), H5Sclose);
-            H5Sget_simple_extent_dims(space, &length, nullptr);
-        }
-        columns.push_back(read_column<double>(group, c.name, H5T_NATIVE_DOUBLE, length));
-        n = std::min(n, length);
-    }
-    std::vector<Observables> rows(n);
-    for (hsize_t r = 0; r < n; ++r) {
-        rows[r].step = steps[r];
-        for (std::size_t c = 0; c < std::size(kSeries); ++c) rows[r].*kSeries[c].member = columns[c][r];
-    }
-    return rows;
 }
 
 }  // namespace gouge

@@ -131,8 +131,9 @@ std::vector<JournalRow> read_journal(const std::string& path);
 std::vector<HashRow> read_hashes(const std::string& path);
 
 // Reads the series back: step and the recorded Observables columns; other
-// members stay 0. If a killed writer left columns of unequal length, only
-// the rows every column holds. Throws std::runtime_error.
+// members stay 0. Each reader returns only the rows the writer's last
+// completed flush counted (a killed writer may leave longer or unequal
+// columns behind them). Throws std::runtime_error.
 std::vector<Observables> read_series(const std::string& path);
 
 // The recorded series columns, by name, for comparing Observables.

@@ -1,5 +1,6 @@
 """SIGKILL a recording server at random moments and check what it leaves:
-the run file opens with h5py, the series lost is at most one flush interval,
+the run file opens with h5py, its finished rows (each group's committed
+count) are regular, the series lost is at most one flush interval,
 and gouge-replay reproduces every kept series row bit for bit from the
 journal. Used by tests/python/test_crash.py; `python
 tests/python/crash_measures.py` prints the figures of docs/deploy.md."""
@@ -12,6 +13,7 @@ import h5py
 import numpy as np
 
 from gouge import Server
+from gouge.analysis.run_file import COMMITTED_ROWS, finished_columns, finished_rows
 from gouge.server import find_server_binary
 
 RECORD_EVERY = 10  # [steps]
@@ -36,9 +38,12 @@ def kill_once(rng, scene, cache, run_file, flush_seconds):
         s.kill()  # SIGKILL, nothing flushed on the way out
         c.close()
     with h5py.File(run_file, "r") as f:
-        steps = f["series/step"][:]
-        columns = {len(f["series"][name]) for name in f["series"]}
-        journal = len(f["journal/step"])
+        # The rows the server finished; columns may run past them if the
+        # kill came mid-flush (the count is raised only after the rows).
+        steps = finished_columns(f["series"])["step"]
+        counted = int(f["series"].attrs[COMMITTED_ROWS])
+        shortest = min(len(column) for column in f["series"].values())
+        journal = finished_rows(f["journal"])
     regular = bool(len(steps) == 0 or np.all(np.diff(steps) == RECORD_EVERY))
     kept = int(steps[-1]) if len(steps) else 0
     replay = subprocess.run([str(find_server_binary().parent / "gouge-replay"), "--scene",
@@ -54,7 +59,7 @@ def kill_once(rng, scene, cache, run_file, flush_seconds):
             "lost_s": t_kill - t_kept, "steps_per_s": (reached[-1] - reached[0]) /
             max(times[-1] - times[0], 1e-3),
             "series_rows": len(steps), "journal_rows": journal, "regular": regular,
-            "column_lengths": columns, "replay_ok": replay.returncode == 0,
+            "counted_rows": counted, "shortest_column": shortest, "replay_ok": replay.returncode == 0,
             "replay": (replay.stdout + replay.stderr).strip()}
 
 

@@ -10,7 +10,9 @@ def test_twenty_sigkills_leave_files_that_open_and_replay_bit_for_bit(scene_file
     for r in results:
         # Opened with h5py (kill_many reads every file), rows every 10 steps.
         assert r["regular"], r
-        assert len(r["column_lengths"]) == 1, r  # every series column as long as the others
+        # The count names only rows every column holds (the writer raises it
+        # after flushing them); the columns may run past it.
+        assert r["counted_rows"] <= r["shortest_column"], r
         # At most one flush interval lost, plus the time the last burst
         # takes to write on a busy machine.
         assert r["lost_s"] < FLUSH_SECONDS + 0.5, r

@@ -17,18 +17,42 @@ from gouge.analysis.windows import window_mean_velocity
 from gouge.records import BRANCH_FAILURE, BRANCH_SLIDING, BRANCH_STATIC, SERIES_KEYS, finite_or_none
 
 
+# The attribute on a group of columns (series, journal, events, hashes, a
+# profile group) naming how many rows the writer finished: it is raised only
+# after a flush of those rows, so a server killed mid-flush may leave columns
+# longer than it, or of unequal length, but no counted row is missing.
+COMMITTED_ROWS = "committed_rows"
+
+
+def finished_rows(group: Any) -> int:
+    """Rows of an h5py group of columns that the writer finished: its
+    committed count, and never more than its shortest column holds (files
+    from before the count: the shortest column)."""
+    n = min((len(group[k]) for k in group), default=0)
+    if COMMITTED_ROWS in group.attrs:
+        n = min(n, max(0, int(group.attrs[COMMITTED_ROWS])))
+    return n
+
+
+def finished_columns(group: Any) -> dict[str, np.ndarray]:
+    """Every column of an h5py group, cut to its finished rows."""
+    n = finished_rows(group)
+    return {k: group[k][:n] for k in group}
+
+
 def space_time(run_file: Path) -> tuple | None:
     """(t [t0], z [d̄], shear rate (z × t) [1/t0], pore pressure (z × t) [E] or
     None) from the run file's profiles."""
     import h5py
 
     with h5py.File(run_file, "r") as f:
-        groups = [g for g in f.get("profiles", {}).values() if len(g["time"]) > 1]
+        groups = [finished_columns(g) for g in f.get("profiles", {}).values()]
+        groups = [g for g in groups if len(g["time"]) > 1]
         if not groups:
             return None
         g = groups[0]
-        pressure = g["pressure"][:].T if "pressure" in g else None
-        return g["time"][:], np.mean(g["z"][:], axis=0), g["shear_rate"][:].T, pressure
+        pressure = g["pressure"].T if "pressure" in g else None
+        return g["time"], np.mean(g["z"], axis=0), g["shear_rate"].T, pressure
 
 
 def last_snapshot(run_file: Path) -> dict | None:
@@ -78,7 +102,7 @@ def step_records(run_file: Path, settings: Any,
     import h5py
 
     with h5py.File(run_file, "r") as f:
-        s = {k: f["series"][k][:].astype(float) for k in f["series"]}
+        s = {k: v.astype(float) for k, v in finished_columns(f["series"]).items()}
     drive = "p_inj" if np.ptp(s["p_inj"]) > 0 else "tau"
     cuts = np.concatenate([[0], np.nonzero(np.diff(s[drive]) != 0)[0] + 1, [s["time"].size]])
     records, cycle, phase = [], 0, "up"

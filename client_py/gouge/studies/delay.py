@@ -34,6 +34,7 @@ from typing import Any, Dict, List, Optional, Sequence
 import numpy as np
 
 from gouge.analysis.fits import zeta_from_lambda
+from gouge.analysis.run_file import finished_columns
 from gouge.analysis.stats import mean_se, number
 from gouge.figures.delay import figure
 from gouge.studies.tables import cell as table_cell, significant, write_csv
@@ -91,9 +92,10 @@ def _series_at(run_file: Path, name: str, t: float) -> float:
     with h5py.File(run_file, "r") as f:
         if f"series/{name}" not in f:
             return math.nan
-        time = f["series/time"][:]
+        series = finished_columns(f["series"])
+        time = series["time"]
         i = int(np.searchsorted(time, t))
-        return float(f[f"series/{name}"][min(i, len(time) - 1)]) if len(time) else math.nan
+        return float(series[name][min(i, len(time) - 1)]) if len(time) else math.nan
 
 
 def _run_files(case: Path) -> List[Path]:

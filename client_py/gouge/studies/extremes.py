@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Optional, Sequence
 
+from gouge.analysis.run_file import finished_columns
 from gouge.errors import GougeError, ServerError, ServerExited
 from gouge.server import Server, find_server_binary
 
@@ -229,8 +230,8 @@ def _check_records(run_file: Path, frames: list, bad_frames: list, result: Outco
     import h5py
 
     with h5py.File(run_file, "r") as f:
-        series = f["series"]
-        bad = sorted(name for name in series if not all(map(math.isfinite, series[name][:].astype(float))))
+        series = finished_columns(f["series"])
+        bad = sorted(name for name in series if not all(map(math.isfinite, series[name].astype(float))))
         result.rows = len(series["step"])
     result.frames = len(frames)
     if bad:
