@@ -72,33 +72,37 @@ void expect_finished_rows(const std::string& path) {
 
 TEST(KilledWriter, LeavesOnlyFinishedRowsWhereverItIsKilled) {
     std::mt19937 rng(7);
-    std::uniform_int_distribution<int> after_us(500, 40000);
-    int kept_some = 0;
+    // After its first batch is flushed the writer says so through a pipe, and
+    // the kill comes 0–20 ms later: within a batch, within a flush or between,
+    // on a loaded machine as on an idle one.
+    std::uniform_int_distribution<int> after_us(0, 20000);
     for (int kill = 0; kill < 150; ++kill) {
         const std::string path = temp_path(std::to_string(kill));
         std::filesystem::remove(path);
+        int ready[2];
+        ASSERT_EQ(::pipe(ready), 0);
         const pid_t child = ::fork();
         ASSERT_GE(child, 0);
         if (child == 0) {
+            ::close(ready[0]);
             RunFile file(path, header());
-            for (long b = 0;; ++b) write_batch(file, b);
+            write_batch(file, 0);
+            const char byte = 1;
+            if (::write(ready[1], &byte, 1) != 1) ::_exit(1);
+            for (long b = 1;; ++b) write_batch(file, b);
         }
+        ::close(ready[1]);
+        char byte = 0;
+        ASSERT_EQ(::read(ready[0], &byte, 1), 1) << "the writer died before its first flush";
+        ::close(ready[0]);
         std::this_thread::sleep_for(std::chrono::microseconds(after_us(rng)));
         ::kill(child, SIGKILL);
         int status = 0;
         ::waitpid(child, &status, 0);
-        if (!std::filesystem::exists(path)) continue;  // killed before it was created
-        try {
-            expect_finished_rows(path);
-            kept_some += !read_series(path).empty();
-        } catch (const std::runtime_error& e) {
-            // Killed before the header's first flush finished: the file does
-            // not open, which a reader reports rather than misreads.
-            EXPECT_NE(std::string(e.what()).find("cannot open"), std::string::npos) << e.what();
-        }
+        expect_finished_rows(path);
+        EXPECT_GE(read_series(path).size(), std::size_t(kRowsPerBatch)) << "the first flush's rows are kept";
         std::filesystem::remove(path);
     }
-    EXPECT_GE(kept_some, 75) << "most kills should come after some rows were flushed";
 }
 
 // Columns longer than the count (a kill between a flush of extents and the
