@@ -103,16 +103,17 @@ TEST(AccuracyPreset, RecordedSceneKeepsTheKnobsThatRan) {
 
 TEST(AccuracyPreset, TheReportedPresetIsTheOneInForce) {
     // Named.
-    PresetMatch m = match_accuracy_preset(parse_scene(R"({"accuracy": "balanced", "fluid": {}})"));
+    PresetMatch m =
+        match_accuracy_preset(parse_scene(R"({"accuracy": "balanced", "fluid": {"coupling": "central"}})"));
     ASSERT_NE(m.preset, nullptr);
     EXPECT_EQ(m.preset->name, "balanced");
     EXPECT_TRUE(m.measured_here);
     EXPECT_THAT(m.summary, HasSubstr("c_dt 0.1 "));
     EXPECT_THAT(m.summary, HasSubstr("n_f 2"));
     EXPECT_THAT(m.summary, HasSubstr("the balanced preset's (named by the scene)"));
-    // On the compact coupling on cells its errors were not measured.
-    const PresetMatch on_default = match_accuracy_preset(
-        parse_scene(R"({"accuracy": "balanced", "fluid": {"coupling": "compact", "grid": "cells"}})"));
+    // On the default form (the compact coupling on cells) its errors were
+    // not measured.
+    const PresetMatch on_default = match_accuracy_preset(parse_scene(R"({"accuracy": "balanced", "fluid": {}})"));
     ASSERT_NE(on_default.preset, nullptr);
     EXPECT_FALSE(on_default.measured_here);
     EXPECT_THAT(on_default.summary, HasSubstr("not with this form"));

@@ -65,11 +65,11 @@ TEST(FluidCompactCoupling, InfoWarnsWhereTheCouplingCarriesThePressure) {
             {"name", "coupling-note"}, {"grains", {{"interior", 300}, {"seed", 5}}}, {"fluid", fluid}};
         return assess_fluid_model(prepare_layer(parse_scene(j.dump())));
     };
-    const FluidModelChoice validated = choice(1e-8, test::fluid_form("validated"));
+    const FluidModelChoice validated = choice(1e-8, nlohmann::json::object());  // the default
     ASSERT_GE(validated.ratio, kCouplingRatioLimit) << validated.note;
     EXPECT_FALSE(validated.coupling_poor) << validated.note;
     EXPECT_NE(validated.note.find("passed it"), std::string::npos) << validated.note;
-    const FluidModelChoice central = choice(1e-8, nlohmann::json::object());  // the default
+    const FluidModelChoice central = choice(1e-8, test::fluid_form("central"));
     EXPECT_TRUE(central.coupling_poor);
     EXPECT_NE(central.note.find("missed the consolidation curve by 0.50–1.7"), std::string::npos) << central.note;
     EXPECT_NE(central.note.find("grain_drag_law \"single_grain\" followed it"), std::string::npos) << central.note;
@@ -110,15 +110,25 @@ TEST(FluidCompactCoupling, CentralCouplingOnCellsIsRefusedByName) {
 namespace gouge {
 namespace {
 
-// A recorded scene keeps its form: written, a scene names the form's keys
-// that are not the defaults, and read back as recorded it is the same form.
+// The default is the form that passes the consolidation test; a scene that
+// names the central coupling gets its wall rows and no drag; a recorded
+// scene keeps its form: written, a scene names the form's keys, and read back
+// as recorded it is the same form. A scene recorded before the passing form
+// was the default names none of them, and reads as the central form it ran.
 TEST(FluidForm, ARecordedSceneKeepsItsForm) {
-    const Scene central = parse_scene(R"({"fluid": {}})");
-    EXPECT_EQ(central.fluid->coupling, "central");
+    const Scene validated = parse_scene(R"({"fluid": {}})");
+    EXPECT_EQ(validated.fluid->coupling, "compact");
+    EXPECT_EQ(validated.fluid->grid, "cells");
+    EXPECT_EQ(validated.fluid->spacing, 2.0);
+    EXPECT_TRUE(validated.fluid->grain_drag);
+    EXPECT_EQ(validated.fluid->grain_drag_law, "single_grain");
+    const Scene central = parse_scene(R"({"fluid": {"coupling": "central"}})");
     EXPECT_EQ(central.fluid->grid, "wall_rows");
     EXPECT_FALSE(central.fluid->grain_drag);
-    nlohmann::json j = {{"fluid", test::fluid_form("validated")}};
-    const Scene validated = parse_scene(j.dump());
+    // The compact coupling named alone: the rest of the passing form.
+    const Scene compact = parse_scene(R"({"fluid": {"coupling": "compact"}})");
+    EXPECT_EQ(compact.fluid->grid, "cells");
+    EXPECT_TRUE(compact.fluid->grain_drag);
     const Scene back = parse_recorded_scene(scene_to_json(validated));
     EXPECT_EQ(back.fluid->coupling, "compact");
     EXPECT_EQ(back.fluid->grid, "cells");
@@ -127,7 +137,20 @@ TEST(FluidForm, ARecordedSceneKeepsItsForm) {
     EXPECT_EQ(back.fluid->grain_drag_law, "single_grain");
     const Scene central_back = parse_recorded_scene(scene_to_json(central));
     EXPECT_EQ(central_back.fluid->coupling, "central");
+    EXPECT_EQ(central_back.fluid->grid, "wall_rows");
     EXPECT_FALSE(central_back.fluid->grain_drag);
+    // Recorded before: no form keys (the central one), or the compact
+    // coupling with a drag and no law (then mean_seepage was the default).
+    const Scene old = parse_recorded_scene(R"({"fluid": {"k_c": 1e-6}})");
+    EXPECT_EQ(old.fluid->coupling, "central");
+    EXPECT_EQ(old.fluid->grid, "wall_rows");
+    EXPECT_FALSE(old.fluid->grain_drag);
+    const Scene old_compact = parse_recorded_scene(R"({"fluid": {"coupling": "compact"}})");
+    EXPECT_EQ(old_compact.fluid->grid, "wall_rows");
+    EXPECT_FALSE(old_compact.fluid->grain_drag);
+    const Scene old_drag =
+        parse_recorded_scene(R"({"fluid": {"coupling": "compact", "grid": "cells", "grain_drag": true}})");
+    EXPECT_EQ(old_drag.fluid->grain_drag_law, "mean_seepage");
 }
 
 }  // namespace

@@ -163,7 +163,8 @@ TEST(FluidCoupling, SubcycledForcesAreHeldByGrainId) {
     nlohmann::json j = small_scene(0.3);
     // The held pressure forces alone: the grains' drag reads each step's
     // velocities and is not held (FluidGrainDrag.SubCycledItDragsThePresentVelocity).
-    j["fluid"] = {{"k_c", 1e-8}, {"n_f", 4}, {"p_initial", 0.0}};
+    j["fluid"] = test::fluid_form("central");
+    j["fluid"].update({{"k_c", 1e-8}, {"n_f", 4}, {"p_initial", 0.0}});
     j["load"]["p_inj"] = 0.5e-3;
     World world = prepared(j);
     world.run(40);  // the injection front builds a gradient

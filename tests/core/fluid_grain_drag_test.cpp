@@ -212,9 +212,9 @@ std::pair<std::vector<double>, std::vector<double>> coefficients(const nlohmann:
 }
 
 TEST(FluidGrainDrag, TheLawAndFactorScaleTheCoefficient) {
-    const auto [mean, phi] = coefficients(nlohmann::json::object());  // the default law
-    const auto twice = coefficients({{"grain_drag_factor", 2.0}}).first;
-    const auto single = coefficients({{"grain_drag_law", "single_grain"}}).first;
+    const auto [mean, phi] = coefficients({{"grain_drag_law", "mean_seepage"}});
+    const auto twice = coefficients({{"grain_drag_law", "mean_seepage"}, {"grain_drag_factor", 2.0}}).first;
+    const auto single = coefficients(nlohmann::json::object()).first;  // the default law
     ASSERT_EQ(mean.size(), phi.size());
     ASSERT_FALSE(mean.empty());
     // η·φ²/(k·(1 − φ)) against η/k: node by node (1 − φ)/φ², 2.0 to 5.3 for
@@ -249,7 +249,7 @@ TEST(FluidGrainDrag, ItsShapeIsRefusedWithoutIt) {
 
 TEST(FluidGrainDrag, NeedsTheCompactCoupling) {
     nlohmann::json central = drag_scene(true);
-    central["fluid"] = {{"grain_drag", true}};  // the central coupling, the default
+    central["fluid"] = {{"coupling", "central"}, {"grain_drag", true}};
     try {
         parse_scene(central.dump());
         ADD_FAILURE() << "accepted " << central.dump();

@@ -36,17 +36,16 @@ inline Scene small_scene(const std::string& contact_json = "{}", int interior = 
                        std::to_string(seed) + R"(}, "contact": )" + contact_json + "}");
 }
 
-// The fluid forms a test can name, as fluid-section keys: "central" (the
-// default: the central coupling on 2 d̄ wall rows, the form of every result
-// documented so far), "validated" (the compact coupling on 2 d̄ cells with
-// the grains' single-grain drag, the form that passes the consolidation
-// test), "compact_rows" (the compact coupling on wall rows, no drag) and
+// The fluid forms a test can name, as fluid-section keys: "validated" (the
+// default: the compact coupling on 2 d̄ cells with the grains' single-grain
+// drag, the form that passes the consolidation test), "central" (the central
+// coupling on 2 d̄ wall rows, the form of the wet results documented before
+// it), "compact_rows" (the compact coupling on wall rows, no drag) and
 // "cells" (the compact coupling on 1 d̄ cells, no drag).
 inline nlohmann::json fluid_form(const std::string& name) {
-    if (name == "validated")
-        return {{"coupling", "compact"}, {"grid", "cells"}, {"grain_drag", true}, {"grain_drag_law", "single_grain"}};
-    if (name == "compact_rows") return {{"coupling", "compact"}};
-    if (name == "cells") return {{"coupling", "compact"}, {"grid", "cells"}, {"spacing", 1.0}};
+    if (name == "central") return {{"coupling", "central"}};
+    if (name == "compact_rows") return {{"coupling", "compact"}, {"grid", "wall_rows"}, {"grain_drag", false}};
+    if (name == "cells") return {{"coupling", "compact"}, {"spacing", 1.0}, {"grain_drag", false}};
     return nlohmann::json::object();
 }
 

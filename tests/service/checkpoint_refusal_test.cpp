@@ -122,7 +122,7 @@ TEST(CheckpointRefusal, TheSameSceneWithAnotherFluidModelIsRefused) {
 // shapes agree, the meaning does not, so the form is compared by name.
 TEST(CheckpointRefusal, TheSameSceneOnAnotherGridIsRefused) {
     const char* rows = R"({"name": "service-test", "grains": {"interior": 200, "aspect": 2.0, "seed": 5},
-                           "integration": {"c_dt": 0.2}, "fluid": {"coupling": "compact"}})";
+                           "integration": {"c_dt": 0.2}, "fluid": {"coupling": "compact", "grid": "wall_rows"}})";
     const char* cells = R"({"name": "service-test", "grains": {"interior": 200, "aspect": 2.0, "seed": 5},
                             "integration": {"c_dt": 0.2}, "fluid": {"coupling": "compact", "grid": "cells"}})";
     Outputs none;

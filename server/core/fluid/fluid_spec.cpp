@@ -25,7 +25,7 @@ std::string number_text(double x) {
 }
 }  // namespace
 
-FluidSpec read_fluid_spec(SceneReader& reader, const Units& units, bool si) {
+FluidSpec read_fluid_spec(SceneReader& reader, const Units& units, bool si, bool recorded) {
     FluidSpec f;
     // SI inputs: beta [1/Pa], eta [Pa·s], k_c [m²], pressures [Pa].
     const double beta_scale = si ? 1.0 / units.stress_pa() : 1.0;  // nondimensional → written
@@ -52,9 +52,15 @@ FluidSpec read_fluid_spec(SceneReader& reader, const Units& units, bool si) {
     f.allow_opening = reader.flag("allow_opening", f.allow_opening);
     f.model = reader.text("model", f.model, {"coupled", "drained", "undrained"});
     f.tolerance = reader.number("tolerance", f.tolerance, 1e-12, 0.1);
-    f.coupling = reader.text("coupling", f.coupling, {"central", "compact"});
-    f.grid = reader.text("grid", f.grid, {"cells", "wall_rows"});
-    f.grain_drag = reader.flag("grain_drag", f.grain_drag);
+    // Each key's default: the passing form, or the central one's where the
+    // scene names the central coupling or was recorded before the passing
+    // form became the default (every scene written since names all three).
+    const FluidSpec central = FluidSpec::central_form();
+    f.coupling = reader.text("coupling", recorded ? central.coupling : f.coupling, {"central", "compact"});
+    const FluidSpec& form = recorded || !f.compact() ? central : f;
+    f.grid = reader.text("grid", form.grid, {"cells", "wall_rows"});
+    f.grain_drag = reader.flag("grain_drag", form.grain_drag);
+    f.grain_drag_law = form.grain_drag_law;
     if (f.grain_drag && !f.compact())
         throw SceneError("fluid.grain_drag", "true", "the grains' drag needs fluid.coupling \"compact\"");
     f.grain_drag_law = reader.text("grain_drag_law", f.grain_drag_law, {"mean_seepage", "single_grain"});
@@ -127,13 +133,15 @@ nlohmann::json fluid_spec_to_json(const FluidSpec& f) {
                         {"p_initial", f.p_initial},
                         {"allow_opening", f.allow_opening}};
     // Written only when not the default, so that every scene from before the
-    // choice existed keeps its text (and what is hashed from it).
+    // choice existed keeps its text.
     if (f.model != "coupled") j["model"] = f.model;
     if (f.tolerance != 1e-5) j["tolerance"] = f.tolerance;
-    if (f.coupling != "central") j["coupling"] = f.coupling;
-    if (f.grid != "wall_rows") j["grid"] = f.grid;
-    if (f.grain_drag) j["grain_drag"] = true;
-    if (f.grain_drag_law != "mean_seepage") j["grain_drag_law"] = f.grain_drag_law;
+    // The coupling's form always: a recorded scene that names none of it is
+    // from before the passing form became the default (read_fluid_spec).
+    j["coupling"] = f.coupling;
+    j["grid"] = f.grid;
+    j["grain_drag"] = f.grain_drag;
+    if (f.grain_drag) j["grain_drag_law"] = f.grain_drag_law;
     if (f.grain_drag_factor != 1.0) j["grain_drag_factor"] = f.grain_drag_factor;
     return j;
 }

@@ -32,35 +32,50 @@ struct FluidSpec {
     // Matrix-free implicit solves stop when their error bound is this fraction
     // of the step's pressure increment (docs/fluid.md, "Tolerance").
     double tolerance = 1e-5;
-    // How grains and fluid exchange forces and volume: "central" (node
-    // velocities, central differences; the results documented so far) or
-    // "compact" (on the faces between nodes, no odd-even mode:
-    // compact_coupling.h, docs/fluid.md; on cells with the grains' drag, the
-    // form that passes the consolidation test).
-    std::string coupling = "central";
+    // The grain–fluid coupling's form. The default is the form that passes
+    // the consolidation test (docs/accuracy.md): "compact" on 2 d̄ "cells"
+    // with the grains' "single_grain" drag. A scene that names "central"
+    // gets that coupling's own defaults (wall rows, no drag): the form of
+    // every wet result documented before this default, still selectable to
+    // compare with them. A scene recorded before this default (a checkpoint,
+    // a run file) names none of these keys and reads as it was written:
+    // central_form() below; read_fluid_spec applies it.
+    //
+    // "central": node velocities, central differences. "compact": on the
+    // faces between nodes, no odd-even mode (compact_coupling.h, docs/fluid.md).
+    std::string coupling = "compact";
     bool compact() const { return coupling == "compact"; }
-    // Where the nodes lie (fluid_grid.h): "wall_rows" (rows on the wall
-    // faces, the bottom one held at P_inj: every result documented so far)
-    // or "cells" (cell centres, the reservoir meeting the layer at the wall
-    // face, a deposit as wide as a grain's neighbourhood; the compact
-    // coupling only: docs/fluid.md, "Where the reservoir meets the layer").
-    std::string grid = "wall_rows";
+    // Where the nodes lie (fluid_grid.h): "cells" (cell centres, the
+    // reservoir meeting the layer at the wall face, a deposit as wide as a
+    // grain's neighbourhood; the compact coupling only: docs/fluid.md, "Where
+    // the reservoir meets the layer") or "wall_rows" (rows on the wall faces,
+    // the bottom one held at P_inj).
+    std::string grid = "cells";
     GridLayout layout() const { return grid == "cells" ? GridLayout::cells : GridLayout::wall_rows; }
     // Darcy's drag on each grain's motion relative to the solid around it,
-    // with its reaction on that solid (compact_drag.h): off in the
-    // reference study's model; the compact coupling only. It reads each
-    // step's velocities, so it is taken at every step whatever n_f.
-    bool grain_drag = false;
+    // with its reaction on that solid (compact_drag.h); off in the reference
+    // study's model; the compact coupling only. It reads each step's
+    // velocities, so it is taken at every step whatever n_f.
+    bool grain_drag = true;
     // The drag coefficient per grain volume (docs/fluid.md, "Grains that move
-    // through the fluid"): "mean_seepage", η·φ²/(k·(1 − φ)), the exchange of
-    // a uniform flow through the whole solid; "single_grain", η/k, a disc
-    // moving through a Darcy medium of permeability k that stands still (a
-    // grain among others that stand still is such a disc: the law of the
-    // form that passes the consolidation test, docs/fluid.md).
+    // through the fluid"): "single_grain", η/k, a disc moving through a Darcy
+    // medium of permeability k that stands still (a grain among others that
+    // stand still is such a disc: the law of the form that passes the
+    // consolidation test); "mean_seepage", η·φ²/(k·(1 − φ)), the exchange of
+    // a uniform flow through the whole solid.
     // grain_drag_factor multiplies either: a sensitivity knob for measuring
     // how the answer depends on the drag, not a calibrated parameter.
-    std::string grain_drag_law = "mean_seepage";
+    std::string grain_drag_law = "single_grain";
     double grain_drag_factor = 1.0;
+
+    // The form of the central coupling, and of every scene recorded before
+    // the passing form became the default: wall rows, no drag.
+    static FluidSpec central_form() {
+        FluidSpec f;
+        f.coupling = "central", f.grid = "wall_rows", f.grain_drag = false;
+        f.grain_drag_law = "mean_seepage";
+        return f;
+    }
 };
 
 }  // namespace gouge

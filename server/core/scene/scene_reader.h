@@ -44,7 +44,9 @@ private:
 };
 
 // Fills a FluidSpec from the "fluid" section (scene units already resolved).
-FluidSpec read_fluid_spec(SceneReader& reader, const Units& units, bool si);
+// `recorded`: the scene comes from a state or run file, whose missing keys of
+// the coupling's form mean the central one (FluidSpec::central_form).
+FluidSpec read_fluid_spec(SceneReader& reader, const Units& units, bool si, bool recorded);
 nlohmann::json fluid_spec_to_json(const FluidSpec& spec);
 // Completes and checks a wet scene once all of it is read: p_initial defaults
 // to load.p_inj; P_inj and p_initial against sigma_n; the explicit scheme's

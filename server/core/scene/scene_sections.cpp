@@ -237,7 +237,7 @@ void read_fluid(SceneReader& top, const nlohmann::json& root, bool recorded, con
                 Scene& s) {
     if (top.has("fluid")) {
         auto fluid = top.section("fluid");
-        s.fluid = read_fluid_spec(fluid, s.units, s.written_in_si);
+        s.fluid = read_fluid_spec(fluid, s.units, s.written_in_si, recorded);
         if (preset && !fluid.has("n_f")) {
             s.fluid->n_f = preset->n_f;
         } else if (preset && s.fluid->n_f != preset->n_f) {
