@@ -80,7 +80,8 @@ TEST_P(FluidEnergyCoupling, GrainForcesAreTheTransposeOfTheSolidDivergence) {
     EXPECT_NEAR(grains_gain, fluid_loss, 1e-12 * scale);
 }
 
-INSTANTIATE_TEST_SUITE_P(BothForms, FluidEnergyCoupling, ::testing::Values("central", "compact_rows", "cells"));
+INSTANTIATE_TEST_SUITE_P(BothForms, FluidEnergyCoupling,
+                         ::testing::Values("central", "compact_rows", "cells", "validated"));
 
 // The kinetic energy of `scene` sampled every 50 steps over the 2000 t0 that
 // follow `watch` t0 of running: its largest and mean values [E·d̄³].
@@ -103,13 +104,16 @@ std::pair<double, double> kinetic_energy_after(const nlohmann::json& scene, doub
 // time, so the fluid barely damps anything. With no shear load nothing
 // drives the grains: a layer prepared at rest must stay at rest, whatever
 // the pressure does, unless the coupling makes energy (3e-13 E·d̄³ measured
-// on 1 d̄ cells).
+// on 1 d̄ cells), on 1 d̄ cells and on the default form.
 TEST(FluidEnergy, ALayerAtRestStaysAtRestAtLowPermeability) {
-    nlohmann::json scene = wet_scene(1e-9, "cells");
-    scene["load"] = {{"tau_over_sigma_n", 0.0}};
-    const auto [largest, mean] = kinetic_energy_after(scene, test::sanitizer_build() ? 2000.0 : 8000.0);
-    test::report("at rest: largest kinetic energy in 2000 t0 [E·d̄³]", largest, 1e-9);
-    EXPECT_LT(largest, 1e-9);
+    for (const char* form : {"cells", "validated"}) {
+        nlohmann::json scene = wet_scene(1e-9, form);
+        scene["load"] = {{"tau_over_sigma_n", 0.0}};
+        const auto [largest, mean] = kinetic_energy_after(scene, test::sanitizer_build() ? 2000.0 : 8000.0);
+        std::printf("[ measured ] %s\n", form);
+        test::report("at rest: largest kinetic energy in 2000 t0 [E·d̄³]", largest, 1e-9);
+        EXPECT_LT(largest, 1e-9) << form;
+    }
 }
 
 // Under tau = 0.2 sigma_n, before the transpose force, a prepared layer kept
@@ -120,13 +124,14 @@ TEST(FluidEnergy, ALayerAtRestStaysAtRestAtLowPermeability) {
 // that compacts and pressurises the layer, then rest (3.4e-9 here); on 1 d̄
 // cells a slower creep (about 1e-5 d̄/t0, compacting and pressurising, with
 // micro-slips up to a few 1e-6 E·d̄³: docs/fluid.md, "Where the reservoir
-// meets the layer"; mean 1.6e-7 here). The mean over the window tells both
+// meets the layer"; mean 1.6e-7 here); on the default form (2 d̄ cells with
+// the grains' drag) as measured below. The mean over the window tells them
 // from the energy-making form.
 TEST(FluidEnergy, ALoadedLayerCreepsWithoutMakingEnergyAtLowPermeability) {
-    for (const char* form : {"central", "cells"}) {
+    for (const char* form : {"central", "cells", "validated"}) {
         const auto [largest, mean] = kinetic_energy_after(wet_scene(1e-9, form), test::sanitizer_build() ? 4000.0 : 8000.0);
         std::printf("[ measured ] %s: largest kinetic energy in 2000 t0 %.2e E·d̄³\n", form, largest);
-        // A tenth of the energy-making form's least, ten times the default's.
+        // A tenth of the energy-making form's least, a hundred times the central form's.
         test::report("under tau: mean kinetic energy in 2000 t0 [E·d̄³]", mean, 1e-6);
         EXPECT_LT(mean, 1e-6) << form;
     }

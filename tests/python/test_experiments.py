@@ -47,13 +47,17 @@ def test_setup_b_loop_fails_and_arrests_with_branches(wet_client):
 
 def test_settling_waits_for_the_top_pressure_of_a_tight_layer(cache_dir, tmp_path):
     # k_c = 1e-8 d̄²: the diffusion time 4h²/(π²D) of this 12 d̄ layer is
-    # ~2000 t0 and it compacts under its first load, pressurising its fluid
-    # (P_top above P_inj at first), then creeps, dilates and draws P_top
-    # down by up to 0.03 sigma_n. Settling by velocity alone ends early; with
-    # the pressure criterion it ends only when P_top has stayed within the
-    # tolerance over the last window, and not at all when that is impossible.
+    # ~2000 t0. On the central coupling the pressure reaches the top through
+    # the skeleton within ~1000 t0, and P_top keeps drifting by up to
+    # 0.03 sigma_n after the grains come to rest: settling by velocity alone
+    # ends early; with the pressure criterion it ends only when P_top has
+    # stayed within the tolerance over the last window, and not at all when
+    # that is impossible. (On the default form P_top rises by diffusion, over
+    # ~5000 t0, and the layer creeps until it arrives: velocity and pressure
+    # settle together, at 5860 t0 for both rules, so that layer cannot tell
+    # the rules apart.)
     import dataclasses
-    scene = dict(loop.QUICK_WET_SCENE, fluid={"k_c": 1e-8})
+    scene = dict(loop.QUICK_WET_SCENE, fluid={"k_c": 1e-8, "coupling": "central"})
     outcomes = {}
     for tol in (None, 0.05, 1e-6):
         settings = dataclasses.replace(SETTINGS, settle_max=8000.0, settle_pressure_over_sigma_n=tol)

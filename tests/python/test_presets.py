@@ -15,21 +15,20 @@ from gouge.server import find_server_binary
 def test_info_reports_the_knobs_in_force_and_their_preset(wet_scene_file, cache_dir):
     # The scene's own c_dt is fast's (0.2), so naming "fast" is no conflict;
     # n_f comes from the preset.
-    # The presets' errors were measured on the central coupling (the
-    # default): Info gives them there, and on the compact coupling on cells
-    # says nothing it did not measure.
+    # The presets' errors were measured on the central coupling: Info gives
+    # them there, and on the default form (the compact coupling on cells
+    # with the drag) says nothing it did not measure.
     base = json.loads(open(wet_scene_file).read())
     assert base["integration"]["c_dt"] == 0.2
-    with Server(scene=dict(base, accuracy="fast"), cache=cache_dir) as s, s.client() as c:
+    central = dict(base, accuracy="fast", fluid=dict(base.get("fluid", {}), coupling="central"))
+    with Server(scene=central, cache=cache_dir) as s, s.client() as c:
         info = c.info()
     scene = json.loads(info.scene_json)
     assert info.accuracy_preset == "fast" and scene["accuracy"] == "fast"
     assert "mu_kinetic" in info.accuracy_measured and "wet loop" in info.accuracy_measured
     assert scene["fluid"]["n_f"] == 4 and info.n_f == 4
     assert info.c_dt == 0.2 and info.fluid_coupling == "central"
-    validated = dict(base, accuracy="fast", fluid=dict(base.get("fluid", {}), coupling="compact", grid="cells",
-                                                       grain_drag=True, grain_drag_law="single_grain"))
-    with Server(scene=validated, cache=cache_dir) as s, s.client() as c:
+    with Server(scene=dict(base, accuracy="fast"), cache=cache_dir) as s, s.client() as c:
         on_cells = c.info()
     assert on_cells.accuracy_preset == "fast" and on_cells.fluid_coupling == "compact"
     assert on_cells.accuracy_measured == "" and "not with this form" in on_cells.time_knobs
