@@ -11,7 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/observe.h"
-#include "core/fluid/pore_fluid.h"
+#include "core/fluid/coupling.h"
 #include "io/machine.h"
 #include "io/packing_cache.h"
 #include "preparation_guard.h"
@@ -88,12 +88,11 @@ int main(int argc, char** argv) {
                 std::printf("%s\"%s\": %.4f", s ? ", " : "", gouge::stage_name(static_cast<gouge::Stage>(s)),
                             timer.seconds(static_cast<gouge::Stage>(s)) / wall_s);
             std::printf("}");
-            if (const gouge::PoreFluid* fluid = world.pore_fluid()) {
-                const gouge::FluidSolver& solver = fluid->solver();
+            const gouge::Coupling* fluid = world.coupling();
+            if (const std::optional<gouge::SolverWork> work = fluid ? fluid->solver_work() : std::nullopt) {
                 std::printf(", \"fluid\": {\"n_f\": %d, \"fluid_steps\": %ld, \"iterative_solves\": %ld, "
                             "\"sweeps\": %ld, \"factorisations\": %ld}",
-                            fluid->spec().n_f, fluid->fluid_steps(), solver.iterative_solves(), solver.sweeps(),
-                            solver.factorisations());
+                            work->n_f, work->fluid_steps, work->iterative_solves, work->sweeps, work->factorisations);
             }
             std::printf("}\n");
         } else {

@@ -18,7 +18,7 @@
 #include <vector>
 
 #include "core/observe.h"
-#include "core/fluid/pore_fluid.h"
+#include "core/fluid/coupling.h"
 #include "io/packing_cache.h"
 
 namespace {
@@ -37,7 +37,7 @@ RunMeans run_once(const gouge::Scene& scene, const std::string& cache, double p_
     for (long s = 1; s <= steps; ++s) {
         world.step();
         if (s <= steps / 4 || s % 50 != 0) continue;
-        const gouge::FluidReadings f = gouge::observe_fluid(*world.pore_fluid());
+        const gouge::FluidReadings f = world.coupling()->read(world.top_wall(), world.loads());
         sum.velocity += gouge::observe(world).velocity;
         sum.mean_pressure += f.mean_pressure;
         sum.top_pressure += f.top_pressure;

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <sstream>
 
-#include "core/fluid/pore_fluid.h"
+#include "core/fluid/coupling.h"
 #include "core/world.h"
 
 namespace gouge {
@@ -64,12 +64,13 @@ std::optional<std::string> check_loads(const Scene& scene, const Loads& loads) {
 }
 
 std::optional<std::string> check_fluid_step(const World& world) {
-    const PoreFluid* fluid = world.pore_fluid();
-    if (!fluid || world.scene().fluid->solver != "explicit") return std::nullopt;
-    const double step = fluid->spec().n_f * world.dt();
-    const double limit = fluid->explicit_limit();
-    if (step <= limit) return std::nullopt;
+    const Coupling* fluid = world.coupling();
+    const std::optional<double> explicit_limit = fluid ? fluid->explicit_step_limit() : std::nullopt;
+    if (!explicit_limit) return std::nullopt;
     const Scene& scene = world.scene();
+    const double step = scene.fluid->n_f * world.dt();
+    const double limit = *explicit_limit;
+    if (step <= limit) return std::nullopt;
     const double unit = scene.written_in_si ? scene.units.time_s() : 1.0;
     const std::string u = scene.written_in_si ? " s" : " t0";
     return "fluid 'solver' = \"explicit\": the fluid step n_f·dt = " + text(step * unit) + u +

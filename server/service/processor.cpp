@@ -11,7 +11,7 @@
 #include "core/scene/accuracy_preset.h"
 #include "core/load_check.h"
 #include "core/observe.h"
-#include "core/fluid/pore_fluid.h"
+#include "core/fluid/coupling.h"
 #include "core/fluid/model_choice.h"
 #include "service/convert.h"
 #include "service/protocol.h"
@@ -277,7 +277,7 @@ void Processor::query(const v1::QueryRequest& r, v1::QueryReply* q) const {
     fill_status(q->mutable_status());
     if (r.profile_bins() > 0)
         to_proto(depth_profiles(*world_, r.profile_bins()), q->mutable_profiles());
-    if (r.pressure() && world_->pore_fluid()) pressure_grid(q->mutable_pressure());
+    if (r.pressure()) pressure_grid(q->mutable_pressure());
     // The hash walks every byte of the state (~0.1 ms for 300 grains, more
     // than ten steps): computed for every Query of a running layer it let a
     // Query flood slow the run by a tenth. A moving state's hash is stale on
@@ -287,20 +287,24 @@ void Processor::query(const v1::QueryRequest& r, v1::QueryReply* q) const {
     q->set_frames_dropped(out_.frames_dropped());
 }
 
-void Processor::pressure_grid(v1::PressureGrid* grid) const {
-    const PoreFluid* fluid = world_->pore_fluid();
-    grid->set_nx(fluid->grid().nx);
-    grid->set_nz(fluid->grid().nz);
-    grid->set_spacing(fluid->grid().dx());
-    grid->set_spacing_z(fluid->grid().dz());
-    grid->set_z0(fluid->grid().z0);
-    for (int j = 0; j < fluid->grid().nz; ++j) grid->add_row_z(fluid->grid().row_z(j));
-    const auto& p = fluid->state().pressure;
-    *grid->mutable_pressure() = {p.begin(), p.end()};
-    const auto& phi = fluid->state().porosity;
-    *grid->mutable_porosity() = {phi.begin(), phi.end()};
-    const auto& k = fluid->permeability();
-    *grid->mutable_permeability() = {k.begin(), k.end()};
+std::optional<PressureField> Processor::pressure_field() const {
+    const Coupling* fluid = world_->coupling();
+    return fluid ? fluid->pressure_field() : std::nullopt;
+}
+
+bool Processor::pressure_grid(v1::PressureGrid* grid) const {
+    const std::optional<PressureField> f = pressure_field();
+    if (!f) return false;
+    grid->set_nx(f->nx);
+    grid->set_nz(f->nz);
+    grid->set_spacing(f->dx);
+    grid->set_spacing_z(f->dz);
+    grid->set_z0(f->z0);
+    *grid->mutable_row_z() = {f->row_z.begin(), f->row_z.end()};
+    *grid->mutable_pressure() = {f->pressure.begin(), f->pressure.end()};
+    *grid->mutable_porosity() = {f->porosity.begin(), f->porosity.end()};
+    *grid->mutable_permeability() = {f->permeability.begin(), f->permeability.end()};
+    return true;
 }
 
 QueryView Processor::query_view(const QueryWants& wants) const {
@@ -310,7 +314,10 @@ QueryView Processor::query_view(const QueryWants& wants) const {
     view.time = world_->time();
     query(v1::QueryRequest(), &view.plain);
     for (int bins : wants.profile_bins) to_proto(depth_profiles(*world_, bins), &view.profiles[bins]);
-    if (wants.pressure && world_->pore_fluid()) pressure_grid(&view.pressure.emplace());
+    if (wants.pressure) {
+        v1::PressureGrid grid;
+        if (pressure_grid(&grid)) view.pressure = std::move(grid);
+    }
     return view;
 }
 
@@ -342,14 +349,13 @@ SnapshotColumns Processor::snapshot_columns() const {
         columns.contact_normal.push_back(c.normal);
         columns.contact_tangential.push_back(c.tangential);
     }
-    if (const PoreFluid* fluid = world_->pore_fluid()) {
-        const auto& grid = fluid->grid();
-        columns.pressure_nx = grid.nx;
-        columns.pressure_nz = grid.nz;
-        columns.pressure_dx = grid.dx();
-        columns.pressure_dz = grid.dz();
-        columns.pressure_z0 = grid.z0;
-        columns.pressure = fluid->state().pressure;
+    if (std::optional<PressureField> f = pressure_field()) {
+        columns.pressure_nx = f->nx;
+        columns.pressure_nz = f->nz;
+        columns.pressure_dx = f->dx;
+        columns.pressure_dz = f->dz;
+        columns.pressure_z0 = f->z0;
+        columns.pressure = std::move(f->pressure);
     }
     return columns;
 }

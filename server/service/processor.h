@@ -110,7 +110,9 @@ class Processor {
     std::optional<v1::Error> set_load(const v1::SetLoadRequest& r, v1::Reply& reply);
     std::optional<v1::Error> start_run(const v1::RunRequest& r, v1::Reply& reply);
     void query(const v1::QueryRequest& r, v1::QueryReply* q) const;
-    void pressure_grid(v1::PressureGrid* grid) const;  // a wet scene's only
+    // The fluid model's pressure field, if it keeps one on a grid.
+    std::optional<PressureField> pressure_field() const;
+    bool pressure_grid(v1::PressureGrid* grid) const;  // false: no field to give
     std::optional<v1::Error> snapshot(const v1::SnapshotRequest& r, v1::Reply& reply);
     SnapshotColumns snapshot_columns() const;
     void record_snapshot(SnapshotColumns&& columns);

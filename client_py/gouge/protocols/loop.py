@@ -15,7 +15,7 @@ from gouge.analysis.loop import analyse, loop_scalars
 from gouge.protocols.hysteresis import HysteresisResult, setup_a, setup_b
 from gouge.protocols.progress import ProgressClient
 from gouge.protocols.registry import ErrorFactory, Protocol, register
-from gouge.protocols.settle import Rest, settle as settle_at_rest
+from gouge.protocols.settle import Rest, settle as settle_at_rest, settling_line
 
 #: Small wet layer for tests and ``demo --quick`` (300 grains, l/h = 2, the
 #: demo's fluid); prepared in about a second.
@@ -128,7 +128,7 @@ def _run(client: Any, settings: dict, log: Callable[[str], None]) -> dict:
     client.set_stream(record_every=s.record_every, profile_every=s.profile_every,
                       profile_bins=s.profile_bins)
     settled = settle(client, s)
-    log(f"settled at the starting loads: {settled}")
+    log(settling_line(settled))
     result = run_loop(ProgressClient(client, log, s.window), s)
     results = analyse(result, s, info)
     results["settling"] = settled

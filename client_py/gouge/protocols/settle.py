@@ -82,3 +82,11 @@ def settle(client: Any, rest: Rest, loads_over_sigma_n: Optional[Dict[str, float
     return {"settled": settled, "settle_time_t0": c["time"][-1] - q.time, "settle_slip_d": c["slip"][-1] - q.slip,
             "top_pressure_excess_E": c["top_pressure"][-1] - c["p_inj"][-1],
             "history": {"time_t0": c["time"], "top_pressure_E": c["top_pressure"]}}
+
+
+def settling_line(settled: dict) -> str:
+    """One line for a log: what settle() returned, without its history."""
+    verdict = "settled" if settled["settled"] else "not settled (gave up)"
+    return (f"{verdict} at the starting loads after {settled['settle_time_t0']:.0f} t0: slip "
+            f"{settled['settle_slip_d']:.3g} d̄, top pressure {settled['top_pressure_excess_E']:.3g} E "
+            f"from P_inj")

@@ -24,6 +24,7 @@ from gouge.analysis.run_file import scene_of, step_records
 from gouge.figures.loop import write_figures
 from gouge.protocols.loop import LoopSettings, run_loop, settle
 from gouge.protocols.progress import ProgressClient
+from gouge.protocols.settle import settling_line
 from gouge.records import BRANCH_FAILURE, BRANCH_STATIC, to_jsonable
 from gouge.server import Server
 
@@ -97,7 +98,7 @@ def run_experiment(scene: Any, settings: LoopSettings, out: Path, command: str =
             c.set_stream(record_every=settings.record_every, profile_every=settings.profile_every,
                          profile_bins=settings.profile_bins)
             settled = settle(c, settings)
-            printer(f"settled at the starting loads: {settled}")
+            printer(settling_line(settled))
             result = run_loop(ProgressClient(c, printer, settings.window), settings)
             snap = c.snapshot(record=True)
     results = analyse(result, settings, info)

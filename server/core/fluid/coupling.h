@@ -4,6 +4,7 @@
 // reports for the observables. A model lives in fluid/ and touches the rest
 // of the core only through this: adding one is a class here and a line in
 // the factory.
+#include <optional>
 #include <vector>
 
 #include "core/fluid/fluid_state.h"
@@ -30,6 +31,22 @@ struct FluidReadings {
     // [d̄] and row means [E]. One row is a uniform pressure; none, a model
     // whose depth profile is not reported (the drained one).
     std::vector<double> row_z, row_pressure;
+};
+
+// The pressure field of a model that keeps one on a grid (queries,
+// snapshots): nx × nz nodes, rows from the bottom, and per node (row-major,
+// row 0 first) the excess pressure [E], porosity and permeability [d̄²].
+struct PressureField {
+    int nx = 0, nz = 0;
+    double dx = 0, dz = 0;  // node spacings [d̄]
+    double z0 = 0;          // height of row 0 [d̄]
+    std::vector<double> row_z, pressure, porosity, permeability;
+};
+
+// What a model's solver has done so far (benchmarks).
+struct SolverWork {
+    int n_f = 1;  // DEM steps per fluid step
+    long fluid_steps = 0, iterative_solves = 0, sweeps = 0, factorisations = 0;
 };
 
 class Coupling {
@@ -66,6 +83,13 @@ public:
     virtual const FluidState* saved_state() const { return nullptr; }
     // What the observables and depth profiles report of the fluid now.
     virtual FluidReadings read(const TopWall& wall, const Loads& loads) const = 0;
+    // Its pressure field, for a model that keeps one on a grid.
+    virtual std::optional<PressureField> pressure_field() const { return std::nullopt; }
+    // Its solver's work so far, for a model that solves for its pressure.
+    virtual std::optional<SolverWork> solver_work() const { return std::nullopt; }
+    // The largest fluid step n_f·dt [t0] an explicit solver in force is stable
+    // at in the current state; none where no explicit solver runs.
+    virtual std::optional<double> explicit_step_limit() const { return std::nullopt; }
 };
 
 

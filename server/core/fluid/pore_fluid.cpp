@@ -433,4 +433,25 @@ FluidReadings observe_fluid(const PoreFluid& f) {
 
 FluidReadings PoreFluid::read(const TopWall&, const Loads&) const { return observe_fluid(*this); }
 
+std::optional<PressureField> PoreFluid::pressure_field() const {
+    PressureField f;
+    f.nx = grid_.nx, f.nz = grid_.nz;
+    f.dx = grid_.dx(), f.dz = grid_.dz(), f.z0 = grid_.z0;
+    for (int j = 0; j < grid_.nz; ++j) f.row_z.push_back(grid_.row_z(j));
+    f.pressure = state_.pressure;
+    f.porosity = state_.porosity;
+    f.permeability = coefficients_.k;
+    return f;
+}
+
+std::optional<SolverWork> PoreFluid::solver_work() const {
+    return SolverWork{spec_.n_f, fluid_steps_, solver_.iterative_solves(), solver_.sweeps(),
+                      solver_.factorisations()};
+}
+
+std::optional<double> PoreFluid::explicit_step_limit() const {
+    if (spec_.solver != "explicit") return std::nullopt;
+    return explicit_limit();
+}
+
 }  // namespace gouge

@@ -50,6 +50,10 @@ class PoreFluid : public Coupling {
     const FluidState* saved_state() const override { return &state(); }
     // observe_fluid's figures (below).
     FluidReadings read(const TopWall&, const Loads&) const override;
+    std::optional<PressureField> pressure_field() const override;
+    std::optional<SolverWork> solver_work() const override;
+    // explicit_limit(), where the scene asked for the explicit solver.
+    std::optional<double> explicit_step_limit() const override;
 
     // Sealing the bottom too (no flow through either wall) isolates the layer:
     // undrained and conservation checks. Not a scene option.
