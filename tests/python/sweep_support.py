@@ -3,6 +3,7 @@ waiting for a case folder to reach a state, and whether a pid is alive."""
 import copy
 import json
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -54,12 +55,20 @@ def environment(cache: Path) -> dict:
     return env
 
 
+def _as_from_a_terminal() -> None:
+    # A shell ignores SIGINT in what it starts in the background, and the
+    # child inherits that (Python then installs no KeyboardInterrupt): a
+    # suite started with `&` would see a Ctrl-C do nothing. The sweep gets
+    # SIGINT as a terminal's foreground job has it.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def start_sweep(spec_path: Path, out: Path, cache: Path, *args: str) -> subprocess.Popen:
     """``python -m gouge sweep`` as a process of its own (so it can be killed)."""
     return subprocess.Popen([sys.executable, "-m", "gouge", "sweep", str(spec_path), "--out", str(out),
                              "--no-progress", "--no-figures", *args],
                             env=environment(cache), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            text=True, start_new_session=True)
+                            text=True, start_new_session=True, preexec_fn=_as_from_a_terminal)
 
 
 def run_sweep(spec_path: Path, out: Path, cache: Path, *args: str, timeout: float = 300.0):
