@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <set>
+#include <chrono>
 #include <thread>
 
 #include "service_fixture.h"
@@ -211,10 +212,19 @@ TEST_F(DataDirTest, AFolderSwappedForASymlinkNeverLeadsOutside) {
     std::atomic<bool> done{false};
     std::thread swapper([&] {
         const std::string a = (data() / "sub").string(), b = (data() / "swap").string();
-        while (!done.load()) ::renameat2(AT_FDCWD, a.c_str(), AT_FDCWD, b.c_str(), RENAME_EXCHANGE);
+        while (!done.load()) {
+            ::renameat2(AT_FDCWD, a.c_str(), AT_FDCWD, b.c_str(), RENAME_EXCHANGE);
+            // A pause now and then, so that neither side of the swap holds
+            // the folder for nearly all of a slow (sanitised) build's rounds.
+            std::this_thread::sleep_for(std::chrono::microseconds(20));
+        }
     });
-    int written = 0, restored = 0;
-    for (int k = 0; k < 300; ++k) {
+    // 300 rounds, and on until both sides of the swap were met (else the
+    // test proves nothing), within 5000.
+    int written = 0, restored = 0, rounds = 0;
+    for (; rounds < 5000; ++rounds) {
+        const bool both_met = written + restored > 0 && written + restored < 2 * rounds;
+        if (rounds >= 300 && both_met) break;
         written += checkpoint("sub/y.state");
         const v1::Reply r = restore("sub/x.state");
         if (r.ok()) {
@@ -230,9 +240,9 @@ TEST_F(DataDirTest, AFolderSwappedForASymlinkNeverLeadsOutside) {
     EXPECT_EQ(names, (std::set<std::string>{"secret.txt", "x.state"}));
     // Both sides of the swap were met (else the test proved nothing).
     EXPECT_GT(written + restored, 0);
-    EXPECT_LT(written + restored, 600);
-    std::printf("with the folder swapped: %d of 300 checkpoints and %d of 300 restores went "
-                "through, all inside\n", written, restored);
+    EXPECT_LT(written + restored, 2 * rounds);
+    std::printf("with the folder swapped: %d of %d checkpoints and %d of %d restores went "
+                "through, all inside\n", written, rounds, restored, rounds);
 }
 
 }  // namespace
