@@ -5,7 +5,8 @@
 #include <hdf5.h>
 
 #include <algorithm>
-#include <initializer_list>
+#include <string>
+#include <vector>
 
 #include "io/hdf5_handle.h"
 #include "io/run_file.h"
@@ -40,9 +41,9 @@ hsize_t length_of(hid_t group, const char* name) {
 
 // The rows of `group` a reader can trust: its committed count (files from
 // before the count have none), and never more than any of `columns` holds.
-hsize_t trusted_rows(hid_t group, std::initializer_list<const char*> columns) {
+hsize_t trusted_rows(hid_t group, const std::vector<std::string>& columns) {
     hsize_t n = HSIZE_UNDEF;
-    for (const char* c : columns) n = std::min(n, length_of(group, c));
+    for (const std::string& c : columns) n = std::min(n, length_of(group, c.c_str()));
     if (H5Aexists(group, hdf5::kCommittedRows) > 0) {
         Handle attr(H5Aopen(group, hdf5::kCommittedRows, H5P_DEFAULT), H5Aclose);
         long committed = 0;
@@ -95,10 +96,11 @@ std::vector<JournalRow> read_journal(const std::string& path) {
     // state_hash columns: no place among the series rows, no hash.
     const bool clients_kept = has(group, "client"), places_kept = has(group, "series_rows"),
                hashes_kept = has(group, "state_hash");
-    hsize_t n = trusted_rows(group, {"step", "time", "request_id", "command", "request"});
-    if (clients_kept) n = std::min(n, trusted_rows(group, {"client"}));
-    if (places_kept) n = std::min(n, trusted_rows(group, {"series_rows"}));
-    if (hashes_kept) n = std::min(n, trusted_rows(group, {"state_hash"}));
+    std::vector<std::string> read = {"step", "time", "request_id", "command", "request"};
+    if (clients_kept) read.push_back("client");
+    if (places_kept) read.push_back("series_rows");
+    if (hashes_kept) read.push_back("state_hash");
+    const hsize_t n = trusted_rows(group, read);
     const auto steps = read_column<long>(group, "step", H5T_NATIVE_LONG, n);
     const auto times = read_column<double>(group, "time", H5T_NATIVE_DOUBLE, n);
     const auto ids = read_column<std::uint64_t>(group, "request_id", H5T_NATIVE_UINT64, n);
@@ -135,8 +137,9 @@ std::vector<Observables> read_series(const std::string& path) {
     Handle file = open_file(path);
     Handle group = open_group(file, "series", path);
     const auto columns = series_columns();
-    hsize_t n = trusted_rows(group, {"step"});
-    for (const auto& [name, member] : columns) n = std::min(n, trusted_rows(group, {name.c_str()}));
+    std::vector<std::string> names = {"step"};
+    for (const auto& column : columns) names.push_back(column.first);
+    const hsize_t n = trusted_rows(group, names);
     std::vector<Observables> rows(n);
     const auto steps = read_column<long>(group, "step", H5T_NATIVE_LONG, n);
     for (hsize_t r = 0; r < n; ++r) rows[r].step = steps[r];

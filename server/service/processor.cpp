@@ -277,7 +277,10 @@ void Processor::query(const v1::QueryRequest& r, v1::QueryReply* q) const {
     fill_status(q->mutable_status());
     if (r.profile_bins() > 0)
         to_proto(depth_profiles(*world_, r.profile_bins()), q->mutable_profiles());
-    if (r.pressure()) pressure_grid(q->mutable_pressure());
+    if (r.pressure()) {
+        v1::PressureGrid grid;  // set only where there is a field: a dry reply has none
+        if (pressure_grid(&grid)) *q->mutable_pressure() = std::move(grid);
+    }
     // The hash walks every byte of the state (~0.1 ms for 300 grains, more
     // than ten steps): computed for every Query of a running layer it let a
     // Query flood slow the run by a tenth. A moving state's hash is stale on
