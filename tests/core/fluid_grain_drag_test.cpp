@@ -89,7 +89,7 @@ Deposited deposited(const std::function<void(Grains&)>& set) {
     set(d.grains);
     const double z0 = bottom_face_z(d.grains);
     d.grid = FluidGrid::build(world.scene().box_length(), z0, top_face_z(wall) - z0, 1.0, GridLayout::cells);
-    locate_grains(d.grid, d.grains, d.stencils);
+    locate_grains(d.grid, d.grains, d.stencils, nullptr, true);
     std::vector<double> q;
     compact_deposit(d.grid, d.grains, wall, d.stencils, d.faces, q);
     return d;

@@ -29,31 +29,25 @@ void compact_face_sums(const FluidGrid& grid, const Grains& grains, const TopWal
     xs.assign(grid.size(), 0.0);
     uz.assign(zs.size(), 0.0);
     ux.assign(xs.size(), 0.0);
-    // Σ_i w_if V_i and Σ_i w_if V_i u_i per face; serial, in grain order, so
-    // the sums do not depend on the thread count.
-    for (int p = 0; p < grains.n_interior; ++p) {
-        const Place c = place_of(s, p, nx);
-        const double v = s.volume[p];
-        const Span z = z_faces(grid, s.across[p]);
-        const int f0 = z.lower * nx, f1 = (z.lower + 1) * nx;
-        const double w00 = (1 - c.fx) * (1 - z.upper_weight) * v, w10 = c.fx * (1 - z.upper_weight) * v;
-        const double w01 = (1 - c.fx) * z.upper_weight * v, w11 = c.fx * z.upper_weight * v;
-        const double vz = grains.vz[p];
-        zs[f0 + c.i] += w00, zs[f0 + c.right] += w10, zs[f1 + c.i] += w01, zs[f1 + c.right] += w11;
-        uz[f0 + c.i] += w00 * vz, uz[f0 + c.right] += w10 * vz, uz[f1 + c.i] += w01 * vz,
-            uz[f1 + c.right] += w11 * vz;
-        if (nx > 1) {
-            const Span x = x_faces(c.i + c.fx, nx);
-            const int x1 = x.lower + 1 == nx ? 0 : x.lower + 1;
-            const int r0 = c.j * nx, r1 = (c.j + 1) * nx;
-            const double a00 = (1 - x.upper_weight) * (1 - c.fz) * v, a10 = x.upper_weight * (1 - c.fz) * v;
-            const double a01 = (1 - x.upper_weight) * c.fz * v, a11 = x.upper_weight * c.fz * v;
-            const double vx = grains.vx[p];
-            xs[r0 + x.lower] += a00, xs[r0 + x1] += a10, xs[r1 + x.lower] += a01, xs[r1 + x1] += a11;
-            ux[r0 + x.lower] += a00 * vx, ux[r0 + x1] += a10 * vx, ux[r1 + x.lower] += a01 * vx,
-                ux[r1 + x1] += a11 * vx;
+    // Σ_i w_if V_i and Σ_i w_if V_i u_i per face at the grains' face
+    // stencils; serial, in grain order, so the sums do not depend on the
+    // thread count.
+    // (A face's w·V is rounded once and used for both sums, not fused into
+    // either.)
+    auto sum_on = [&](const FaceStencil& on, const std::vector<double>& u, std::vector<double>& solid,
+                      std::vector<double>& momentum) {
+        for (int p = 0; p < grains.n_interior; ++p) {
+            const double v = s.volume[p], up = u[p];
+            for (int c = 0; c < 4; ++c) {
+                const int f = on.face[c][p];
+                const double wv = on.weight[c][p] * v;
+                solid[f] += wv;
+                momentum[f] += wv * up;
+            }
         }
-    }
+    };
+    sum_on(s.z_faces, grains.vz, zs, uz);
+    if (nx > 1) sum_on(s.x_faces, grains.vx, xs, ux);
     faces.top_velocity = wall.held ? 0.0 : wall.vz;
 }
 
@@ -124,38 +118,32 @@ void compact_gradients(const FluidGrid& grid, const std::vector<double>& p, cons
 
 namespace {
 // A face field (z faces, x faces) at grain p's centre, with the weights its
-// deposit gave those faces: what the force reads from the face gradients and
-// the drag from the face velocities.
+// deposit gave those faces: what the force reads from the face gradients.
 struct AtGrain {
     double x, z;
 };
 
-AtGrain at_grain(const FluidGrid& grid, const GrainStencils& s, int p, const std::vector<double>& on_z,
-                 const std::vector<double>& on_x) {
-    const int nx = grid.nx;
-    const Place c = place_of(s, p, nx);
-    const Span z = z_faces(grid, s.across[p]);
-    const double at_z = (1 - z.upper_weight) * ((1 - c.fx) * on_z[z.lower * nx + c.i] + c.fx * on_z[z.lower * nx + c.right]) +
-                        z.upper_weight * ((1 - c.fx) * on_z[(z.lower + 1) * nx + c.i] +
-                                          c.fx * on_z[(z.lower + 1) * nx + c.right]);
+AtGrain at_grain(const GrainStencils& s, int p, const std::vector<double>& on_z, const std::vector<double>& on_x) {
+    const FaceStencil& zf = s.z_faces;
+    const double fx = s.fx[p], wu = zf.upper[p];
+    const double at_z = (1 - wu) * ((1 - fx) * on_z[zf.face[0][p]] + fx * on_z[zf.face[1][p]]) +
+                        wu * ((1 - fx) * on_z[zf.face[2][p]] + fx * on_z[zf.face[3][p]]);
     double at_x = 0.0;
-    if (nx > 1) {
-        const Span x = x_faces(c.i + c.fx, nx);
-        const int x1 = x.lower + 1 == nx ? 0 : x.lower + 1;
-        at_x = (1 - c.fz) * ((1 - x.upper_weight) * on_x[grid.index(x.lower, c.j)] +
-                             x.upper_weight * on_x[grid.index(x1, c.j)]) +
-               c.fz * ((1 - x.upper_weight) * on_x[grid.index(x.lower, c.j + 1)] +
-                       x.upper_weight * on_x[grid.index(x1, c.j + 1)]);
+    if (!s.x_faces.upper.empty()) {
+        const FaceStencil& xf = s.x_faces;
+        const double fz = s.fz[p], xr = xf.upper[p];
+        at_x = (1 - fz) * ((1 - xr) * on_x[xf.face[0][p]] + xr * on_x[xf.face[1][p]]) +
+               fz * ((1 - xr) * on_x[xf.face[2][p]] + xr * on_x[xf.face[3][p]]);
     }
     return {at_x, at_z};
 }
 }  // namespace
 
 template <bool Hold>
-void compact_grain_forces(const FluidGrid& grid, const FaceGradients& g, const GrainStencils& s, int begin, int end,
-                          double* fx, double* fz) {
+void compact_grain_forces(const FaceGradients& g, const GrainStencils& s, int begin, int end, double* fx,
+                          double* fz) {
     for (int p = begin; p < end; ++p) {
-        const AtGrain e = at_grain(grid, s, p, g.gz, g.gx);
+        const AtGrain e = at_grain(s, p, g.gz, g.gx);
         const double v = s.volume[p];
         if (Hold) {
             fx[p] = v * e.x;
@@ -167,10 +155,8 @@ void compact_grain_forces(const FluidGrid& grid, const FaceGradients& g, const G
     }
 }
 
-template void compact_grain_forces<true>(const FluidGrid&, const FaceGradients&, const GrainStencils&, int, int,
-                                         double*, double*);
-template void compact_grain_forces<false>(const FluidGrid&, const FaceGradients&, const GrainStencils&, int, int,
-                                          double*, double*);
+template void compact_grain_forces<true>(const FaceGradients&, const GrainStencils&, int, int, double*, double*);
+template void compact_grain_forces<false>(const FaceGradients&, const GrainStencils&, int, int, double*, double*);
 
 double compact_wall_force(const FluidGrid& grid, const std::vector<double>& p) {
     double top = 0.0;

@@ -53,7 +53,8 @@ struct FaceDeposit {
 };
 
 // The faces' raw sums alone (z_momentum, z_volume, x_momentum, x_volume,
-// top_velocity): what the drag reads between fluid steps.
+// top_velocity): what the drag reads between fluid steps. Here and below,
+// `stencils` are located with their faces (locate_grains, faces true).
 void compact_face_sums(const FluidGrid& grid, const Grains& grains, const TopWall& wall,
                        const GrainStencils& stencils, FaceDeposit& faces);
 
@@ -70,8 +71,8 @@ void compact_gradients(const FluidGrid& grid, const std::vector<double>& pressur
 // to fx/fz (Hold false) or stored there (Hold true, the forces held to the
 // next fluid step), indexed by grain.
 template <bool Hold>
-void compact_grain_forces(const FluidGrid& grid, const FaceGradients& g, const GrainStencils& stencils, int begin,
-                          int end, double* fx, double* fz);
+void compact_grain_forces(const FaceGradients& g, const GrainStencils& stencils, int begin, int end, double* fx,
+                          double* fz);
 
 // The top wall's share: Σ_i P(i, top row)·dx [E·d̄].
 double compact_wall_force(const FluidGrid& grid, const std::vector<double>& pressure);

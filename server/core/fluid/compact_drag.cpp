@@ -47,53 +47,24 @@ void relax(int n, const double* __restrict around, const double* __restrict mome
 }
 }  // namespace
 
-// Each grain's four faces and weights along z (faces f·nx + i for f = 0 …
-// nz, compact_coupling.h) and, with more than one column, along x (j·nx +
-// i, the face right of node (i, j); periodic).
-void GrainDrag::place(const FluidGrid& grid, const GrainStencils& s, int n) {
-    const int nx = grid.nx;
-    for (int c = 0; c < 4; ++c) z_.face[c].resize(n), z_.weight[c].resize(n);
-    if (has_x_)
-        for (int c = 0; c < 4; ++c) x_.face[c].resize(n), x_.weight[c].resize(n);
-    for (int p = 0; p < n; ++p) {
-        const Place c = place_of(s, p, nx);
-        const Span z = z_faces(grid, s.across[p]);
-        const int lower = z.lower * nx, upper = lower + nx;
-        const double wu = z.upper_weight, wl = 1 - wu;
-        z_.face[0][p] = lower + c.i, z_.weight[0][p] = wl * (1 - c.fx);
-        z_.face[1][p] = lower + c.right, z_.weight[1][p] = wl * c.fx;
-        z_.face[2][p] = upper + c.i, z_.weight[2][p] = wu * (1 - c.fx);
-        z_.face[3][p] = upper + c.right, z_.weight[3][p] = wu * c.fx;
-        if (!has_x_) continue;
-        const Span x = x_faces(c.i + c.fx, nx);
-        const int right = x.lower + 1 == nx ? 0 : x.lower + 1;
-        const int row = c.j * nx, above = row + nx;
-        const double xr = x.upper_weight, xl = 1 - xr;
-        x_.face[0][p] = row + x.lower, x_.weight[0][p] = (1 - c.fz) * xl;
-        x_.face[1][p] = row + right, x_.weight[1][p] = (1 - c.fz) * xr;
-        x_.face[2][p] = above + x.lower, x_.weight[2][p] = c.fz * xl;
-        x_.face[3][p] = above + right, x_.weight[3][p] = c.fz * xr;
-    }
-}
-
 // Four passes, each a loop over the grains without branches: the solid
 // around each grain; its rate, drag and what it owes per unit of its faces'
 // weight, R_p/D_p; that owed scattered onto the faces, Σ_p w_pf·R_p/D_p; and
 // each grain's share of what its own faces are owed, V_j Σ_f w_jf (owed_f −
 // w_jf·R_j/D_j), its own part taken out.
-void GrainDrag::drag_along(Axis& a, const GrainStencils& s, const Grains& grains, const double* __restrict velocity,
-                           double dt, std::vector<double>& force) {
+void GrainDrag::drag_along(Axis& a, const FaceStencil& on, const GrainStencils& s, const Grains& grains,
+                           const double* __restrict velocity, double dt, std::vector<double>& force) {
     const int n = grains.n_interior;
     a.own_square.resize(n), a.momentum.resize(n), a.around.resize(n);
     a.rate.resize(n), a.solid_v.resize(n), a.share.resize(n);
-    const int* __restrict k0 = a.face[0].data();
-    const int* __restrict k1 = a.face[1].data();
-    const int* __restrict k2 = a.face[2].data();
-    const int* __restrict k3 = a.face[3].data();
-    const double* __restrict w0 = a.weight[0].data();
-    const double* __restrict w1 = a.weight[1].data();
-    const double* __restrict w2 = a.weight[2].data();
-    const double* __restrict w3 = a.weight[3].data();
+    const int* __restrict k0 = on.face[0].data();
+    const int* __restrict k1 = on.face[1].data();
+    const int* __restrict k2 = on.face[2].data();
+    const int* __restrict k3 = on.face[3].data();
+    const double* __restrict w0 = on.weight[0].data();
+    const double* __restrict w1 = on.weight[1].data();
+    const double* __restrict w2 = on.weight[2].data();
+    const double* __restrict w3 = on.weight[3].data();
     Face* __restrict fc = a.faces.data();
     const double* __restrict volume = s.volume.data();
     const double* __restrict mass = grains.mass.data();
@@ -144,7 +115,6 @@ double GrainDrag::apply(const FluidGrid& grid, const FaceDeposit& faces, const G
     // z: a wall face is solid at its wall's velocity (the top one's, or rest
     // at the bottom), and no grain's own share is taken out of it.
     has_x_ = nx > 1;  // one column has no x faces, and no drag along x
-    place(grid, s, n);
     const int bottom = bottom_wall_face(grid), z_count = nx * (nz + 1);
     z_.faces.resize(z_count);
     for (int k = 0; k < z_count; ++k) {
@@ -154,7 +124,7 @@ double GrainDrag::apply(const FluidGrid& grid, const FaceDeposit& faces, const G
         z_.faces[k] = {wall ? wall_velocity * faces.z_volume[k] : faces.z_momentum[k], faces.z_volume[k],
                        wall ? 0.0 : 1.0, 0.0};
     }
-    drag_along(z_, s, grains, grains.vz.data(), dt, fz);
+    drag_along(z_, s.z_faces, s, grains, grains.vz.data(), dt, fz);
     // The top wall's share: Σ over its faces of S_f·owed_f, what the grains
     // whose solid around included it owe it.
     double on_top_wall = 0.0;
@@ -164,7 +134,7 @@ double GrainDrag::apply(const FluidGrid& grid, const FaceDeposit& faces, const G
         x_.faces.resize(faces.x_volume.size());
         for (std::size_t k = 0; k < x_.faces.size(); ++k)
             x_.faces[k] = {faces.x_momentum[k], faces.x_volume[k], 1.0, 0.0};
-        drag_along(x_, s, grains, grains.vx.data(), dt, fx);
+        drag_along(x_, s.x_faces, s, grains, grains.vx.data(), dt, fx);
     }
     return on_top_wall;
 }

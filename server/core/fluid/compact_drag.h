@@ -63,8 +63,8 @@ struct DragTerms {
 
 class GrainDrag {
   public:
-    // The drag with its reaction on every interior grain, relaxing over dt,
-    // into fx/fz (indexed by grain, overwritten); returns the top wall's z
+    // The drag with its reaction on every interior grain (`stencils` located
+    // with their faces), relaxing over dt, into fx/fz (indexed by grain, overwritten); returns the top wall's z
     // share [E·d̄²] (the fixed bottom wall's is not kept). Serial, in grain
     // order, so the sums do not depend on the thread count.
     double apply(const FluidGrid& grid, const FaceDeposit& faces, const GrainStencils& stencils,
@@ -75,9 +75,9 @@ class GrainDrag {
 
   private:
     // One axis (z: its faces include the walls'; x: none do), in columns so
-    // that the passes over the grains are loops without branches: each
-    // grain's four faces and weights, what each face offers the solid around
-    // a grain, and per grain what the passes hand on.
+    // that the passes over the grains are loops without branches: what each
+    // face offers the solid around a grain, and per grain what the passes
+    // hand on (each grain's faces and weights are its stencils').
     // Per face along an axis, in one cache line's half for the gathers: the
     // momentum and volume it offers the solid around a grain, 1 where a
     // grain's own share is taken out of it (0 on a wall's face), and the
@@ -86,15 +86,13 @@ class GrainDrag {
         double momentum, volume, own, owed;
     };
     struct Axis {
-        std::array<std::vector<int>, 4> face;
-        std::array<std::vector<double>, 4> weight;
         std::vector<Face> faces;
         std::vector<double> own_square, momentum, around, rate, solid_v, share;
     };
-    void place(const FluidGrid& grid, const GrainStencils& s, int n);
-    // Along one axis: the drag into force (added), its reaction owed to each face.
-    void drag_along(Axis& a, const GrainStencils& s, const Grains& grains, const double* velocity, double dt,
-                    std::vector<double>& force);
+    // Along one axis, its grains' faces `on`: the drag into force (added),
+    // its reaction owed to each face.
+    void drag_along(Axis& a, const FaceStencil& on, const GrainStencils& s, const Grains& grains,
+                    const double* velocity, double dt, std::vector<double>& force);
 
     Axis z_, x_;
     std::vector<double> coefficient_;  // γ_p·V_p [E·t0·d̄]

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/fluid/compact_faces.h"
 #include "core/fluid/permeability.h"
 
 namespace gouge {
@@ -138,7 +139,92 @@ double top_face_z(const TopWall& wall) {
     return wall.z + (wall.grain_dz.empty() ? 0.0 : sum / wall.grain_dz.size()) - 0.5;
 }
 
-void locate_grains(const FluidGrid& grid, const Grains& g, GrainStencils& out, ThreadPool* pool) {
+namespace {
+void resize_faces(FaceStencil& f, int n) {
+    for (int c = 0; c < 4; ++c) f.face[c].resize(n), f.weight[c].resize(n);
+    f.upper.resize(n);
+}
+
+// The face stencils on columns, free functions with restrict so that GCC
+// vectorises them (compact_faces.h's spans, written out without branches).
+// z faces of a cell grid: face f (1 ≤ f ≤ nz) lies f − 1 cell heights above
+// the bottom face.
+void place_z_on_cells(int n, int nx, int nz, const double* __restrict across, const int* __restrict column,
+                      const double* __restrict fx, int* __restrict f0, int* __restrict f1, int* __restrict f2,
+                      int* __restrict f3, double* __restrict w0, double* __restrict w1, double* __restrict w2,
+                      double* __restrict w3, double* __restrict up) {
+    for (int p = 0; p < n; ++p) {
+        const int f = std::min(1 + static_cast<int>(across[p]), nz - 1);
+        const double wu = across[p] - (f - 1), wl = 1 - wu, cx = fx[p];
+        const int i = column[p], right = i + 1 == nx ? 0 : i + 1, lower = f * nx, upper = lower + nx;
+        f0[p] = lower + i, w0[p] = wl * (1 - cx);
+        f1[p] = lower + right, w1[p] = wl * cx;
+        f2[p] = upper + i, w2[p] = wu * (1 - cx);
+        f3[p] = upper + right, w3[p] = wu * cx;
+        up[p] = wu;
+    }
+}
+
+// x faces: face i right of column i, at i + ½, periodic (more than one column).
+void place_x(int n, int nx, const int* __restrict column, const int* __restrict row, const double* __restrict fx,
+             const double* __restrict fz, int* __restrict f0, int* __restrict f1, int* __restrict f2,
+             int* __restrict f3, double* __restrict w0, double* __restrict w1, double* __restrict w2,
+             double* __restrict w3, double* __restrict up) {
+    for (int p = 0; p < n; ++p) {
+        const double t = (column[p] + fx[p]) - 0.5;  // ≥ −0.5: the truncation, or −1
+        const int f = t < 0.0 ? -1 : static_cast<int>(t);
+        const double xr = t - f, xl = 1 - xr, cz = fz[p];
+        const int lower = f < 0 ? f + nx : f, right = lower + 1 == nx ? 0 : lower + 1;
+        const int at = row[p] * nx, above = at + nx;
+        f0[p] = at + lower, w0[p] = (1 - cz) * xl;
+        f1[p] = at + right, w1[p] = (1 - cz) * xr;
+        f2[p] = above + lower, w2[p] = cz * xl;
+        f3[p] = above + right, w3[p] = cz * xr;
+        up[p] = xr;
+    }
+}
+
+// Wall rows' z faces (compact_faces::wall_row_z_faces; the half-long end
+// intervals are branches, and this layout is not the default's).
+void place_z_on_wall_rows(const FluidGrid& grid, GrainStencils& s, int b, int e) {
+    using namespace compact_faces;
+    const int nx = grid.nx;
+    FaceStencil& zf = s.z_faces;
+    for (int p = b; p < e; ++p) {
+        const Place c = place_of(s, p, nx);
+        const Span z = wall_row_z_faces(s.across[p], grid.nz);
+        const int lower = z.lower * nx, upper = lower + nx;
+        const double wu = z.upper_weight, wl = 1 - wu;
+        zf.face[0][p] = lower + c.i, zf.weight[0][p] = wl * (1 - c.fx);
+        zf.face[1][p] = lower + c.right, zf.weight[1][p] = wl * c.fx;
+        zf.face[2][p] = upper + c.i, zf.weight[2][p] = wu * (1 - c.fx);
+        zf.face[3][p] = upper + c.right, zf.weight[3][p] = wu * c.fx;
+        zf.upper[p] = wu;
+    }
+}
+
+// Grains [b, e) on their faces along z (faces f·nx + i for f = 0 … nz,
+// compact_coupling.h) and, with more than one column, along x (j·nx + i, the
+// face right of node (i, j)).
+void place_on_faces(const FluidGrid& grid, GrainStencils& s, int b, int e) {
+    FaceStencil& z = s.z_faces;
+    if (grid.cells())
+        place_z_on_cells(e - b, grid.nx, grid.nz, s.across.data() + b, s.column.data() + b, s.fx.data() + b,
+                         z.face[0].data() + b, z.face[1].data() + b, z.face[2].data() + b, z.face[3].data() + b,
+                         z.weight[0].data() + b, z.weight[1].data() + b, z.weight[2].data() + b,
+                         z.weight[3].data() + b, z.upper.data() + b);
+    else
+        place_z_on_wall_rows(grid, s, b, e);
+    if (grid.nx == 1) return;
+    FaceStencil& x = s.x_faces;
+    place_x(e - b, grid.nx, s.column.data() + b, s.row.data() + b, s.fx.data() + b, s.fz.data() + b,
+            x.face[0].data() + b, x.face[1].data() + b, x.face[2].data() + b, x.face[3].data() + b,
+            x.weight[0].data() + b, x.weight[1].data() + b, x.weight[2].data() + b, x.weight[3].data() + b,
+            x.upper.data() + b);
+}
+}  // namespace
+
+void locate_grains(const FluidGrid& grid, const Grains& g, GrainStencils& out, ThreadPool* pool, bool faces) {
     const int n = g.n_interior;
     out.k00.resize(n);
     out.k10.resize(n);
@@ -153,7 +239,9 @@ void locate_grains(const FluidGrid& grid, const Grains& g, GrainStencils& out, T
                        (grid.nz - 1) / grid.height, g.x.data() + b, g.z.data() + b, g.radius.data() + b,
                        out.k00.data() + b, out.k10.data() + b, out.column.data() + b, out.row.data() + b,
                        out.fx.data() + b, out.fz.data() + b, out.across.data() + b, out.volume.data() + b);
+        if (faces) place_on_faces(grid, out, b, e);
     };
+    if (faces) resize_faces(out.z_faces, n), resize_faces(out.x_faces, grid.nx > 1 ? n : 0);
     // The serial deposit reads the stencils next: what another core wrote it
     // must fetch from that core's cache, which on a 4k layer cost more (locate
     // 4 us on one thread, 10 us on two, and the deposit 3 us more) than the

@@ -17,6 +17,7 @@
 // Each node owns a control area dx·row_height: deposits, divergences and
 // fluxes are integrals over these areas, so sums over the grid are exact
 // balances.
+#include <array>
 #include <vector>
 
 #include "core/fluid/grid_layout.h"
@@ -73,10 +74,22 @@ double top_face_z(const TopWall& wall);
 // bottom face in units of dz, clamped to the layer [0, nz − 1]: where the
 // compact coupling's z faces (the wall faces and the faces between cells)
 // weigh it.
+//
+// With the compact coupling's faces (compact_faces.h), each grain's four
+// faces along z and along x (x only with more than one column) and their
+// weights, placed once where the grain is located: the faces' deposit, the
+// pressure force and the drag all read them, and must weigh a grain alike.
+struct FaceStencil {
+    std::array<std::vector<int>, 4> face;       // lower-left, lower-right, upper-left, upper-right
+    std::array<std::vector<double>, 4> weight;  // bilinear, summing to 1
+    std::vector<double> upper;                  // the upper pair's weight along the axis
+};
+
 struct GrainStencils {
     std::vector<int> k00, k10;
     std::vector<int> column, row;  // the cell's (i, j), for the compact coupling's faces
     std::vector<double> fx, fz, across, volume;
+    FaceStencil z_faces, x_faces;  // with faces only
 };
 
 // What the grains put on the grid at one instant.
@@ -96,7 +109,9 @@ struct GridDeposit {
 // as it was (the compact coupling takes the divergence on the faces).
 void deposit_grains(const FluidGrid& grid, const Grains& grains, const TopWall& wall,
                     const GrainStencils& stencils, GridDeposit& out, bool central_divergence = true);
-// On the threads of `pool` when given (each grain is independent).
-void locate_grains(const FluidGrid& grid, const Grains& grains, GrainStencils& out, ThreadPool* pool = nullptr);
+// On the threads of `pool` when given (each grain is independent). `faces`:
+// the compact coupling's face stencils too.
+void locate_grains(const FluidGrid& grid, const Grains& grains, GrainStencils& out, ThreadPool* pool = nullptr,
+                   bool faces = false);
 
 }  // namespace gouge

@@ -93,7 +93,7 @@ PoreFluid::PoreFluid(const Scene& scene, const Grains& grains, const TopWall& wa
             // The faces' solids are not state. Taken here so that the table is
             // whole; the next fluid step takes them again before any force
             // uses them (compact_coupling.h).
-            locate_grains(grid_, grains, stencils_, pool_);
+            locate_grains(grid_, grains, stencils_, pool_, spec_.compact());
             compact_deposit(grid_, grains, wall, stencils_, faces_deposit_, deposit_.q);
         }
         build_cell_table();
@@ -111,7 +111,7 @@ void PoreFluid::reset(const Grains& grains, const TopWall& wall, double p) {
     const double z0 = bottom_face_z(grains);
     grid_ = FluidGrid::build(grid_.length, z0, std::max(kMinHeight, top_face_z(wall) - z0),
                              spec_.spacing, spec_.layout());
-    locate_grains(grid_, grains, stencils_, pool_);
+    locate_grains(grid_, grains, stencils_, pool_, spec_.compact());
     deposit(grains, wall);
     state_.grain_fx.clear();  // the next step pushes afresh
     state_.grain_fz.clear();
@@ -166,7 +166,7 @@ void PoreFluid::advance(const Grains& grains, const TopWall& wall, double p_bott
                         double dt_fluid) {
     grid_.height = layer_height(grid_, wall);  // the rows stretch with the top wall
     state_.height = grid_.height;
-    locate_grains(grid_, grains, stencils_, pool_);
+    locate_grains(grid_, grains, stencils_, pool_, spec_.compact());
     stencils_fresh_ = true;  // the grains do not move before apply
     deposit(grains, wall);
     state_.porosity = deposit_.phi;
@@ -281,7 +281,7 @@ void PoreFluid::ready_drag(const Grains& grains, TopWall& wall, double dt, bool 
     drag_ready_ = spec_.grain_drag && dt > 0;
     if (!drag_ready_) return;
     if (!fluid_step) {
-        locate_grains(grid_, grains, stencils_, pool_);
+        locate_grains(grid_, grains, stencils_, pool_, spec_.compact());
         compact_face_sums(grid_, grains, wall, stencils_, faces_deposit_);
     }
     const double on_top_wall =
@@ -297,7 +297,7 @@ void PoreFluid::ready_drag(const Grains& grains, TopWall& wall, double dt, bool 
 template <bool Hold>
 void PoreFluid::grain_forces(int b, int e, double* out_x, double* out_z) const {
     if (spec_.compact())
-        compact_grain_forces<Hold>(grid_, faces_, stencils_, b, e, out_x, out_z);
+        compact_grain_forces<Hold>(faces_, stencils_, b, e, out_x, out_z);
     else
         grain_force_columns<Hold>(e - b, cells_.data(), stencils_.k00.data() + b, stencils_.fx.data() + b,
                                   stencils_.fz.data() + b, stencils_.volume.data() + b, out_x + b, out_z + b);
@@ -310,7 +310,7 @@ void PoreFluid::add_forces(Grains& g, TopWall& wall) {
 }
 
 void PoreFluid::ready_fresh(const Grains& g, TopWall& wall) {
-    if (!stencils_fresh_) locate_grains(grid_, g, stencils_, pool_);
+    if (!stencils_fresh_) locate_grains(grid_, g, stencils_, pool_, spec_.compact());
     stencils_fresh_ = false;  // the grains move before the next fluid step
     if (spec_.n_f == 1) {     // every step is a fluid step: nothing to hold
         state_.grain_fx.clear();
