@@ -412,14 +412,18 @@ class Client:
         = forever; each poll still times out after the client timeout).
         progress: a tqdm bar on stderr, drawn to the steps the run took when it
         ends and left on its own line (start_step and max_steps, as start_run
-        returned them, let it start at once and end exactly)."""
+        returned them, let it start at once and end exactly). A server that
+        can (Info.capabilities "query.after_run") answers at the run's end
+        itself; an older one is asked every `poll` s, growing to 0.2 s."""
         deadline = None if timeout is None else _time.monotonic() + timeout
+        told = "query.after_run" in (self._info or self.info()).capabilities
         bar = None
         if progress and max_steps:
             bar = self._progress_bar(max_steps)
         try:
             while True:
-                status = self.status()
+                status = self._status_after(run_id, deadline, bar is not None or progress) if told \
+                    else self.status()
                 if status.last_finished >= run_id:
                     if bar is not None and start_step is not None:
                         bar.update(status.last_end_step - start_step - bar.n)
@@ -433,11 +437,31 @@ class Client:
                     bar.update(status.steps_done - bar.n)
                 if deadline is not None and _time.monotonic() > deadline:
                     raise ServerTimeout(f"run {run_id} still going after {timeout:g} s")
-                _time.sleep(poll)
-                poll = min(poll * 1.5, 0.2)
+                if not told:
+                    _time.sleep(poll)
+                    poll = min(poll * 1.5, 0.2)
         finally:
             if bar is not None:
                 bar.close()
+
+    #: How long the server may hold a Query for a run's end [s]: well within
+    #: its limit of 60 s, and short enough for a progress bar to move.
+    _WAIT_FOR_END = 20.0
+    _WAIT_FOR_END_WITH_BAR = 0.2
+
+    def _status_after(self, run_id: int, deadline: Optional[float], drawing: bool) -> RunStatus:
+        """The run status once run `run_id` has ended, or as it stands when
+        the server's wait (at most until `deadline`, or one bar update) ran out."""
+        wait = self._WAIT_FOR_END_WITH_BAR if drawing else self._WAIT_FOR_END
+        if deadline is not None:
+            wait = min(wait, max(deadline - _time.monotonic(), 0.001))
+        wait_ms = max(1, int(wait * 1000))
+        # The reply comes after the wait at the latest: the client timeout
+        # counts from there.
+        reply_timeout = None if self.timeout is None else self.timeout + wait_ms / 1000
+        r = self.request(timeout=reply_timeout,
+                         query=pb.QueryRequest(after_run=run_id, wait_ms=wait_ms))
+        return RunStatus.from_proto(r.query.status)
 
     @staticmethod
     def _progress_bar(total: int):

@@ -16,7 +16,7 @@ namespace {
 // so a hostile peer cannot make us buffer gigabytes.
 constexpr std::int64_t kHardMessageLimit = 64 * static_cast<std::int64_t>(kMaxRequestBytes);
 constexpr int kMaxQueuedRepliesPerPeer = 256;
-// Queries waiting for the next view, from all peers together. A client waits
+// Queries waiting for the next view or for a run's end, from all peers together. A client waits
 // for each reply or keeps a few dozen in flight, and a view comes 300 us per
 // Query it answers (or at the end of a longer step), so only peers that send
 // without reading meet the limit; what they hold here stays under 1 MB.
@@ -48,13 +48,14 @@ void CommandServer::serve(SimulationThread& simulation, const std::atomic<bool>&
                                {replies_.handle(), 0, ZMQ_POLLIN, 0}};
     while (!stop.load()) {
         try {
-            zmq::poll(items, 2, std::chrono::milliseconds(100));
+            zmq::poll(items, 2, poll_timeout());
         } catch (const zmq::error_t& e) {
             if (e.num() == EINTR) continue;  // a signal: the loop condition decides
             throw;
         }
         if (items[1].revents & ZMQ_POLLIN) forward_reply(simulation);
         if (items[0].revents & ZMQ_POLLIN) on_request(simulation);
+        if (!parked_.empty()) release_parked(simulation, nullptr);  // waits that are over
         if (simulation.finished()) {
             // Shutdown executed: pass on the replies still in the pipe.
             while (replies_.get(zmq::sockopt::events) & ZMQ_POLLIN) forward_reply(simulation);
@@ -67,7 +68,7 @@ void CommandServer::forward_reply(SimulationThread& simulation) {
     zmq::message_t part;
     if (!replies_.recv(part, zmq::recv_flags::dontwait)) return;
     if (!part.more() && part.size() == 0) {  // a new view (a reply has a route)
-        if (auto view = simulation.query_view()) answer_queries(*view);
+        if (auto view = simulation.query_view()) answer_queries(simulation, *view);
         return;
     }
     for (;;) {
@@ -91,8 +92,8 @@ void CommandServer::wait_for_view(SimulationThread& simulation,
                                   std::vector<zmq::message_t>&& route,
                                   const v1::Request& request) {
     std::optional<v1::Error> refusal = validate_query(request.query());
-    if (!refusal && waiting_.size() >= kMaxWaitingQueries)
-        refusal = make_error("busy", "query", std::to_string(waiting_.size()) + " waiting",
+    if (!refusal && waiting_.size() + parked_.size() >= kMaxWaitingQueries)
+        refusal = make_error("busy", "query", std::to_string(waiting_.size() + parked_.size()) + " waiting",
                              "at most " + std::to_string(kMaxWaitingQueries) +
                                  " Queries waiting for the next step boundary, from all "
                                  "clients: read the replies before asking again");
@@ -100,17 +101,51 @@ void CommandServer::wait_for_view(SimulationThread& simulation,
         send(route, error_reply(request.request_id(), *refusal));
         return;
     }
+    const std::uint64_t after_run = request.query().after_run();
+    const auto view = simulation.query_view();
+    if (after_run > 0 && !(view && view->plain.status().last_finished() >= after_run)) {
+        parked_.push_back({std::chrono::steady_clock::now() + std::chrono::milliseconds(request.query().wait_ms()),
+                           std::move(route), request});
+        simulation.watch_run_ends();
+        return;
+    }
     const std::uint64_t number = simulation.ask(request.query());
     waiting_.push_back({number, std::move(route), request.request_id(), request.query()});
 }
 
-void CommandServer::answer_queries(const QueryView& view) {
+void CommandServer::answer_queries(SimulationThread& simulation, const QueryView& view) {
     const QueryAnswers answers(view);
     while (!waiting_.empty() && waiting_.front().number <= view.through) {
         WaitingQuery& q = waiting_.front();
         send(q.route, answers.bytes(q.request_id, q.query));
         waiting_.pop_front();
     }
+    if (!parked_.empty()) release_parked(simulation, &view);
+}
+
+void CommandServer::release_parked(SimulationThread& simulation, const QueryView* view) {
+    const auto now = std::chrono::steady_clock::now();
+    const std::uint64_t finished = view ? view->plain.status().last_finished() : 0;
+    std::vector<ParkedQuery> still;
+    for (ParkedQuery& p : parked_) {
+        if (finished >= p.request.query().after_run() || now >= p.deadline) {
+            const std::uint64_t number = simulation.ask(p.request.query());
+            waiting_.push_back({number, std::move(p.route), p.request.request_id(), p.request.query()});
+        } else {
+            still.push_back(std::move(p));
+        }
+    }
+    parked_.swap(still);
+}
+
+std::chrono::milliseconds CommandServer::poll_timeout() const {
+    auto timeout = std::chrono::milliseconds(100);
+    const auto now = std::chrono::steady_clock::now();
+    for (const ParkedQuery& p : parked_) {
+        const auto left = std::chrono::ceil<std::chrono::milliseconds>(p.deadline - now);
+        timeout = std::min(timeout, std::max(left, std::chrono::milliseconds(0)));
+    }
+    return timeout;
 }
 
 std::optional<CommandServer::Incoming> CommandServer::receive() {

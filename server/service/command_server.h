@@ -6,6 +6,7 @@
 // With CURVE keys, each request's key (its ZAP user id) decides what it may
 // do (service/roles.h); a command beyond the key's role is refused here.
 #include <atomic>
+#include <chrono>
 #include <deque>
 #include <functional>
 #include <memory>
@@ -67,7 +68,13 @@ class CommandServer {
     // A Query, or the error that refuses it (the client waits too far behind).
     void wait_for_view(SimulationThread& simulation, std::vector<zmq::message_t>&& route,
                        const v1::Request& request);
-    void answer_queries(const QueryView& view);
+    void answer_queries(SimulationThread& simulation, const QueryView& view);
+    // Queries waiting for a run's end (query.after_run) whose run has ended
+    // in `view`, or whose wait is over, join the Queries waiting for the
+    // next view: their replies are of a step boundary after that, as any
+    // Query's.
+    void release_parked(SimulationThread& simulation, const QueryView* view);
+    std::chrono::milliseconds poll_timeout() const;
     void send(std::vector<zmq::message_t>& route, const v1::Reply& reply);
     void send(std::vector<zmq::message_t>& route, const std::string& bytes);
 
@@ -77,6 +84,12 @@ class CommandServer {
     std::string reply_endpoint_;
     bool authenticated_ = false;
     std::deque<WaitingQuery> waiting_;  // in the order of their numbers
+    struct ParkedQuery {
+        std::chrono::steady_clock::time_point deadline;
+        std::vector<zmq::message_t> route;
+        v1::Request request;
+    };
+    std::vector<ParkedQuery> parked_;  // waiting for a run's end
 };
 
 }  // namespace gouge::service

@@ -185,7 +185,7 @@ void Processor::info(v1::Reply& reply) const {
     i->set_recording_stopped(out_.recording_stopped());
     for (const char* c : {"ramp", "until.velocity_above", "until.velocity_below",
                           "until.dilation_above", "until.failure", "until.arrest",
-                          "until.steady_state", "profiles", "snapshot", "checkpoint", "pause"})
+                          "until.steady_state", "profiles", "snapshot", "checkpoint", "pause", "query.after_run"})
         i->add_capabilities(c);
     to_proto(world_->loads(), i->mutable_loads());
 }

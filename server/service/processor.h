@@ -66,6 +66,8 @@ class Processor {
 
     // True while a run is in progress and not paused: the caller should step().
     bool wants_to_step() const { return run_.active && !paused_; }
+    // The id of the last run that finished (0: none), as RunStatus says it.
+    std::uint64_t last_finished() const { return last_finished_; }
     // One step of the current run, then its stop conditions and outputs.
     void step();
     // One step outside any run (journal replay): loads, physics, outputs.

@@ -30,6 +30,21 @@ std::uint64_t SimulationThread::ask(const v1::QueryRequest& query) {
     return number;
 }
 
+void SimulationThread::watch_run_ends() {
+    run_ends_watched_.store(true);
+    { std::lock_guard<std::mutex> lock(mutex_); }  // as ask(): before a waiting thread's next look
+    wake_.notify_one();
+}
+
+void SimulationThread::tell_run_end() {
+    if (!run_ends_watched_.load(std::memory_order_relaxed) || processor_.last_finished() == run_end_told_)
+        return;
+    run_end_told_ = processor_.last_finished();
+    QueryWants none;
+    none.through = last_answered_;  // answers no Query that a view has not
+    publish_query_view(none);
+}
+
 void SimulationThread::stop() {
     stop_.store(true);
     wake_.notify_one();
@@ -59,11 +74,13 @@ void SimulationThread::publish_query_view(const QueryWants& wants) {
 
 void SimulationThread::loop() {
     while (!stop_.load()) {
+        tell_run_end();  // a run that just ended, or ended before anyone watched
         {
             std::unique_lock<std::mutex> lock(mutex_);
             if (!processor_.wants_to_step())
                 wake_.wait_for(lock, std::chrono::milliseconds(100), [&] {
-                    return !queue_.empty() || board_.asked() || stop_.load();
+                    return !queue_.empty() || board_.asked() || stop_.load() ||
+                           (run_ends_watched_.load() && processor_.last_finished() != run_end_told_);
                 });
         }
         // The wishes before the commands: every command sent before a Query

@@ -36,6 +36,10 @@ class SimulationThread {
     void submit(PendingCommand&& command);
     // Registers a Query for the next view and returns its number (I/O thread).
     std::uint64_t ask(const v1::QueryRequest& query);
+    // Someone waits for a run's end (I/O thread, query.after_run): from now
+    // on, whenever a run has finished since the last such view, a view is
+    // published (answering no Query) so that the waiting ones are looked at.
+    void watch_run_ends();
     // The latest view (I/O thread; null before the first).
     std::shared_ptr<const QueryView> query_view() const { return board_.latest(); }
     void stop();  // ends the thread after the current step
@@ -48,6 +52,8 @@ class SimulationThread {
     // Someone asked, and a view may be built now (QueryPacing).
     bool query_due() const;
     void publish_query_view(const QueryWants& wants);
+    // A view for those waiting for a run's end, if one finished since the last.
+    void tell_run_end();
 
     Processor& processor_;
     zmq::socket_t replies_;
@@ -57,6 +63,8 @@ class SimulationThread {
     std::atomic<bool> has_commands_{false};
     std::atomic<bool> stop_{false};
     std::atomic<bool> finished_{false};
+    std::atomic<bool> run_ends_watched_{false};
+    std::uint64_t run_end_told_ = 0;  // last_finished when the watchers were last told
     QueryBoard board_;
     QueryPacing pacing_;  // the simulation thread's alone, as is:
     std::uint64_t last_answered_ = 0;  // the `through` of the last view

@@ -96,6 +96,12 @@ std::optional<v1::Error> validate_run(const v1::RunRequest& r, const ValidationC
 std::optional<v1::Error> validate_query(const v1::QueryRequest& r) {
     if (r.profile_bins() < 0 || r.profile_bins() > kMaxProfileBins)
         return invalid("query.profile_bins", std::to_string(r.profile_bins()), "0 to 10000");
+    if (r.after_run() > 0 && (r.wait_ms() < 1 || r.wait_ms() > kMaxQueryWaitMs))
+        return invalid("query.wait_ms", std::to_string(r.wait_ms()),
+                       "1 to 60000 ms with after_run (how long to wait for the run's end at most)");
+    if (r.after_run() == 0 && r.wait_ms() != 0)
+        return invalid("query.wait_ms", std::to_string(r.wait_ms()),
+                       "0 without after_run (a Query without it is answered at the next step boundary)");
     return std::nullopt;
 }
 

@@ -26,6 +26,9 @@ std::optional<v1::Error> validate_path(const std::string& field, const std::stri
 // Upper bound on a run's length and on cadences [steps].
 constexpr long kMaxSteps = 1L << 40;
 constexpr int kMaxProfileBins = 10000;  // Query's profiles (not recorded)
+// The longest a Query waits for a run's end (query.after_run) before it is
+// answered as it stands; a client waiting longer asks again.
+constexpr std::uint32_t kMaxQueryWaitMs = 60000;
 // What a client may make the run file record, and what that costs at most:
 // series 208 B / 5 steps, profiles 48 B a bin / (bins steps), a snapshot of
 // N grains (~170 N bytes) per max(100, N / 4) steps: under 800 bytes a step.

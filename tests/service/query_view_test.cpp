@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
 #include <thread>
 #include <zmq.hpp>
 
@@ -51,6 +52,18 @@ v1::Request query_request(std::uint64_t id, int bins = 0, bool pressure = false)
     r.mutable_query()->set_profile_bins(bins);
     r.mutable_query()->set_pressure(pressure);
     return r;
+}
+
+// A Query to be answered once run `run_id` has ended, or after `wait_ms`.
+v1::Request after_run_request(std::uint64_t id, std::uint64_t run_id, std::uint32_t wait_ms) {
+    v1::Request r = request(id);
+    r.mutable_query()->set_after_run(run_id);
+    r.mutable_query()->set_wait_ms(wait_ms);
+    return r;
+}
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 v1::Request run_request(std::uint64_t id, long steps) {
@@ -161,6 +174,94 @@ TEST(QueryViewTest, ProfilesAreAnsweredAsAsked) {
     const v1::Reply refused = client.call(query_request(7, -1));
     EXPECT_FALSE(refused.ok());
     EXPECT_EQ(refused.error().field(), "query.profile_bins");
+}
+
+
+// query.after_run: the reply comes when the run has ended, once, with the
+// state it ended in; nobody polls.
+TEST(QueryViewTest, AQueryAfterARunIsAnsweredAtItsEnd) {
+    constexpr long kSteps = 3000;
+    LiveServer server;
+    PeerSocket client(server.context(), server.endpoint());
+    PeerSocket other(server.context(), server.endpoint());
+    const v1::Reply started = client.call(run_request(1, kSteps));
+    ASSERT_TRUE(started.ok());
+    client.send(after_run_request(2, started.run().run_id(), 10000));
+    // Another peer's plain Query is not held behind the waiting one.
+    const v1::Reply plain = other.call(query_request(3));
+    ASSERT_TRUE(plain.ok());
+    const v1::Reply ended = client.receive();
+    ASSERT_TRUE(ended.ok()) << ended.error().message();
+    EXPECT_EQ(ended.request_id(), 2u);
+    EXPECT_GE(ended.query().status().last_finished(), started.run().run_id());
+    EXPECT_EQ(ended.query().status().state(), v1::RunStatus::IDLE);
+    EXPECT_EQ(ended.step(), kSteps);
+    EXPECT_EQ(ended.query().state_hash(), quiet_hash(kSteps));
+    // A run that has ended already: answered at once.
+    const auto start = std::chrono::steady_clock::now();
+    const v1::Reply again = client.call(after_run_request(4, started.run().run_id(), 10000));
+    EXPECT_LT(seconds_since(start), 1.0);
+    EXPECT_EQ(again.step(), kSteps);
+}
+
+// Several peers waiting for the same run are all told at its end.
+TEST(QueryViewTest, EveryoneWaitingForARunIsTold) {
+    LiveServer server;
+    PeerSocket client(server.context(), server.endpoint());
+    const v1::Reply started = client.call(run_request(1, 2000));
+    std::vector<std::unique_ptr<PeerSocket>> waiting;
+    for (int k = 0; k < 3; ++k) {
+        waiting.push_back(std::make_unique<PeerSocket>(server.context(), server.endpoint()));
+        waiting.back()->send(after_run_request(10 + k, started.run().run_id(), 10000));
+    }
+    for (auto& peer : waiting) {
+        const v1::Reply r = peer->receive();
+        EXPECT_EQ(r.query().status().last_finished(), started.run().run_id());
+        EXPECT_EQ(r.step(), 2000);
+    }
+}
+
+// A run that does not end within wait_ms (too long, or paused): the Query is
+// answered as the run stands after wait_ms, not before, and the run goes on.
+TEST(QueryViewTest, AWaitForARunsEndRunsOutAfterWaitMs) {
+    LiveServer server;
+    PeerSocket client(server.context(), server.endpoint());
+    const v1::Reply started = client.call(run_request(1, 100000000));
+    auto start = std::chrono::steady_clock::now();
+    const v1::Reply running = client.call(after_run_request(2, started.run().run_id(), 150));
+    const double waited = seconds_since(start);
+    EXPECT_GE(waited, 0.15);
+    EXPECT_LT(waited, 5.0);
+    EXPECT_EQ(running.query().status().state(), v1::RunStatus::RUNNING);
+    EXPECT_LT(running.query().status().last_finished(), started.run().run_id());
+    v1::Request pause = request(3);
+    pause.mutable_pause();
+    ASSERT_TRUE(client.call(pause).ok());
+    start = std::chrono::steady_clock::now();
+    const v1::Reply paused = client.call(after_run_request(4, started.run().run_id(), 150));
+    EXPECT_GE(seconds_since(start), 0.15) << "a paused run has not ended";
+    EXPECT_EQ(paused.query().status().state(), v1::RunStatus::PAUSED);
+    v1::Request stop = request(5);
+    stop.mutable_stop();
+    client.send(stop);
+    client.send(after_run_request(6, started.run().run_id(), 10000));
+    (void)client.receive();
+    const v1::Reply stopped = client.receive();
+    EXPECT_EQ(stopped.query().status().last_reason(), "stopped");
+}
+
+TEST(QueryViewTest, AWaitOutsideItsBoundsIsRefusedNamingTheField) {
+    LiveServer server;
+    PeerSocket client(server.context(), server.endpoint());
+    for (auto [after_run, wait_ms] : {std::pair<std::uint64_t, std::uint32_t>{1, 0}, {1, 60001}, {0, 100}}) {
+        const v1::Reply r = client.call(after_run_request(7, after_run, wait_ms));
+        EXPECT_FALSE(r.ok()) << after_run << " " << wait_ms;
+        EXPECT_EQ(r.error().field(), "query.wait_ms");
+        EXPECT_EQ(r.error().value(), std::to_string(wait_ms));
+    }
+    const v1::Reply started = client.call(run_request(8, 10));
+    EXPECT_TRUE(client.call(after_run_request(9, started.run().run_id(), 60000)).ok())
+        << "the bound itself is allowed";
 }
 
 }  // namespace
