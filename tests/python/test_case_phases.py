@@ -37,3 +37,16 @@ def test_the_documented_table_is_what_the_command_prints():
     assert len(rows) == 6
     for line in rows:
         assert line in doc.splitlines(), line
+
+
+def test_the_timed_ensemble_table_is_what_the_command_prints():
+    # The reference wet loop run again on a build that waits for a run's end
+    # (docs/performance.md, "The reference wet loop's ensemble again").
+    archive = ROOT / "studies" / "loop-wet-reference-central.jsonl.gz"
+    out = subprocess.run([sys.executable, str(ROOT / "bench" / "case_phases.py"), str(archive), "."],
+                         capture_output=True, text=True, check=True).stdout
+    doc = (ROOT / "docs" / "performance.md").read_text().splitlines()
+    rows = out.splitlines()
+    assert len(rows) == 8 and "median of 8" in rows[0]
+    for line in rows:
+        assert line in doc, line

@@ -131,3 +131,22 @@ def test_reproduction_loop(setup, scene, tmp_path):
                         "--out", str(tmp_path)], capture_output=True, text=True, env=env)
     assert p.returncode == 0, p.stderr
     assert json.loads((tmp_path / "results.json").read_text())["failed"] == [True]
+
+
+def test_a_two_cycle_loop_gives_each_cycles_delay(wet_client):
+    # The reference saw a failure delay in the first cycle only: each
+    # cycle's delay is a scalar of its own (failure_delay_t0, then _c1).
+    import dataclasses
+    from gouge.analysis.loop import loop_scalars
+    settings = dataclasses.replace(SETTINGS, cycles=2)
+    settled = loop.settle(wet_client, settings)
+    res = loop.run_loop(wet_client, settings)
+    assert res.failed == [True, True], "the quick layer fails in both cycles"
+    results = dict(analyse(res, settings, wet_client.info()), settling=settled)
+    per_cycle = results["failure_delay_per_cycle"]
+    assert [c["cycle"] for c in per_cycle] == [0, 1]
+    scalars = loop_scalars(results)
+    assert scalars["failure_delay_t0"] == per_cycle[0]["failure_delay_t0"]
+    assert scalars["failure_delay_t0_c1"] == per_cycle[1]["failure_delay_t0"]
+    assert scalars["events_in_delay_c1"] == per_cycle[1]["events_in_delay"]
+    assert "failure_delay_t0_c2" not in scalars

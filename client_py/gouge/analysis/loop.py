@@ -249,6 +249,12 @@ def loop_scalars(results: dict) -> Dict[str, Any]:
     scalars["failed"] = float(bool(fail.get("failed")))
     scalars["failure_delay_t0"] = finite_or_none(fail.get("failure_delay_t0"))
     scalars["events_in_delay"] = fail.get("events_in_delay")
+    # Later cycles' delays beside the first's (the reference saw a delay in
+    # the first cycle only): failure_delay_t0_c1, events_in_delay_c1, ...
+    for later in results.get("failure_delay_per_cycle", []):
+        if later["cycle"] > 0:
+            scalars[f"failure_delay_t0_c{later['cycle']}"] = finite_or_none(later["failure_delay_t0"])
+            scalars[f"events_in_delay_c{later['cycle']}"] = later["events_in_delay"]
     scalars["slip_events_before_failure"] = len(fail.get("slip_events_before_failure", []))
     scalars["dilation_before_failure_d"] = finite_or_none(fail.get("dilation_before_failure_from_loop_start_d"))
     transient = [t for t in results.get("transients", []) if t.get("label", "").startswith("failure")]
