@@ -41,10 +41,27 @@ void NeighbourBuilder::search_rows(const Grains& g, const ContactLaw& law, int b
     damping.swap(damping_out);
     partners.clear();
     damping.clear();
-    std::vector<std::int32_t> row;
+    // The columns as local pointers: appending to `row` could otherwise
+    // change them as far as the compiler knows, and it reloaded them from
+    // the Grains for every candidate.
+    const double* const x = g.x.data();
+    const double* const z = g.z.data();
+    const double* const radius = g.radius.data();
+    const double* const mass = g.mass.data();
+    const GrainKind* const kind = g.kind.data();
+    const std::int32_t* const cell_start = cell_start_.data();
+    const std::int32_t* const cell_items = cell_items_.data();
+    const double skin = skin_;
+    // A row's candidates, kept without a branch: each is written at the end
+    // and the end moves on only if it is a partner (which partner a grain
+    // meets next is a coin toss, and mispredicting it cost more than the
+    // distance itself).
+    std::vector<std::int32_t> row(64);
     for (int i = begin; i < end; ++i) {
-        row.clear();
+        int found = 0;
         const int cx = cell_of_[i] % nx, cz = cell_of_[i] / nx;
+        const bool wall_i = is_wall(kind[i]);
+        const double xi = x[i], zi = z[i], ri = radius[i];
         int seen[3] = {-1, -1, -1};
         for (int ox = -1; ox <= 1; ++ox) {
             const int ccx = ((cx + ox) % nx + nx) % nx;
@@ -54,27 +71,33 @@ void NeighbourBuilder::search_rows(const Grains& g, const ContactLaw& law, int b
                 const int ccz = cz + oz;
                 if (ccz < 0 || ccz >= nz) continue;
                 const int c = ccz * nx + ccx;
-                for (int s = cell_start_[c]; s < cell_start_[c + 1]; ++s) {
-                    const int j = cell_items_[s];
-                    if (j <= i || (is_wall(g.kind[i]) && is_wall(g.kind[j]))) continue;
-                    const double dx = periodic_dx(g.x[i] - g.x[j], l, inv_l);
-                    const double dz = g.z[i] - g.z[j];
-                    const double reach = g.radius[i] + g.radius[j] + skin_;
-                    if (dx * dx + dz * dz < reach * reach) row.push_back(j);
+                const int first = cell_start[c], last = cell_start[c + 1];
+                if (found + (last - first) > static_cast<int>(row.size())) row.resize(2 * (found + last - first));
+                std::int32_t* const out = row.data();
+                for (int s = first; s < last; ++s) {
+                    const int j = cell_items[s];
+                    const double dx = periodic_dx(xi - x[j], l, inv_l);
+                    const double dz = zi - z[j];
+                    const double reach = ri + radius[j] + skin;
+                    const bool partner =
+                        (j > i) & !(wall_i & is_wall(kind[j])) & (dx * dx + dz * dz < reach * reach);
+                    out[found] = j;
+                    found += partner;
                 }
             }
         }
-        std::sort(row.begin(), row.end());
-        for (int j : row) {
+        std::sort(row.begin(), row.begin() + found);
+        for (int k = 0; k < found; ++k) {
+            const int j = row[k];
             partners.push_back(j);
             // Walls are rigid bodies far heavier than a grain: the pair's reduced
             // mass is the interior grain's own mass.
-            const double m_ij = is_wall(g.kind[j]) ? g.mass[i]
-                                : is_wall(g.kind[i]) ? g.mass[j]
-                                : g.mass[i] * g.mass[j] / (g.mass[i] + g.mass[j]);
+            const double m_ij = is_wall(kind[j]) ? mass[i]
+                                : wall_i         ? mass[j]
+                                                 : mass[i] * mass[j] / (mass[i] + mass[j]);
             damping.push_back(pair_damping(law, m_ij));
         }
-        row_length[i] = static_cast<std::int32_t>(row.size());
+        row_length[i] = found;
     }
     partners.swap(partners_out);
     damping.swap(damping_out);
