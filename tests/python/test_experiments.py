@@ -43,6 +43,10 @@ def test_setup_b_loop_fails_and_arrests_with_branches(wet_client):
     results = analyse(res, SETTINGS, wet_client.info())
     json.dumps(results)  # JSON-serialisable as written to results.json
     assert results["failure"]["failed"]
+    # Pressure enters from the bottom and the failing layer dilates: its mean
+    # pore pressure is below P_inj, and the friction on it below mu's.
+    assert results["mu_static_interior"][0] <= results["mu_static"][0] + 1e-6
+    assert results["mu_static_interior"][0] > 0.5 * results["mu_static"][0]
 
 
 def test_settling_waits_for_the_top_pressure_of_a_tight_layer(cache_dir, tmp_path):

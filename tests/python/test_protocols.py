@@ -26,8 +26,12 @@ class ToyClient:
     """Fake client with toy physics; same methods as the real one."""
 
     def __init__(self, tau=0.2 * SIGMA_N, p_inj=0.0, mu_s=0.295, mu_k=0.26, lam=80.0,
-                 h=20.0, zeta=10.0, dt=0.5, delay=0.0):
+                 h=20.0, zeta=10.0, dt=0.5, delay=0.0, interior_share=None):
         self.tau, self.sigma_n, self.p_inj = tau, SIGMA_N, p_inj
+        # With a share, the layer's mean pore pressure is that share of P_inj
+        # (an interior the boundary's pressure has not reached); without,
+        # the toy reports none, as a client of a dry server.
+        self.interior_share = interior_share
         self.mu_s, self.mu_k, self.lam, self.h = mu_s, mu_k, lam, h
         self.zeta, self.dt, self.delay = zeta, dt, delay
         self.step, self.time, self.v, self.dilation = 0, 0.0, 0.0, 0.0
@@ -55,11 +59,12 @@ class ToyClient:
 
     def query(self):
         mu = self.tau / (self.sigma_n - self.p_inj)
+        interior = {} if self.interior_share is None else {"mean_pressure": self.interior_share * self.p_inj}
         return types.SimpleNamespace(
             step=self.step, time=self.time, tau=self.tau, sigma_n=self.sigma_n,
             p_inj=self.p_inj, velocity=self.v, dilation=self.dilation,
             porosity=0.16 + 2.0 * self.v, coordination=3.9 - 30.0 * self.v, mu=mu,
-            thickness=self.h)
+            thickness=self.h, **interior)
 
     def stream(self):
         while True:
@@ -151,6 +156,21 @@ def test_setup_b_wet_with_failure_delay():
     downs = [r for r in res.records if r.phase == "down"]
     assert [r.branch for r in downs][-1] == 1 and all(r.branch == 3 for r in downs[:-1])
     assert res.amplitude.mu_kinetic[0] > 0.26 and res.amplitude.mu_static[0] > 0.295
+
+
+def test_the_friction_on_the_interior_pressure_is_kept_beside_the_boundarys():
+    # The interior at three quarters of P_inj: the layer fails on P_inj (the
+    # toy's physics), and each step also gives tau/(sigma_n − mean pressure).
+    res = setup_b(ToyClient(delay=60.0, interior_share=0.75), step_fraction=0.01, **HOLD)
+    fail = next(r for r in res.records if r.branch == 2)
+    assert fail.mu_interior == pytest.approx(fail.tau / (fail.sigma_n - 0.75 * fail.p_inj), rel=1e-12)
+    assert fail.mu_interior < fail.mu - 0.01  # p_inj ≈ 0.33 sigma_n: 0.27 against 0.30
+    assert analysis.mu_static(res.records, key="mu_interior") == fail.mu_interior
+    kinetic = min(r.mu_interior for r in res.records if r.branch == 3)
+    assert analysis.mu_kinetic(res.records, key="mu_interior") == kinetic
+    # Without a mean pressure (a client that reports none) there is none.
+    plain = setup_b(ToyClient(delay=60.0), step_fraction=0.01, **HOLD)
+    assert all(math.isnan(r.mu_interior) for r in plain.records)
 
 
 def test_a_loop_without_unloading_ends_at_the_failure_step():

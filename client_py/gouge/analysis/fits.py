@@ -135,21 +135,23 @@ def cycles_of(records: Iterable[Any]) -> list[int]:
     return seen
 
 
-def mu_static(records: Iterable[Any], cycle: int | None = None) -> float:
+def mu_static(records: Iterable[Any], cycle: int | None = None, key: str = "mu") -> float:
     """Static friction mu_s = tau/sigma_n' [-] at the first failing step (branch 2).
 
     NaN if the layer did not fail. With ``cycle`` None all records are one cycle.
+    ``key``: the records' friction to take ("mu_interior": on the layer's
+    mean pore pressure).
     """
     for r in _records_of_cycle(records, cycle):
         if int(field(r, "branch")) == BRANCH_FAILURE:
-            return float(field(r, "mu"))
+            return float(field(r, key, float("nan")))
     return float("nan")
 
 
-def mu_kinetic(records: Iterable[Any], cycle: int | None = None) -> float:
+def mu_kinetic(records: Iterable[Any], cycle: int | None = None, key: str = "mu") -> float:
     """Kinetic friction mu_k [-]: the lowest mu at which the layer still slid on
     the way down (branch 3), i.e. the last step before arrest. NaN if none."""
-    mus = [float(field(r, "mu")) for r in _records_of_cycle(records, cycle)
+    mus = [float(field(r, key, float("nan"))) for r in _records_of_cycle(records, cycle)
            if int(field(r, "branch")) == BRANCH_SLIDING]
     return min(mus) if mus else float("nan")
 

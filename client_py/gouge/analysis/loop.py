@@ -19,7 +19,7 @@ from typing import Any, Dict, List, Sequence
 import numpy as np
 
 from gouge.analysis.fits import (TransientFit, cycles_of, fit_branch3, fit_transient, hysteresis_amplitude,
-                                 lambda_from_zeta, solid_fraction)
+                                 lambda_from_zeta, mu_kinetic, mu_static, solid_fraction)
 from gouge.analysis.slip_events import failure_delay, slip_events
 from gouge.records import BRANCH_FAILURE, BRANCH_SLIDING, BRANCH_STATIC, field, finite_or_none
 
@@ -33,6 +33,7 @@ def step_table(records: Sequence[Any]) -> list[dict]:
                      "load_E": finite_or_none(field(r, "load")), "tau_E": finite_or_none(field(r, "tau")),
                      "sigma_n_E": finite_or_none(field(r, "sigma_n")),
                      "p_inj_E": finite_or_none(field(r, "p_inj")), "mu": finite_or_none(field(r, "mu")),
+                     "mu_interior": finite_or_none(field(r, "mu_interior", float("nan"))),
                      "velocity_d_per_t0": finite_or_none(field(r, "velocity")),
                      "velocity_err_d_per_t0": finite_or_none(field(r, "velocity_err")),
                      "shear_rate_per_t0": finite_or_none(field(r, "shear_rate")),
@@ -173,6 +174,10 @@ def analyse(result: Any, settings: Any, info: Any | None = None) -> dict:
     out["mu_kinetic"] = [finite_or_none(x) for x in amp.mu_kinetic]
     out["delta_mu"] = [finite_or_none(x) for x in amp.delta_mu]
     out["mu_arrest"] = mu_arrest(records)
+    # On the layer's mean pore pressure instead of the boundary's P_inj.
+    cyc = cycles_of(records)
+    out["mu_static_interior"] = [finite_or_none(mu_static(records, c, key="mu_interior")) for c in cyc]
+    out["mu_kinetic_interior"] = [finite_or_none(mu_kinetic(records, c, key="mu_interior")) for c in cyc]
     out["branch3_fit"] = _branch3_fit(records)
     out["branch3_fit_per_cycle"] = [_branch3_fit(records, c) for c in cycles_of(records)]
     out["failure_delay_per_cycle"] = delays_per_cycle(records, settings)
@@ -242,6 +247,9 @@ def loop_scalars(results: dict) -> Dict[str, Any]:
     _per_cycle(scalars, "mu_kinetic", results["mu_kinetic"])
     _per_cycle(scalars, "delta_mu", results["delta_mu"])
     _per_cycle(scalars, "mu_arrest", results["mu_arrest"])
+    for key in ("mu_static_interior", "mu_kinetic_interior"):
+        if key in results:  # (cases analysed before it was kept have none)
+            _per_cycle(scalars, key, results[key])
     fit = results.get("branch3_fit") or {}
     scalars["branch3_mu_kinetic"] = finite_or_none(fit.get("mu_kinetic"))
     scalars["branch3_lambda_t0"] = finite_or_none(fit.get("lambda_t0"))

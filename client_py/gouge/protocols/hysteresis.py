@@ -45,7 +45,10 @@ class StepRecord(JsonRecord):
     hold: "relaxed", "sliding" or "timeout". velocity, velocity_err [d̄/t0]
     (steady value of the last window); tau, sigma_n, p_inj [E]; mu [-];
     porosity, coordination [-]; dilation, thickness [d̄]; shear_rate [1/t0];
-    t_start, duration [t0]; series: the query() samples of the hold.
+    t_start, duration [t0]; series: the query() samples of the hold;
+    mu_interior [-]: tau/(sigma_n − mean pore pressure of the layer), the
+    friction on the pressure the grains feel where the boundary's P_inj has
+    not reached the interior yet (mu takes sigma_n − p_inj).
     """
     cycle: int
     index: int
@@ -70,6 +73,7 @@ class StepRecord(JsonRecord):
     duration: float
     failure_delay: float = float("nan")
     series: dict = dataclasses.field(default_factory=dict)
+    mu_interior: float = float("nan")
 
 
 @dataclasses.dataclass
@@ -179,9 +183,15 @@ def _record(cycle: int, index: int, phase: str, load: float, branch: int, state:
     ss = steady_state(t, v, window=s.window, rel_tol=s.rel_tol)
     last = t >= t[-1] - s.window
 
-    def tail(key: str) -> float:
-        x = a[key][last]
+    def tail_of(x: np.ndarray) -> float:
+        x = x[last]
         return float(np.nanmean(x)) if np.any(np.isfinite(x)) else float("nan")
+
+    def tail(key: str) -> float:
+        return tail_of(a[key])
+
+    with np.errstate(divide="ignore", invalid="ignore"):
+        mu_interior = tail_of(a["tau"] / (a["sigma_n"] - a["mean_pressure"]))
 
     h = tail("thickness")
     delay = float("nan")
@@ -199,7 +209,7 @@ def _record(cycle: int, index: int, phase: str, load: float, branch: int, state:
         dilation=float(a["dilation"][-1]), thickness=h,
         shear_rate=ss.value / h if h > 0 else float("nan"),
         t_start=float(t[0]), duration=float(t[-1] - t[0]), failure_delay=delay,
-        series={k: val for k, val in a.items()})
+        series={k: val for k, val in a.items()}, mu_interior=mu_interior)
 
 
 def _set_drive(client: Any, drive: str, value: float, ramp: float | None) -> None:
