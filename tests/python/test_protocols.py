@@ -173,6 +173,18 @@ def test_the_friction_on_the_interior_pressure_is_kept_beside_the_boundarys():
     assert all(math.isnan(r.mu_interior) for r in plain.records)
 
 
+def test_the_way_down_may_be_held_longer_than_the_way_up():
+    res = setup_b(ToyClient(delay=60.0), step_fraction=0.01, down_hold=400.0, down_max_hold=3000.0, **HOLD)
+    ups = [r for r in res.records if r.phase == "up"]
+    downs = [r for r in res.records if r.phase == "down"]
+    assert downs and all(r.duration >= 400.0 - 1e-9 for r in downs)
+    assert any(r.duration < 400.0 for r in ups), "the way up keeps its own hold"
+    same = setup_b(ToyClient(delay=60.0), step_fraction=0.01, **HOLD)
+    assert [r.duration for r in same.records if r.phase == "up"] == [r.duration for r in ups]
+    with pytest.raises(ValueError, match="down_max_hold"):
+        setup_b(ToyClient(), step_fraction=0.01, down_hold=4000.0, **HOLD)
+
+
 def test_a_loop_without_unloading_ends_at_the_failure_step():
     client = ToyClient(delay=60.0)
     res = setup_b(client, step_fraction=0.01, unload=False, **HOLD)

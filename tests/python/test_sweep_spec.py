@@ -70,6 +70,15 @@ def test_loop_protocol_needs_a_setup_and_known_settings():
     assert parse_spec(dict(GOOD, protocol={"name": "loop", "settings": {"setup": "B"}})).protocol.name == "loop"
 
 
+def test_a_loops_way_down_may_be_held_longer_but_not_past_its_cap():
+    loop = {"name": "loop", "settings": {"setup": "B", "hold": 4000, "max_hold": 12000, "down_hold": 16000}}
+    with pytest.raises(SpecError) as e:
+        parse_spec(dict(GOOD, protocol=loop))
+    assert e.value.key == "protocol.settings.down_hold" and "16000" in str(e.value) and "12000" in str(e.value)
+    loop["settings"]["down_max_hold"] = 48000
+    assert parse_spec(dict(GOOD, protocol=loop)).protocol.settings["down_hold"] == 16000
+
+
 def test_a_controller_family_names_what_its_variants_may_change():
     def family(**settings):
         return dict(GOOD, protocol={"name": "injection_control_family", "settings": settings})

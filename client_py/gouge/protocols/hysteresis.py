@@ -260,7 +260,8 @@ def hysteresis_loop(client: Any, drive: str = "tau", start: float | None = None,
                     arrest_velocity: float = 1e-5, rel_tol: float = 0.02,
                     max_load: float | None = None, min_load: float = 0.0,
                     ramp: float | None = None, timeout: float | None = None,
-                    failure_hold: float = 0.0, unload: bool = True) -> HysteresisResult:
+                    failure_hold: float = 0.0, unload: bool = True, down_hold: float | None = None,
+                    down_max_hold: float | None = None) -> HysteresisResult:
     """Step ``drive`` ("tau" or "p_inj") [E] up by ``step`` [E] from ``start``
     [E] (default: its current value) until the layer fails, then down until it
     arrests; repeat ``cycles`` times, each cycle restarting from ``start``.
@@ -282,6 +283,9 @@ def hysteresis_loop(client: Any, drive: str = "tau", start: float | None = None,
     With ``unload`` False the loop ends at the failure step: for a layer
     whose way down would not arrest in any affordable time, where only the
     way up is wanted (the failure delay, the slip events before failure).
+    ``down_hold``, ``down_max_hold`` [t0]: the way down's steps held so
+    long instead (the sliding steps of branch 3, whose λ a hold shorter than
+    the momentum time may not have settled); None: ``hold``, ``max_hold``.
     """
     if drive not in ("tau", "p_inj"):
         raise ValueError(f"drive must be 'tau' or 'p_inj', got {drive!r}")
@@ -297,6 +301,10 @@ def hysteresis_loop(client: Any, drive: str = "tau", start: float | None = None,
     s = HoldSettings(hold, max_hold, hold / 20.0 if sample_every is None else sample_every,
                      hold / 2.0 if window is None else window, failure_velocity,
                      arrest_velocity, rel_tol, timeout, failure_hold)
+    s_down = dataclasses.replace(s, hold=s.hold if down_hold is None else float(down_hold),
+                                 max_hold=s.max_hold if down_max_hold is None else float(down_max_hold))
+    if s_down.max_hold < s_down.hold:
+        raise ValueError(f"down_max_hold {s_down.max_hold:g} t0 is below down_hold {s_down.hold:g} t0")
     records: list[StepRecord] = []
     failed: list[bool] = []
     arrested: list[bool] = []
@@ -306,7 +314,7 @@ def hysteresis_loop(client: Any, drive: str = "tau", start: float | None = None,
         if not up or not unload:
             arrested.append(False)
             break
-        down = _cycle_down(client, c, drive, records[-1].load, step, min_load, s, ramp,
+        down = _cycle_down(client, c, drive, records[-1].load, step, min_load, s_down, ramp,
                            records)
         arrested.append(down)
         if not down:

@@ -38,7 +38,9 @@ class LoopSettings:
     taking in fluid, or pressurising it by compaction, long after its
     velocity has settled); profile_every [steps] and profile_bins for the run
     file's depth profiles; record_every [steps] for its series; unload:
-    False ends the loop at the failure step (no way down)."""
+    False ends the loop at the failure step (no way down); down_hold,
+    down_max_hold [t0]: the way down's holds, if not hold and max_hold (how
+    long branch 3's steps are held, for λ against the hold)."""
     setup: str = "B"
     step_fraction: float = 0.01
     cycles: int = 1
@@ -57,6 +59,8 @@ class LoopSettings:
     profile_bins: int = 16
     record_every: int = 50
     unload: bool = True
+    down_hold: Optional[float] = None
+    down_max_hold: Optional[float] = None
 
     def to_json(self) -> dict:
         """The settings with their units in the keys."""
@@ -70,7 +74,9 @@ class LoopSettings:
                 "settle_pressure_of_sigma_n": self.settle_pressure_over_sigma_n,
                 "preload_ramp_t0": self.preload_ramp,
                 "profile_every_steps": self.profile_every, "profile_bins": self.profile_bins,
-                "record_every_steps": self.record_every, "unload": self.unload}
+                "record_every_steps": self.record_every, "unload": self.unload,
+                "down_hold_t0": self.hold if self.down_hold is None else self.down_hold,
+                "down_max_hold_t0": self.max_hold if self.down_max_hold is None else self.down_max_hold}
 
 
 #: The demo's loop on the default-wet scene: two cycles, steps of 0.01·sigma_n
@@ -112,7 +118,7 @@ def run_loop(client: Any, settings: LoopSettings) -> HysteresisResult:
                   sample_every=settings.sample_every, window=settings.window,
                   failure_velocity=settings.failure_velocity,
                   arrest_velocity=settings.arrest_velocity, failure_hold=settings.failure_hold,
-                  unload=settings.unload)
+                  unload=settings.unload, down_hold=settings.down_hold, down_max_hold=settings.down_max_hold)
     if settings.setup.upper() == "A":
         return setup_a(client, **kwargs)
     if settings.setup.upper() == "B":
@@ -139,6 +145,13 @@ def _run(client: Any, settings: dict, log: Callable[[str], None]) -> dict:
 def _check(settings: dict, error: ErrorFactory) -> None:
     if settings.get("setup") not in ("A", "B"):
         raise error("protocol.settings.setup", settings.get("setup"), "'A' (tau stepped) or 'B' (P_inj stepped)")
+    merged = dataclasses.replace(LoopSettings(), **settings)
+    down_hold = merged.hold if merged.down_hold is None else merged.down_hold
+    down_max = merged.max_hold if merged.down_max_hold is None else merged.down_max_hold
+    if down_max < down_hold:
+        key = "down_max_hold" if merged.down_max_hold is not None else "down_hold"
+        raise error(f"protocol.settings.{key}", settings.get(key),
+                    f"a way-down hold no longer than its cap (down_hold {down_hold:g} ≤ down_max_hold {down_max:g} t0)")
 
 
 register(Protocol("loop", LoopSettings, _run, check=_check, rescore=loop_scalars))
