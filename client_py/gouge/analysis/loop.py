@@ -155,6 +155,43 @@ def failure_analysis(records: Sequence[Any], settings: Any) -> dict:
             "slip_before_failure_in_events_d": cat.total_slip}
 
 
+def run_file_events(run_file: Any, records: Sequence[Any], failure: dict, settings: Any) -> dict:
+    """The slip events before failure and inside the delay counted on the run
+    file's series (a row every ``record_every`` steps, a few t0) instead of
+    the protocol's samples (every ``sample_every`` t0): a short event the
+    samples step over is counted here. Same thresholds as failure_analysis.
+    Counts are None where the file does not cover the way up (a case resumed
+    on a new server, whose file starts at the resume; a file not readable
+    here)."""
+    import h5py
+
+    from gouge.analysis.run_file import finished_columns
+
+    out = {"run_file_slip_events_before_failure": None, "run_file_events_in_delay": None,
+           "run_file_series_spacing_t0": None}
+    onset, t_step = failure.get("failure_onset_t0"), failure.get("failure_step_start_t0")
+    if not failure.get("failed") or onset is None or t_step is None or not records:
+        return out
+    try:
+        # The server still has the file open: no lock (HDF5 would refuse
+        # the open), and only the rows its writer has counted as finished.
+        with h5py.File(run_file, "r", locking=False) as f:
+            s = {k: np.asarray(v, dtype=float) for k, v in finished_columns(f["series"]).items()
+                 if k in ("time", "velocity", "dilation")}
+    except (OSError, KeyError, TypeError, ValueError):
+        return out
+    t = s["time"]
+    start = float(field(records[0], "t_start"))
+    if t.size < 2 or t[0] > start + settings.sample_every or t[-1] < onset:
+        return out
+    before = (t >= start) & (t <= onset)
+    cat = slip_events(t[before], s["velocity"][before], settings.event_velocity, dilation=s["dilation"][before])
+    out["run_file_slip_events_before_failure"] = len(cat.events)
+    out["run_file_events_in_delay"] = sum(1 for e in cat.events if e.onset >= t_step)
+    out["run_file_series_spacing_t0"] = float(np.median(np.diff(t[before]))) if before.sum() > 1 else None
+    return out
+
+
 def analyse(result: Any, settings: Any, info: Any | None = None) -> dict:
     """The results.json content (everything but wall time and file names)."""
     records = field(result, "records")
@@ -264,6 +301,9 @@ def loop_scalars(results: dict) -> Dict[str, Any]:
             scalars[f"failure_delay_t0_c{later['cycle']}"] = finite_or_none(later["failure_delay_t0"])
             scalars[f"events_in_delay_c{later['cycle']}"] = later["events_in_delay"]
     scalars["slip_events_before_failure"] = len(fail.get("slip_events_before_failure", []))
+    for key in ("run_file_events_in_delay", "run_file_slip_events_before_failure"):
+        if key in fail:  # (counted on the run file's series: cases analysed before have none)
+            scalars[key] = fail[key]
     scalars["dilation_before_failure_d"] = finite_or_none(fail.get("dilation_before_failure_from_loop_start_d"))
     transient = [t for t in results.get("transients", []) if t.get("label", "").startswith("failure")]
     scalars["failure_transient_lambda_t0"] = (finite_or_none(transient[0]["lambda_t0"])

@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 from typing import Any, Callable, Optional
 
-from gouge.analysis.loop import analyse, loop_scalars
+from gouge.analysis.loop import analyse, loop_scalars, run_file_events
 from gouge.protocols.hysteresis import HysteresisResult, setup_a, setup_b
 from gouge.protocols.progress import ProgressClient
 from gouge.protocols.registry import ErrorFactory, Protocol, register
@@ -137,6 +137,7 @@ def _run(client: Any, settings: dict, log: Callable[[str], None]) -> dict:
     log(settling_line(settled))
     result = run_loop(ProgressClient(client, log, s.window), s)
     results = analyse(result, s, info)
+    results["failure"].update(run_file_events(info.run_file, result.records, results["failure"], s))
     results["settling"] = settled
     results["scalars"] = loop_scalars(results)
     return results

@@ -1,0 +1,61 @@
+"""Slip events counted on the run file's series (gouge.analysis.loop.
+run_file_events): a synthetic series with known excursions, against the
+counts and the cases where the file cannot answer."""
+import types
+
+import h5py
+import numpy as np
+
+from gouge.analysis.loop import run_file_events
+from gouge.analysis.run_file import COMMITTED_ROWS
+
+SETTINGS = types.SimpleNamespace(event_velocity=5e-4, sample_every=50.0)
+RECORDS = [{"t_start": 1000.0}]
+FAILURE = {"failed": True, "failure_step_start_t0": 5000.0, "failure_onset_t0": 7000.0}
+
+
+def write_series(path, t, v, committed=None):
+    with h5py.File(path, "w") as f:
+        g = f.create_group("series")
+        g["time"], g["velocity"], g["dilation"] = t, v, np.zeros_like(t)
+        if committed is not None:
+            g.attrs[COMMITTED_ROWS] = committed
+
+
+def spikes(t, *windows):
+    v = np.full_like(t, 1e-6)
+    for a, b in windows:
+        v[(t >= a) & (t < b)] = 2e-3
+    return v
+
+
+def test_events_before_failure_and_inside_the_delay(tmp_path):
+    t = np.arange(0.0, 9000.0, 4.0)
+    # Two short events (12 t0: between two of the protocol's 50 t0 samples
+    # at most one sees them), one before the critical step, one inside the
+    # delay, and the sustained slide from the onset; one event before the
+    # loop started (settling) is not counted.
+    write_series(tmp_path / "run.h5", t, spikes(t, (500, 512), (3000, 3012), (6000, 6012), (7000, 9000)))
+    out = run_file_events(tmp_path / "run.h5", RECORDS, FAILURE, SETTINGS)
+    assert out["run_file_slip_events_before_failure"] == 2
+    assert out["run_file_events_in_delay"] == 1
+    assert out["run_file_series_spacing_t0"] == 4.0
+
+
+def test_only_finished_rows_are_read(tmp_path):
+    t = np.arange(0.0, 9000.0, 4.0)
+    # Rows past the writer's count (a flush in progress) hold an event that
+    # was never finished: not counted.
+    v = spikes(t, (3000, 3012), (6000, 6012))
+    write_series(tmp_path / "run.h5", t, v, committed=int(np.searchsorted(t, 5500.0)))
+    assert run_file_events(tmp_path / "run.h5", RECORDS, FAILURE, SETTINGS)["run_file_slip_events_before_failure"] \
+        is None, "the finished rows end before the onset"
+
+
+def test_no_count_where_the_file_cannot_answer(tmp_path):
+    t = np.arange(2000.0, 9000.0, 4.0)  # starts after the loop did: a resumed case's file
+    write_series(tmp_path / "late.h5", t, spikes(t, (3000, 3012)))
+    for path, failure in ((tmp_path / "late.h5", FAILURE), (tmp_path / "missing.h5", FAILURE),
+                          (tmp_path / "late.h5", {"failed": False})):
+        out = run_file_events(path, RECORDS, failure, SETTINGS)
+        assert set(out.values()) == {None}, (path, failure)
