@@ -45,7 +45,8 @@ def phases(log: str, status: dict, failure_velocity: float) -> dict[str, tuple[f
     """(wall seconds, simulated t0) of each phase of one case."""
     lines = log.splitlines()
     start = clock(lines[0][1:lines[0].index("]")])
-    settled = next(clock(l[1:l.index("]")]) for l in lines if "settled at the starting loads" in l)
+    # "settled at the starting loads", or "not settled (gave up) at ...": the settling ended.
+    settled = next(clock(l[1:l.index("]")]) for l in lines if "settled" in l and "at the starting loads" in l)
     steps = [m.groupdict() for m in map(STEP_LINE.match, lines) if m]
     wall = [clock(s["clock"]) for s in steps]
     t = [float(s["t"]) for s in steps]
