@@ -65,6 +65,11 @@ def random_request(rng, request_id):
     command = rng.choice(COMMANDS)
     getattr(request, command.name).SetInParent()
     _fill(rng, getattr(request, command.name))
+    if command.name == "query" and 20 < request.query.wait_ms <= 60000:
+        # A Query waiting for a run that does not end is held for its
+        # wait_ms, as it should be: kept short here so that 10,000 requests
+        # stay quick (tests/service/query_view_test.cpp holds long ones).
+        request.query.wait_ms = 20
     return request, command.name
 
 
@@ -76,7 +81,8 @@ def test_ten_thousand_random_envelopes(client):
     for k in range(10_000):
         request, command = random_request(rng, k + 1)
         client._socket.send_multipart([b"", request.SerializeToString()])
-        reply = client._receive(k + 1, None)
+        held = request.query.wait_ms / 1000 if command == "query" and request.query.after_run else 0.0
+        reply = client._receive(k + 1, client.timeout + held)
         assert reply.request_id == k + 1
         if reply.ok:
             counts["accepted"] += 1
@@ -93,7 +99,8 @@ def test_ten_thousand_random_envelopes(client):
     assert counts["accepted"] > 500 and counts["refused"] > 2000, counts
     assert len(refused_fields) > 10, refused_fields
     print(f"random envelopes: {counts}, {len(refused_fields)} fields refused")
-    # And the server still works normally (a Pause may have been accepted last).
+    # And the server still works normally (a Pause may have been accepted
+    # last, and any accepted SetLoad left its loads: set them all again).
     client.resume()
-    client.set_load(tau=2e-4)
+    client.set_load(sigma_n=1e-3, tau=2e-4, p_inj=0.0)
     assert client.run(steps=100, timeout=60).reason == "steps"
