@@ -19,6 +19,8 @@ import zmq
 
 from gouge.errors import (GougeError, HandshakeRefused, ServerError, ServerExited, ServerPreparing,
                           ServerTimeout)
+from gouge.handshake import (CLOSED_BEFORE_HANDSHAKE_LIMIT, HANDSHAKE_EVENTS, MECHANISM_MISMATCH, PEERS_FULL,
+                             PROBE_SECONDS, plain_handshake_succeeds)
 from gouge.keys import KeySpec, load_client_keys, make_curve_client
 from gouge.types import (Event, Info, RunResult, RunStatus, State, Units, loads_dict,
                          profiles_to_arrays)
@@ -26,54 +28,6 @@ from gouge.wire import PROTOCOL_VERSION, pb
 
 ConditionSpec = Union[str, tuple, dict]
 
-# libzmq's code for "the peer speaks another security mechanism" (NULL
-# against CURVE): zmq.h's ZMQ_PROTOCOL_ERROR_ZMTP_MECHANISM_MISMATCH.
-_MECHANISM_MISMATCH = 0x11000002
-# The ZAP status a server gives a connection past its --max-peers (a key it
-# does not list gets 400).
-_PEERS_FULL = 500
-_HANDSHAKE_FAILURES = zmq.EVENT_HANDSHAKE_FAILED_PROTOCOL | zmq.EVENT_HANDSHAKE_FAILED_AUTH
-# A keyed server that refuses a client without keys may close the connection
-# before its greeting reaches the client (then no failure event names the
-# mismatch, and ZeroMQ retries for ever): a connection closed before any
-# handshake, twice in a row, is that refusal, not a server that went away.
-_HANDSHAKE_EVENTS = _HANDSHAKE_FAILURES | zmq.EVENT_HANDSHAKE_SUCCEEDED | zmq.EVENT_DISCONNECTED
-_CLOSED_BEFORE_HANDSHAKE_LIMIT = 2
-# How long a keyed client's probe without keys waits for its handshake (a
-# served one takes milliseconds).
-_PROBE_SECONDS = 2.0
-
-
-def _plain_handshake_succeeds(context: zmq.Context, endpoint: str, seconds: float) -> bool:
-    """True if a connection without keys to ``endpoint`` completes its
-    handshake within ``seconds``; it sends nothing and is closed at once."""
-    from zmq.utils.monitor import recv_monitor_message
-
-    probe = context.socket(zmq.DEALER)
-    probe.setsockopt(zmq.LINGER, 0)
-    address = f"inproc://gouge-probe-{id(probe):x}-{os.urandom(4).hex()}"
-    probe.monitor(address, _HANDSHAKE_EVENTS)
-    events = context.socket(zmq.PAIR)
-    events.setsockopt(zmq.LINGER, 0)
-    events.connect(address)
-    try:
-        probe.connect(endpoint)
-        deadline = _time.monotonic() + seconds
-        closed = 0
-        while (left := deadline - _time.monotonic()) > 0:
-            if not events.poll(int(left * 1000) + 1):
-                break
-            event = recv_monitor_message(events)["event"]
-            if event == zmq.EVENT_HANDSHAKE_SUCCEEDED:
-                return True
-            closed += event == zmq.EVENT_DISCONNECTED
-            if event & _HANDSHAKE_FAILURES or closed == _CLOSED_BEFORE_HANDSHAKE_LIMIT:
-                return False
-        return False
-    finally:
-        probe.disable_monitor()
-        probe.close(linger=0)
-        events.close(linger=0)
 
 # What ZeroMQ can connect to; a bare host:port is the common slip.
 _TRANSPORTS = ("tcp://", "ipc://", "inproc://")
@@ -173,7 +127,7 @@ class Client:
         # A refused handshake is otherwise silent (ZeroMQ just retries), and a
         # server that wants keys would look like no server at all.
         address = f"inproc://gouge-monitor-{id(self):x}-{next(self._ids):x}"
-        self._socket.monitor(address, _HANDSHAKE_EVENTS)
+        self._socket.monitor(address, HANDSHAKE_EVENTS)
         self._handshaken = False
         self._closed_before_handshake = 0
         self._monitor = self._context.socket(zmq.PAIR)
@@ -209,16 +163,16 @@ class Client:
                 self._handshaken = False  # the next connection must shake hands again
                 return None
             self._closed_before_handshake += 1
-            if self._closed_before_handshake < _CLOSED_BEFORE_HANDSHAKE_LIMIT:
+            if self._closed_before_handshake < CLOSED_BEFORE_HANDSHAKE_LIMIT:
                 return None
             if self._keys is not None:
                 return self._refused_as(self._keyed_closing_reason())
         if event["event"] == zmq.EVENT_HANDSHAKE_FAILED_AUTH:
-            return self._refused_as("too_many_peers" if event["value"] == _PEERS_FULL
+            return self._refused_as("too_many_peers" if event["value"] == PEERS_FULL
                                     else "key_not_listed")
         if self._keys is None:
             return self._refused_as("keys_needed")
-        return self._refused_as("no_keys_on_server" if event["value"] == _MECHANISM_MISMATCH
+        return self._refused_as("no_keys_on_server" if event["value"] == MECHANISM_MISMATCH
                                 else "key_mismatch")
 
     def _keyed_closing_reason(self) -> str:
@@ -229,7 +183,7 @@ class Client:
         server directly: if it serves a client without keys it runs without
         them; if not, it wants keys and this client's server.key is not its
         public key."""
-        if _plain_handshake_succeeds(self._context, self.endpoint, _PROBE_SECONDS):
+        if plain_handshake_succeeds(self._context, self.endpoint, PROBE_SECONDS):
             return "no_keys_on_server"
         return "key_mismatch"
 

@@ -73,7 +73,7 @@ def _graph():
 
 def test_every_module_is_in_a_layer_and_the_core_is_the_package_root():
     core = sorted(m for m in MODULES if _layer(m) == 0)
-    assert core == ["gouge", "gouge.client", "gouge.errors", "gouge.keys", "gouge.quantities",
+    assert core == ["gouge", "gouge.client", "gouge.errors", "gouge.handshake", "gouge.keys", "gouge.quantities",
                     "gouge.records", "gouge.server", "gouge.types", "gouge.wire"]
 
 
