@@ -76,91 +76,83 @@ static int chunk_end(const std::int32_t* row_start, int first, int n) {
     return last;
 }
 
-// The per-pair forces of one chunk (pass 1's output), one set of buffers per
-// thread: a chunk's forces stay in L1 between the two passes.
-struct ChunkForces {
-    std::vector<double> fx, fz, ft;
-};
-
-// Pass 1 of the chunk of rows [first, last) into `c`, indexed by the pair's
-// place in the chunk: the serial pass and the threaded one both compute
-// every chunk through this function, with the same chunks.
+// Pass 1 of the chunk of rows [first, last) into the pass's columns at the
+// chunks' own pair indices.
 static void chunk_pair_forces(int first, int last, Grains& g, NeighbourList& list, const ContactLaw& law,
-                              double box_length, double dt, ChunkForces& c) {
+                              double box_length, double dt, PairForces& f) {
     const int k0 = list.row_start[first], pairs = list.row_start[last] - k0;
-    if (static_cast<int>(c.fx.size()) < pairs) {
-        c.fx.resize(pairs);
-        c.fz.resize(pairs);
-        c.ft.resize(pairs);
-    }
     pair_force_columns(pairs, box_length, dt, law.k_n, law.k_t, law.mu_g, g.x.data(), g.z.data(), g.vx.data(),
                        g.vz.data(), g.omega.data(), g.radius.data(), list.owner.data() + k0,
-                       list.partner.data() + k0, list.damping.data() + k0, list.shear.data() + k0, c.fx.data(),
-                       c.fz.data(), c.ft.data());
+                       list.partner.data() + k0, list.damping.data() + k0, list.shear.data() + k0, f.fx.data() + k0,
+                       f.fz.data() + k0, f.ft.data() + k0);
 }
 
-// Pass 2 adds each chunk's pair forces to both grains, row by row in pair
-// order: the same sums in the same order as a single loop over the rows.
+// The sums of grains [first, last), each gathered from the pair forces:
+// from 0, −f of every pair that lists it (ascending row), then its own
+// row's sum from 0: the additions, in order, of a loop over the rows that
+// adds each pair's force to both of its grains. Every pair that lists a
+// grain of these rows belongs to an earlier row, so once pass 1 has done
+// the chunk that ends at `last` they are all known. Grains marked in `skip`
+// (if given) are left alone.
+// Not inlined, for the parameters' __restrict (as pair_force_columns).
+__attribute__((noinline)) static void gather_grain_forces(
+    int first, int last, const std::uint8_t* __restrict skip, const std::int32_t* __restrict row_start,
+    const std::int32_t* __restrict incoming_start,
+    const std::int32_t* __restrict incoming, const double* __restrict radius, const double* __restrict pfx,
+    const double* __restrict pfz, const double* __restrict pft, double* __restrict fx, double* __restrict fz,
+    double* __restrict torque) {
+    for (int i = first; i < last; ++i) {
+        if (skip && skip[i]) continue;
+        const double ri = radius[i];
+        double ax = 0.0, az = 0.0, at = 0.0;
+        for (int m = incoming_start[i]; m < incoming_start[i + 1]; ++m) {
+            const int q = incoming[m];
+            ax -= pfx[q];
+            az -= pfz[q];
+            at = minus_product(at, ri, pft[q]);
+        }
+        double rx = 0.0, rz = 0.0, rt = 0.0;
+        for (int k = row_start[i]; k < row_start[i + 1]; ++k) {
+            rx += pfx[k];
+            rz += pfz[k];
+            rt = minus_product(rt, ri, pft[k]);
+        }
+        // minus_product: the torque's terms rounded once each, as the form
+        // before this gather (`torque -= r·f_t`, contracted) rounded them.
+        fx[i] = ax + rx;
+        fz[i] = az + rz;
+        torque[i] = at + rt;
+    }
+}
+
+// The serial pass: each chunk's pair forces, then the sums of its rows'
+// grains.
 void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& law, double box_length,
                             double dt) {
     const int n = g.size();
-    std::fill(g.fx.begin(), g.fx.end(), 0.0);
-    std::fill(g.fz.begin(), g.fz.end(), 0.0);
-    std::fill(g.torque.begin(), g.torque.end(), 0.0);
     if (list.owner.size() != list.partner.size()) index_pair_owners(list);
-
-    const double* __restrict radius = g.radius.data();
-    double* __restrict fx = g.fx.data();
-    double* __restrict fz = g.fz.data();
-    double* __restrict torque = g.torque.data();
-    const std::int32_t* __restrict partner = list.partner.data();
-    const std::int32_t* __restrict row_start = list.row_start.data();
-    static thread_local ChunkForces chunk;
-
+    static thread_local PairForces pair;
+    pair.fit(list.pairs());
+    const std::int32_t* row_start = list.row_start.data();
     for (int first = 0; first < n;) {
         const int last = chunk_end(row_start, first, n);
-        const int k0 = row_start[first];
-        chunk_pair_forces(first, last, g, list, law, box_length, dt, chunk);
-        const double* __restrict cfx = chunk.fx.data();
-        const double* __restrict cfz = chunk.fz.data();
-        const double* __restrict cft = chunk.ft.data();
-        for (int i = first; i < last; ++i) {
-            const double ri = radius[i];
-            double fxi = 0.0, fzi = 0.0, ti = 0.0;
-            for (int k = row_start[i]; k < row_start[i + 1]; ++k) {
-                const int j = partner[k], q = k - k0;  // q: the pair's place in the chunk
-                fxi += cfx[q];
-                fzi += cfz[q];
-                ti -= ri * cft[q];
-                fx[j] -= cfx[q];
-                fz[j] -= cfz[q];
-                torque[j] -= radius[j] * cft[q];
-            }
-            fx[i] += fxi;
-            fz[i] += fzi;
-            torque[i] += ti;
-        }
+        chunk_pair_forces(first, last, g, list, law, box_length, dt, pair);
+        gather_grain_forces(first, last, nullptr, row_start, list.incoming_start.data(), list.incoming.data(),
+                            g.radius.data(), pair.fx.data(), pair.fz.data(), pair.ft.data(), g.fx.data(),
+                            g.fz.data(), g.torque.data());
         first = last;
     }
 }
 
-// The threaded pass. Rows are split into one block of whole chunks per
-// thread. The serial sum of grain j is: from 0, −f of every pair (i, j) in
-// ascending row i (i < j: a half list), then j's own row sum. Every row of a
-// block is processed by one thread in ascending order, so a grain that only
-// rows of its own block list gets exactly the serial sum from the serial
-// scatter, fused into pass 1 as in the serial pass. A grain that a row of an
-// *earlier* block lists (about one cell row at the start of each block, and
-// the bottom wall, which the first rows touch) has its sum put off:
-//  - the first block that lists it adds its pairs to a prefix sum of its
-//    own (the serial sum's first terms: no row before that block lists it);
-//  - every later block records, in row order, the forces of its pairs with
-//    it, and its own block the grain's row sum;
-//  - a second parallel loop starts from the prefix and adds the records in
-//    the serial order.
-// Grains are sorted by cell, so these are 1–3 % of the grains on two
-// threads, and on two threads nearly all of their terms are in the prefix,
-// which is three numbers per grain to read from the other core's cache.
+// The threaded pass. Rows are split into one block of whole chunks (the
+// serial pass's) per thread; each thread runs the serial pass over its
+// block's chunks, into the one set of pair-force columns, and gathers the
+// sum of every grain whose listing pairs all lie in its own block. A grain
+// that a row of an *earlier* block lists (about one cell row at the start
+// of each block, and the bottom wall, which the first rows touch) is put
+// off: once every block is done, a second parallel loop gathers its sum
+// from the same columns, by the same function, in the same order. Grains
+// are sorted by cell, so these are 1–3 % of the grains on two threads.
 //
 // Where the blocks end does not change a bit, so they follow the threads'
 // speeds: two cores of a shared machine can differ by a third, and then
@@ -234,153 +226,51 @@ static bool rebalance(bool new_list, ContactScratch& s) {
     return move;
 }
 
-// The partners that rows of block b list beyond the block (each thread its
-// own vector); marked afterwards as listed by an earlier block.
-static void find_crossing_partners(int b, const NeighbourList& list, ContactScratch& s) {
-    const int end = s.block_rows[b + 1];
-    std::vector<std::int32_t>& out = s.block[b].crossing;
-    out.clear();
-    for (int k = list.row_start[s.block_rows[b]]; k < list.row_start[end]; ++k)
-        if (list.partner[k] >= end) out.push_back(list.partner[k]);
-}
-
-// Which grains a row of an earlier block lists, and for each the first
-// block that does (which sums its prefix). The put-off grains ascending.
-static void mark_listed_earlier(ThreadPool& pool, const NeighbourList& list, int n, ContactScratch& s) {
-    pool.run_affine([&](int b) { find_crossing_partners(b, list, s); });
+// Which grains a row of an earlier block lists (their sums are put off):
+// those whose first listing pair's row lies before their own block.
+static void mark_listed_earlier(const NeighbourList& list, int n, ContactScratch& s) {
     s.listed_earlier.assign(n, 0);
-    s.first_lister.resize(n);
-    for (int b = 0; b < static_cast<int>(s.block.size()); ++b) {
-        std::vector<std::int32_t>& prefixed = s.block[b].prefixed;
-        prefixed.clear();
-        for (const std::int32_t j : s.block[b].crossing)
-            if (!s.listed_earlier[j]) {
-                s.listed_earlier[j] = 1;
-                s.first_lister[j] = b;
-                prefixed.push_back(j);
-            }
-    }
     s.put_off_grains.clear();
-    for (int j = 0; j < n; ++j)
-        if (s.listed_earlier[j]) s.put_off_grains.push_back(j);
-    for (auto* v : {&s.prefix_fx, &s.prefix_fz, &s.prefix_torque}) v->resize(n);
-}
-
-// Pass 2 of the chunk of rows [first, last) (its pairs from k0, their
-// forces in cfx, cfz, cft) in block b, whose rows end at `end`: the serial
-// pass 2, except for put-off grains (a later block's grain, or one an
-// earlier block lists): a pair with a partner whose prefix this block sums
-// goes to that prefix, any other such pair to pairs_out, and a put-off
-// row's own sum to rows_out. Returns the ends of the two.
-// Not inlined, for the parameters' __restrict (as pair_force_columns).
-struct PutOffEnds {
-    PutOffForce *pairs, *rows;
-};
-struct Prefixes {
-    double *fx, *fz, *torque;
-};
-__attribute__((noinline)) static PutOffEnds add_chunk_forces(
-    int b, int first, int last, int k0, int end, const std::int32_t* __restrict row_start,
-    const std::int32_t* __restrict partner, const std::uint8_t* __restrict listed_earlier,
-    const std::int32_t* __restrict first_lister, const double* __restrict radius, const double* __restrict cfx,
-    const double* __restrict cfz, const double* __restrict cft, double* __restrict fx, double* __restrict fz,
-    double* __restrict torque, Prefixes prefix, PutOffForce* __restrict pairs_out,
-    PutOffForce* __restrict rows_out) {
-    for (int i = first; i < last; ++i) {
-        const double ri = radius[i];
-        double fxi = 0.0, fzi = 0.0, ti = 0.0;
-        for (int k = row_start[i]; k < row_start[i + 1]; ++k) {
-            const int j = partner[k], q = k - k0;
-            fxi += cfx[q];
-            fzi += cfz[q];
-            ti = minus_product(ti, ri, cft[q]);
-            if (j < end && !listed_earlier[j]) {
-                fx[j] -= cfx[q];
-                fz[j] -= cfz[q];
-                torque[j] = minus_product(torque[j], radius[j], cft[q]);
-            } else if (j >= end && first_lister[j] == b) {
-                prefix.fx[j] -= cfx[q];
-                prefix.fz[j] -= cfz[q];
-                prefix.torque[j] = minus_product(prefix.torque[j], radius[j], cft[q]);
-            } else {
-                *pairs_out++ = {j, cfx[q], cfz[q], cft[q]};
+    for (int b = 0; b < static_cast<int>(s.block.size()); ++b)
+        for (int j = s.block_rows[b]; j < s.block_rows[b + 1]; ++j) {
+            const int first = list.incoming_start[j];
+            if (first < list.incoming_start[j + 1] && list.owner[list.incoming[first]] < s.block_rows[b]) {
+                s.listed_earlier[j] = 1;
+                s.put_off_grains.push_back(j);
             }
         }
-        if (listed_earlier[i]) {
-            *rows_out++ = {i, fxi, fzi, ti};
-        } else {
-            fx[i] += fxi;
-            fz[i] += fzi;
-            torque[i] += ti;
-        }
-    }
-    return {pairs_out, rows_out};
 }
 
-// Block b: pass 1 chunk by chunk, each chunk's forces added at once, as in
-// the serial pass, to every grain whose sum is not put off. Writes only the
-// forces of the block's own grains and the block's own put-off lists.
+// Block b: pass 1 chunk by chunk, each chunk's rows' sums gathered at once,
+// as in the serial pass, except the put-off grains'. Writes only its own
+// pairs' forces and its own grains' sums.
 static void fused_block(int b, Grains& g, NeighbourList& list, const ContactLaw& law, double box_length,
                         double dt, ContactScratch& s) {
     const auto started = std::chrono::steady_clock::now();
     const int n = g.size(), start = s.block_rows[b], end = s.block_rows[b + 1];
     const std::int32_t* row_start = list.row_start.data();
-    std::fill(g.fx.begin() + start, g.fx.begin() + end, 0.0);
-    std::fill(g.fz.begin() + start, g.fz.begin() + end, 0.0);
-    std::fill(g.torque.begin() + start, g.torque.begin() + end, 0.0);
-    // At most one entry per pair and per row of the block.
-    ContactScratch::Block& out = s.block[b];
-    const int pairs = row_start[end] - row_start[start];
-    if (static_cast<int>(out.put_off_pairs.size()) < pairs) out.put_off_pairs.resize(pairs);
-    if (static_cast<int>(out.put_off_rows.size()) < end - start) out.put_off_rows.resize(end - start);
-    PutOffEnds ends{out.put_off_pairs.data(), out.put_off_rows.data()};
-    const Prefixes prefix{s.prefix_fx.data(), s.prefix_fz.data(), s.prefix_torque.data()};
-    for (const std::int32_t j : out.prefixed) prefix.fx[j] = prefix.fz[j] = prefix.torque[j] = 0.0;
-
-    static thread_local ChunkForces chunk;
     for (int first = start; first < end;) {
         const int last = chunk_end(row_start, first, n);
-        chunk_pair_forces(first, last, g, list, law, box_length, dt, chunk);
-        ends = add_chunk_forces(b, first, last, row_start[first], end, row_start, list.partner.data(),
-                                s.listed_earlier.data(), s.first_lister.data(), g.radius.data(), chunk.fx.data(),
-                                chunk.fz.data(), chunk.ft.data(), g.fx.data(), g.fz.data(), g.torque.data(), prefix,
-                                ends.pairs, ends.rows);
+        chunk_pair_forces(first, last, g, list, law, box_length, dt, s.pair);
+        gather_grain_forces(first, last, s.listed_earlier.data(), row_start, list.incoming_start.data(),
+                            list.incoming.data(), g.radius.data(), s.pair.fx.data(), s.pair.fz.data(),
+                            s.pair.ft.data(), g.fx.data(), g.fz.data(), g.torque.data());
         first = last;
     }
-    out.pairs = static_cast<int>(ends.pairs - out.put_off_pairs.data());
-    out.rows = static_cast<int>(ends.rows - out.put_off_rows.data());
+    ContactScratch::Block& out = s.block[b];
     out.busy_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-    out.busy_pairs += pairs;
+    out.busy_pairs += row_start[end] - row_start[start];
 }
 
-// The put-off sums of grains [begin, end), whose forces pass 1 left at 0:
-// the serial pass 2's additions in its order, from the prefix on: −f of
-// every recorded pair by ascending row (the blocks in order, each record in
-// row order), then the row's own sum.
+// The put-off sums of grains [begin, end), gathered from the pass's
+// columns as the serial pass gathers them.
 static void add_put_off(int begin, int end, Grains& g, const ContactScratch& s) {
+    const NeighbourList& list = *s.list;
     auto j_at = std::lower_bound(s.put_off_grains.begin(), s.put_off_grains.end(), begin);
-    for (; j_at != s.put_off_grains.end() && *j_at < end; ++j_at) {
-        g.fx[*j_at] = s.prefix_fx[*j_at];
-        g.fz[*j_at] = s.prefix_fz[*j_at];
-        g.torque[*j_at] = s.prefix_torque[*j_at];
-    }
-    const int blocks = static_cast<int>(s.block.size());
-    for (int b = 0; b < blocks && s.block_rows[b] < end; ++b)
-        for (const PutOffForce& f : s.block[b].pair_forces())
-            if (f.grain >= begin && f.grain < end) {
-                g.fx[f.grain] -= f.fx;
-                g.fz[f.grain] -= f.fz;
-                g.torque[f.grain] = minus_product(g.torque[f.grain], g.radius[f.grain], f.ft);
-            }
-    for (int b = 0; b < blocks && s.block_rows[b] < end; ++b) {
-        if (s.block_rows[b + 1] <= begin) continue;
-        for (const PutOffForce& f : s.block[b].row_sums())
-            if (f.grain >= begin && f.grain < end) {
-                g.fx[f.grain] += f.fx;
-                g.fz[f.grain] += f.fz;
-                g.torque[f.grain] += f.ft;
-            }
-    }
+    for (; j_at != s.put_off_grains.end() && *j_at < end; ++j_at)
+        gather_grain_forces(*j_at, *j_at + 1, nullptr, list.row_start.data(), list.incoming_start.data(),
+                            list.incoming.data(), g.radius.data(), s.pair.fx.data(), s.pair.fz.data(),
+                            s.pair.ft.data(), g.fx.data(), g.fz.data(), g.torque.data());
 }
 
 void affine_range(const ContactScratch& s, int part, int parts, int n, int& begin, int& end) {
@@ -395,10 +285,6 @@ void affine_range(const ContactScratch& s, int part, int parts, int n, int& begi
     end = std::max(begin, edge(part + 1));
 }
 
-// The serial pass 2's `ti -= ri·f_t` and `torque[j] -= r_j·f_t` are each
-// contracted into one fused multiply-add; written plainly in the loops above
-// GCC may round the products apart, which changes the bits: hence
-// minus_product.
 void start_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& law, double box_length, double dt,
                           ThreadPool& pool, ContactScratch& s, const std::function<void()>& beside) {
     const int n = g.size();
@@ -424,8 +310,10 @@ void start_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& law,
     }
     if (rebalance(new_list, s)) {
         partition_blocks(list, s);
-        mark_listed_earlier(pool, list, n, s);
+        mark_listed_earlier(list, n, s);
     }
+    s.pair.fit(list.pairs());
+    s.list = &list;
     auto block = [&](int b) { fused_block(b, g, list, law, box_length, dt, s); };
     if (beside) pool.run_affine_beside(beside, block);
     else pool.run_affine(block);

@@ -1,6 +1,6 @@
 #pragma once
-// Contact forces of every listed pair, accumulated into the grains' force and
-// torque columns (which this function zeroes first).
+// Contact forces of every listed pair, summed into the grains' force and
+// torque columns (which this function overwrites).
 #include <cstdint>
 #include <functional>
 #include <vector>
@@ -16,12 +16,17 @@ void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& la
 
 class ThreadPool;
 
-// A force whose addition the threaded pass puts off and records: a pair's
-// force on its row grain (`grain` its partner) or a row's own sum (`grain`
-// the row).
-struct PutOffForce {
-    std::int32_t grain;
-    double fx, fz, ft;  // ft: the tangential force (pairs) or the torque (row sums)
+// The force on the row grain of every pair of a pass (fx, fz) and its
+// tangential part (ft), by pair index, kept until the grains' sums have
+// read them.
+struct PairForces {
+    std::vector<double> fx, fz, ft;
+    void fit(int pairs) {
+        if (static_cast<int>(fx.size()) >= pairs) return;
+        fx.resize(pairs);
+        fz.resize(pairs);
+        ft.resize(pairs);
+    }
 };
 
 // Scratch of the threaded pass, kept between steps (contacts.cpp).
@@ -30,25 +35,13 @@ struct ContactScratch {
     std::vector<std::int32_t> block_rows;          // first row of each thread's block (then n)
     std::vector<double> share;                     // each block's share of the pairs
     std::vector<std::uint8_t> listed_earlier;      // per grain: a row of an earlier block lists it (put off)
-    std::vector<std::int32_t> first_lister;        // per put-off grain: the first block that lists it
     std::vector<std::int32_t> put_off_grains;      // ascending
-    std::vector<double> prefix_fx, prefix_fz, prefix_torque;  // per put-off grain: its first lister's terms
+    PairForces pair;                               // the last pass's pair forces, for the put-off sums
+    const NeighbourList* list = nullptr;           // the last threaded pass's list
     // What each block's thread writes, a cache line apart from the others'.
     struct alignas(64) Block {
-        std::vector<std::int32_t> crossing;        // partners beyond the block
-        std::vector<std::int32_t> prefixed;        // the put-off grains whose prefix it sums
-        std::vector<PutOffForce> put_off_pairs;    // the first `pairs` are this step's, in row order
-        std::vector<PutOffForce> put_off_rows;     // the first `rows` are this step's, in row order
-        int pairs = 0, rows = 0;
         double busy_seconds = 0.0;                 // pass 1's time since the shares were checked,
         long busy_pairs = 0;                       // and the pairs it computed
-        struct Span {
-            const PutOffForce *b, *e;
-            const PutOffForce* begin() const { return b; }
-            const PutOffForce* end() const { return e; }
-        };
-        Span pair_forces() const { return {put_off_pairs.data(), put_off_pairs.data() + pairs}; }
-        Span row_sums() const { return {put_off_rows.data(), put_off_rows.data() + rows}; }
     };
     std::vector<Block> block;
     int passes_measured = 0;                       // passes since the shares were last checked
@@ -58,11 +51,11 @@ struct ContactScratch {
 
 // The same forces, bit for bit, on the threads of `pool` (with one thread it
 // is the function above). Rows are split into one block per thread; each
-// block's thread computes its pairs and adds them as the serial pass does to
-// every grain that only its own rows touch. The few grains that rows of an
-// earlier block also touch get their sums afterwards, in the serial order,
-// in a second parallel loop over each thread's range of grains
-// (affine_range). The step itself uses the two halves below.
+// block's thread computes its pairs and gathers, as the serial pass does,
+// the sum of every grain that only its own rows list. The few grains that
+// rows of an earlier block also list get their sums afterwards, gathered
+// the same way, in a second parallel loop over each thread's range of
+// grains (affine_range). The step itself uses the two halves below.
 void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& law, double box_length,
                             double dt, ThreadPool& pool, ContactScratch& scratch);
 
@@ -70,8 +63,8 @@ void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& la
 // of its own: start_contact_forces leaves every grain's force final except
 // those of the put-off grains, which finish_contact_forces completes for
 // grains [begin, end) (any split of the grains, each grain once; nothing to
-// do after a one-thread pass). The scratch's records stay valid until the
-// next start.
+// do after a one-thread pass). The scratch's pair forces, and the list,
+// must stay as they are until then.
 // `beside`, if given, runs on the calling thread while the
 // other threads start on their blocks (ThreadPool::run_affine_beside):
 // serial work that reads no force and does not use the pool.

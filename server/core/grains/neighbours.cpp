@@ -19,6 +19,13 @@ void index_pair_owners(NeighbourList& list) {
     list.owner.resize(list.partner.size());
     for (int i = 0; i < n; ++i)
         std::fill(list.owner.begin() + list.row_start[i], list.owner.begin() + list.row_start[i + 1], i);
+    // A counting sort of the pairs by partner, stable in the pair index.
+    list.incoming_start.assign(n + 1, 0);
+    for (const std::int32_t j : list.partner) ++list.incoming_start[j + 1];
+    for (int j = 0; j < n; ++j) list.incoming_start[j + 1] += list.incoming_start[j];
+    list.incoming.resize(list.partner.size());
+    std::vector<std::int32_t> next(list.incoming_start.begin(), list.incoming_start.end() - 1);
+    for (int k = 0; k < list.pairs(); ++k) list.incoming[next[list.partner[k]]++] = k;
     list.layout_id = ++layouts;
 }
 

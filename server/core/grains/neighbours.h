@@ -28,6 +28,11 @@ struct NeighbourList : Fields<NeighbourList> {
     // owner[k]: the row i of pair k, derived from row_start (not stored): lets
     // the contact law run as one flat, vectorised loop over pairs.
     std::vector<std::int32_t> owner;
+    // The transpose, derived with owner: the pairs that list grain j as a
+    // partner are incoming[incoming_start[j] .. incoming_start[j+1]), in
+    // ascending pair index (so by ascending row), which is the order in
+    // which a loop over the rows adds their forces to j.
+    std::vector<std::int32_t> incoming_start, incoming;
     // Names this layout of rows and partners, derived like owner: a number no
     // other call of index_pair_owners in the process gave (0: none yet), so
     // a cache derived from row_start and partner is valid while it is the
