@@ -70,10 +70,12 @@ __attribute__((noinline)) void pair_force_columns(
 // the vectorised loop of pass 1 rounds a chunk's last few pairs (its scalar
 // remainder) differently from the rest, so a pair's bits depend on where its
 // chunk starts and ends.
+// (row_start ascends: the last row whose end is within kChunkPairs of the
+// chunk's start is found by bisection.)
 static int chunk_end(const std::int32_t* row_start, int first, int n) {
-    int last = first + 1;
-    while (last < n && row_start[last + 1] - row_start[first] <= kChunkPairs) ++last;
-    return last;
+    const std::int32_t* past = std::upper_bound(row_start + first + 1, row_start + n + 1,
+                                                row_start[first] + kChunkPairs);
+    return std::max(first + 1, static_cast<int>(past - row_start) - 1);
 }
 
 // Pass 1 of the chunk of rows [first, last) into the pass's columns at the

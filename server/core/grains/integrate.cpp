@@ -31,18 +31,26 @@ int count_not_slower_than(int n, double speed, const double* __restrict vx, cons
     return count;
 }
 
+// Eight running maxima, one per lane, so that the loop has no chain of
+// dependent comparisons and vectorises (a max is exact: any order gives the
+// same answer, and like std::max a NaN never replaces a number).
 double max_displacement_squared(int n, double box_length, const double* __restrict x,
                                 const double* __restrict z, const double* __restrict x_ref,
                                 const double* __restrict z_ref) {
+    constexpr int kLanes = 8;
     const double inv_l = 1.0 / box_length;
-    double largest = 0.0;
-    for (int i = 0; i < n; ++i) {
+    auto squared = [&](int i) {
         double dx = x[i] - x_ref[i];
         dx -= box_length * std::nearbyint(dx * inv_l);
         const double dz = z[i] - z_ref[i];
-        largest = std::max(largest, dx * dx + dz * dz);
-    }
-    return largest;
+        return dx * dx + dz * dz;
+    };
+    double lane[kLanes] = {};
+    int i = 0;
+    for (; i + kLanes <= n; i += kLanes)
+        for (int l = 0; l < kLanes; ++l) lane[l] = std::max(lane[l], squared(i + l));
+    for (; i < n; ++i) lane[0] = std::max(lane[0], squared(i));
+    return *std::max_element(lane, lane + kLanes);
 }
 
 }  // namespace gouge
