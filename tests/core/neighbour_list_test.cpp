@@ -194,3 +194,33 @@ TEST(NeighbourList, BrokenContactForgetsItsSpring) {
 
 }  // namespace
 }  // namespace gouge
+
+namespace gouge {
+namespace {
+
+// The list's transpose, which the contact pass gathers each grain's sum
+// through: for every grain, exactly the pairs that list it as a partner, in
+// ascending pair index (the order in which a loop over the rows meets them).
+// Built from scratch here pair by pair and compared with the builder's.
+TEST(NeighbourList, TransposeHoldsEveryListingPairInRowOrder) {
+    World world = sliding_layer();
+    world.run(test::sanitizer_build() ? 300 : 2000);
+    const NeighbourList& list = world.neighbours();
+    const int n = static_cast<int>(list.row_start.size()) - 1;
+    std::vector<std::vector<std::int32_t>> expected(n);
+    for (int i = 0; i < n; ++i)
+        for (int k = list.row_start[i]; k < list.row_start[i + 1]; ++k) expected[list.partner[k]].push_back(k);
+    ASSERT_EQ(static_cast<int>(list.incoming_start.size()), n + 1);
+    ASSERT_EQ(list.incoming.size(), list.partner.size());
+    int listed_twice = 0;
+    for (int j = 0; j < n; ++j) {
+        const std::vector<std::int32_t> got(list.incoming.begin() + list.incoming_start[j],
+                                            list.incoming.begin() + list.incoming_start[j + 1]);
+        ASSERT_EQ(got, expected[j]) << "grain " << j;
+        listed_twice += got.size() > 1;
+    }
+    EXPECT_GT(listed_twice, n / 4) << "most grains must be listed by several rows for the order to be tested";
+}
+
+}  // namespace
+}  // namespace gouge
