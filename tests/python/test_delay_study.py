@@ -114,3 +114,31 @@ def test_with_dry_lambdas_the_ratio_uses_the_skeletons_momentum_time(tmp_path):
     assert float(ratio["mean"]) == pytest.approx(6000.0 / expected)
     assert float(ratio["se"]) == pytest.approx(6000.0 / expected * 2.0 / 40.0)
     assert "branch-3 λ = 40 ± 2 t0 (2)" in table
+
+
+def test_recorded_diffusion_time_needs_no_run_file(tmp_path):
+    # An archived case has results.json and no run file: the diffusion time
+    # recorded with it is the one used (and preferred over a run file's).
+    wet = _sweep(tmp_path / "wet")
+    _case(wet, "a", 1e-7, 1, 2000.0, 10000.0, 5000.0, 100.0)
+    _case(wet, "b", 1e-7, 2, 2000.0, 10000.0, 5000.0, 100.0)
+    for name, recorded in (("a", 400.0), ("b", 600.0)):
+        path = wet / "cases" / name / "results.json"
+        results = json.loads(path.read_text())
+        results["failure"]["run_file_diffusion_time_t0"] = recorded
+        path.write_text(json.dumps(results))
+    (wet / "cases" / "b" / "run.h5").unlink()
+    rows, _ = delay_study.case_rows(wet)
+    assert [r["diffusion_time_t0"] for r in rows] == [400.0, 600.0]
+
+
+def test_run_file_that_starts_after_the_step_gives_no_diffusion_time(tmp_path):
+    # A later attempt's file (a resumed case) that starts after the failure
+    # step's start cannot say what the diffusion time was at it.
+    wet = _sweep(tmp_path / "wet")
+    _case(wet, "a", 1e-7, 1, 2000.0, 10000.0, 5000.0, 100.0)
+    with h5py.File(wet / "cases" / "a" / "run.h5", "w") as f:
+        f["series/time"] = np.arange(6000.0, 9000.0, 50.0)
+        f["series/diffusion_time"] = np.full(60, 100.0)
+    rows, _ = delay_study.case_rows(wet)
+    assert math.isnan(rows[0]["diffusion_time_t0"])

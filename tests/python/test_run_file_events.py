@@ -59,3 +59,22 @@ def test_no_count_where_the_file_cannot_answer(tmp_path):
                           (tmp_path / "late.h5", {"failed": False})):
         out = run_file_events(path, RECORDS, failure, SETTINGS)
         assert set(out.values()) == {None}, (path, failure)
+
+
+def test_diffusion_time_at_the_critical_steps_start(tmp_path):
+    t = np.arange(0.0, 9000.0, 4.0)
+    with h5py.File(tmp_path / "run.h5", "w") as f:
+        g = f.create_group("series")
+        g["time"], g["velocity"], g["dilation"] = t, spikes(t, (7000, 9000)), np.zeros_like(t)
+        g["diffusion_time"] = 100.0 + t / 100.0  # 150 t0 at the step's start (5000 t0)
+    assert run_file_events(tmp_path / "run.h5", RECORDS, FAILURE, SETTINGS)["run_file_diffusion_time_t0"] == 150.0
+    # A file from after the step's start (a resumed attempt's), and a dry
+    # layer's file without the series, give none.
+    late = np.arange(6000.0, 9000.0, 4.0)
+    with h5py.File(tmp_path / "late.h5", "w") as f:
+        g = f.create_group("series")
+        g["time"], g["velocity"], g["dilation"] = late, spikes(late, (7000, 9000)), np.zeros_like(late)
+        g["diffusion_time"] = np.full_like(late, 150.0)
+    assert run_file_events(tmp_path / "late.h5", RECORDS, FAILURE, SETTINGS)["run_file_diffusion_time_t0"] is None
+    write_series(tmp_path / "dry.h5", t, spikes(t, (7000, 9000)))
+    assert run_file_events(tmp_path / "dry.h5", RECORDS, FAILURE, SETTINGS)["run_file_diffusion_time_t0"] is None

@@ -162,13 +162,16 @@ def run_file_events(run_file: Any, records: Sequence[Any], failure: dict, settin
     samples step over is counted here. Same thresholds as failure_analysis.
     Counts are None where the file does not cover the way up (a case resumed
     on a new server, whose file starts at the resume; a file not readable
-    here)."""
+    here). Also the layer's pore-pressure diffusion time 4h²/(π²D) [t0] at the
+    critical step's start (the first row at or after it), which follows the
+    porosity and so is known only from the series: None where the file does
+    not reach back to that start or has no such series (a dry layer)."""
     import h5py
 
     from gouge.analysis.run_file import finished_columns
 
     out = {"run_file_slip_events_before_failure": None, "run_file_events_in_delay": None,
-           "run_file_series_spacing_t0": None}
+           "run_file_series_spacing_t0": None, "run_file_diffusion_time_t0": None}
     onset, t_step = failure.get("failure_onset_t0"), failure.get("failure_step_start_t0")
     if not failure.get("failed") or onset is None or t_step is None or not records:
         return out
@@ -177,10 +180,13 @@ def run_file_events(run_file: Any, records: Sequence[Any], failure: dict, settin
         # the open), and only the rows its writer has counted as finished.
         with h5py.File(run_file, "r", locking=False) as f:
             s = {k: np.asarray(v, dtype=float) for k, v in finished_columns(f["series"]).items()
-                 if k in ("time", "velocity", "dilation")}
+                 if k in ("time", "velocity", "dilation", "diffusion_time")}
     except (OSError, KeyError, TypeError, ValueError):
         return out
     t = s["time"]
+    at_step = int(np.searchsorted(t, t_step))
+    if "diffusion_time" in s and t.size and t[0] <= t_step and at_step < t.size:
+        out["run_file_diffusion_time_t0"] = finite_or_none(float(s["diffusion_time"][at_step]))
     start = float(field(records[0], "t_start"))
     if t.size < 2 or t[0] > start + settings.sample_every or t[-1] < onset:
         return out
@@ -301,8 +307,8 @@ def loop_scalars(results: dict) -> Dict[str, Any]:
             scalars[f"failure_delay_t0_c{later['cycle']}"] = finite_or_none(later["failure_delay_t0"])
             scalars[f"events_in_delay_c{later['cycle']}"] = later["events_in_delay"]
     scalars["slip_events_before_failure"] = len(fail.get("slip_events_before_failure", []))
-    for key in ("run_file_events_in_delay", "run_file_slip_events_before_failure"):
-        if key in fail:  # (counted on the run file's series: cases analysed before have none)
+    for key in ("run_file_events_in_delay", "run_file_slip_events_before_failure", "run_file_diffusion_time_t0"):
+        if key in fail:  # (read from the run file's series: cases analysed before have none)
             scalars[key] = fail[key]
     scalars["dilation_before_failure_d"] = finite_or_none(fail.get("dilation_before_failure_from_loop_start_d"))
     transient = [t for t in results.get("transients", []) if t.get("label", "").startswith("failure")]

@@ -15,7 +15,8 @@ For each case of each wet sweep folder (setup-B loops, any k_c):
   hardening, which is what the ratio is meant to explain;
 * the pore-pressure diffusion time 4h²/(π²D) [t0] at the start of the failure
   step, from the run file's series (it follows the porosity through the
-  Carman–Kozeny permeability); a group's ratio t_diff/ζ_v is the ratio of
+  Carman–Kozeny permeability), as results.json recorded it
+  (``run_file_diffusion_time_t0``) or else from the case's run files; a group's ratio t_diff/ζ_v is the ratio of
   its means (ζ_v from the dry λ when a dry sweep is given, else the fits);
 * the top-wall pressure drift before the first load step: P_top − P_inj [E]
   at the end of the settling.
@@ -84,7 +85,8 @@ def _momentum_time_of_skeleton(results: dict, lam_dry: float) -> float:
 
 
 def _series_at(run_file: Path, name: str, t: float) -> float:
-    """The run file's series `name` at the first sample at or after t [t0]."""
+    """The run file's series `name` at the first sample at or after t [t0];
+    NaN where the file starts after t (a later attempt's)."""
     import h5py
 
     if not run_file.exists() or not math.isfinite(t):
@@ -95,7 +97,7 @@ def _series_at(run_file: Path, name: str, t: float) -> float:
         series = finished_columns(f["series"])
         time = series["time"]
         i = int(np.searchsorted(time, t))
-        return float(series[name][min(i, len(time) - 1)]) if len(time) else math.nan
+        return float(series[name][i]) if len(time) and time[0] <= t and i < len(time) else math.nan
 
 
 def _run_files(case: Path) -> List[Path]:
@@ -118,8 +120,10 @@ def case_rows(sweep_dir: Path, lam_dry: float = math.nan) -> tuple[List[dict], L
         k_c = _measured((scene.get("fluid") or {}).get("k_c"))
         fail = results.get("failure", {})
         onset_step = _measured(fail.get("failure_step_start_t0"))
-        t_diff = math.nan
-        for run_file in _run_files(case):
+        # Recorded with the case since it was kept (so an archive, which has
+        # no run files, rebuilds the row); else read from its run files.
+        t_diff = _measured(fail.get("run_file_diffusion_time_t0"))
+        for run_file in _run_files(case) if not math.isfinite(t_diff) else []:
             t_diff = _series_at(run_file, "diffusion_time", onset_step)
             if math.isfinite(t_diff):
                 break
