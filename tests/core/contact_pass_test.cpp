@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 #include "core/grains/contacts.h"
 #include "core/preparation/packing.h"
@@ -109,7 +110,8 @@ namespace {
 // The threaded pass (pass 1 by blocks of rows, each grain gathering its
 // forces) against the single-thread pass: the same bits for every grain and
 // spring (no tolerance: the gather repeats the serial sum's operations in its
-// order), on 2, 3 and 4 threads, on several states of a sliding layer.
+// order, from the ring or from the side column), on 2, 3 and 4 threads, on
+// several states of a sliding layer.
 TEST(ContactPass, ThreadedPassIsTheSerialPassBitForBit) {
     const Scene scene = parse_scene(
         R"({"grains": {"interior": 1200, "seed": 5}, "load": {"sigma_n": 1e-3, "tau_over_sigma_n": 0.45}})");
@@ -119,18 +121,29 @@ TEST(ContactPass, ThreadedPassIsTheSerialPassBitForBit) {
         Grains serial = world.grains();
         NeighbourList serial_list = world.neighbours();
         compute_contact_forces(serial, serial_list, world.law(), world.box_length(), world.dt());
-        for (int threads : {2, 3, 4}) {
-            ThreadPool pool(threads);
-            ContactScratch scratch;
-            Grains threaded = world.grains();
-            NeighbourList threaded_list = world.neighbours();
-            compute_contact_forces(threaded, threaded_list, world.law(), world.box_length(), world.dt(), pool,
-                                   scratch);
-            EXPECT_EQ(serial.fx, threaded.fx) << threads << " threads";
-            EXPECT_EQ(serial.fz, threaded.fz) << threads << " threads";
-            EXPECT_EQ(serial.torque, threaded.torque) << threads << " threads";
-            EXPECT_EQ(serial_list.shear, threaded_list.shear) << threads << " threads";
-        }
+        // Rings of 16 chunks (the default: on this layer of ~6 chunks no
+        // grain is too far back) and of 1 and 2 (most grains deferred: their
+        // listing pairs go through the side column).
+        for (int ring_chunks : {16, 2, 1})
+            for (int threads : {2, 3, 4}) {
+                ThreadPool pool(threads);
+                ContactScratch scratch;
+                scratch.plan.ring_chunks = ring_chunks;
+                Grains threaded = world.grains();
+                NeighbourList threaded_list = world.neighbours();
+                compute_contact_forces(threaded, threaded_list, world.law(), world.box_length(), world.dt(), pool,
+                                       scratch);
+                const std::string where = std::to_string(threads) + " threads, ring of " +
+                                          std::to_string(ring_chunks) + " chunks";
+                EXPECT_EQ(serial.fx, threaded.fx) << where;
+                EXPECT_EQ(serial.fz, threaded.fz) << where;
+                EXPECT_EQ(serial.torque, threaded.torque) << where;
+                EXPECT_EQ(serial_list.shear, threaded_list.shear) << where;
+                if (ring_chunks == 1 && round == 0)
+                    std::printf("[ measured ] %s: %zu of %d grains deferred\n", where.c_str(),
+                                scratch.plan.deferred_grains.size(), threaded.size());
+                if (ring_chunks == 1) EXPECT_GT(scratch.plan.deferred_grains.size(), threaded.size() / 8u) << where;
+            }
     }
 }
 

@@ -11,10 +11,6 @@
 namespace gouge {
 
 namespace {
-// The pairs are done in chunks of rows with at most this many pairs, so the
-// per-pair forces stay in L1 between the two passes.
-constexpr int kChunkPairs = 512;
-
 // Pass 1, the contact law of pairs [0, n) of a chunk: a free function on raw
 // columns with no data-dependent branch (every pair is computed, untouched
 // pairs are masked out by selects), so GCC vectorises it with gathers. A
@@ -65,59 +61,33 @@ __attribute__((noinline)) void pair_force_columns(
 }
 }  // namespace
 
-// Rows [first, last) of the chunk that starts at `first`: at least one row,
-// at most kChunkPairs pairs if more. The threaded pass uses the same chunks:
-// the vectorised loop of pass 1 rounds a chunk's last few pairs (its scalar
-// remainder) differently from the rest, so a pair's bits depend on where its
-// chunk starts and ends.
-// (row_start ascends: the last row whose end is within kChunkPairs of the
-// chunk's start is found by bisection.)
-static int chunk_end(const std::int32_t* row_start, int first, int n) {
-    const std::int32_t* past = std::upper_bound(row_start + first + 1, row_start + n + 1,
-                                                row_start[first] + kChunkPairs);
-    return std::max(first + 1, static_cast<int>(past - row_start) - 1);
-}
-
-// Pass 1 of the chunk of rows [first, last) into the pass's columns at the
-// chunks' own pair indices.
-static void chunk_pair_forces(int first, int last, Grains& g, NeighbourList& list, const ContactLaw& law,
-                              double box_length, double dt, PairForces& f) {
-    const int k0 = list.row_start[first], pairs = list.row_start[last] - k0;
-    pair_force_columns(pairs, box_length, dt, law.k_n, law.k_t, law.mu_g, g.x.data(), g.z.data(), g.vx.data(),
-                       g.vz.data(), g.omega.data(), g.radius.data(), list.owner.data() + k0,
-                       list.partner.data() + k0, list.damping.data() + k0, list.shear.data() + k0, f.fx.data() + k0,
-                       f.fz.data() + k0, f.ft.data() + k0);
-}
-
-// The sums of grains [first, last), each gathered from the pair forces:
-// from 0, −f of every pair that lists it (ascending row), then its own
-// row's sum from 0: the additions, in order, of a loop over the rows that
-// adds each pair's force to both of its grains. Every pair that lists a
-// grain of these rows belongs to an earlier row, so once pass 1 has done
-// the chunk that ends at `last` they are all known. Grains marked in `skip`
-// (if given) are left alone.
+// The sums of the grains of rows [first, last), the rows of chunk c, from
+// the ring: from 0, −f of every pair that lists the grain (ascending row),
+// then its own row's sum from 0: the additions, in order, of a loop over the
+// rows that adds each pair's force to both of its grains. Deferred grains
+// (contact_gather.h) are left to gather_deferred.
 // Not inlined, for the parameters' __restrict (as pair_force_columns).
-__attribute__((noinline)) static void gather_grain_forces(
-    int first, int last, const std::uint8_t* __restrict skip, const std::int32_t* __restrict row_start,
-    const std::int32_t* __restrict incoming_start,
-    const std::int32_t* __restrict incoming, const double* __restrict radius, const double* __restrict pfx,
-    const double* __restrict pfz, const double* __restrict pft, double* __restrict fx, double* __restrict fz,
+__attribute__((noinline)) static void gather_chunk(
+    int first, int last, int own_offset, const std::uint8_t* __restrict deferred,
+    const std::int32_t* __restrict row_start, const std::int32_t* __restrict incoming_start,
+    const std::int32_t* __restrict incoming_slot, const double* __restrict radius, const double* __restrict rfx,
+    const double* __restrict rfz, const double* __restrict rft, double* __restrict fx, double* __restrict fz,
     double* __restrict torque) {
     for (int i = first; i < last; ++i) {
-        if (skip && skip[i]) continue;
+        if (deferred[i]) continue;
         const double ri = radius[i];
         double ax = 0.0, az = 0.0, at = 0.0;
         for (int m = incoming_start[i]; m < incoming_start[i + 1]; ++m) {
-            const int q = incoming[m];
-            ax -= pfx[q];
-            az -= pfz[q];
-            at = minus_product(at, ri, pft[q]);
+            const int q = incoming_slot[m];
+            ax -= rfx[q];
+            az -= rfz[q];
+            at = minus_product(at, ri, rft[q]);
         }
         double rx = 0.0, rz = 0.0, rt = 0.0;
-        for (int k = row_start[i]; k < row_start[i + 1]; ++k) {
-            rx += pfx[k];
-            rz += pfz[k];
-            rt = minus_product(rt, ri, pft[k]);
+        for (int k = row_start[i] + own_offset; k < row_start[i + 1] + own_offset; ++k) {
+            rx += rfx[k];
+            rz += rfz[k];
+            rt = minus_product(rt, ri, rft[k]);
         }
         // minus_product: the torque's terms rounded once each, as the form
         // before this gather (`torque -= r·f_t`, contracted) rounded them.
@@ -127,34 +97,86 @@ __attribute__((noinline)) static void gather_grain_forces(
     }
 }
 
-// The serial pass: each chunk's pair forces, then the sums of its rows'
-// grains.
-void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& law, double box_length,
-                            double dt) {
-    const int n = g.size();
-    if (list.owner.size() != list.partner.size()) index_pair_owners(list);
-    static thread_local PairForces pair;
-    pair.fit(list.pairs());
-    const std::int32_t* row_start = list.row_start.data();
-    for (int first = 0; first < n;) {
-        const int last = chunk_end(row_start, first, n);
-        chunk_pair_forces(first, last, g, list, law, box_length, dt, pair);
-        gather_grain_forces(first, last, nullptr, row_start, list.incoming_start.data(), list.incoming.data(),
-                            g.radius.data(), pair.fx.data(), pair.fz.data(), pair.ft.data(), g.fx.data(),
-                            g.fz.data(), g.torque.data());
-        first = last;
+// Chunk c of `plan` on the thread whose ring is `ring`: the law of its
+// pairs into its ring slots, the forces of deferred grains' pairs on to the
+// side column, and the sums of its rows' other grains.
+static void chunk_pass(int c, Grains& g, NeighbourList& list, const ContactLaw& law, double box_length,
+                       double dt, const GatherPlan& plan, PairForces& ring, PairForces& side) {
+    const int first = plan.chunk_rows[c], last = plan.chunk_rows[c + 1];
+    const int k0 = list.row_start[first], pairs = list.row_start[last] - k0, base = plan.ring_base(c);
+    pair_force_columns(pairs, box_length, dt, law.k_n, law.k_t, law.mu_g, g.x.data(), g.z.data(), g.vx.data(),
+                       g.vz.data(), g.omega.data(), g.radius.data(), list.owner.data() + k0,
+                       list.partner.data() + k0, list.damping.data() + k0, list.shear.data() + k0,
+                       ring.fx.data() + base, ring.fz.data() + base, ring.ft.data() + base);
+    for (int e = plan.copy_begin[c]; e < plan.copy_begin[c + 1]; ++e) {
+        side.fx[plan.copy_to[e]] = ring.fx[plan.copy_from[e]];
+        side.fz[plan.copy_to[e]] = ring.fz[plan.copy_from[e]];
+        side.ft[plan.copy_to[e]] = ring.ft[plan.copy_from[e]];
+    }
+    gather_chunk(first, last, base - k0, plan.deferred.data(), list.row_start.data(), list.incoming_start.data(),
+                 plan.incoming_slot.data(), g.radius.data(), ring.fx.data(), ring.fz.data(), ring.ft.data(),
+                 g.fx.data(), g.fz.data(), g.torque.data());
+}
+
+// The sums of the deferred grains in [begin, end), from the side column, in
+// the same order as gather_chunk's.
+static void gather_deferred(int begin, int end, Grains& g, const GatherPlan& plan, const PairForces& side) {
+    const auto first = std::lower_bound(plan.deferred_grains.begin(), plan.deferred_grains.end(), begin);
+    for (auto at = first; at != plan.deferred_grains.end() && *at < end; ++at) {
+        const int d = static_cast<int>(at - plan.deferred_grains.begin()), j = *at;
+        const double rj = g.radius[j];
+        double ax = 0.0, az = 0.0, aq = 0.0;
+        for (int m = plan.side_in[d]; m < plan.side_row[d]; ++m) {
+            ax -= side.fx[m];
+            az -= side.fz[m];
+            aq = minus_product(aq, rj, side.ft[m]);
+        }
+        double rx = 0.0, rz = 0.0, rq = 0.0;
+        for (int m = plan.side_row[d]; m < plan.side_in[d + 1]; ++m) {
+            rx += side.fx[m];
+            rz += side.fz[m];
+            rq = minus_product(rq, rj, side.ft[m]);
+        }
+        g.fx[j] = ax + rx;
+        g.fz[j] = az + rz;
+        g.torque[j] = aq + rq;
     }
 }
 
+// The plan's chunks for this list, and its deferred grains for this split
+// of the rows.
+static void update_plan(NeighbourList& list, const std::vector<std::int32_t>& block_rows, GatherPlan& plan) {
+    if (list.owner.size() != list.partner.size()) index_pair_owners(list);
+    if (plan.layout_id != list.layout_id || plan.chunk_rows.empty() ||
+        plan.chunk_rows.back() != static_cast<int>(list.row_start.size()) - 1)
+        plan_chunks(list, plan);
+    if (plan.block_rows != block_rows) plan_deferred(list, block_rows, plan);
+}
+
+// The serial pass: chunk by chunk, then the deferred grains.
+void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& law, double box_length,
+                            double dt) {
+    static thread_local GatherPlan plan;
+    static thread_local PairForces ring, side;
+    static thread_local std::vector<std::int32_t> one_block;
+    const int n = g.size();
+    one_block = {0, n};
+    update_plan(list, one_block, plan);
+    ring.fit(plan.ring_slots());
+    side.fit(plan.side_in.back());
+    for (int c = 0; c < plan.chunks(); ++c) chunk_pass(c, g, list, law, box_length, dt, plan, ring, side);
+    gather_deferred(0, n, g, plan, side);
+}
+
 // The threaded pass. Rows are split into one block of whole chunks (the
-// serial pass's) per thread; each thread runs the serial pass over its
-// block's chunks, into the one set of pair-force columns, and gathers the
-// sum of every grain whose listing pairs all lie in its own block. A grain
-// that a row of an *earlier* block lists (about one cell row at the start
-// of each block, and the bottom wall, which the first rows touch) is put
-// off: once every block is done, a second parallel loop gathers its sum
-// from the same columns, by the same function, in the same order. Grains
-// are sorted by cell, so these are 1–3 % of the grains on two threads.
+// serial pass's) per thread; each thread runs the serial pass's chunks of
+// its block, with a ring of its own, and gathers at once the sum of every
+// grain whose listing pairs all lie in its own block. A grain that a row of
+// an *earlier* block lists (about one cell row at the start of each block)
+// is deferred, like the bottom wall's grains (contact_gather.h): once every
+// block is done, a second parallel loop gathers it from the side column.
+// Grains are sorted by cell, so these are 1–3 % of the grains on two
+// threads.
 //
 // Where the blocks end does not change a bit, so they follow the threads'
 // speeds: two cores of a shared machine can differ by a third, and then
@@ -198,9 +220,10 @@ static void reset_measurements(ContactScratch& s) {
 // chunks allow: each block starts at the chunk start nearest its target.
 static void partition_blocks(const NeighbourList& list, ContactScratch& s) {
     const int blocks = static_cast<int>(s.share.size());
-    const int chunks = static_cast<int>(s.chunk_rows.size()) - 1, pairs = list.pairs();
-    auto pairs_before = [&](int c) { return list.row_start[s.chunk_rows[c]]; };
-    s.block_rows.assign(blocks + 1, s.chunk_rows[chunks]);
+    const std::vector<std::int32_t>& chunk_rows = s.plan.chunk_rows;
+    const int chunks = s.plan.chunks(), pairs = list.pairs();
+    auto pairs_before = [&](int c) { return list.row_start[chunk_rows[c]]; };
+    s.block_rows.assign(blocks + 1, chunk_rows[chunks]);
     s.block_rows[0] = 0;
     double cumulative = 0.0;
     for (int b = 1, c = 0; b < blocks; ++b) {
@@ -208,7 +231,7 @@ static void partition_blocks(const NeighbourList& list, ContactScratch& s) {
         const double target = pairs * cumulative;
         while (c < chunks && pairs_before(c + 1) <= target) ++c;  // chunk c holds the target
         if (c < chunks && pairs_before(c + 1) - target < target - pairs_before(c)) ++c;
-        s.block_rows[b] = s.chunk_rows[c];
+        s.block_rows[b] = chunk_rows[c];
     }
     s.block.resize(blocks);
 }
@@ -228,51 +251,20 @@ static bool rebalance(bool new_list, ContactScratch& s) {
     return move;
 }
 
-// Which grains a row of an earlier block lists (their sums are put off):
-// those whose first listing pair's row lies before their own block.
-static void mark_listed_earlier(const NeighbourList& list, int n, ContactScratch& s) {
-    s.listed_earlier.assign(n, 0);
-    s.put_off_grains.clear();
-    for (int b = 0; b < static_cast<int>(s.block.size()); ++b)
-        for (int j = s.block_rows[b]; j < s.block_rows[b + 1]; ++j) {
-            const int first = list.incoming_start[j];
-            if (first < list.incoming_start[j + 1] && list.owner[list.incoming[first]] < s.block_rows[b]) {
-                s.listed_earlier[j] = 1;
-                s.put_off_grains.push_back(j);
-            }
-        }
-}
-
-// Block b: pass 1 chunk by chunk, each chunk's rows' sums gathered at once,
-// as in the serial pass, except the put-off grains'. Writes only its own
-// pairs' forces and its own grains' sums.
+// Block b: the serial pass's chunks of its rows, on its own ring. Writes
+// only its own pairs' forces and springs, its deferred grains' side slots
+// and its other grains' sums.
 static void fused_block(int b, Grains& g, NeighbourList& list, const ContactLaw& law, double box_length,
                         double dt, ContactScratch& s) {
     const auto started = std::chrono::steady_clock::now();
-    const int n = g.size(), start = s.block_rows[b], end = s.block_rows[b + 1];
-    const std::int32_t* row_start = list.row_start.data();
-    for (int first = start; first < end;) {
-        const int last = chunk_end(row_start, first, n);
-        chunk_pair_forces(first, last, g, list, law, box_length, dt, s.pair);
-        gather_grain_forces(first, last, s.listed_earlier.data(), row_start, list.incoming_start.data(),
-                            list.incoming.data(), g.radius.data(), s.pair.fx.data(), s.pair.fz.data(),
-                            s.pair.ft.data(), g.fx.data(), g.fz.data(), g.torque.data());
-        first = last;
-    }
     ContactScratch::Block& out = s.block[b];
+    out.ring.fit(s.plan.ring_slots());
+    const int start = s.block_rows[b], end = s.block_rows[b + 1];
+    for (int c = start < end ? s.plan.chunk_of_row[start] : s.plan.chunks(); c < s.plan.chunks() &&
+         s.plan.chunk_rows[c] < end; ++c)
+        chunk_pass(c, g, list, law, box_length, dt, s.plan, out.ring, s.side);
     out.busy_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-    out.busy_pairs += row_start[end] - row_start[start];
-}
-
-// The put-off sums of grains [begin, end), gathered from the pass's
-// columns as the serial pass gathers them.
-static void add_put_off(int begin, int end, Grains& g, const ContactScratch& s) {
-    const NeighbourList& list = *s.list;
-    auto j_at = std::lower_bound(s.put_off_grains.begin(), s.put_off_grains.end(), begin);
-    for (; j_at != s.put_off_grains.end() && *j_at < end; ++j_at)
-        gather_grain_forces(*j_at, *j_at + 1, nullptr, list.row_start.data(), list.incoming_start.data(),
-                            list.incoming.data(), g.radius.data(), s.pair.fx.data(), s.pair.fz.data(),
-                            s.pair.ft.data(), g.fx.data(), g.fz.data(), g.torque.data());
+    out.busy_pairs += list.row_start[end] - list.row_start[start];
 }
 
 void affine_range(const ContactScratch& s, int part, int parts, int n, int& begin, int& end) {
@@ -297,32 +289,27 @@ void start_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& law,
         return;
     }
     // Per list: the serial pass's chunks; then the blocks and which grains
-    // are put off, per list and whenever the threads' speeds call for it.
+    // are deferred, per list and whenever the threads' speeds call for it.
     if (list.owner.size() != list.partner.size()) index_pair_owners(list);
-    const bool new_list = s.layout_id != list.layout_id || s.chunk_rows.empty() || s.chunk_rows.back() != n ||
-                          static_cast<int>(s.share.size()) != pool.size();
+    const bool new_list = s.plan.layout_id != list.layout_id || s.plan.chunk_rows.empty() ||
+                          s.plan.chunk_rows.back() != n || static_cast<int>(s.share.size()) != pool.size();
     if (new_list) {
-        s.chunk_rows.assign(1, 0);
-        for (int first = 0; first < n;) s.chunk_rows.push_back(first = chunk_end(list.row_start.data(), first, n));
-        s.layout_id = list.layout_id;
+        plan_chunks(list, s.plan);
         if (static_cast<int>(s.share.size()) != pool.size()) {
             s.share.assign(pool.size(), 1.0 / pool.size());
             s.block.assign(pool.size(), {});
         }
     }
-    if (rebalance(new_list, s)) {
-        partition_blocks(list, s);
-        mark_listed_earlier(list, n, s);
-    }
-    s.pair.fit(list.pairs());
-    s.list = &list;
+    if (rebalance(new_list, s)) partition_blocks(list, s);
+    update_plan(list, s.block_rows, s.plan);
+    s.side.fit(s.plan.side_in.back());
     auto block = [&](int b) { fused_block(b, g, list, law, box_length, dt, s); };
     if (beside) pool.run_affine_beside(beside, block);
     else pool.run_affine(block);
 }
 
 void finish_contact_forces(Grains& g, const ContactScratch& s, int begin, int end) {
-    if (s.sums_put_off && begin < end) add_put_off(begin, end, g, s);
+    if (s.sums_put_off && begin < end) gather_deferred(begin, end, g, s.plan, s.side);
 }
 
 void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& law, double box_length,

@@ -5,6 +5,7 @@
 #include <functional>
 #include <vector>
 
+#include "core/grains/contact_gather.h"
 #include "core/grains/contact_law.h"
 #include "core/grains/grains.h"
 #include "core/grains/neighbours.h"
@@ -16,36 +17,20 @@ void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& la
 
 class ThreadPool;
 
-// The force on the row grain of every pair of a pass (fx, fz) and its
-// tangential part (ft), by pair index, kept until the grains' sums have
-// read them.
-struct PairForces {
-    std::vector<double> fx, fz, ft;
-    void fit(int pairs) {
-        if (static_cast<int>(fx.size()) >= pairs) return;
-        fx.resize(pairs);
-        fz.resize(pairs);
-        ft.resize(pairs);
-    }
-};
-
 // Scratch of the threaded pass, kept between steps (contacts.cpp).
 struct ContactScratch {
-    std::vector<std::int32_t> chunk_rows;          // first row of each chunk of pass 1 (then n)
     std::vector<std::int32_t> block_rows;          // first row of each thread's block (then n)
     std::vector<double> share;                     // each block's share of the pairs
-    std::vector<std::uint8_t> listed_earlier;      // per grain: a row of an earlier block lists it (put off)
-    std::vector<std::int32_t> put_off_grains;      // ascending
-    PairForces pair;                               // the last pass's pair forces, for the put-off sums
-    const NeighbourList* list = nullptr;           // the last threaded pass's list
+    GatherPlan plan;                               // the chunks and the deferred grains (contact_gather.h)
+    PairForces side;                               // the deferred grains' pair forces, until they are gathered
     // What each block's thread writes, a cache line apart from the others'.
     struct alignas(64) Block {
+        PairForces ring;                           // its last chunks' pair forces
         double busy_seconds = 0.0;                 // pass 1's time since the shares were checked,
         long busy_pairs = 0;                       // and the pairs it computed
     };
     std::vector<Block> block;
     int passes_measured = 0;                       // passes since the shares were last checked
-    std::uint64_t layout_id = 0;                   // NeighbourList::layout_id the blocks were made for
     bool sums_put_off = false;                     // the last pass was threaded: finish_contact_forces has work
 };
 
@@ -63,8 +48,8 @@ void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& la
 // of its own: start_contact_forces leaves every grain's force final except
 // those of the put-off grains, which finish_contact_forces completes for
 // grains [begin, end) (any split of the grains, each grain once; nothing to
-// do after a one-thread pass). The scratch's pair forces, and the list,
-// must stay as they are until then.
+// do after a one-thread pass). The scratch's side column must stay as it is
+// until then.
 // `beside`, if given, runs on the calling thread while the
 // other threads start on their blocks (ThreadPool::run_affine_beside):
 // serial work that reads no force and does not use the pool.
