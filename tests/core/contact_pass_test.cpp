@@ -139,10 +139,13 @@ TEST(ContactPass, ThreadedPassIsTheSerialPassBitForBit) {
                 EXPECT_EQ(serial.fz, threaded.fz) << where;
                 EXPECT_EQ(serial.torque, threaded.torque) << where;
                 EXPECT_EQ(serial_list.shear, threaded_list.shear) << where;
-                if (ring_chunks == 1 && round == 0)
+                if (ring_chunks == 1 && round == 0) {
                     std::printf("[ measured ] %s: %zu of %d grains deferred\n", where.c_str(),
                                 scratch.plan.deferred_grains.size(), threaded.size());
-                if (ring_chunks == 1) EXPECT_GT(scratch.plan.deferred_grains.size(), threaded.size() / 8u) << where;
+                }
+                if (ring_chunks == 1) {
+                    EXPECT_GT(scratch.plan.deferred_grains.size(), threaded.size() / 8u) << where;
+                }
             }
     }
 }

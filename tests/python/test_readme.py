@@ -109,6 +109,23 @@ def test_the_tour_runs_as_written(tmp_path, env):
     assert "triggered at" in shut_in
 
 
+def test_serve_stops_its_server_on_sigterm(tmp_path, env):
+    """`gouge serve` is the server itself: the SIGTERM a user or a service
+    manager sends it stops the server, and nothing is left listening (a
+    server started as its child outlived it)."""
+    port = free_port()
+    serve = subprocess.Popen([sys.executable, "-m", "gouge", "serve", "--scene", "wet-1k", "--bind",
+                              f"tcp://127.0.0.1:{port}"], cwd=tmp_path, env=env, stdout=subprocess.PIPE,
+                             stderr=subprocess.STDOUT, text=True)
+    try:
+        wait_for_port(port, serve)
+    finally:
+        stop(serve)
+    with pytest.raises(OSError):
+        socket.create_connection(("127.0.0.1", port), timeout=2).close()
+    assert "gouge: serving wet-1k" in serve.stdout.read()
+
+
 def test_the_python_example_runs_as_written(tmp_path, env):
     code = block_starting("python", "from gouge import Server")
     out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True,

@@ -318,8 +318,6 @@ def cmd_shutdown(args):
           arg("--allow-remote", action="store_true", help="bind a non-loopback address (needs --keys)")],
          server=False)
 def cmd_serve(args):
-    import subprocess
-
     from gouge.server import default_cache_dir, find_server_binary
 
     binary = find_server_binary()
@@ -334,5 +332,7 @@ def cmd_serve(args):
     if args.allow_remote:
         command_line.append("--allow-remote")
     print(f"gouge: serving {args.scene} on {args.bind} (packings cached in {cache})", flush=True)
-    os.environ.setdefault("PYTHONUNBUFFERED", "1")
-    return subprocess.call(command_line)
+    # The server takes this process's place: a signal meant for `gouge serve`
+    # (Ctrl-C, a service manager's SIGTERM) reaches the server itself, which
+    # shuts down cleanly, where a child would be left running without it.
+    os.execv(str(binary), command_line)
