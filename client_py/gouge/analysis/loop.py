@@ -168,7 +168,7 @@ def run_file_events(run_file: Any, records: Sequence[Any], failure: dict, settin
     not reach back to that start or has no such series (a dry layer)."""
     import h5py
 
-    from gouge.analysis.run_file import finished_columns
+    from gouge.analysis.run_file import finished_columns, value_at
 
     out = {"run_file_slip_events_before_failure": None, "run_file_events_in_delay": None,
            "run_file_series_spacing_t0": None, "run_file_diffusion_time_t0": None}
@@ -184,9 +184,8 @@ def run_file_events(run_file: Any, records: Sequence[Any], failure: dict, settin
     except (OSError, KeyError, TypeError, ValueError):
         return out
     t = s["time"]
-    at_step = int(np.searchsorted(t, t_step))
-    if "diffusion_time" in s and t.size and t[0] <= t_step and at_step < t.size:
-        out["run_file_diffusion_time_t0"] = finite_or_none(float(s["diffusion_time"][at_step]))
+    if "diffusion_time" in s:
+        out["run_file_diffusion_time_t0"] = finite_or_none(value_at(t, s["diffusion_time"], t_step))
     start = float(field(records[0], "t_start"))
     if t.size < 2 or t[0] > start + settings.sample_every or t[-1] < onset:
         return out

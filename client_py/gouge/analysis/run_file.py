@@ -40,6 +40,14 @@ def finished_columns(group: Any) -> dict[str, np.ndarray]:
     return {k: group[k][:n] for k in group}
 
 
+def value_at(time: np.ndarray, values: np.ndarray, t: float) -> float:
+    """A series' value at its first row at or after t [t0]; NaN where the
+    rows start after t (a later attempt's file, which cannot say) or end
+    before it."""
+    i = int(np.searchsorted(time, t))
+    return float(values[i]) if len(time) and time[0] <= t and i < len(time) else float("nan")
+
+
 def space_time(run_file: Path) -> tuple | None:
     """(t [t0], z [d̄], shear rate (z × t) [1/t0], pore pressure (z × t) [E] or
     None) from the run file's profiles."""

@@ -16,8 +16,9 @@ For each case of each wet sweep folder (setup-B loops, any k_c):
 * the pore-pressure diffusion time 4h²/(π²D) [t0] at the start of the failure
   step, from the run file's series (it follows the porosity through the
   Carman–Kozeny permeability), as results.json recorded it
-  (``run_file_diffusion_time_t0``) or else from the case's run files; a group's ratio t_diff/ζ_v is the ratio of
-  its means (ζ_v from the dry λ when a dry sweep is given, else the fits);
+  (``run_file_diffusion_time_t0``) or else from the case's run files; a
+  group's ratio t_diff/ζ_v is the ratio of its means (ζ_v from the dry λ
+  when a dry sweep is given, else the fits);
 * the top-wall pressure drift before the first load step: P_top − P_inj [E]
   at the end of the settling.
 
@@ -32,10 +33,8 @@ import math
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence
 
-import numpy as np
-
 from gouge.analysis.fits import zeta_from_lambda
-from gouge.analysis.run_file import finished_columns
+from gouge.analysis.run_file import finished_columns, value_at
 from gouge.analysis.stats import mean_se, number
 from gouge.figures.delay import figure
 from gouge.studies.tables import cell as table_cell, significant, write_csv
@@ -95,9 +94,7 @@ def _series_at(run_file: Path, name: str, t: float) -> float:
         if f"series/{name}" not in f:
             return math.nan
         series = finished_columns(f["series"])
-        time = series["time"]
-        i = int(np.searchsorted(time, t))
-        return float(series[name][i]) if len(time) and time[0] <= t and i < len(time) else math.nan
+        return value_at(series["time"], series[name], t)
 
 
 def _run_files(case: Path) -> List[Path]:
@@ -123,10 +120,11 @@ def case_rows(sweep_dir: Path, lam_dry: float = math.nan) -> tuple[List[dict], L
         # Recorded with the case since it was kept (so an archive, which has
         # no run files, rebuilds the row); else read from its run files.
         t_diff = _measured(fail.get("run_file_diffusion_time_t0"))
-        for run_file in _run_files(case) if not math.isfinite(t_diff) else []:
-            t_diff = _series_at(run_file, "diffusion_time", onset_step)
-            if math.isfinite(t_diff):
-                break
+        if not math.isfinite(t_diff):
+            for run_file in _run_files(case):
+                t_diff = _series_at(run_file, "diffusion_time", onset_step)
+                if math.isfinite(t_diff):
+                    break
         zeta = _measured(_failure_transient(results).get("zeta_v_t0"))
         zeta_dry = _momentum_time_of_skeleton(results, lam_dry)
         zeta_ratio = zeta_dry if math.isfinite(lam_dry) else zeta

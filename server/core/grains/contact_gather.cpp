@@ -20,7 +20,7 @@ void plan_chunks(const NeighbourList& list, GatherPlan& plan) {
     const int n = static_cast<int>(list.row_start.size()) - 1;
     plan.chunk_rows.assign(1, 0);
     for (int first = 0; first < n;) plan.chunk_rows.push_back(first = chunk_end(list.row_start.data(), first, n));
-    plan.chunk_of_row.resize(n);
+    plan.chunk_of_row.assign(n + 1, plan.chunks());
     for (int c = 0; c < plan.chunks(); ++c)
         std::fill(plan.chunk_of_row.begin() + plan.chunk_rows[c], plan.chunk_of_row.begin() + plan.chunk_rows[c + 1],
                   c);

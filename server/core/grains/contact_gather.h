@@ -46,7 +46,7 @@ struct GatherPlan {
 
     // Per list (plan_chunks):
     std::vector<std::int32_t> chunk_rows;     // first row of each chunk, then n
-    std::vector<std::int32_t> chunk_of_row;   // the chunk of each row
+    std::vector<std::int32_t> chunk_of_row;   // the chunk of each row, then (row n) chunks()
     std::vector<std::int32_t> incoming_slot;  // per transposed entry (list.incoming): its pair's ring slot
     std::uint64_t layout_id = 0;              // the list's layout these were made for
     // Per list and split of the rows into blocks (plan_deferred):

@@ -61,11 +61,34 @@ __attribute__((noinline)) void pair_force_columns(
 }
 }  // namespace
 
-// The sums of the grains of rows [first, last), the rows of chunk c, from
-// the ring: from 0, −f of every pair that lists the grain (ascending row),
-// then its own row's sum from 0: the additions, in order, of a loop over the
-// rows that adds each pair's force to both of its grains. Deferred grains
-// (contact_gather.h) are left to gather_deferred.
+// One grain's contact sum in the order every pass keeps (contact_gather.h):
+// from 0, −f of each pair that lists the grain (ascending row); apart, from
+// 0, +f of each pair of its own row; the two added at the end. The torque's
+// terms are rounded once each (minus_product), as `torque -= r·f_t`,
+// contracted by GCC, rounded them in the scatter this gather replaced.
+struct GrainSum {
+    double r;  // the grain's radius
+    double lx = 0.0, lz = 0.0, lt = 0.0, ox = 0.0, oz = 0.0, ot = 0.0;
+    void listed(double fx, double fz, double ft) {
+        lx -= fx;
+        lz -= fz;
+        lt = minus_product(lt, r, ft);
+    }
+    void own(double fx, double fz, double ft) {
+        ox += fx;
+        oz += fz;
+        ot = minus_product(ot, r, ft);
+    }
+    void store(int i, double* fx, double* fz, double* torque) const {
+        fx[i] = lx + ox;
+        fz[i] = lz + oz;
+        torque[i] = lt + ot;
+    }
+};
+
+// The sums of the grains of rows [first, last), the rows of one chunk, from
+// the ring (own_offset: a row pair's ring slot less its pair index).
+// Deferred grains (contact_gather.h) are left to gather_deferred.
 // Not inlined, for the parameters' __restrict (as pair_force_columns).
 __attribute__((noinline)) static void gather_chunk(
     int first, int last, int own_offset, const std::uint8_t* __restrict deferred,
@@ -75,25 +98,14 @@ __attribute__((noinline)) static void gather_chunk(
     double* __restrict torque) {
     for (int i = first; i < last; ++i) {
         if (deferred[i]) continue;
-        const double ri = radius[i];
-        double ax = 0.0, az = 0.0, at = 0.0;
+        GrainSum sum{radius[i]};
         for (int m = incoming_start[i]; m < incoming_start[i + 1]; ++m) {
             const int q = incoming_slot[m];
-            ax -= rfx[q];
-            az -= rfz[q];
-            at = minus_product(at, ri, rft[q]);
+            sum.listed(rfx[q], rfz[q], rft[q]);
         }
-        double rx = 0.0, rz = 0.0, rt = 0.0;
-        for (int k = row_start[i] + own_offset; k < row_start[i + 1] + own_offset; ++k) {
-            rx += rfx[k];
-            rz += rfz[k];
-            rt = minus_product(rt, ri, rft[k]);
-        }
-        // minus_product: the torque's terms rounded once each, as the form
-        // before this gather (`torque -= r·f_t`, contracted) rounded them.
-        fx[i] = ax + rx;
-        fz[i] = az + rz;
-        torque[i] = at + rt;
+        for (int k = row_start[i] + own_offset; k < row_start[i + 1] + own_offset; ++k)
+            sum.own(rfx[k], rfz[k], rft[k]);
+        sum.store(i, fx, fz, torque);
     }
 }
 
@@ -118,38 +130,31 @@ static void chunk_pass(int c, Grains& g, NeighbourList& list, const ContactLaw& 
                  g.fx.data(), g.fz.data(), g.torque.data());
 }
 
-// The sums of the deferred grains in [begin, end), from the side column, in
-// the same order as gather_chunk's.
+// The sums of the deferred grains in [begin, end), from the side column,
+// where each one's terms lie in the order of its sum.
 static void gather_deferred(int begin, int end, Grains& g, const GatherPlan& plan, const PairForces& side) {
     const auto first = std::lower_bound(plan.deferred_grains.begin(), plan.deferred_grains.end(), begin);
     for (auto at = first; at != plan.deferred_grains.end() && *at < end; ++at) {
         const int d = static_cast<int>(at - plan.deferred_grains.begin()), j = *at;
-        const double rj = g.radius[j];
-        double ax = 0.0, az = 0.0, aq = 0.0;
-        for (int m = plan.side_in[d]; m < plan.side_row[d]; ++m) {
-            ax -= side.fx[m];
-            az -= side.fz[m];
-            aq = minus_product(aq, rj, side.ft[m]);
-        }
-        double rx = 0.0, rz = 0.0, rq = 0.0;
-        for (int m = plan.side_row[d]; m < plan.side_in[d + 1]; ++m) {
-            rx += side.fx[m];
-            rz += side.fz[m];
-            rq = minus_product(rq, rj, side.ft[m]);
-        }
-        g.fx[j] = ax + rx;
-        g.fz[j] = az + rz;
-        g.torque[j] = aq + rq;
+        GrainSum sum{g.radius[j]};
+        for (int m = plan.side_in[d]; m < plan.side_row[d]; ++m) sum.listed(side.fx[m], side.fz[m], side.ft[m]);
+        for (int m = plan.side_row[d]; m < plan.side_in[d + 1]; ++m) sum.own(side.fx[m], side.fz[m], side.ft[m]);
+        sum.store(j, g.fx.data(), g.fz.data(), g.torque.data());
     }
 }
 
-// The plan's chunks for this list, and its deferred grains for this split
-// of the rows.
-static void update_plan(NeighbourList& list, const std::vector<std::int32_t>& block_rows, GatherPlan& plan) {
+// The plan's chunks for this list, made again when the list is new;
+// whether they were.
+static bool chunks_for(NeighbourList& list, GatherPlan& plan) {
     if (list.owner.size() != list.partner.size()) index_pair_owners(list);
-    if (plan.layout_id != list.layout_id || plan.chunk_rows.empty() ||
-        plan.chunk_rows.back() != static_cast<int>(list.row_start.size()) - 1)
-        plan_chunks(list, plan);
+    if (plan.layout_id == list.layout_id && !plan.chunk_rows.empty()) return false;
+    plan_chunks(list, plan);
+    return true;
+}
+
+// The plan's deferred grains for this split of the rows (after chunks_for).
+static void deferred_for(const NeighbourList& list, const std::vector<std::int32_t>& block_rows,
+                         GatherPlan& plan) {
     if (plan.block_rows != block_rows) plan_deferred(list, block_rows, plan);
 }
 
@@ -161,7 +166,8 @@ void compute_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& la
     static thread_local std::vector<std::int32_t> one_block;
     const int n = g.size();
     one_block = {0, n};
-    update_plan(list, one_block, plan);
+    chunks_for(list, plan);
+    deferred_for(list, one_block, plan);
     ring.fit(plan.ring_slots());
     side.fit(plan.side_in.back());
     for (int c = 0; c < plan.chunks(); ++c) chunk_pass(c, g, list, law, box_length, dt, plan, ring, side);
@@ -260,8 +266,7 @@ static void fused_block(int b, Grains& g, NeighbourList& list, const ContactLaw&
     ContactScratch::Block& out = s.block[b];
     out.ring.fit(s.plan.ring_slots());
     const int start = s.block_rows[b], end = s.block_rows[b + 1];
-    for (int c = start < end ? s.plan.chunk_of_row[start] : s.plan.chunks(); c < s.plan.chunks() &&
-         s.plan.chunk_rows[c] < end; ++c)
+    for (int c = s.plan.chunk_of_row[start]; s.plan.chunk_rows[c] < end; ++c)
         chunk_pass(c, g, list, law, box_length, dt, s.plan, out.ring, s.side);
     out.busy_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     out.busy_pairs += list.row_start[end] - list.row_start[start];
@@ -281,7 +286,6 @@ void affine_range(const ContactScratch& s, int part, int parts, int n, int& begi
 
 void start_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& law, double box_length, double dt,
                           ThreadPool& pool, ContactScratch& s, const std::function<void()>& beside) {
-    const int n = g.size();
     s.sums_put_off = pool.size() > 1;
     if (!s.sums_put_off) {
         if (beside) beside();
@@ -290,18 +294,14 @@ void start_contact_forces(Grains& g, NeighbourList& list, const ContactLaw& law,
     }
     // Per list: the serial pass's chunks; then the blocks and which grains
     // are deferred, per list and whenever the threads' speeds call for it.
-    if (list.owner.size() != list.partner.size()) index_pair_owners(list);
-    const bool new_list = s.plan.layout_id != list.layout_id || s.plan.chunk_rows.empty() ||
-                          s.plan.chunk_rows.back() != n || static_cast<int>(s.share.size()) != pool.size();
-    if (new_list) {
-        plan_chunks(list, s.plan);
-        if (static_cast<int>(s.share.size()) != pool.size()) {
-            s.share.assign(pool.size(), 1.0 / pool.size());
-            s.block.assign(pool.size(), {});
-        }
+    bool new_list = chunks_for(list, s.plan);
+    if (static_cast<int>(s.share.size()) != pool.size()) {
+        s.share.assign(pool.size(), 1.0 / pool.size());
+        s.block.assign(pool.size(), {});
+        new_list = true;
     }
     if (rebalance(new_list, s)) partition_blocks(list, s);
-    update_plan(list, s.block_rows, s.plan);
+    deferred_for(list, s.block_rows, s.plan);
     s.side.fit(s.plan.side_in.back());
     auto block = [&](int b) { fused_block(b, g, list, law, box_length, dt, s); };
     if (beside) pool.run_affine_beside(beside, block);
