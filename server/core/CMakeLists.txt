@@ -6,9 +6,10 @@ if(GOUGE_CORE_SOURCES)
     target_include_directories(gouge_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
     find_package(Threads REQUIRED)
     target_link_libraries(gouge_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads)
-    # sqrt without errno: the contact loop's sqrt then vectorises (nothing reads errno;
-    # IEEE sqrt is correctly rounded either way, so results do not change).
-    set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/grains/contacts.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
+    # sqrt without errno: the contact loop's and the pairs' damping sqrt then vectorise
+    # (nothing reads errno; IEEE sqrt is correctly rounded either way, so results do not change).
+    set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/grains/contacts.cpp
+                                ${CMAKE_CURRENT_SOURCE_DIR}/grains/neighbours.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
 else()
     # No sources yet (header-only so far): keep the target usable.
     add_library(gouge_core INTERFACE)

@@ -224,3 +224,80 @@ TEST(NeighbourList, TransposeHoldsEveryListingPairInRowOrder) {
 
 }  // namespace
 }  // namespace gouge
+
+namespace gouge {
+namespace {
+
+// The list a build gives, against the definition: row i holds every j > i,
+// not both wall grains, closer than r_i + r_j + skin across the period, in
+// ascending order, with the pair's damping. Checked pair by pair against all
+// pairs, on a sliding layer shifted so that the re-sort moves most grains,
+// and on hand-made layers one, two and three cells wide, where the cells
+// around a grain wrap onto each other.
+void expect_list_is_the_definition(const Grains& g, const NeighbourList& list, const ContactLaw& law,
+                                   double l, double skin) {
+    const double inv_l = 1.0 / l;
+    const int n = g.size();
+    ASSERT_EQ(static_cast<int>(list.row_start.size()), n + 1);
+    long pairs = 0;
+    for (int i = 0; i < n; ++i) {
+        std::vector<std::int32_t> expected;
+        std::vector<double> damping;
+        for (int j = i + 1; j < n; ++j) {
+            if (g.kind[i] != GrainKind::interior && g.kind[j] != GrainKind::interior) continue;
+            const double dx = periodic_dx(g.x[i] - g.x[j], l, inv_l), dz = g.z[i] - g.z[j];
+            const double reach = g.radius[i] + g.radius[j] + skin;
+            if (dx * dx + dz * dz >= reach * reach) continue;
+            expected.push_back(j);
+            const double m_ij = g.kind[j] != GrainKind::interior ? g.mass[i]
+                                                                : g.mass[i] * g.mass[j] / (g.mass[i] + g.mass[j]);
+            damping.push_back(pair_damping(law, m_ij));
+        }
+        const std::vector<std::int32_t> got(list.partner.begin() + list.row_start[i],
+                                            list.partner.begin() + list.row_start[i + 1]);
+        ASSERT_EQ(got, expected) << "row " << i << " of " << n;
+        const std::vector<double> got_damping(list.damping.begin() + list.row_start[i],
+                                              list.damping.begin() + list.row_start[i + 1]);
+        ASSERT_EQ(got_damping, damping) << "row " << i;
+        pairs += static_cast<long>(expected.size());
+    }
+    EXPECT_EQ(pairs, list.pairs());
+}
+
+TEST(NeighbourList, BuildListsExactlyThePairsWithinReach) {
+    World world = sliding_layer();
+    world.run(test::sanitizer_build() ? 300 : 2000);
+    WorldState state = world.export_state();
+    const double l = world.box_length(), skin = world.scene().integration.skin;
+    for (int i = 0; i < state.grains.size(); ++i) state.grains.x[i] += l / 3;
+    NeighbourBuilder builder(l, skin, world.scene().grains.d_max);
+    builder.rebuild(state.grains, state.neighbours, world.law());
+    expect_list_is_the_definition(state.grains, state.neighbours, world.law(), l, skin);
+    std::printf("[ measured ] sliding layer: %d grains, %d pairs, as defined\n", state.grains.size(),
+                state.neighbours.pairs());
+}
+
+TEST(NeighbourList, BuildListsExactlyThePairsWithinReachOnNarrowLayers) {
+    const ContactLaw law{1.0, 0.5, 0.5, 0.5};
+    const double skin = 0.2, d_max = 1.2;  // cells of 1.4 d̄
+    for (const double l : {1.3, 2.9, 4.3}) {  // 1, 2 and 3 cells across
+        Grains g;
+        std::uint64_t state = 12345;
+        auto uniform = [&state] {
+            state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+            return static_cast<double>(state >> 11) * 0x1.0p-53;
+        };
+        for (int k = 0; k < 40; ++k) g.add(GrainKind::interior, 0.8 + 0.4 * uniform(), l * uniform(), 1 + 6 * uniform());
+        for (double x = 0.0; x < l; x += 0.5) g.add(GrainKind::bottom_wall, 1.0, x, 0.4);
+        for (double x = 0.25; x < l; x += 0.5) g.add(GrainKind::top_wall, 1.0, x, 7.6);
+        NeighbourBuilder builder(l, skin, d_max);
+        NeighbourList list;
+        builder.rebuild(g, list, law);
+        expect_list_is_the_definition(g, list, law, l, skin);
+        std::printf("[ measured ] l = %.1f: %d pairs, as defined\n", l, list.pairs());
+        EXPECT_GT(list.pairs(), 40);
+    }
+}
+
+}  // namespace
+}  // namespace gouge

@@ -71,10 +71,9 @@ public:
     double rebuild_threshold() const { return 0.25 * skin_ * skin_; }
 
 private:
-    // Rows [begin, end) of the half list into `partners` and `damping`, each
-    // row's length into row_length[i].
-    void search_rows(const Grains& g, const ContactLaw& law, int begin, int end, int nx, int nz,
-                     std::vector<std::int32_t>& partners, std::vector<double>& damping,
+    // Rows [begin, end) of the half list into `partners`, each row's length
+    // into row_length[i].
+    void search_rows(const Grains& g, int begin, int end, int nx, int nz, std::vector<std::int32_t>& partners,
                      std::vector<std::int32_t>& row_length) const;
 
     double box_length_;
@@ -82,9 +81,10 @@ private:
     double max_diameter_;
     // Scratch kept between builds to avoid reallocation.
     std::vector<std::int32_t> cell_of_, cell_start_, cell_items_, order_;
-    // Per part of a parallel build: its rows' partners and damping.
+    // cell_wall_start_[c]: where cell c's wall grains begin among its items.
+    std::vector<std::int32_t> cell_wall_start_;
+    // Per part of a parallel build: its rows' partners.
     std::vector<std::vector<std::int32_t>> part_partner_;
-    std::vector<std::vector<double>> part_damping_;
     // The list before the build, for its springs.
     std::vector<std::int32_t> old_row_start_, old_partner_;
     std::vector<double> old_shear_;
