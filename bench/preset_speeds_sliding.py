@@ -2,7 +2,7 @@
 wall second against the reference preset's, over the same simulated time.
 
     taskset -c 0 build/venv/bin/python bench/preset_speeds_sliding.py [--scene dry-4k-sliding]
-        [--steps 40000] [--repeats 3] [--bin build/bin/gouge-bench] [--other OTHER_BIN]
+        [--steps 40000] [--repeats 3] [--bin build/bin/gouge-bench] [--other OTHER_BIN] [--cache DIR]
 
 Each repeat runs the reference for ``--steps`` steps, balanced for half of
 them and fast for a quarter (their time steps are 2 and 4 times the
@@ -39,10 +39,11 @@ def preset_scene(scene: str, bin_dir: Path, preset: str, folder: Path) -> Path:
     return path
 
 
-def run(bench: Path, scene: Path, steps: int) -> dict:
+def run(bench: Path, scene: Path, steps: int, cache: Path | None) -> dict:
+    cache_args = [] if cache is None else ["--cache", str(cache)]
     out = subprocess.run([str(bench), "--scene", str(scene), "--steps", str(steps), "--warmup", str(steps // 10),
-                          "--threads", "1", "--json"], check=True, capture_output=True, text=True).stdout
-    return json.loads(out)
+                          "--threads", "1", "--json", *cache_args], check=True, capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
 
 
 def main() -> None:
@@ -52,6 +53,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--bin", type=Path, default=ROOT / "build/bin/gouge-bench")
     parser.add_argument("--other", type=Path, help="a second gouge-bench to run in the same repeats")
+    parser.add_argument("--cache", type=Path, help="gouge-bench's packing cache (default: its own)")
     args = parser.parse_args()
     builds = {"bin": args.bin} if args.other is None else {"bin": args.bin, "other": args.other}
     speedups: dict[tuple[str, str], list[float]] = {}
@@ -61,9 +63,9 @@ def main() -> None:
             for name, bench in builds.items():
                 walls = {}
                 for preset, ratio in STEP_RATIO.items():
-                    d = run(bench, scenes[preset], args.steps // ratio)
+                    d = run(bench, scenes[preset], args.steps // ratio, args.cache)
                     walls[preset] = d["wall_s"]
-                    print(f"repeat {repeat} {name} {preset}: {d['wall_s']:.3f} s for {args.steps // ratio} steps, "
+                    print(f"repeat {repeat} {name} {preset}: {d['wall_s']:.4g} s for {args.steps // ratio} steps, "
                           f"{d['neighbour_builds']} builds, neighbours {100 * d['stages']['neighbours']:.1f} % "
                           f"of the step, state hash {d['state_hash']}", flush=True)
                 for preset in STEP_RATIO:
