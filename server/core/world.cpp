@@ -130,16 +130,13 @@ void World::step() {
         StageTimer::Scope t(timer_, Stage::integrate);
         const double skin_speed = builder_.skin() / dt_;
         std::atomic<int> too_fast{0};
-        const Grains& g = grains_;
         part_max_.assign(pool_->size(), 0.0);
         const bool finish_last = tail_pending_;
         on_interior_ranges([&](int part, int begin, int end) {
-            if (finish_last) finish_interior(begin, end);
-            kick_interior(begin, end, 0.5 * dt_);
-            drift_interior(begin, end);
-            if (int c = count_not_slower_than(end - begin, skin_speed, g.vx.data() + begin, g.vz.data() + begin))
-                too_fast += c;
-            part_max_[part] = largest_displacement_squared(begin, end);
+            if (finish_last) finish_interior_forces(begin, end);
+            const StepStart start = start_interior(begin, end, finish_last, skin_speed);
+            if (start.not_slower) too_fast += start.not_slower;
+            part_max_[part] = start.largest_displacement_squared;
         });
         tail_pending_ = false;
         kick_wall(0.5 * dt_);
@@ -196,10 +193,14 @@ void World::step() {
 // step left them (World::step): their put-off contact sums, the damping,
 // the coupling's forces and the second half-kick, in that order.
 void World::finish_interior(int begin, int end) {
+    finish_interior_forces(begin, end);
+    kick_interior(begin, end, 0.5 * dt_);
+}
+
+void World::finish_interior_forces(int begin, int end) {
     finish_contact_forces(grains_, *contact_scratch_, begin, end);
     if (damping_rate_ > 0) damp_interior(begin, end);
     if (coupling_) coupling_->add_grain_forces(grains_, begin, end);
-    kick_interior(begin, end, 0.5 * dt_);
 }
 
 // Logically const: the state a reader sees is the completed step, whether
@@ -255,10 +256,13 @@ void World::kick_interior(int begin, int end, double half_dt) {
                  g.inv_inertia.data() + begin);
 }
 
-void World::drift_interior(int begin, int end) {
+StepStart World::start_interior(int begin, int end, bool tail, double skin_speed) {
     Grains& g = grains_;
-    drift_columns(end - begin, dt_, g.x.data() + begin, g.z.data() + begin, g.theta.data() + begin,
-                  g.vx.data() + begin, g.vz.data() + begin, g.omega.data() + begin);
+    return start_step_columns(end - begin, tail, 0.5 * dt_, dt_, skin_speed, box_length_, g.x.data() + begin,
+                              g.z.data() + begin, g.theta.data() + begin, g.vx.data() + begin, g.vz.data() + begin,
+                              g.omega.data() + begin, g.fx.data() + begin, g.fz.data() + begin,
+                              g.torque.data() + begin, g.inv_mass.data() + begin, g.inv_inertia.data() + begin,
+                              g.x_ref.data() + begin, g.z_ref.data() + begin);
 }
 
 void World::kick_wall(double half_dt) {

@@ -13,6 +13,7 @@
 #include "core/fluid/coupling.h"
 #include "core/fluid/fluid_state.h"
 #include "core/grains/grains.h"
+#include "core/grains/integrate.h"
 #include "core/grains/neighbours.h"
 #include "core/parallel/balanced_split.h"
 #include "core/parallel/thread_pool.h"
@@ -120,9 +121,13 @@ private:
     void drift_wall();
     void kick_interior(int begin, int end, double half_dt);
     void finish_interior(int begin, int end);
+    // finish_interior without its half-kick, which start_interior then does.
+    void finish_interior_forces(int begin, int end);
     // Runs the last step's put-off loop if it is still to run (see step()).
     void complete_step() const;
-    void drift_interior(int begin, int end);
+    // Grains [begin, end): the half-kick(s) and drift of step() with the
+    // rebuild check's count and displacement, in one pass (start_step_columns).
+    StepStart start_interior(int begin, int end, bool tail, double skin_speed);
     void damp_interior(int begin, int end);
     double largest_displacement_squared(int begin, int end) const;
     template <class Body>
