@@ -126,7 +126,8 @@ private:
     // Runs the last step's put-off loop if it is still to run (see step()).
     void complete_step() const;
     // Grains [begin, end): the half-kick(s) and drift of step() with the
-    // rebuild check's count and displacement, in one pass (start_step_columns).
+    // skin guard's count and the rebuild check's displacement, in one pass
+    // (start_step_columns).
     StepStart start_interior(int begin, int end, bool tail, double skin_speed);
     void damp_interior(int begin, int end);
     double largest_displacement_squared(int begin, int end) const;
