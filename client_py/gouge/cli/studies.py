@@ -100,10 +100,11 @@ def cmd_delay_study(args):
 
 
 @command("lambda-study", "the branch-3 rate-strengthening λ over loop sweeps, dry and wet: against the hold, "
-                         "sigma_n (in inertial-number units) and t_diff/ζ_v (tables and a figure)",
+                         "sigma_n (in inertial-number units), the contacts' damping and t_diff/ζ_v, also "
+                         "packing by packing (tables and figures)",
          [arg("folders", nargs="+", help="loop sweep folders or study archives (*.jsonl.gz), dry and wet"),
           arg("--out", required=True, help="folder for lambda_cases.csv, lambda_summary.csv, "
-                                           "lambda_vs_ratio.png")],
+                                           "lambda_vs_ratio.png, lambda_vs_sigma.png")],
          server=False)
 def cmd_lambda_study(args):
     from gouge.studies import rate_strengthening

@@ -1,5 +1,6 @@
-"""The λ study's figure: the wet branch-3 λ over the dry one against the
-diffusion time over the skeleton's momentum time."""
+"""The λ study's figures: the wet branch-3 λ over the dry one against the
+diffusion time over the skeleton's momentum time, and λ against the
+effective normal stress beside the inertial-number slope."""
 from __future__ import annotations
 
 import math
@@ -32,6 +33,41 @@ def figure(ratios: List[dict], path: Path) -> None:
     ax.set_xlabel("diffusion time / momentum time of the skeleton ζ_v [-]")
     ax.set_ylabel("branch-3 λ, wet over dry [-]")
     ax.set_title("mean ± standard error over packings, same sigma_n and hold", fontsize=8)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def sigma_figure(summary: List[dict], path: Path) -> None:
+    """λ [t0] against σ' [E] on log axes for each series of groups that
+    differ in sigma_n only (same wet/dry, k_c, damping and hold) with more
+    than one load, each with the slope −1/2 of a μ(I) layer (one b at every
+    σ') drawn through its middle point. An empty frame: no such series."""
+    series: dict = {}
+    for s in summary:
+        key = (s["wet"], s["k_c_d2"], s["gamma_n"], s["down_hold_t0"])
+        if s["lambda_t0"]["n"] and math.isfinite(s["lambda_t0"]["mean"]):
+            series.setdefault(key, []).append(s)
+    fig, ax = plt.subplots(figsize=(6.4, 4.4), dpi=100)
+    for (wet, k_c, gamma_n, hold), groups in sorted(series.items(), key=lambda kv: str(kv[0])):
+        if len({g["sigma_n_E"] for g in groups}) < 2:
+            continue
+        groups = sorted(groups, key=lambda g: g["sigma_eff_branch3_E"]["mean"])
+        x = [g["sigma_eff_branch3_E"]["mean"] for g in groups]
+        y = [g["lambda_t0"]["mean"] for g in groups]
+        err = [g["lambda_t0"]["se"] if math.isfinite(g["lambda_t0"]["se"]) else 0 for g in groups]
+        name = f"wet, k_c {k_c:.0e}" if wet else "dry"
+        line = ax.errorbar(x, y, yerr=err, fmt="o-", capsize=3, label=f"{name}, γ_n {gamma_n:g}, hold {hold:g} t0")
+        mid = len(x) // 2
+        ref = [y[mid] * (xi / x[mid]) ** -0.5 for xi in x]
+        ax.plot(x, ref, ":", color=line[0].get_color(), lw=1.0)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("σ' = sigma_n − P_inj on the way down [E]")
+    ax.set_ylabel("branch-3 λ [t0]")
+    ax.set_title("mean ± standard error over packings; dotted: λ ∝ σ'^(−1/2) (μ(I))", fontsize=8)
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=7)
     fig.tight_layout()

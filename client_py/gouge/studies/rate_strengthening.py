@@ -14,15 +14,18 @@ every σ', so λ ∝ σ'^(−1/2); the fluid adds to it what the drag and the
 pore pressure's lag add, which grows with the diffusion time t_diff over
 the skeleton's momentum time ζ_v (SPEC §6).
 
-Cases are grouped by what was varied: wet or dry, k_c, sigma_n and the way
-down's hold. Per group: n, mean and standard error of λ, of λ on the
+Cases are grouped by what was varied: wet or dry, k_c, sigma_n, the
+contacts' normal damping gamma_n and the way down's hold. Per group: n, mean and standard error of λ, of λ on the
 interior's pressure, of b, of σ' and of t_diff/ζ_v. Then what the groups
 say together:
 
 * the σ' exponent of λ between two groups that differ in sigma_n only,
   α = Δln λ / Δln σ' (μ(I) predicts −1/2), its error from the two means';
 * λ_wet/λ_dry for each wet group against the dry group with the same
-  sigma_n and hold, against t_diff/ζ_v (the figure).
+  sigma_n and hold, against t_diff/ζ_v (the figure);
+* packing by packing, between groups that differ in sigma_n, gamma_n or
+  the hold only: the change of λ and (for sigma_n) the σ' exponent, over the
+  packings both groups ran.
 
 Units nondimensional: t0, d̄, E.
 """
@@ -41,7 +44,7 @@ from gouge.studies.tables import cell as table_cell, significant, write_csv
 #: ρ_s in units of m̄/d̄³: m̄ = ρ_s·π·d̄³/6 = 1 (SPEC §1).
 GRAIN_DENSITY = 6.0 / math.pi
 
-GROUP_KEYS = ("wet", "k_c_d2", "sigma_n_E", "down_hold_t0")
+GROUP_KEYS = ("wet", "k_c_d2", "sigma_n_E", "gamma_n", "down_hold_t0")
 CASE_COLUMNS = ("sweep", "case_id", "seed", *GROUP_KEYS, "lambda_t0", "lambda_interior_t0",
                 "sigma_eff_branch3_E", "b_inertial", "diffusion_time_t0", "zeta_v_skeleton_t0",
                 "diffusion_over_momentum")
@@ -81,10 +84,12 @@ def case_row(sweep: str, case: Path) -> Optional[Tuple[dict, dict]]:
     k_c = _measured((scene.get("fluid") or {}).get("k_c")) if wet else math.nan
     t_diff = _measured(results.get("failure", {}).get("run_file_diffusion_time_t0")) if wet else math.nan
     hold = settings.get("down_hold_t0") or settings.get("hold_t0")
+    contact = ((results.get("scene") or {}).get("scene_json") or {}).get("contact") or {}
     row = {"sweep": sweep, "case_id": results.get("case_id", case.name), "seed": results.get("seed"),
            # sigma_n as the loop applied it (a scene may leave it to its default)
            "wet": wet, "k_c_d2": k_c, "sigma_n_E": _measured((results.get("steps") or [{}])[0].get("sigma_n_E")),
-           "down_hold_t0": _measured(hold), "lambda_t0": lam,
+           "gamma_n": _measured(contact.get("gamma_n", math.nan)), "down_hold_t0": _measured(hold),
+           "lambda_t0": lam,
            "lambda_interior_t0": _measured(scalars.get("branch3_lambda_interior_t0")) if wet else lam,
            "sigma_eff_branch3_E": s_mean, "b_inertial": inertial_slope(lam, s_mean),
            "diffusion_time_t0": t_diff, "zeta_v_skeleton_t0": math.nan,
@@ -122,13 +127,19 @@ def _key(row: dict) -> Tuple:
     return tuple("–" if isinstance(row[k], float) and not math.isfinite(row[k]) else row[k] for k in GROUP_KEYS)
 
 
+def _order(key: Tuple) -> Tuple:
+    """Groups in the tables' order: dry first, then k_c falling, then the
+    settings rising."""
+    return (key[0], -(key[1] if key[1] != "–" else 1.0), *key[2:])
+
+
 def summarise(rows: Sequence[dict]) -> List[dict]:
     """Per group of GROUP_KEYS: its keys and n, mean, se of each quantity."""
     groups: Dict[Tuple, List[dict]] = {}
     for r in rows:
         groups.setdefault(_key(r), []).append(r)
     out = []
-    for key in sorted(groups, key=lambda k: (k[0], -(k[1] if k[1] != "–" else 1.0), k[2], k[3])):
+    for key in sorted(groups, key=_order):
         entry: Dict[str, Any] = dict(zip(GROUP_KEYS, key))
         entry["cases"] = len(groups[key])
         for q in QUANTITIES:
@@ -166,13 +177,54 @@ def sigma_exponents(summary: Sequence[dict]) -> List[dict]:
     return out
 
 
+#: The settings a paired comparison may change, one at a time.
+PAIRED_KEYS = ("sigma_n_E", "gamma_n", "down_hold_t0")
+
+
+def paired_changes(rows: Sequence[dict]) -> List[dict]:
+    """Packing by packing, between each two groups that differ in one of
+    PAIRED_KEYS only: Δλ = λ_b − λ_a [t0] over the seeds both have (the
+    packings' own scatter, most of a group's spread, cancels), and for a
+    change of sigma_n the σ' exponent per packing, α = ln(λ_b/λ_a) /
+    ln(σ'_b/σ'_a). Each as n, mean and standard error over the packings."""
+    groups: Dict[Tuple, Dict[Any, dict]] = {}
+    for r in rows:
+        groups.setdefault(_key(r), {})[r["seed"]] = r
+    keys = sorted(groups, key=_order)
+    out = []
+    for i, ka in enumerate(keys):
+        for kb in keys[i + 1:]:
+            differs = [k for k, a, b in zip(GROUP_KEYS, ka, kb) if a != b]
+            if len(differs) != 1 or differs[0] not in PAIRED_KEYS:
+                continue
+            a, b = groups[ka], groups[kb]
+            pairs = [(a[s], b[s]) for s in sorted(set(a) & set(b), key=str)
+                     if math.isfinite(a[s]["lambda_t0"]) and math.isfinite(b[s]["lambda_t0"])]
+            delta = [rb["lambda_t0"] - ra["lambda_t0"] for ra, rb in pairs]
+            alpha = [math.log(rb["lambda_t0"] / ra["lambda_t0"])
+                     / math.log(rb["sigma_eff_branch3_E"] / ra["sigma_eff_branch3_E"])
+                     for ra, rb in pairs if differs[0] == "sigma_n_E" and ra["lambda_t0"] > 0 < rb["lambda_t0"]
+                     and ra["sigma_eff_branch3_E"] > 0 < rb["sigma_eff_branch3_E"]
+                     and ra["sigma_eff_branch3_E"] != rb["sigma_eff_branch3_E"]]
+            n_d, m_d, se_d = mean_se(delta)
+            n_a, m_a, se_a = mean_se(alpha)
+            out.append({"a": dict(zip(GROUP_KEYS, ka)), "b": dict(zip(GROUP_KEYS, kb)), "changed": differs[0],
+                        "delta_lambda_t0": {"n": n_d, "mean": m_d, "se": se_d},
+                        "alpha": {"n": n_a, "mean": m_a, "se": se_a}})
+    return out
+
+
+def _same_contact_load(a: dict, b: dict) -> bool:
+    return a["sigma_n_E"] == b["sigma_n_E"] and a["gamma_n"] == b["gamma_n"]
+
+
 def wet_over_dry(summary: Sequence[dict]) -> List[dict]:
     """λ_wet/λ_dry of each wet group against the dry group of the same
-    sigma_n and the nearest hold (the same where there is one; the table
-    names the dry hold)."""
+    sigma_n and damping and the nearest hold (the same where there is one;
+    the table names the dry hold)."""
     out = []
     for s in summary:
-        dry = [d for d in summary if not d["wet"] and d["sigma_n_E"] == s["sigma_n_E"]]
+        dry = [d for d in summary if not d["wet"] and _same_contact_load(d, s)]
         d = min(dry, key=lambda d: abs(math.log(d["down_hold_t0"] / s["down_hold_t0"])), default=None)
         if s["wet"] and d is not None:
             out.append({"wet": s, "dry": d, "ratio": _ratio(s["lambda_t0"], d["lambda_t0"]),
@@ -182,10 +234,12 @@ def wet_over_dry(summary: Sequence[dict]) -> List[dict]:
 
 def _label(s: dict) -> str:
     kind = f"wet, k_c {s['k_c_d2']:.0e}" if s["wet"] else "dry"
-    return f"{kind}, sigma_n {significant(s['sigma_n_E'], 3)}, hold {significant(s['down_hold_t0'], 3)}"
+    return (f"{kind}, sigma_n {significant(s['sigma_n_E'], 3)}, gamma_n {significant(s['gamma_n'], 3)}, "
+            f"hold {significant(s['down_hold_t0'], 3)}")
 
 
-def format_tables(summary: Sequence[dict], exponents: Sequence[dict], ratios: Sequence[dict]) -> str:
+def format_tables(summary: Sequence[dict], exponents: Sequence[dict], ratios: Sequence[dict],
+                  paired: Sequence[dict] = ()) -> str:
     def cell(q: dict, digits: int = 3) -> str:
         return table_cell(q, digits, with_n=True)
 
@@ -193,13 +247,13 @@ def format_tables(summary: Sequence[dict], exponents: Sequence[dict], ratios: Se
         exact = q["n"] and math.isfinite(q["se"]) and q["se"] <= 1e-9 * abs(q["mean"])
         return f"{significant(q['mean'], 3)} ({q['n']})" if exact else cell(q)
 
-    lines = ["| loop | sigma_n [E] | way down's hold [t0] | k_c [d̄²] | branch-3 λ [t0] (on P_inj) "
+    lines = ["| loop | sigma_n [E] | gamma_n | way down's hold [t0] | k_c [d̄²] | branch-3 λ [t0] (on P_inj) "
              "| λ on the interior's pressure [t0] | σ' on the way down [E] | b = λ/(d̄·√(ρ_s/σ')) "
-             "| t_diff/ζ_v |", "|---|---|---|---|---|---|---|---|---|"]
+             "| t_diff/ζ_v |", "|---|---|---|---|---|---|---|---|---|---|"]
     for s in summary:
         k_c = f"{s['k_c_d2']:.0e}" if s["wet"] else "–"
         lines.append(f"| {'wet' if s['wet'] else 'dry'} | {significant(s['sigma_n_E'], 3)} "
-                     f"| {significant(s['down_hold_t0'], 3)} | {k_c} | {cell(s['lambda_t0'])} "
+                     f"| {significant(s['gamma_n'], 3)} | {significant(s['down_hold_t0'], 3)} | {k_c} | {cell(s['lambda_t0'])} "
                      f"| {cell(s['lambda_interior_t0'])} | {stress(s['sigma_eff_branch3_E'])} "
                      f"| {cell(s['b_inertial'])} | {cell(s['diffusion_over_momentum'], 2) if s['wet'] else '–'} |")
     if ratios:
@@ -209,6 +263,12 @@ def format_tables(summary: Sequence[dict], exponents: Sequence[dict], ratios: Se
             lines.append(f"| {_label(r['wet'])} | {significant(r['dry']['down_hold_t0'], 3)} "
                          f"| {cell(r['ratio'], 3)} | {cell(r['ratio_interior'], 3)} "
                          f"| {cell(r['wet']['diffusion_over_momentum'], 2)} |")
+    if paired:
+        lines += ["", "| from | to | Δλ [t0], packing by packing | σ' exponent, packing by packing |",
+                  "|---|---|---|---|"]
+        for c in paired:
+            alpha = cell(c["alpha"]) if c["changed"] == "sigma_n_E" else "–"
+            lines.append(f"| {_label(c['a'])} | {_label(c['b'])} | {cell(c['delta_lambda_t0'])} | {alpha} |")
     for e in exponents:
         lines.append(f"\nσ' exponent of λ, {_label(e['a'])} against {_label(e['b'])}: "
                      f"{significant(e['alpha'], 3)} ± {significant(e['se'], 2)} (μ(I): −0.5)")
@@ -216,12 +276,12 @@ def format_tables(summary: Sequence[dict], exponents: Sequence[dict], ratios: Se
 
 
 def run(folders: Sequence[Path], out: Path, dry_lambda_for_zeta: Optional[float] = None) -> str:
-    """Writes lambda_cases.csv, lambda_summary.csv and lambda_vs_ratio.png
-    into `out`; returns the markdown tables. ζ_v of a wet case is the
+    """Writes lambda_cases.csv, lambda_summary.csv, lambda_vs_ratio.png and
+    lambda_vs_sigma.png into `out`; returns the markdown tables. ζ_v of a wet case is the
     skeleton's, from the λ of the dry group at the case's sigma_n and the
     nearest hold (or `dry_lambda_for_zeta`; none without a dry group at that
     sigma_n)."""
-    from gouge.figures.rate_strengthening import figure
+    from gouge.figures.rate_strengthening import figure, sigma_figure
 
     for folder in folders:
         if not (folder / "sweep.json").exists():
@@ -230,18 +290,18 @@ def run(folders: Sequence[Path], out: Path, dry_lambda_for_zeta: Optional[float]
     if not read:
         raise ValueError("no finished loop case in the sweep folders")
     # The dry λ at each sigma_n and hold: the skeleton's ζ_v of the wet cases.
-    dry: Dict[Tuple[float, float], List[float]] = {}
+    dry: Dict[Tuple[float, float, float], List[float]] = {}
     for r, _ in read:
         if not r["wet"]:
-            dry.setdefault((r["sigma_n_E"], r["down_hold_t0"]), []).append(r["lambda_t0"])
+            dry.setdefault((r["sigma_n_E"], r["gamma_n"], r["down_hold_t0"]), []).append(r["lambda_t0"])
     lam_dry = {key: mean_se(v)[1] for key, v in dry.items()}
 
     def skeleton_lambda(row: dict) -> float:
-        """The dry λ of the row's sigma_n at the nearest hold (as wet_over_dry pairs them)."""
-        keys = [k for k in lam_dry if k[0] == row["sigma_n_E"]]
+        """The dry λ of the row's sigma_n and damping at the nearest hold (as wet_over_dry pairs them)."""
+        keys = [k for k in lam_dry if k[:2] == (row["sigma_n_E"], row["gamma_n"])]
         if not keys:
             return math.nan
-        return lam_dry[min(keys, key=lambda k: abs(math.log(k[1] / row["down_hold_t0"])))]
+        return lam_dry[min(keys, key=lambda k: abs(math.log(k[2] / row["down_hold_t0"])))]
 
     rows = [with_skeleton_time(r, results, dry_lambda_for_zeta if dry_lambda_for_zeta is not None
                                else skeleton_lambda(r)) for r, results in read]
@@ -253,7 +313,8 @@ def run(folders: Sequence[Path], out: Path, dry_lambda_for_zeta: Optional[float]
     flat = [{**{k: s[k] for k in GROUP_KEYS}, "quantity": q, **s[q]} for s in summary for q in QUANTITIES]
     write_csv(out / "lambda_summary.csv", flat, (*GROUP_KEYS, "quantity", "n", "mean", "se"))
     figure(ratios, out / "lambda_vs_ratio.png")
-    table = format_tables(summary, exponents, ratios)
+    sigma_figure(summary, out / "lambda_vs_sigma.png")
+    table = format_tables(summary, exponents, ratios, paired_changes(rows))
     if repeated:
         table += (f"\n{len(repeated)} case(s) left out as the same packing and setting as one before "
                   f"(same group and seed): {', '.join(repeated)}")
