@@ -28,11 +28,16 @@ def figure(ratios: List[dict], path: Path) -> None:
                         yerr=[y["se"] if math.isfinite(y["se"]) else 0 for _, y in pts],
                         fmt=marker, capsize=3, label=f"λ_wet/λ_dry, {label}")
     ax.axhline(1.0, color="0.5", lw=0.8)
+    _save_log_log(fig, ax, path, "diffusion time / momentum time of the skeleton ζ_v [-]",
+                  "branch-3 λ, wet over dry [-]", "mean ± standard error over packings, same sigma_n and hold")
+
+
+def _save_log_log(fig, ax, path: Path, xlabel: str, ylabel: str, title: str) -> None:
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel("diffusion time / momentum time of the skeleton ζ_v [-]")
-    ax.set_ylabel("branch-3 λ, wet over dry [-]")
-    ax.set_title("mean ± standard error over packings, same sigma_n and hold", fontsize=8)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize=8)
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=7)
     fig.tight_layout()
@@ -63,13 +68,5 @@ def sigma_figure(summary: List[dict], path: Path) -> None:
         mid = len(x) // 2
         ref = [y[mid] * (xi / x[mid]) ** -0.5 for xi in x]
         ax.plot(x, ref, ":", color=line[0].get_color(), lw=1.0)
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("σ' = sigma_n − P_inj on the way down [E]")
-    ax.set_ylabel("branch-3 λ [t0]")
-    ax.set_title("mean ± standard error over packings; dotted: λ ∝ σ'^(−1/2) (μ(I))", fontsize=8)
-    if ax.get_legend_handles_labels()[0]:
-        ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    _save_log_log(fig, ax, path, "σ' = sigma_n − P_inj on the way down [E]", "branch-3 λ [t0]",
+                  "mean ± standard error over packings; dotted: λ ∝ σ'^(−1/2) (μ(I))")
