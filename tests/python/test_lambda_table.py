@@ -1,6 +1,6 @@
 """docs/results.md's "λ: what sets it" is its committed archives: the command
 the doc names (`gouge lambda-study` on the study archives) prints the doc's
-three tables line for line, and the derived files kept beside the doc are the
+four tables line for line, and the derived files kept beside the doc are the
 ones it writes."""
 import csv
 import subprocess
@@ -29,5 +29,5 @@ def test_the_lambda_tables_are_their_archives(tmp_path):
     assert r.returncode == 0, r.stderr
     printed = [line for line in r.stdout.splitlines() if line.startswith("|")]
     assert len(printed) >= 8 and doc_tables() == printed
-    for name in ("lambda_cases.csv", "lambda_summary.csv"):
+    for name in ("lambda_cases.csv", "lambda_summary.csv", "lambda_pooled.csv"):
         assert list(csv.reader(open(KEPT / name))) == list(csv.reader(open(tmp_path / name))), name

@@ -1,6 +1,7 @@
 """The λ study's figures: the wet branch-3 λ over the dry one against the
-diffusion time over the skeleton's momentum time, and λ against the
-effective normal stress beside the inertial-number slope."""
+diffusion time over the skeleton's momentum time, λ against the effective
+normal stress beside the inertial-number slope, and the way down's friction
+pooled over packings against the inertial number."""
 from __future__ import annotations
 
 import math
@@ -70,3 +71,30 @@ def sigma_figure(summary: List[dict], path: Path) -> None:
         ax.plot(x, ref, ":", color=line[0].get_color(), lw=1.0)
     _save_log_log(fig, ax, path, "σ' = sigma_n − P_inj on the way down [E]", "branch-3 λ [t0]",
                   "mean ± standard error over packings; dotted: λ ∝ σ'^(−1/2) (μ(I))")
+
+
+def mu_of_i_figure(pooled: List[dict], path: Path) -> None:
+    """mu against the inertial number I on the way down, each group's steps
+    pooled over its packings and binned (mean ± standard error per bin):
+    groups of a layer that follows a local μ(I) lie on one curve. Dry groups
+    filled, wet ones open."""
+    fig, ax = plt.subplots(figsize=(6.4, 4.4), dpi=100)
+    for g in pooled:
+        pts = g["binned"]
+        if not pts:
+            continue
+        grp = g["group"]
+        name = f"wet, k_c {grp['k_c_d2']:.0e}" if grp["wet"] else "dry"
+        ax.errorbar([p["I"] for p in pts], [p["mu"] for p in pts],
+                    yerr=[p["mu_se"] if math.isfinite(p["mu_se"]) else 0 for p in pts], fmt="o-", ms=4,
+                    capsize=2, mfc="none" if grp["wet"] else None, lw=0.8,
+                    label=f"{name}, σ_n {grp['sigma_n_E']:g}, γ_n {grp['gamma_n']:g}, hold {grp['down_hold_t0']:g}")
+    ax.set_xscale("log")
+    ax.set_xlabel("inertial number I = γ̇·d̄·√(ρ_s/σ') [-]")
+    ax.set_ylabel("apparent friction mu on the way down [-]")
+    ax.set_title("the way down's steps pooled over packings, binned in I (mean ± se)", fontsize=8)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

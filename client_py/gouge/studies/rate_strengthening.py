@@ -39,6 +39,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 from gouge.analysis.loop import first_way_down, loop_scalars
 from gouge.analysis.stats import mean_se, number
 from gouge.studies.delay import skeleton_momentum_time
+from gouge.studies.pooled_rheology import Point, binned_mu, pooled_fit, way_down_points
 from gouge.studies.tables import cell as table_cell, significant, write_csv
 
 #: ρ_s in units of m̄/d̄³: m̄ = ρ_s·π·d̄³/6 = 1 (SPEC §1).
@@ -275,13 +276,46 @@ def format_tables(summary: Sequence[dict], exponents: Sequence[dict], ratios: Se
     return "\n".join(lines)
 
 
+POOLED_COLUMNS = ("packings", "steps", "lambda_t0", "lambda_se_t0", "b", "b_se", "rate_min_per_t0",
+                  "rate_max_per_t0")
+#: Bins of the inertial number for the μ(I) figure: 4 per decade.
+I_EDGES = tuple(10 ** (k / 4) for k in range(-16, 1))
+
+
+def pooled_groups(rows: Sequence[dict], steps: Dict[Tuple[str, str], List[Point]]) -> List[dict]:
+    """Per group (the summary's order): the way down's steps of its packings
+    pooled (pooled_rheology), their fit and mu binned in I."""
+    groups: Dict[Tuple, List[List[Point]]] = {}
+    for r in rows:
+        groups.setdefault(_key(r), []).append(steps.get((r["sweep"], r["case_id"]), []))
+    out = []
+    for key in sorted(groups, key=_order):
+        points = [p for pts in groups[key] for p in pts]
+        out.append({"group": dict(zip(GROUP_KEYS, key)), "fit": pooled_fit(groups[key], GRAIN_DENSITY),
+                    "binned": binned_mu(points, GRAIN_DENSITY, I_EDGES)})
+    return out
+
+
+def format_pooled(pooled: Sequence[dict]) -> str:
+    lines = ["| group | packings | way-down steps | rates [1/t0] | pooled λ [t0] | pooled b |",
+             "|---|---|---|---|---|---|"]
+    for g in pooled:
+        f = g["fit"]
+        q = lambda m, e: {"n": f["packings"], "mean": m, "se": e}  # noqa: E731
+        lines.append(f"| {_label(g['group'])} | {f['packings']} | {f['steps']} "
+                     f"| {significant(f['rate_min_per_t0'], 2)}–{significant(f['rate_max_per_t0'], 2)} "
+                     f"| {table_cell(q(f['lambda_t0'], f['lambda_se_t0']), 3)} "
+                     f"| {table_cell(q(f['b'], f['b_se']), 3)} |")
+    return "\n".join(lines)
+
+
 def run(folders: Sequence[Path], out: Path, dry_lambda_for_zeta: Optional[float] = None) -> str:
-    """Writes lambda_cases.csv, lambda_summary.csv, lambda_vs_ratio.png and
-    lambda_vs_sigma.png into `out`; returns the markdown tables. ζ_v of a wet case is the
+    """Writes lambda_cases.csv, lambda_summary.csv, lambda_pooled.csv,
+    lambda_vs_ratio.png, lambda_vs_sigma.png and mu_of_i.png into `out`; returns the markdown tables. ζ_v of a wet case is the
     skeleton's, from the λ of the dry group at the case's sigma_n and the
     nearest hold (or `dry_lambda_for_zeta`; none without a dry group at that
     sigma_n)."""
-    from gouge.figures.rate_strengthening import figure, sigma_figure
+    from gouge.figures.rate_strengthening import figure, mu_of_i_figure, sigma_figure
 
     for folder in folders:
         if not (folder / "sweep.json").exists():
@@ -306,6 +340,8 @@ def run(folders: Sequence[Path], out: Path, dry_lambda_for_zeta: Optional[float]
     rows = [with_skeleton_time(r, results, dry_lambda_for_zeta if dry_lambda_for_zeta is not None
                                else skeleton_lambda(r)) for r, results in read]
     rows, repeated = _one_per_packing(rows)
+    steps = {(r["sweep"], r["case_id"]): way_down_points(results) for r, results in read}
+    pooled = pooled_groups(rows, steps)
     summary = summarise(rows)
     exponents, ratios = sigma_exponents(summary), wet_over_dry(summary)
     out.mkdir(parents=True, exist_ok=True)
@@ -314,7 +350,10 @@ def run(folders: Sequence[Path], out: Path, dry_lambda_for_zeta: Optional[float]
     write_csv(out / "lambda_summary.csv", flat, (*GROUP_KEYS, "quantity", "n", "mean", "se"))
     figure(ratios, out / "lambda_vs_ratio.png")
     sigma_figure(summary, out / "lambda_vs_sigma.png")
-    table = format_tables(summary, exponents, ratios, paired_changes(rows))
+    write_csv(out / "lambda_pooled.csv", [{**g["group"], **g["fit"]} for g in pooled],
+              (*GROUP_KEYS, *POOLED_COLUMNS))
+    mu_of_i_figure(pooled, out / "mu_of_i.png")
+    table = format_tables(summary, exponents, ratios, paired_changes(rows)) + "\n\n" + format_pooled(pooled)
     if repeated:
         table += (f"\n{len(repeated)} case(s) left out as the same packing and setting as one before "
                   f"(same group and seed): {', '.join(repeated)}")
