@@ -109,3 +109,13 @@ def test_a_folder_that_is_not_a_sweep_is_refused(tmp_path):
     r = subprocess.run([sys.executable, "-m", "gouge", "lambda-study", str(tmp_path), "--out", str(tmp_path / "o")],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "is not a sweep folder" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_the_pooled_exponent_compares_groups_that_differ_in_the_load_alone():
+    def pooled(sigma, lam, se, hold=4000, wet=False):
+        g = {"wet": wet, "k_c_d2": "–", "sigma_n_E": sigma, "gamma_n": 0.5, "down_hold_t0": hold}
+        return {"group": g, "fit": {"lambda_t0": lam, "lambda_se_t0": se}, "sigma_eff_E": sigma}
+    a, b = pooled(1e-3, 40.0, 2.0), pooled(4e-3, 20.0, 1.0)
+    (e,) = rs.pooled_exponents([a, b, pooled(4e-3, 30.0, 1.0, hold=12000)])
+    assert e["a"] is a["group"] and e["b"] is b["group"]
+    assert e["alpha"] == pytest.approx(-0.5) and e["se"] == pytest.approx(math.hypot(0.05, 0.05) / math.log(4.0))

@@ -1,6 +1,6 @@
 """docs/results.md's "λ: what sets it" is its committed archives: the command
 the doc names (`gouge lambda-study` on the study archives) prints the doc's
-four tables line for line, and the derived files kept beside the doc are the
+five tables line for line, and the derived files kept beside the doc are the
 ones it writes."""
 import csv
 import subprocess
@@ -12,7 +12,8 @@ DOC = ROOT / "docs" / "results.md"
 ANCHOR = "### λ: what sets it"
 ARCHIVES = ["studies/dry-600-seeds.jsonl.gz", "studies/lambda-hold-dry.jsonl.gz",
             "studies/lambda-sigma-dry.jsonl.gz", "studies/lambda-damping-dry.jsonl.gz",
-            "studies/wet-600-default-form-rerun.jsonl.gz", "studies/wet-600-kc-default-form.jsonl.gz"]
+            "studies/wet-600-default-form-rerun.jsonl.gz", "studies/lambda-sigma-wet.jsonl.gz",
+            "studies/wet-600-kc-default-form.jsonl.gz"]
 KEPT = ROOT / "docs" / "figures" / "sweeps" / "lambda"
 
 

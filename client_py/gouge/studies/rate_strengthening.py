@@ -291,8 +291,28 @@ def pooled_groups(rows: Sequence[dict], steps: Dict[Tuple[str, str], List[Point]
     out = []
     for key in sorted(groups, key=_order):
         points = [p for pts in groups[key] for p in pts]
+        sigma = [p[1] for p in points]
         out.append({"group": dict(zip(GROUP_KEYS, key)), "fit": pooled_fit(groups[key], GRAIN_DENSITY),
-                    "binned": binned_mu(points, GRAIN_DENSITY, I_EDGES)})
+                    "binned": binned_mu(points, GRAIN_DENSITY, I_EDGES),
+                    "sigma_eff_E": sum(sigma) / len(sigma) if sigma else math.nan})
+    return out
+
+
+def pooled_exponents(pooled: Sequence[dict]) -> List[dict]:
+    """The σ' exponent of the pooled λ between each two groups that differ
+    in sigma_n only, α = ln(λ_b/λ_a)/ln(σ'_b/σ'_a), its error from the two
+    jackknife errors (relative, in quadrature)."""
+    out = []
+    for i, a in enumerate(pooled):
+        for b in pooled[i + 1:]:
+            differs = [k for k in GROUP_KEYS if a["group"][k] != b["group"][k]]
+            la, lb = a["fit"]["lambda_t0"], b["fit"]["lambda_t0"]
+            sa, sb = a["sigma_eff_E"], b["sigma_eff_E"]
+            if differs != ["sigma_n_E"] or not (la > 0 and lb > 0 and sa > 0 and sb > 0 and sa != sb):
+                continue
+            d = math.log(sb / sa)
+            se = math.hypot(a["fit"]["lambda_se_t0"] / la, b["fit"]["lambda_se_t0"] / lb) / abs(d)
+            out.append({"a": a["group"], "b": b["group"], "alpha": math.log(lb / la) / d, "se": se})
     return out
 
 
@@ -306,6 +326,12 @@ def format_pooled(pooled: Sequence[dict]) -> str:
                      f"| {significant(f['rate_min_per_t0'], 2)}–{significant(f['rate_max_per_t0'], 2)} "
                      f"| {table_cell(q(f['lambda_t0'], f['lambda_se_t0']), 3)} "
                      f"| {table_cell(q(f['b'], f['b_se']), 3)} |")
+    exponents = pooled_exponents(pooled)
+    if exponents:
+        lines += ["", "| from | to | σ' exponent of the pooled λ (μ(I): −0.5) |", "|---|---|---|"]
+        for e in exponents:
+            lines.append(f"| {_label(e['a'])} | {_label(e['b'])} "
+                         f"| {table_cell({'n': 1, 'mean': e['alpha'], 'se': e['se']}, 3)} |")
     return "\n".join(lines)
 
 
