@@ -33,6 +33,7 @@ while read -r spec folder _; do
     fi
     echo "$(date -u +%FT%TZ) start $spec into studies/$folder"
     taskset -c "$core" "$PY" -m gouge sweep "experiments/$spec.json" --out "studies/$folder" --workers 1
-    echo "$(date -u +%FT%TZ) end $spec (exit $?)"
+    status=$?
+    echo "$(date -u +%FT%TZ) end $spec (exit $status)"
     "$PY" -m gouge study pack "studies/$folder" "studies/under-way/$folder.jsonl.gz"
 done < "$lane"

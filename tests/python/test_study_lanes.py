@@ -77,6 +77,20 @@ def test_a_lane_runs_its_study_and_packs_it(layout, tmp_path):
     cases = _archive_cases(archive)
     assert len(cases) == 2 and set(cases.values()) == {"done"}, cases
     assert "start tiny into studies/tiny-study" in result.stdout
+    assert "end tiny (exit 0)" in result.stdout
+
+
+def test_a_lane_reports_a_sweep_that_failed_and_goes_on(layout, tmp_path):
+    # A spec the sweep refuses (an unknown protocol): its exit status is
+    # reported, and the lane goes on to the next study.
+    (layout / "experiments" / "bad.json").write_text(json.dumps(
+        {"name": "bad", "scene": {"name": "sweep-tiny"}, "protocol": {"name": "no-such-protocol"}}))
+    (layout / "studies" / "queue" / "lane.txt").write_text("bad bad-study\ntiny tiny-study\n")
+    result = _run_lane(layout, _env(tmp_path))
+    assert result.returncode == 0
+    failed = next(line for line in result.stdout.splitlines() if " end bad " in line)
+    assert "(exit 0)" not in failed and "(exit " in failed
+    assert "end tiny (exit 0)" in result.stdout
 
 
 def test_a_lane_resumes_from_the_under_way_archive(layout, tmp_path):
