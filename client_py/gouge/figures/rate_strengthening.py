@@ -29,18 +29,22 @@ def figure(ratios: List[dict], path: Path) -> None:
                         yerr=[y["se"] if math.isfinite(y["se"]) else 0 for _, y in pts],
                         fmt=marker, capsize=3, label=f"λ_wet/λ_dry, {label}")
     ax.axhline(1.0, color="0.5", lw=0.8)
-    _save_log_log(fig, ax, path, "diffusion time / momentum time of the skeleton ζ_v [-]",
+    _save(fig, ax, path, "diffusion time / momentum time of the skeleton ζ_v [-]",
                   "branch-3 λ, wet over dry [-]", "mean ± standard error over packings, same sigma_n and hold")
 
 
-def _save_log_log(fig, ax, path: Path, xlabel: str, ylabel: str, title: str) -> None:
+def _save(fig, ax, path: Path, xlabel: str, ylabel: str, title: str, log_y: bool = True,
+          legend_size: float = 7) -> None:
+    """The figures' common frame (log x, and log y unless `log_y` is off),
+    written to `path`."""
     ax.set_xscale("log")
-    ax.set_yscale("log")
+    if log_y:
+        ax.set_yscale("log")
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title(title, fontsize=8)
     if ax.get_legend_handles_labels()[0]:
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=legend_size)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
@@ -69,7 +73,7 @@ def sigma_figure(summary: List[dict], path: Path) -> None:
         mid = len(x) // 2
         ref = [y[mid] * (xi / x[mid]) ** -0.5 for xi in x]
         ax.plot(x, ref, ":", color=line[0].get_color(), lw=1.0)
-    _save_log_log(fig, ax, path, "σ' = sigma_n − P_inj on the way down [E]", "branch-3 λ [t0]",
+    _save(fig, ax, path, "σ' = sigma_n − P_inj on the way down [E]", "branch-3 λ [t0]",
                   "mean ± standard error over packings; dotted: λ ∝ σ'^(−1/2) (μ(I))")
 
 
@@ -89,12 +93,5 @@ def mu_of_i_figure(pooled: List[dict], path: Path) -> None:
                     yerr=[p["mu_se"] if math.isfinite(p["mu_se"]) else 0 for p in pts], fmt="o-", ms=4,
                     capsize=2, mfc="none" if grp["wet"] else None, lw=0.8,
                     label=f"{name}, σ_n {grp['sigma_n_E']:g}, γ_n {grp['gamma_n']:g}, hold {grp['down_hold_t0']:g}")
-    ax.set_xscale("log")
-    ax.set_xlabel("inertial number I = γ̇·d̄·√(ρ_s/σ') [-]")
-    ax.set_ylabel("apparent friction mu on the way down [-]")
-    ax.set_title("the way down's steps pooled over packings, binned in I (mean ± se)", fontsize=8)
-    if ax.get_legend_handles_labels()[0]:
-        ax.legend(fontsize=6)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    _save(fig, ax, path, "inertial number I = γ̇·d̄·√(ρ_s/σ') [-]", "apparent friction mu on the way down [-]",
+          "the way down's steps pooled over packings, binned in I (mean ± se)", log_y=False, legend_size=6)

@@ -34,7 +34,7 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Dict, Iterator, List, Optional, Sequence, Tuple
 
 from gouge.analysis.loop import first_way_down, loop_scalars
 from gouge.analysis.stats import mean_se, number
@@ -129,6 +129,11 @@ def _key(row: dict) -> Tuple:
     return tuple("–" if isinstance(row[k], float) and not math.isfinite(row[k]) else row[k] for k in GROUP_KEYS)
 
 
+def _group_key(entry: dict) -> Tuple:
+    """The group key of a summary entry or a pooled group (its GROUP_KEYS, as _key made them)."""
+    return tuple(entry[k] for k in GROUP_KEYS)
+
+
 def _order(key: Tuple) -> Tuple:
     """Groups in the tables' order: dry first, then k_c falling, then the
     settings rising."""
@@ -160,22 +165,44 @@ def _ratio(a: dict, b: dict) -> dict:
     return {"n": min(a["n"], b["n"]), "mean": r, "se": abs(r) * rel}
 
 
+def _one_setting_apart(keys: Sequence[Tuple]) -> Iterator[Tuple[int, int, str]]:
+    """(i, j, setting) for each two group keys, i < j in their order, that
+    differ in one of GROUP_KEYS alone."""
+    for i, ka in enumerate(keys):
+        for j in range(i + 1, len(keys)):
+            differs = [k for k, a, b in zip(GROUP_KEYS, ka, keys[j]) if a != b]
+            if len(differs) == 1:
+                yield i, j, differs[0]
+
+
+def _log_slope(lam_a: float, sigma_a: float, lam_b: float, sigma_b: float) -> float:
+    """The σ' exponent α = ln(λ_b/λ_a)/ln(σ'_b/σ'_a); NaN unless both λ and
+    both σ' are positive and the σ' differ."""
+    if not (lam_a > 0 and lam_b > 0 and sigma_a > 0 and sigma_b > 0 and sigma_a != sigma_b):
+        return math.nan
+    return math.log(lam_b / lam_a) / math.log(sigma_b / sigma_a)
+
+
+def exponent_between(lam_a: dict, sigma_a: float, lam_b: dict, sigma_b: float) -> Optional[dict]:
+    """α of λ ∝ σ'^α between two groups' λ ({"mean", "se"}) at their mean σ',
+    its error from the two relative errors in quadrature; None where it is
+    not defined."""
+    alpha = _log_slope(lam_a["mean"], sigma_a, lam_b["mean"], sigma_b)
+    if not math.isfinite(alpha):
+        return None
+    se = math.hypot(lam_a["se"] / lam_a["mean"], lam_b["se"] / lam_b["mean"]) / abs(math.log(sigma_b / sigma_a))
+    return {"alpha": alpha, "se": se}
+
+
 def sigma_exponents(summary: Sequence[dict]) -> List[dict]:
     """α of λ ∝ σ'^α between each two groups that differ in sigma_n only."""
     out = []
-    for i, a in enumerate(summary):
-        for b in summary[i + 1:]:
-            same = all(a[k] == b[k] for k in GROUP_KEYS if k != "sigma_n_E")
-            if not same or a["sigma_n_E"] == b["sigma_n_E"]:
-                continue
-            la, lb = a["lambda_t0"], b["lambda_t0"]
-            sa, sb = a["sigma_eff_branch3_E"]["mean"], b["sigma_eff_branch3_E"]["mean"]
-            if not (la["n"] and lb["n"] and la["mean"] > 0 and lb["mean"] > 0 and sa > 0 and sb > 0 and sa != sb):
-                continue
-            d = math.log(sb / sa)
-            alpha = math.log(lb["mean"] / la["mean"]) / d
-            se = math.hypot(la["se"] / la["mean"], lb["se"] / lb["mean"]) / abs(d)
-            out.append({"a": a, "b": b, "alpha": alpha, "se": se})
+    for i, j, changed in _one_setting_apart([_group_key(s) for s in summary]):
+        a, b = summary[i], summary[j]
+        e = exponent_between(a["lambda_t0"], a["sigma_eff_branch3_E"]["mean"],
+                             b["lambda_t0"], b["sigma_eff_branch3_E"]["mean"]) if changed == "sigma_n_E" else None
+        if e is not None:
+            out.append({"a": a, "b": b, **e})
     return out
 
 
@@ -194,25 +221,20 @@ def paired_changes(rows: Sequence[dict]) -> List[dict]:
         groups.setdefault(_key(r), {})[r["seed"]] = r
     keys = sorted(groups, key=_order)
     out = []
-    for i, ka in enumerate(keys):
-        for kb in keys[i + 1:]:
-            differs = [k for k, a, b in zip(GROUP_KEYS, ka, kb) if a != b]
-            if len(differs) != 1 or differs[0] not in PAIRED_KEYS:
-                continue
-            a, b = groups[ka], groups[kb]
-            pairs = [(a[s], b[s]) for s in sorted(set(a) & set(b), key=str)
-                     if math.isfinite(a[s]["lambda_t0"]) and math.isfinite(b[s]["lambda_t0"])]
-            delta = [rb["lambda_t0"] - ra["lambda_t0"] for ra, rb in pairs]
-            alpha = [math.log(rb["lambda_t0"] / ra["lambda_t0"])
-                     / math.log(rb["sigma_eff_branch3_E"] / ra["sigma_eff_branch3_E"])
-                     for ra, rb in pairs if differs[0] == "sigma_n_E" and ra["lambda_t0"] > 0 < rb["lambda_t0"]
-                     and ra["sigma_eff_branch3_E"] > 0 < rb["sigma_eff_branch3_E"]
-                     and ra["sigma_eff_branch3_E"] != rb["sigma_eff_branch3_E"]]
-            n_d, m_d, se_d = mean_se(delta)
-            n_a, m_a, se_a = mean_se(alpha)
-            out.append({"a": dict(zip(GROUP_KEYS, ka)), "b": dict(zip(GROUP_KEYS, kb)), "changed": differs[0],
-                        "delta_lambda_t0": {"n": n_d, "mean": m_d, "se": se_d},
-                        "alpha": {"n": n_a, "mean": m_a, "se": se_a}})
+    for i, j, changed in _one_setting_apart(keys):
+        if changed not in PAIRED_KEYS:
+            continue
+        a, b = groups[keys[i]], groups[keys[j]]
+        pairs = [(a[s], b[s]) for s in sorted(set(a) & set(b), key=str)
+                 if math.isfinite(a[s]["lambda_t0"]) and math.isfinite(b[s]["lambda_t0"])]
+        delta = [rb["lambda_t0"] - ra["lambda_t0"] for ra, rb in pairs]
+        alpha = [_log_slope(ra["lambda_t0"], ra["sigma_eff_branch3_E"], rb["lambda_t0"], rb["sigma_eff_branch3_E"])
+                 for ra, rb in pairs] if changed == "sigma_n_E" else []
+        n_d, m_d, se_d = mean_se(delta)
+        n_a, m_a, se_a = mean_se(alpha)     # the finite ones: packings with a defined exponent
+        out.append({"a": dict(zip(GROUP_KEYS, keys[i])), "b": dict(zip(GROUP_KEYS, keys[j])), "changed": changed,
+                    "delta_lambda_t0": {"n": n_d, "mean": m_d, "se": se_d},
+                    "alpha": {"n": n_a, "mean": m_a, "se": se_a}})
     return out
 
 
@@ -258,19 +280,14 @@ def pooled_groups(rows: Sequence[dict], steps: Dict[Tuple[str, str], List[Point]
 
 def pooled_exponents(pooled: Sequence[dict]) -> List[dict]:
     """The σ' exponent of the pooled λ between each two groups that differ
-    in sigma_n only, α = ln(λ_b/λ_a)/ln(σ'_b/σ'_a), its error from the two
-    jackknife errors (relative, in quadrature)."""
+    in sigma_n only (exponent_between on the jackknife errors)."""
     out = []
-    for i, a in enumerate(pooled):
-        for b in pooled[i + 1:]:
-            differs = [k for k in GROUP_KEYS if a["group"][k] != b["group"][k]]
-            la, lb = a["fit"]["lambda_t0"], b["fit"]["lambda_t0"]
-            sa, sb = a["sigma_eff_E"], b["sigma_eff_E"]
-            if differs != ["sigma_n_E"] or not (la > 0 and lb > 0 and sa > 0 and sb > 0 and sa != sb):
-                continue
-            d = math.log(sb / sa)
-            se = math.hypot(a["fit"]["lambda_se_t0"] / la, b["fit"]["lambda_se_t0"] / lb) / abs(d)
-            out.append({"a": a["group"], "b": b["group"], "alpha": math.log(lb / la) / d, "se": se})
+    for i, j, changed in _one_setting_apart([_group_key(g["group"]) for g in pooled]):
+        a, b = pooled[i], pooled[j]
+        lam = lambda g: {"mean": g["fit"]["lambda_t0"], "se": g["fit"]["lambda_se_t0"]}  # noqa: E731
+        e = exponent_between(lam(a), a["sigma_eff_E"], lam(b), b["sigma_eff_E"]) if changed == "sigma_n_E" else None
+        if e is not None:
+            out.append({"a": a["group"], "b": b["group"], **e})
     return out
 
 
