@@ -4,7 +4,6 @@ lane runs its studies in order into studies/FOLDER, resumes a folder from
 its under-way archive (its finished cases are skipped), packs each study
 when it ends, refuses to start without a server, and the packer commits the
 under-way archives and nothing else."""
-import gzip
 import json
 import os
 import shutil
@@ -14,14 +13,11 @@ from pathlib import Path
 
 import pytest
 
+from gouge.server import find_server_binary
+from gouge.sweep.archive import Archive
 from sweep_support import ROOT, environment, steady_spec
 
 SCRIPTS = ("run-lane.sh", "pack-under-way.sh")
-
-
-def _server() -> Path:
-    build = Path(os.environ.get("GOUGE_BUILD_DIR", ROOT / "build"))
-    return build / "bin" / "gouge-server"
 
 
 @pytest.fixture
@@ -45,7 +41,7 @@ def _env(tmp_path, server=True) -> dict:
     env = environment(tmp_path / "cache")
     env.pop("GOUGE_SERVER", None)
     if server:
-        env["GOUGE_SERVER"] = str(_server())
+        env["GOUGE_SERVER"] = str(find_server_binary())
     return env
 
 
@@ -56,18 +52,12 @@ def _run_lane(root: Path, env: dict, timeout=300):
 
 
 def _archive_cases(path: Path) -> dict:
-    cases = {}
-    with gzip.open(path, "rt") as f:
-        for line in f:
-            record = json.loads(line)
-            if record.get("kind") == "case":
-                cases[record["id"]] = record["state"]
-    return cases
+    """id -> state of the archive's cases."""
+    return {r["id"]: r["state"] for records in Archive(path).cases.values() for r in records}
 
 
-def _case_lines(path: Path) -> list:
-    with gzip.open(path, "rt") as f:
-        return [line for line in f if json.loads(line).get("kind") == "case"]
+def _case_records(path: Path) -> list:
+    return [r for records in Archive(path).cases.values() for r in records]
 
 
 def test_a_lane_runs_its_study_and_packs_it(layout, tmp_path):
@@ -97,7 +87,7 @@ def test_a_lane_resumes_from_the_under_way_archive(layout, tmp_path):
     env = _env(tmp_path)
     assert _run_lane(layout, env).returncode == 0
     archive = layout / "studies" / "under-way" / "tiny-study.jsonl.gz"
-    first = _case_lines(archive)
+    first = _case_records(archive)
     shutil.rmtree(layout / "studies" / "tiny-study")     # the machine is lost; the archive is not
     again = _run_lane(layout, env)
     assert again.returncode == 0, again.stderr
@@ -105,7 +95,7 @@ def test_a_lane_resumes_from_the_under_way_archive(layout, tmp_path):
     assert "2 finished before" in again.stdout + again.stderr
     # Nothing ran again: the cases are the same bytes (the sweep's report now
     # lists them as skipped, which is what this run of the sweep did).
-    assert _case_lines(archive) == first
+    assert _case_records(archive) == first
 
 
 def test_a_lane_without_a_server_is_refused(layout, tmp_path):
