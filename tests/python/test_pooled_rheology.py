@@ -6,13 +6,11 @@ import math
 import pytest
 
 from gouge.studies import pooled_rheology as pr
+from gouge.studies.rate_strengthening import GRAIN_DENSITY as RHO
 
-RHO = 6.0 / math.pi
 
-
-def packing(mu_k, lam, rates, sigma=1e-3, noise=()):
-    noise = list(noise) + [0.0] * (len(rates) - len(noise))
-    return [(r, sigma, mu_k + lam * r + e) for r, e in zip(rates, noise)]
+def packing(mu_k, lam, rates, sigma=1e-3):
+    return [(r, sigma, mu_k + lam * r) for r in rates]
 
 
 def test_the_common_slope_is_exact_whatever_each_packings_mu_k():
